@@ -1,0 +1,422 @@
+//! Sum-of-Gaussians fits (d'Eon, Luebke & Enderton 2007; REFERENCE.md section 2).
+//!
+//! G(v, r) = e^(-r^2 / 2v) / (2 pi v). For k variances shared by R, G and B, each channel's
+//! non-negative weights minimise int_0^inf r (R(r) - sum_i w_i G(v_i, r))^2 dr, discretised with the
+//! quadrature of [`crate::r_weights`] on the profile's radius grid. For fixed variances this is a
+//! non-negative least-squares problem, solved by Lawson & Hanson's active-set algorithm (1974,
+//! ch. 23) with Householder QR for the inner least squares. The variances are found by
+//! Nelder-Mead over ln v (deterministic: fixed geometric starting points, fixed iteration
+//! budget), minimising the sum over channels of the squared relative errors.
+//!
+//! Relative error per channel: sqrt(int r (R - fit)^2 dr / int r R^2 dr).
+
+use crate::{r_weights, Error, Profile, Result, Rgb};
+
+/// One Gaussian of the sum: variance in mm^2 and per-channel weight.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Gaussian {
+    pub variance_mm2: f64,
+    pub weights: Rgb,
+}
+
+/// A fit: Gaussians sorted by variance, and the relative error per channel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GaussianFit {
+    pub gaussians: Vec<Gaussian>,
+    pub rel_error: Rgb,
+}
+
+/// Normalised 2D Gaussian G(v, r) = e^(-r^2/2v) / (2 pi v).
+#[inline]
+pub fn gaussian(v: f64, r: f64) -> f64 {
+    (-r * r / (2.0 * v)).exp() / (2.0 * std::f64::consts::PI * v)
+}
+
+/// Evaluates sum_i w_i G(v_i, r) per channel.
+pub fn eval_sum(gaussians: &[Gaussian], r: f64) -> Rgb {
+    let mut out = [0.0; 3];
+    for g in gaussians {
+        let b = gaussian(g.variance_mm2, r);
+        for c in 0..3 {
+            out[c] += g.weights[c] * b;
+        }
+    }
+    out
+}
+
+/// Fits k Gaussians (1..=16) to the reflectance profile R(r) of `profile`.
+pub fn fit_gaussians(profile: &Profile, k: usize) -> Result<GaussianFit> {
+    fit_curves(&profile.r_mm, &profile.r, k)
+}
+
+/// Best non-negative weights for the given variances (mm^2, each finite and > 0).
+pub fn fit_weights_with_variances(profile: &Profile, variances: &[f64]) -> Result<GaussianFit> {
+    if variances.is_empty() || variances.len() > 16 {
+        return Err(Error::BadGaussianCount(variances.len()));
+    }
+    if let Some(v) = variances.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+        return Err(Error::BadVariances(format!(
+            "variance {v} mm^2 must be finite and > 0"
+        )));
+    }
+    let problem = Problem::new(&profile.r_mm, &profile.r)?;
+    Ok(problem.solve(variances).0)
+}
+
+/// Fits k Gaussians to three sampled curves on the radius grid `r_mm`.
+pub fn fit_curves(r_mm: &[f64], curves: &[Vec<f64>; 3], k: usize) -> Result<GaussianFit> {
+    if !(1..=16).contains(&k) {
+        return Err(Error::BadGaussianCount(k));
+    }
+    let problem = Problem::new(r_mm, curves)?;
+    let (lo, hi) = problem.variance_range();
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    // A few geometric starting spacings, each refined by Nelder-Mead.
+    for (a, b) in [(1.0, 1.0), (0.25, 1.0), (1.0, 4.0)] {
+        let (vlo, vhi) = (lo * a, hi * b);
+        let y0: Vec<f64> = (0..k)
+            .map(|i| {
+                let t = if k == 1 {
+                    0.5
+                } else {
+                    i as f64 / (k - 1) as f64
+                };
+                (vlo.ln() * (1.0 - t) + vhi.ln() * t).clamp(LN_V_MIN, LN_V_MAX)
+            })
+            .collect();
+        let f = |y: &[f64]| problem.objective(y);
+        let y = nelder_mead(&f, &y0, 0.7, 250 * k);
+        let y = nelder_mead(&f, &y, 0.1, 100 * k);
+        let val = f(&y);
+        if best.as_ref().is_none_or(|(bv, _)| val < *bv) {
+            best = Some((val, y));
+        }
+    }
+    let (_, y) = best.expect("at least one start");
+    let v: Vec<f64> = y.iter().map(|y| y.exp()).collect();
+    Ok(problem.solve(&v).0)
+}
+
+/// Bounds of ln v during the search (v from ~4.5e-9 to ~2.4e4 mm^2).
+const LN_V_MIN: f64 = -19.0;
+const LN_V_MAX: f64 = 10.0;
+
+struct Problem<'a> {
+    r_mm: &'a [f64],
+    sqrt_q: Vec<f64>,
+    /// sqrt(q_j) R_c(r_j)
+    b: [Vec<f64>; 3],
+    /// sum_j q_j R_c(r_j)^2
+    norm2: Rgb,
+}
+
+impl<'a> Problem<'a> {
+    fn new(r_mm: &'a [f64], curves: &[Vec<f64>; 3]) -> Result<Problem<'a>> {
+        if curves.iter().any(|c| c.len() != r_mm.len()) || r_mm.len() < 2 {
+            return Err(Error::BadVariances(
+                "profile arrays must match the radius grid".into(),
+            ));
+        }
+        let sqrt_q: Vec<f64> = r_weights(r_mm).iter().map(|q| q.sqrt()).collect();
+        let b: [Vec<f64>; 3] =
+            std::array::from_fn(|c| curves[c].iter().zip(&sqrt_q).map(|(x, s)| x * s).collect());
+        let norm2 = std::array::from_fn(|c| b[c].iter().map(|x| x * x).sum::<f64>());
+        Ok(Problem {
+            r_mm,
+            sqrt_q,
+            b,
+            norm2,
+        })
+    }
+
+    /// Starting variance range from the radii enclosing 2 % and 98 % of the (r-weighted) mass.
+    fn variance_range(&self) -> (f64, f64) {
+        let q = r_weights(self.r_mm);
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        for c in 0..3 {
+            let w: Vec<f64> = self.b[c]
+                .iter()
+                .zip(&self.sqrt_q)
+                .zip(&q)
+                .map(|((b, s), q)| if *s > 0.0 { b / s * q } else { 0.0 })
+                .collect();
+            let total: f64 = w.iter().map(|x| x.abs()).sum();
+            if total <= 0.0 {
+                continue;
+            }
+            let mut acc = 0.0;
+            let mut r02 = None;
+            for (x, r) in w.iter().zip(self.r_mm) {
+                acc += x.abs();
+                if r02.is_none() && acc >= 0.02 * total {
+                    r02 = Some(*r);
+                }
+                if acc >= 0.98 * total {
+                    hi = hi.max(r * r / 2.0);
+                    break;
+                }
+            }
+            if let Some(r) = r02 {
+                lo = lo.min((r * r).max(1e-8));
+            }
+        }
+        if !lo.is_finite() || hi <= lo {
+            (1e-3, 1.0)
+        } else {
+            (lo, hi)
+        }
+    }
+
+    /// Sum over channels of squared relative error for variances e^y.
+    fn objective(&self, y: &[f64]) -> f64 {
+        if y.iter().any(|y| !(LN_V_MIN..=LN_V_MAX).contains(y)) {
+            return f64::INFINITY;
+        }
+        let v: Vec<f64> = y.iter().map(|y| y.exp()).collect();
+        let (_, resid) = self.solve(&v);
+        (0..3)
+            .filter(|&c| self.norm2[c] > 0.0)
+            .map(|c| resid[c] / self.norm2[c])
+            .sum()
+    }
+
+    /// NNLS weights per channel for fixed variances; returns the fit and squared residuals.
+    fn solve(&self, v: &[f64]) -> (GaussianFit, Rgb) {
+        let m = self.r_mm.len();
+        // columns sqrt(q) G(v_i, r), scaled to unit norm for conditioning
+        let mut cols: Vec<Vec<f64>> = v
+            .iter()
+            .map(|&v| {
+                self.r_mm
+                    .iter()
+                    .zip(&self.sqrt_q)
+                    .map(|(&r, s)| s * gaussian(v, r))
+                    .collect()
+            })
+            .collect();
+        let scale: Vec<f64> = cols
+            .iter_mut()
+            .map(|c| {
+                let n = c.iter().map(|x| x * x).sum::<f64>().sqrt();
+                let n = if n > 0.0 { n } else { 1.0 };
+                c.iter_mut().for_each(|x| *x /= n);
+                n
+            })
+            .collect();
+        let mut weights = vec![[0.0; 3]; v.len()];
+        let mut resid = [0.0; 3];
+        for c in 0..3 {
+            let x = nnls(&cols, &self.b[c], m);
+            for i in 0..v.len() {
+                weights[i][c] = x[i] / scale[i];
+            }
+            resid[c] = (0..m)
+                .map(|j| {
+                    let fit: f64 = (0..v.len()).map(|i| cols[i][j] * x[i]).sum();
+                    (self.b[c][j] - fit).powi(2)
+                })
+                .sum();
+        }
+        let mut gaussians: Vec<Gaussian> = v
+            .iter()
+            .zip(&weights)
+            .map(|(&variance_mm2, &weights)| Gaussian {
+                variance_mm2,
+                weights,
+            })
+            .collect();
+        gaussians.sort_by(|a, b| a.variance_mm2.total_cmp(&b.variance_mm2));
+        let rel_error = std::array::from_fn(|c| {
+            if self.norm2[c] > 0.0 {
+                (resid[c] / self.norm2[c]).sqrt()
+            } else {
+                0.0
+            }
+        });
+        (
+            GaussianFit {
+                gaussians,
+                rel_error,
+            },
+            resid,
+        )
+    }
+}
+
+/// Lawson-Hanson NNLS: min ||A x - b|| subject to x >= 0, A given by columns (each of length m).
+pub fn nnls(cols: &[Vec<f64>], b: &[f64], m: usize) -> Vec<f64> {
+    let n = cols.len();
+    let mut x = vec![0.0; n];
+    let mut passive = vec![false; n];
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(a, b)| a * b).sum::<f64>();
+    let bnorm = dot(b, b).sqrt();
+    let tol = 1e-12 * bnorm.max(1e-300);
+    let gradient = |x: &[f64]| -> Vec<f64> {
+        let mut r = b.to_vec();
+        for (i, c) in cols.iter().enumerate() {
+            if x[i] != 0.0 {
+                for j in 0..m {
+                    r[j] -= c[j] * x[i];
+                }
+            }
+        }
+        cols.iter().map(|c| dot(c, &r)).collect()
+    };
+    for _outer in 0..3 * n + 3 {
+        let w = gradient(&x);
+        let cand = (0..n)
+            .filter(|&i| !passive[i] && w[i] > tol)
+            .max_by(|&a, &b| w[a].total_cmp(&w[b]));
+        let Some(t) = cand else { break };
+        passive[t] = true;
+        for _inner in 0..3 * n + 3 {
+            let idx: Vec<usize> = (0..n).filter(|&i| passive[i]).collect();
+            let sub: Vec<&[f64]> = idx.iter().map(|&i| cols[i].as_slice()).collect();
+            let zs = least_squares(&sub, b, m);
+            let mut z = vec![0.0; n];
+            for (k, &i) in idx.iter().enumerate() {
+                z[i] = zs[k];
+            }
+            if idx.iter().all(|&i| z[i] > 0.0) {
+                x = z;
+                break;
+            }
+            let alpha = idx
+                .iter()
+                .filter(|&&i| z[i] <= 0.0)
+                .map(|&i| x[i] / (x[i] - z[i]))
+                .fold(1.0f64, f64::min);
+            for i in 0..n {
+                x[i] += alpha * (z[i] - x[i]);
+                if passive[i] && x[i] <= 1e-15 * (1.0 + x[i].abs()) {
+                    passive[i] = false;
+                    x[i] = 0.0;
+                }
+            }
+        }
+    }
+    x
+}
+
+/// Unconstrained least squares by Householder QR (columns of length m).
+fn least_squares(cols: &[&[f64]], b: &[f64], m: usize) -> Vec<f64> {
+    let p = cols.len();
+    let mut a: Vec<Vec<f64>> = cols.iter().map(|c| c.to_vec()).collect();
+    let mut y = b.to_vec();
+    let mut diag = vec![0.0; p];
+    for k in 0..p {
+        let norm = a[k][k..m].iter().map(|x| x * x).sum::<f64>().sqrt();
+        if norm == 0.0 {
+            continue;
+        }
+        let alpha = if a[k][k] > 0.0 { -norm } else { norm };
+        // v = a_k[k..] - alpha e_1, reflector H = I - 2 v v^T / v^T v
+        a[k][k] -= alpha;
+        let vnorm2: f64 = a[k][k..m].iter().map(|x| x * x).sum();
+        diag[k] = alpha;
+        if vnorm2 == 0.0 {
+            continue;
+        }
+        let (head, tail) = a.split_at_mut(k + 1);
+        let v = &head[k][k..m];
+        for col in tail.iter_mut() {
+            let f = 2.0 * v.iter().zip(&col[k..m]).map(|(a, b)| a * b).sum::<f64>() / vnorm2;
+            for (c, vi) in col[k..m].iter_mut().zip(v) {
+                *c -= f * vi;
+            }
+        }
+        let f = 2.0 * v.iter().zip(&y[k..m]).map(|(a, b)| a * b).sum::<f64>() / vnorm2;
+        for (c, vi) in y[k..m].iter_mut().zip(v) {
+            *c -= f * vi;
+        }
+    }
+    // back substitution with R: diag on the diagonal, a[j][i] above it
+    let mut x = vec![0.0; p];
+    for i in (0..p).rev() {
+        let mut s = y[i];
+        for j in i + 1..p {
+            s -= a[j][i] * x[j];
+        }
+        x[i] = if diag[i].abs() > 1e-14 {
+            s / diag[i]
+        } else {
+            0.0
+        };
+    }
+    x
+}
+
+/// Nelder-Mead simplex minimisation (standard coefficients 1, 2, 1/2, 1/2) from `x0` with initial
+/// step `step` along each axis, at most `max_evals` evaluations. Deterministic.
+pub fn nelder_mead(
+    f: &impl Fn(&[f64]) -> f64,
+    x0: &[f64],
+    step: f64,
+    max_evals: usize,
+) -> Vec<f64> {
+    let n = x0.len();
+    let mut pts: Vec<Vec<f64>> = vec![x0.to_vec()];
+    for i in 0..n {
+        let mut p = x0.to_vec();
+        p[i] += step;
+        pts.push(p);
+    }
+    let mut vals: Vec<f64> = pts.iter().map(|p| f(p)).collect();
+    let mut evals = n + 1;
+    while evals < max_evals {
+        let mut order: Vec<usize> = (0..=n).collect();
+        order.sort_by(|&a, &b| vals[a].total_cmp(&vals[b]));
+        pts = order.iter().map(|&i| pts[i].clone()).collect();
+        vals = order.iter().map(|&i| vals[i]).collect();
+        if (vals[n] - vals[0]).abs() <= 1e-12 * vals[0].abs() + 1e-300 {
+            break;
+        }
+        let centroid: Vec<f64> = (0..n)
+            .map(|j| pts[..n].iter().map(|p| p[j]).sum::<f64>() / n as f64)
+            .collect();
+        let along = |t: f64| -> Vec<f64> {
+            (0..n)
+                .map(|j| centroid[j] + t * (pts[n][j] - centroid[j]))
+                .collect()
+        };
+        let xr = along(-1.0);
+        let fr = f(&xr);
+        evals += 1;
+        if fr < vals[0] {
+            let xe = along(-2.0);
+            let fe = f(&xe);
+            evals += 1;
+            if fe < fr {
+                (pts[n], vals[n]) = (xe, fe);
+            } else {
+                (pts[n], vals[n]) = (xr, fr);
+            }
+        } else if fr < vals[n - 1] {
+            (pts[n], vals[n]) = (xr, fr);
+        } else {
+            let xc = if fr < vals[n] {
+                along(-0.5)
+            } else {
+                along(0.5)
+            };
+            let fc = f(&xc);
+            evals += 1;
+            if fc < vals[n].min(fr) {
+                (pts[n], vals[n]) = (xc, fc);
+            } else {
+                // shrink towards the best point
+                for i in 1..=n {
+                    pts[i] = (0..n)
+                        .map(|j| pts[0][j] + 0.5 * (pts[i][j] - pts[0][j]))
+                        .collect();
+                    vals[i] = f(&pts[i]);
+                }
+                evals += n;
+            }
+        }
+    }
+    let best = (0..=n)
+        .min_by(|&a, &b| vals[a].total_cmp(&vals[b]))
+        .unwrap_or(0);
+    pts[best].clone()
+}
