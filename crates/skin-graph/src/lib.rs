@@ -1,1 +1,32 @@
-//! skin-graph
+//! skin-graph: a render graph over `skin-vk`.
+//!
+//! Passes declare what they read and write through typed, versioned handles
+//! ([`Handle<Image>`], [`Handle<Buffer>`]); a write needs `&mut` to the handle and moves it to a
+//! new version. [`compile`] is pure logic (no Vulkan calls): cull, order, first/last use, usage
+//! inference, one barrier batch per pass. [`GraphCache`] reuses a plan while the structure is
+//! unchanged. See `docs/render-graph.md`.
+
+mod access;
+mod cache;
+mod compile;
+mod decl;
+mod dump;
+mod error;
+mod handle;
+
+pub use access::{
+    aspect_of, is_depth_format, Access, BufferRead, BufferState, BufferWrite, ImageRead,
+    ImageState, ImageWrite, WRITE_ACCESSES,
+};
+pub use ash::vk;
+pub use cache::GraphCache;
+pub use compile::{
+    compile, BarrierBatch, BufferBarrier, CulledPass, FinalState, ImageBarrier, Plan, PlannedKind,
+    PlannedPass, PlannedResource, PlannedUse,
+};
+pub use decl::{BufferInfo, ColorLoad, DepthLoad, GraphDecl, ImageInfo, LoadKind, PassDecl};
+pub use error::GraphError;
+pub use handle::{Buffer, Handle, Image, ResourceKind};
+
+#[cfg(test)]
+mod tests;
