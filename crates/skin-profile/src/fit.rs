@@ -173,17 +173,33 @@ impl<'a> Problem<'a> {
             return f64::INFINITY;
         }
         let v: Vec<f64> = y.iter().map(|y| y.exp()).collect();
-        let (_, resid) = self.solve(&v);
-        (0..3)
-            .filter(|&c| self.norm2[c] > 0.0)
-            .map(|c| resid[c] / self.norm2[c])
-            .sum()
+        let (cols, _) = self.design(&v);
+        let n = v.len();
+        // Normal equations: G = A^T A, c = A^T b; ||b - Ax||^2 = b.b - 2 x.c + x.G x.
+        let mut g = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..=i {
+                let d = dot(&cols[i], &cols[j]);
+                g[i * n + j] = d;
+                g[j * n + i] = d;
+            }
+        }
+        let mut total = 0.0;
+        for c in 0..3 {
+            if self.norm2[c] <= 0.0 {
+                continue;
+            }
+            let rhs: Vec<f64> = cols.iter().map(|col| dot(col, &self.b[c])).collect();
+            let x = nnls_gram(&g, &rhs);
+            let gx: Vec<f64> = (0..n).map(|i| dot(&g[i * n..(i + 1) * n], &x)).collect();
+            let resid = (self.norm2[c] - 2.0 * dot(&x, &rhs) + dot(&x, &gx)).max(0.0);
+            total += resid / self.norm2[c];
+        }
+        total
     }
 
-    /// NNLS weights per channel for fixed variances; returns the fit and squared residuals.
-    fn solve(&self, v: &[f64]) -> (GaussianFit, Rgb) {
-        let m = self.r_mm.len();
-        // columns sqrt(q) G(v_i, r), scaled to unit norm for conditioning
+    /// Columns sqrt(q) G(v_i, r), scaled to unit norm for conditioning, and their scales.
+    fn design(&self, v: &[f64]) -> (Vec<Vec<f64>>, Vec<f64>) {
         let mut cols: Vec<Vec<f64>> = v
             .iter()
             .map(|&v| {
@@ -197,12 +213,20 @@ impl<'a> Problem<'a> {
         let scale: Vec<f64> = cols
             .iter_mut()
             .map(|c| {
-                let n = c.iter().map(|x| x * x).sum::<f64>().sqrt();
+                let n = dot(c, c).sqrt();
                 let n = if n > 0.0 { n } else { 1.0 };
                 c.iter_mut().for_each(|x| *x /= n);
                 n
             })
             .collect();
+        (cols, scale)
+    }
+
+    /// NNLS weights per channel for fixed variances (QR-based Lawson-Hanson); returns the fit
+    /// and the squared residuals computed from the residual vector.
+    fn solve(&self, v: &[f64]) -> (GaussianFit, Rgb) {
+        let m = self.r_mm.len();
+        let (cols, scale) = self.design(v);
         let mut weights = vec![[0.0; 3]; v.len()];
         let mut resid = [0.0; 3];
         for c in 0..3 {
@@ -241,6 +265,93 @@ impl<'a> Problem<'a> {
             resid,
         )
     }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(a, b)| a * b).sum()
+}
+
+/// Lawson-Hanson NNLS on the normal equations (the "fast NNLS" form of Bro & de Jong 1997):
+/// min x.G x - 2 x.c subject to x >= 0, G (n x n, row-major) positive semi-definite. Used inside
+/// the variance search; the final weights use the QR form [`nnls`].
+pub fn nnls_gram(g: &[f64], c: &[f64]) -> Vec<f64> {
+    let n = c.len();
+    let mut x = vec![0.0; n];
+    let mut passive = vec![false; n];
+    let tol = 1e-12 * c.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+    for _outer in 0..3 * n + 3 {
+        let w: Vec<f64> = (0..n)
+            .map(|i| c[i] - dot(&g[i * n..(i + 1) * n], &x))
+            .collect();
+        let cand = (0..n)
+            .filter(|&i| !passive[i] && w[i] > tol)
+            .max_by(|&a, &b| w[a].total_cmp(&w[b]));
+        let Some(t) = cand else { break };
+        passive[t] = true;
+        for _inner in 0..3 * n + 3 {
+            let idx: Vec<usize> = (0..n).filter(|&i| passive[i]).collect();
+            let zs = cholesky_solve(g, n, &idx, c);
+            let mut z = vec![0.0; n];
+            for (k, &i) in idx.iter().enumerate() {
+                z[i] = zs[k];
+            }
+            if idx.iter().all(|&i| z[i] > 0.0) {
+                x = z;
+                break;
+            }
+            let alpha = idx
+                .iter()
+                .filter(|&&i| z[i] <= 0.0)
+                .map(|&i| x[i] / (x[i] - z[i]))
+                .fold(1.0f64, f64::min);
+            for i in 0..n {
+                x[i] += alpha * (z[i] - x[i]);
+                if passive[i] && x[i] <= 1e-15 * (1.0 + x[i].abs()) {
+                    passive[i] = false;
+                    x[i] = 0.0;
+                }
+            }
+        }
+    }
+    x
+}
+
+/// Solves G[idx, idx] z = c[idx] by Cholesky with a 1e-12 ridge (unit-diagonal G).
+fn cholesky_solve(g: &[f64], n: usize, idx: &[usize], c: &[f64]) -> Vec<f64> {
+    let p = idx.len();
+    let mut l = vec![0.0; p * p];
+    for i in 0..p {
+        for j in 0..=i {
+            let mut s = g[idx[i] * n + idx[j]];
+            if i == j {
+                s += 1e-12;
+            }
+            for k in 0..j {
+                s -= l[i * p + k] * l[j * p + k];
+            }
+            l[i * p + j] = if i == j {
+                s.max(1e-300).sqrt()
+            } else {
+                s / l[j * p + j]
+            };
+        }
+    }
+    let mut y = vec![0.0; p];
+    for i in 0..p {
+        let mut s = c[idx[i]];
+        for k in 0..i {
+            s -= l[i * p + k] * y[k];
+        }
+        y[i] = s / l[i * p + i];
+    }
+    for i in (0..p).rev() {
+        let mut s = y[i];
+        for k in i + 1..p {
+            s -= l[k * p + i] * y[k];
+        }
+        y[i] = s / l[i * p + i];
+    }
+    y
 }
 
 /// Lawson-Hanson NNLS: min ||A x - b|| subject to x >= 0, A given by columns (each of length m).

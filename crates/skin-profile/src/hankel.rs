@@ -3,7 +3,8 @@
 //! A radially symmetric f(r) has the 2D Fourier transform F(k) = 2 pi int_0^inf f(r) J0(k r) r dr,
 //! and f(r) = 1/(2 pi) int_0^inf F(k) J0(k r) k dk. We evaluate the inverse with composite
 //! 8-point Gauss-Legendre panels on [0, K]: the panel width is chosen so that J0(k r_max)
-//! advances at most 1 radian per panel and F is resolved; K is where F has decayed.
+//! advances at most 4 radians per panel and F is resolved; K is where F has decayed
+//! (see `layers::combine`).
 //! J0 is `libm::j0` (a port of the FreeBSD/musl implementation), checked in the tests against
 //! tabulated values.
 

@@ -56,6 +56,26 @@ pub struct Profile {
 }
 
 impl Profile {
+    /// Samples a sum of Gaussians as R(r) (T = 0); rd is the sum of the weights.
+    pub fn from_gaussians(gaussians: &[crate::Gaussian]) -> Profile {
+        let r_mm = radius_grid();
+        let mut r: [Vec<f64>; 3] = Default::default();
+        for &x in &r_mm {
+            let v = crate::fit::eval_sum(gaussians, x);
+            for c in 0..3 {
+                r[c].push(v[c]);
+            }
+        }
+        let t = std::array::from_fn(|_| vec![0.0; r_mm.len()]);
+        Profile {
+            r_mm,
+            r,
+            t,
+            rd: crate::gauss_layers::total(gaussians),
+            td: [0.0; 3],
+        }
+    }
+
     /// Samples one slab's multipole profiles directly (no transform).
     pub fn from_slab(slab: &Slab) -> Profile {
         let r_mm = radius_grid();
@@ -155,6 +175,22 @@ impl Stack {
     }
 }
 
+/// Gauss-Legendre panel width for the inverse transform: J0(k r_max) turns at most 4 rad per
+/// 8-point panel (quadrature error ~1e-9 relative for a pure oscillation), and F, which varies on
+/// the scales sigma_tr and 1/(2d) of each layer, is resolved (floor 1e-4 rad/mm).
+fn panel_width(slabs: &[Slab]) -> f64 {
+    let mut h = 4.0 / GRID_R_MAX;
+    for s in slabs {
+        for c in 0..3 {
+            h = h.min(s.medium.channel(c).sigma_tr.max(1e-4));
+        }
+        if s.thickness.is_finite() {
+            h = h.min((1.0 / (2.0 * s.thickness)).max(1e-4));
+        }
+    }
+    h
+}
+
 /// Largest |value| a tail of the transform may keep (see [`choose_k_max`]).
 const K_TAIL: f64 = 1e-13;
 
@@ -185,17 +221,7 @@ pub fn combine(layers: &[Layer]) -> Result<Profile> {
     }
     let top = slabs[0].clone();
     let has_t = slabs.last().is_some_and(|s| !s.is_semi_infinite());
-    // Panel width: J0(k r_max) turns at most 1 rad per panel; F varies on scales sigma_tr and 1/(2L).
-    let mut h = 1.0 / GRID_R_MAX;
-    for s in &slabs {
-        for c in 0..3 {
-            let ch = s.medium.channel(c);
-            h = h.min((0.25 * ch.sigma_tr).max(1e-4));
-            if s.thickness.is_finite() {
-                h = h.min((0.25 / (2.0 * s.thickness)).max(1e-4));
-            }
-        }
-    }
+    let h = panel_width(&slabs);
     let stack = Stack::new(slabs)?;
     let delta = |k: f64| -> (Rgb, Rgb) {
         let (r, t) = stack.at(k);

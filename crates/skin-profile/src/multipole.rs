@@ -16,8 +16,11 @@
 //! forms ([`Slab::reflectance_k`], [`Slab::transmittance_k`]); at k = 0 they give the totals Rd, Td.
 //!
 //! **Convergence rule for R(r), T(r).** Pairs i = +-n are added (n = 1, 2, ...) until the added
-//! pair changes both the totals Rd + Td and the centre values R(0) + T(0) by less than
-//! [`PAIR_TOLERANCE`] (1e-6) relative to their running sums (at most [`MAX_PAIRS`]).
+//! pair changes the value at that radius by less than [`PAIR_TOLERANCE`] (1e-6) relative to the
+//! running sum, and n is at least the slab's minimum [`Slab::pairs`]: the first n at which the
+//! added pair changes both the totals Rd + Td and the centre values R(0) + T(0) by less than
+//! 1e-6 relative (at most [`MAX_PAIRS`]). The per-radius test matters in the tail, where the
+//! images cancel and the slab profile falls much faster than any single image.
 //! The totals returned by [`Slab::totals`] are the exact infinite sums, independent of n.
 
 use crate::dipole::source_term;
@@ -125,7 +128,7 @@ impl Slab {
         self.thickness.is_infinite()
     }
 
-    /// Dipole pairs used per channel for the spatial profiles (0 for semi-infinite).
+    /// Minimum dipole pairs per channel for the spatial profiles (0 for semi-infinite).
     pub fn pairs(&self) -> [usize; 3] {
         std::array::from_fn(|c| self.ch[c].pairs)
     }
@@ -207,30 +210,36 @@ impl SlabChannel {
     }
 
     fn reflectance(&self, d: f64, r: f64) -> f64 {
+        let f = |z: f64| source_term(self.alpha, self.sigma_tr, z, r);
         if d.is_infinite() {
-            let f = |z: f64| source_term(self.alpha, self.sigma_tr, z, r);
             return f(self.l) - f(-self.l - 2.0 * self.zb0);
         }
-        let n = self.pairs as i64;
-        (-n..=n)
-            .map(|i| {
-                source_term(self.alpha, self.sigma_tr, self.zr(d, i), r)
-                    - source_term(self.alpha, self.sigma_tr, self.zv(d, i), r)
-            })
-            .sum()
+        self.image_sum(|i| f(self.zr(d, i)) - f(self.zv(d, i)))
     }
 
     fn transmittance(&self, d: f64, r: f64) -> f64 {
         if d.is_infinite() {
             return 0.0;
         }
-        let n = self.pairs as i64;
-        (-n..=n)
-            .map(|i| {
-                source_term(self.alpha, self.sigma_tr, d - self.zr(d, i), r)
-                    - source_term(self.alpha, self.sigma_tr, d - self.zv(d, i), r)
-            })
-            .sum()
+        let f = |z: f64| source_term(self.alpha, self.sigma_tr, z, r);
+        self.image_sum(|i| f(d - self.zr(d, i)) - f(d - self.zv(d, i)))
+    }
+
+    /// sum over i of `pair(i)`: i = 0, then +-n for n = 1.. until n >= `self.pairs` and the added
+    /// pair is below PAIR_TOLERANCE of the running sum at this radius (module docs).
+    fn image_sum(&self, pair: impl Fn(i64) -> f64) -> f64 {
+        let mut sum = pair(0);
+        let floor = 1e-300;
+        for n in 1..=MAX_PAIRS as i64 {
+            let add = pair(n) + pair(-n);
+            sum += add;
+            if n as usize >= self.pairs
+                && (add.abs() <= PAIR_TOLERANCE * sum.abs() || add.abs() < floor)
+            {
+                break;
+            }
+        }
+        sum
     }
 
     fn s(&self, d: f64, k: f64) -> f64 {
