@@ -1,1 +1,34 @@
-//! skin-vk
+//! `skin-vk`: the device layer over `ash` 0.38 (contract: `docs/skin-vk-api.md`).
+//!
+//! * [`Context`]: instance + device (Vulkan 1.3 with `synchronization2`, `dynamicRendering` and
+//!   `VK_KHR_push_descriptor`), or wrapped engine handles ([`Context::from_external`]).
+//! * Validation ([`Validation::Sync`]: Khronos layer + synchronization validation). Every ERROR and
+//!   WARNING message is captured; [`Context::finish`] fails if any was, or if any object made
+//!   through the context is still alive (named by its debug name).
+//! * Memory through `gpu-allocator`; images, buffers, samplers from descriptor values; staging
+//!   upload and readback; pipelines with push descriptors; timestamp queries ([`GpuTimer`]).
+
+pub use ash;
+pub use ash::vk;
+pub use gpu_allocator::MemoryLocation;
+
+mod context;
+mod error;
+mod format;
+mod pipeline;
+mod resources;
+pub mod testing;
+mod timer;
+mod transfer;
+
+pub use context::{
+    Context, ContextDesc, DeviceInfo, DeviceSelector, ExternalHandles, Ownership, Severity,
+    Validation, ValidationMessage,
+};
+pub use error::VkError;
+pub use format::{format_aspect, format_texel_bytes, is_depth_format};
+pub use pipeline::{
+    ComputePipelineDesc, DescriptorBinding, DescriptorKind, GraphicsPipelineDesc, Pipeline,
+};
+pub use resources::{Buffer, BufferDesc, Image, ImageDesc, ImageState, Sampler, SamplerDesc};
+pub use timer::GpuTimer;

@@ -1,0 +1,78 @@
+use ash::vk;
+
+use crate::context::ValidationMessage;
+
+/// Errors from the device layer. Messages name the object, parameter or layer involved.
+#[derive(Debug, thiserror::Error)]
+pub enum VkError {
+    #[error("cannot load the Vulkan loader (libvulkan.so.1): {0}")]
+    Loader(#[from] ash::LoadingError),
+    #[error("Vulkan 1.3 is required but the loader/instance only supports {0}")]
+    InstanceTooOld(String),
+    #[error(
+        "validation was requested but the layer {layer} is not installed \
+         (install the Khronos validation layer, e.g. `apt install vulkan-validationlayers`)"
+    )]
+    LayerMissing { layer: &'static str },
+    #[error("instance extension {0} is not available")]
+    InstanceExtensionMissing(&'static str),
+    #[error("no suitable Vulkan device for selector {selector}: {reasons}")]
+    NoSuitableDevice { selector: String, reasons: String },
+    #[error("{call} failed: {result}")]
+    Vk {
+        call: &'static str,
+        result: vk::Result,
+    },
+    #[error("GPU memory allocation for {name:?} failed: {source}")]
+    Alloc {
+        name: String,
+        #[source]
+        source: gpu_allocator::AllocationError,
+    },
+    #[error("invalid parameter {param}: {reason}")]
+    InvalidParameter { param: &'static str, reason: String },
+    #[error("{what} {name:?}: format {format:?} is not supported ({reason})")]
+    UnsupportedFormat {
+        what: &'static str,
+        name: String,
+        format: vk::Format,
+        reason: String,
+    },
+    #[error("the device's queue family has no timestamp support (timestampValidBits = 0)")]
+    TimestampsUnsupported,
+    #[error("{}", finish_message(leaked, messages))]
+    Finish {
+        /// `"<kind> <debug name>"` of each object still alive at `finish`.
+        leaked: Vec<String>,
+        /// Validation errors and warnings captured during the context's life.
+        messages: Vec<ValidationMessage>,
+    },
+}
+
+fn finish_message(leaked: &[String], messages: &[ValidationMessage]) -> String {
+    let mut s = String::from("context finish failed:");
+    if !leaked.is_empty() {
+        s += &format!(" {} leaked object(s): {}", leaked.len(), leaked.join(", "));
+        if !messages.is_empty() {
+            s += ";";
+        }
+    }
+    if !messages.is_empty() {
+        s += &format!(" {} validation message(s):", messages.len());
+        for m in messages {
+            s += &format!("\n  {m}");
+        }
+    }
+    s
+}
+
+/// Attach the name of the failing call to a `vk::Result`.
+pub(crate) trait VkResultExt<T> {
+    fn call(self, call: &'static str) -> Result<T, VkError>;
+}
+
+impl<T> VkResultExt<T> for Result<T, vk::Result> {
+    fn call(self, call: &'static str) -> Result<T, VkError> {
+        self.map_err(|result| VkError::Vk { call, result })
+    }
+}

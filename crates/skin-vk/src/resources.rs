@@ -1,0 +1,446 @@
+//! Images, buffers and samplers created from descriptor values.
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+
+use crate::context::{Context, ObjectKind};
+use crate::error::{VkError, VkResultExt};
+use crate::format::{format_aspect, has_stencil};
+
+/// Where an image is in the pipeline: its layout and the last stage/access that touched it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ImageState {
+    pub layout: vk::ImageLayout,
+    pub stage: vk::PipelineStageFlags2,
+    pub access: vk::AccessFlags2,
+}
+
+impl ImageState {
+    /// Freshly created (contents undefined).
+    pub const UNDEFINED: ImageState = ImageState {
+        layout: vk::ImageLayout::UNDEFINED,
+        stage: vk::PipelineStageFlags2::NONE,
+        access: vk::AccessFlags2::NONE,
+    };
+    /// The state [`Context::upload_image`] leaves an image in.
+    pub const SHADER_READ: ImageState = ImageState {
+        layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        stage: vk::PipelineStageFlags2::from_raw(
+            vk::PipelineStageFlags2::FRAGMENT_SHADER.as_raw()
+                | vk::PipelineStageFlags2::COMPUTE_SHADER.as_raw(),
+        ),
+        access: vk::AccessFlags2::SHADER_READ,
+    };
+    /// Written as a colour attachment.
+    pub const COLOR_ATTACHMENT: ImageState = ImageState {
+        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+        access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+    };
+    /// Written as a depth attachment.
+    pub const DEPTH_ATTACHMENT: ImageState = ImageState {
+        layout: vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+        stage: vk::PipelineStageFlags2::from_raw(
+            vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw()
+                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw(),
+        ),
+        access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+    };
+    /// Written as a storage image by a compute shader.
+    pub const COMPUTE_STORAGE_WRITE: ImageState = ImageState {
+        layout: vk::ImageLayout::GENERAL,
+        stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
+        access: vk::AccessFlags2::SHADER_STORAGE_WRITE,
+    };
+}
+
+/// A 2D image (one layer, one sample).
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct ImageDesc {
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    pub format: vk::Format,
+    pub usage: vk::ImageUsageFlags,
+    pub mip_levels: u32,
+}
+
+impl ImageDesc {
+    /// A one-mip image.
+    pub fn new(
+        name: impl Into<String>,
+        width: u32,
+        height: u32,
+        format: vk::Format,
+        usage: vk::ImageUsageFlags,
+    ) -> ImageDesc {
+        ImageDesc {
+            name: name.into(),
+            width,
+            height,
+            format,
+            usage,
+            mip_levels: 1,
+        }
+    }
+}
+
+/// An image, its full view (all mips; depth aspect for depth formats) and its memory.
+/// `view` is null for images whose usage allows no view (transfer-only).
+#[derive(Debug)]
+pub struct Image {
+    pub raw: vk::Image,
+    pub view: vk::ImageView,
+    pub desc: ImageDesc,
+    pub(crate) allocation: Option<Allocation>,
+}
+
+impl Image {
+    /// The subresource range of the whole image (aspect as for the view).
+    pub fn full_range(&self) -> vk::ImageSubresourceRange {
+        vk::ImageSubresourceRange {
+            aspect_mask: format_aspect(self.desc.format),
+            base_mip_level: 0,
+            level_count: self.desc.mip_levels,
+            base_array_layer: 0,
+            layer_count: 1,
+        }
+    }
+    pub fn extent(&self) -> vk::Extent2D {
+        vk::Extent2D {
+            width: self.desc.width,
+            height: self.desc.height,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct BufferDesc {
+    pub name: String,
+    pub size: u64,
+    pub usage: vk::BufferUsageFlags,
+    pub location: MemoryLocation,
+}
+
+#[derive(Debug)]
+pub struct Buffer {
+    pub raw: vk::Buffer,
+    pub desc: BufferDesc,
+    pub(crate) allocation: Option<Allocation>,
+}
+
+impl Buffer {
+    /// The mapped bytes (`desc.size` of them) of a host-visible buffer; `None` for GPU-only.
+    pub fn mapped_slice(&self) -> Option<&[u8]> {
+        let s = self.allocation.as_ref()?.mapped_slice()?;
+        Some(&s[..self.desc.size as usize])
+    }
+    pub fn mapped_slice_mut(&mut self) -> Option<&mut [u8]> {
+        let size = self.desc.size as usize;
+        let s = self.allocation.as_mut()?.mapped_slice_mut()?;
+        Some(&mut s[..size])
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct SamplerDesc {
+    pub name: String,
+    pub filter: vk::Filter,
+    pub address_mode: vk::SamplerAddressMode,
+    /// Depth comparison (shadow sampler) when set.
+    pub compare: Option<vk::CompareOp>,
+}
+
+#[derive(Debug)]
+pub struct Sampler {
+    pub raw: vk::Sampler,
+}
+
+fn invalid(param: &'static str, reason: impl Into<String>) -> VkError {
+    VkError::InvalidParameter {
+        param,
+        reason: reason.into(),
+    }
+}
+
+impl Context {
+    fn allocate(
+        &self,
+        name: &str,
+        requirements: vk::MemoryRequirements,
+        location: MemoryLocation,
+        linear: bool,
+    ) -> Result<Allocation, VkError> {
+        let a = self
+            .allocator()
+            .allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location,
+                linear,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            })
+            .map_err(|source| VkError::Alloc {
+                name: name.to_owned(),
+                source,
+            })?;
+        self.allocations
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Ok(a)
+    }
+
+    fn free(&self, allocation: Option<Allocation>) {
+        if let Some(a) = allocation {
+            // Freeing only fails for a foreign allocation, which cannot happen here.
+            let _ = self.allocator().free(a);
+        }
+    }
+
+    /// Create a 2D optimal-tiling image, bind memory and create its full view (both named;
+    /// no view for transfer-only usage).
+    pub fn create_image(&self, desc: &ImageDesc) -> Result<Image, VkError> {
+        if desc.width == 0 || desc.height == 0 {
+            return Err(invalid(
+                "ImageDesc.width/height",
+                format!("image {:?} is {}x{}", desc.name, desc.width, desc.height),
+            ));
+        }
+        let max_mips = 32 - desc.width.max(desc.height).leading_zeros();
+        if desc.mip_levels == 0 || desc.mip_levels > max_mips {
+            return Err(invalid(
+                "ImageDesc.mip_levels",
+                format!(
+                    "image {:?}: {} not in 1..={max_mips}",
+                    desc.name, desc.mip_levels
+                ),
+            ));
+        }
+        if desc.usage.is_empty() {
+            return Err(invalid(
+                "ImageDesc.usage",
+                format!("image {:?} has no usage", desc.name),
+            ));
+        }
+        // SAFETY: format query on our physical device.
+        let props = unsafe {
+            self.instance.get_physical_device_image_format_properties(
+                self.physical_device,
+                desc.format,
+                vk::ImageType::TYPE_2D,
+                vk::ImageTiling::OPTIMAL,
+                desc.usage,
+                vk::ImageCreateFlags::empty(),
+            )
+        };
+        match props {
+            Ok(p) if p.max_extent.width >= desc.width && p.max_extent.height >= desc.height => {}
+            Ok(p) => {
+                return Err(VkError::UnsupportedFormat {
+                    what: "image",
+                    name: desc.name.clone(),
+                    format: desc.format,
+                    reason: format!(
+                        "{}x{} exceeds the maximum {}x{}",
+                        desc.width, desc.height, p.max_extent.width, p.max_extent.height
+                    ),
+                })
+            }
+            Err(_) => {
+                return Err(VkError::UnsupportedFormat {
+                    what: "image",
+                    name: desc.name.clone(),
+                    format: desc.format,
+                    reason: format!("not usable with usage {:?}", desc.usage),
+                })
+            }
+        }
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(desc.format)
+            .extent(vk::Extent3D {
+                width: desc.width,
+                height: desc.height,
+                depth: 1,
+            })
+            .mip_levels(desc.mip_levels)
+            .array_layers(1)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(desc.usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: `info` is valid (checked against the format properties above).
+        let raw = unsafe { self.device.create_image(&info, None) }.call("vkCreateImage")?;
+        // SAFETY: `raw` is a live image of this device.
+        let req = unsafe { self.device.get_image_memory_requirements(raw) };
+        let allocation = match self.allocate(&desc.name, req, MemoryLocation::GpuOnly, false) {
+            Ok(a) => a,
+            Err(e) => {
+                // SAFETY: unbound, unused image.
+                unsafe { self.device.destroy_image(raw, None) };
+                return Err(e);
+            }
+        };
+        let mut image = Image {
+            raw,
+            view: vk::ImageView::null(),
+            desc: desc.clone(),
+            allocation: Some(allocation),
+        };
+        let bind = {
+            let a = image.allocation.as_ref().expect("just allocated");
+            // SAFETY: the allocation satisfies `req` and is not bound to anything else.
+            unsafe { self.device.bind_image_memory(raw, a.memory(), a.offset()) }
+                .call("vkBindImageMemory")
+        };
+        // Views need a view-compatible usage (VUID-VkImageViewCreateInfo-image-04441);
+        // transfer-only images get none (`view` stays null).
+        let viewable = desc.usage.intersects(
+            vk::ImageUsageFlags::SAMPLED
+                | vk::ImageUsageFlags::STORAGE
+                | vk::ImageUsageFlags::COLOR_ATTACHMENT
+                | vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+                | vk::ImageUsageFlags::INPUT_ATTACHMENT
+                | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+        );
+        let view = bind.and_then(|()| {
+            if !viewable {
+                return Ok(vk::ImageView::null());
+            }
+            let view_info = vk::ImageViewCreateInfo::default()
+                .image(raw)
+                .view_type(vk::ImageViewType::TYPE_2D)
+                .format(desc.format)
+                .subresource_range(image.full_range());
+            // SAFETY: `raw` is bound; the range is within the image.
+            unsafe { self.device.create_image_view(&view_info, None) }.call("vkCreateImageView")
+        });
+        match view {
+            Ok(v) => image.view = v,
+            Err(e) => {
+                // SAFETY: the image is unused; its allocation is returned to the allocator.
+                unsafe { self.device.destroy_image(raw, None) };
+                self.free(image.allocation.take());
+                return Err(e);
+            }
+        }
+        self.track(ObjectKind::Image, image.raw, &desc.name);
+        if viewable {
+            self.track(
+                ObjectKind::ImageView,
+                image.view,
+                &format!("{} view", desc.name),
+            );
+        }
+        Ok(image)
+    }
+
+    /// Destroy an image and its view and free its memory. The GPU must be done with it.
+    pub fn destroy_image(&self, mut image: Image) {
+        self.untrack(ObjectKind::ImageView, image.view);
+        self.untrack(ObjectKind::Image, image.raw);
+        // SAFETY: caller guarantees no pending GPU use; handles came from `create_image`
+        // (destroying a null view is a no-op).
+        unsafe {
+            self.device.destroy_image_view(image.view, None);
+            self.device.destroy_image(image.raw, None);
+        }
+        self.free(image.allocation.take());
+    }
+
+    /// Create a buffer and bind memory; host-visible locations are persistently mapped.
+    pub fn create_buffer(&self, desc: &BufferDesc) -> Result<Buffer, VkError> {
+        if desc.size == 0 {
+            return Err(invalid(
+                "BufferDesc.size",
+                format!("buffer {:?} has size 0", desc.name),
+            ));
+        }
+        if desc.usage.is_empty() {
+            return Err(invalid(
+                "BufferDesc.usage",
+                format!("buffer {:?} has no usage", desc.name),
+            ));
+        }
+        let info = vk::BufferCreateInfo::default()
+            .size(desc.size)
+            .usage(desc.usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: `info` is valid (non-zero size and usage).
+        let raw = unsafe { self.device.create_buffer(&info, None) }.call("vkCreateBuffer")?;
+        // SAFETY: live buffer of this device.
+        let req = unsafe { self.device.get_buffer_memory_requirements(raw) };
+        let allocation = match self.allocate(&desc.name, req, desc.location, true) {
+            Ok(a) => a,
+            Err(e) => {
+                // SAFETY: unbound, unused buffer.
+                unsafe { self.device.destroy_buffer(raw, None) };
+                return Err(e);
+            }
+        };
+        // SAFETY: the allocation satisfies `req` and is bound once.
+        let bind = unsafe {
+            self.device
+                .bind_buffer_memory(raw, allocation.memory(), allocation.offset())
+        }
+        .call("vkBindBufferMemory");
+        if let Err(e) = bind {
+            // SAFETY: unused buffer.
+            unsafe { self.device.destroy_buffer(raw, None) };
+            self.free(Some(allocation));
+            return Err(e);
+        }
+        self.track(ObjectKind::Buffer, raw, &desc.name);
+        Ok(Buffer {
+            raw,
+            desc: desc.clone(),
+            allocation: Some(allocation),
+        })
+    }
+
+    /// Destroy a buffer and free its memory. The GPU must be done with it.
+    pub fn destroy_buffer(&self, mut buffer: Buffer) {
+        self.untrack(ObjectKind::Buffer, buffer.raw);
+        // SAFETY: caller guarantees no pending GPU use.
+        unsafe { self.device.destroy_buffer(buffer.raw, None) };
+        self.free(buffer.allocation.take());
+    }
+
+    /// Create a sampler (all mips, no anisotropy; comparison when `compare` is set).
+    pub fn create_sampler(&self, desc: &SamplerDesc) -> Result<Sampler, VkError> {
+        let mipmap = if desc.filter == vk::Filter::LINEAR {
+            vk::SamplerMipmapMode::LINEAR
+        } else {
+            vk::SamplerMipmapMode::NEAREST
+        };
+        let mut info = vk::SamplerCreateInfo::default()
+            .mag_filter(desc.filter)
+            .min_filter(desc.filter)
+            .mipmap_mode(mipmap)
+            .address_mode_u(desc.address_mode)
+            .address_mode_v(desc.address_mode)
+            .address_mode_w(desc.address_mode)
+            .min_lod(0.0)
+            .max_lod(vk::LOD_CLAMP_NONE)
+            .border_color(vk::BorderColor::FLOAT_OPAQUE_WHITE);
+        if let Some(op) = desc.compare {
+            info = info.compare_enable(true).compare_op(op);
+        }
+        // SAFETY: `info` is a valid sampler description.
+        let raw = unsafe { self.device.create_sampler(&info, None) }.call("vkCreateSampler")?;
+        self.track(ObjectKind::Sampler, raw, &desc.name);
+        Ok(Sampler { raw })
+    }
+
+    pub fn destroy_sampler(&self, s: Sampler) {
+        self.untrack(ObjectKind::Sampler, s.raw);
+        // SAFETY: caller guarantees no pending GPU use.
+        unsafe { self.device.destroy_sampler(s.raw, None) };
+    }
+}
+
+/// Whether the depth format also carries stencil (its attachments then need a stencil format).
+pub(crate) fn depth_has_stencil(format: vk::Format) -> bool {
+    has_stencil(format)
+}

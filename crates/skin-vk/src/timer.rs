@@ -1,0 +1,141 @@
+//! Timestamp queries: one begin/end pair per named scope.
+
+use ash::vk;
+
+use crate::context::{Context, ObjectKind};
+use crate::error::{VkError, VkResultExt};
+
+/// GPU scope timer. Per frame: `reset` (outside any render pass), then `begin`/`end` pairs
+/// (nesting allowed), submit, wait for the fence, then `resolve`.
+pub struct GpuTimer {
+    pool: vk::QueryPool,
+    max_scopes: u32,
+    /// `(name, begin query, end query)`; the end is `None` while open.
+    scopes: Vec<(String, u32, Option<u32>)>,
+    open: Vec<usize>,
+    next_query: u32,
+}
+
+impl GpuTimer {
+    pub fn new(ctx: &Context, max_scopes: u32) -> Result<GpuTimer, VkError> {
+        if ctx.device_info().timestamp_valid_bits == 0 {
+            return Err(VkError::TimestampsUnsupported);
+        }
+        if max_scopes == 0 {
+            return Err(VkError::InvalidParameter {
+                param: "max_scopes",
+                reason: "must be at least 1".into(),
+            });
+        }
+        let info = vk::QueryPoolCreateInfo::default()
+            .query_type(vk::QueryType::TIMESTAMP)
+            .query_count(max_scopes * 2);
+        // SAFETY: valid create info.
+        let pool =
+            unsafe { ctx.device().create_query_pool(&info, None) }.call("vkCreateQueryPool")?;
+        ctx.track(ObjectKind::QueryPool, pool, "GpuTimer queries");
+        Ok(GpuTimer {
+            pool,
+            max_scopes,
+            scopes: Vec::new(),
+            open: Vec::new(),
+            next_query: 0,
+        })
+    }
+
+    /// Reset all queries and forget last frame's scopes (record at frame start).
+    pub fn reset(&mut self, ctx: &Context, cmd: vk::CommandBuffer) {
+        // SAFETY: `cmd` is recording outside a render pass; the range is the whole pool.
+        unsafe {
+            ctx.device()
+                .cmd_reset_query_pool(cmd, self.pool, 0, self.max_scopes * 2)
+        };
+        self.scopes.clear();
+        self.open.clear();
+        self.next_query = 0;
+    }
+
+    /// Open a scope: timestamp at TOP_OF_PIPE. Scopes beyond `max_scopes` are silently not
+    /// timed (they do not appear in `resolve`).
+    pub fn begin(&mut self, ctx: &Context, cmd: vk::CommandBuffer, name: &str) {
+        if self.next_query + 2 > self.max_scopes * 2 {
+            self.open.push(usize::MAX);
+            return;
+        }
+        let q = self.next_query;
+        self.next_query += 2;
+        // SAFETY: query `q` was reset by `reset` in this command buffer (caller's contract).
+        unsafe {
+            ctx.device().cmd_write_timestamp2(
+                cmd,
+                vk::PipelineStageFlags2::TOP_OF_PIPE,
+                self.pool,
+                q,
+            )
+        };
+        self.open.push(self.scopes.len());
+        self.scopes.push((name.to_owned(), q, None));
+    }
+
+    /// Close the innermost open scope: timestamp once ALL_COMMANDS before it are done.
+    pub fn end(&mut self, ctx: &Context, cmd: vk::CommandBuffer) {
+        let Some(i) = self.open.pop() else { return };
+        if i == usize::MAX {
+            return;
+        }
+        let q = self.scopes[i].1 + 1;
+        // SAFETY: query `q` was reset and not yet written this frame.
+        unsafe {
+            ctx.device().cmd_write_timestamp2(
+                cmd,
+                vk::PipelineStageFlags2::ALL_COMMANDS,
+                self.pool,
+                q,
+            )
+        };
+        self.scopes[i].2 = Some(q);
+    }
+
+    /// Durations in milliseconds of the closed scopes, in begin order. Call after the frame's
+    /// fence was waited on.
+    pub fn resolve(&mut self, ctx: &Context) -> Result<Vec<(String, f64)>, VkError> {
+        if self.next_query == 0 {
+            return Ok(Vec::new());
+        }
+        let mut ticks = vec![0u64; self.next_query as usize];
+        // SAFETY: queries 0..next_query were all written (open scopes are filtered below but
+        // their begin was written; their end is never read because of WAIT only on closed
+        // ones: we only ask for closed scopes' ranges).
+        let bits = ctx.device_info().timestamp_valid_bits;
+        let mask = if bits >= 64 {
+            u64::MAX
+        } else {
+            (1u64 << bits) - 1
+        };
+        let period_ns = ctx.device_info().timestamp_period_ns;
+        let mut out = Vec::new();
+        for (name, begin, end) in &self.scopes {
+            let Some(end) = end else { continue };
+            let pair = &mut ticks[*begin as usize..=*end as usize];
+            // SAFETY: both queries of a closed scope were written; WAIT blocks until available.
+            unsafe {
+                ctx.device().get_query_pool_results(
+                    self.pool,
+                    *begin,
+                    pair,
+                    vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+                )
+            }
+            .call("vkGetQueryPoolResults")?;
+            let dt = (pair[1] & mask).wrapping_sub(pair[0] & mask) & mask;
+            out.push((name.clone(), dt as f64 * period_ns * 1e-6));
+        }
+        Ok(out)
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        ctx.untrack(ObjectKind::QueryPool, self.pool);
+        // SAFETY: no pending GPU use (caller's contract).
+        unsafe { ctx.device().destroy_query_pool(self.pool, None) };
+    }
+}
