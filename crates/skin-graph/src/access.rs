@@ -220,7 +220,7 @@ pub fn aspect_of(format: vk::Format) -> vk::ImageAspectFlags {
     }
 }
 
-fn depth_layout(format: vk::Format, read_only: bool) -> vk::ImageLayout {
+pub(crate) fn depth_layout(format: vk::Format, read_only: bool) -> vk::ImageLayout {
     match (has_stencil(format), read_only) {
         (true, true) => vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL,
         (true, false) => vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,

@@ -12,6 +12,7 @@ mod compile;
 mod decl;
 mod dump;
 mod error;
+mod exec;
 mod handle;
 
 pub use access::{
@@ -26,6 +27,10 @@ pub use compile::{
 };
 pub use decl::{BufferInfo, ColorLoad, DepthLoad, GraphDecl, ImageInfo, LoadKind, PassDecl};
 pub use error::GraphError;
+pub use exec::{
+    execute, CompiledGraph, ExecError, PassBuilder, PassContext, RecordFn, RenderGraph,
+    TransientPool,
+};
 pub use handle::{Buffer, Handle, Image, ResourceKind};
 
 #[cfg(test)]

@@ -1,0 +1,663 @@
+//! The device side: a graph with record closures and imported `skin-vk` resources, the
+//! transient pool, and `execute()`, which records one `vkCmdPipelineBarrier2` per pass.
+
+use std::collections::HashMap;
+use std::fmt;
+use std::ops::{Deref, DerefMut};
+use std::sync::Arc;
+
+use ash::vk;
+use skin_vk::{Context, GpuTimer, MemoryLocation, VkError};
+
+use crate::access::{depth_layout, BufferState, ImageState};
+use crate::cache::GraphCache;
+use crate::compile::{compile, BarrierBatch, Plan, PlannedKind, PlannedPass};
+use crate::decl::{BufferInfo, GraphDecl, ImageInfo, LoadKind, PassClears, PassDecl};
+use crate::error::GraphError;
+use crate::handle::{Buffer, Handle, Image};
+
+impl From<skin_vk::ImageState> for ImageState {
+    fn from(s: skin_vk::ImageState) -> Self {
+        ImageState {
+            layout: s.layout,
+            stage: s.stage,
+            access: s.access,
+        }
+    }
+}
+
+impl From<ImageState> for skin_vk::ImageState {
+    fn from(s: ImageState) -> Self {
+        skin_vk::ImageState {
+            layout: s.layout,
+            stage: s.stage,
+            access: s.access,
+        }
+    }
+}
+
+/// Errors while executing a compiled graph.
+#[derive(Debug, thiserror::Error)]
+pub enum ExecError {
+    #[error("render graph: creating transient `{resource}`: {source}")]
+    Transient {
+        resource: String,
+        #[source]
+        source: VkError,
+    },
+}
+
+/// What a pass records: called once, during [`execute`], if the pass is not culled.
+pub type RecordFn<'r> = Box<dyn FnOnce(&mut PassContext<'_>) + 'r>;
+
+/// A device resource bound to a graph resource.
+enum Bound<'r> {
+    Transient,
+    Image(&'r skin_vk::Image),
+    Buffer(&'r skin_vk::Buffer),
+}
+
+/// A frame's graph: [`GraphDecl`] plus record closures and the imported resources they use.
+/// `'r` is the frame: imported resources and whatever the closures borrow must outlive it.
+pub struct RenderGraph<'r> {
+    decl: GraphDecl,
+    records: Vec<Option<RecordFn<'r>>>,
+    bound: Vec<Bound<'r>>,
+}
+
+impl Default for RenderGraph<'_> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<'r> RenderGraph<'r> {
+    pub fn new() -> Self {
+        RenderGraph {
+            decl: GraphDecl::new(),
+            records: Vec::new(),
+            bound: Vec::new(),
+        }
+    }
+
+    /// A transient image: created by the graph (from the pool), usage inferred.
+    pub fn create_image(&mut self, info: ImageInfo) -> Handle<Image> {
+        self.bound.push(Bound::Transient);
+        self.decl.create_image(info)
+    }
+
+    /// A transient device-local buffer.
+    pub fn create_buffer(&mut self, info: BufferInfo) -> Handle<Buffer> {
+        self.bound.push(Bound::Transient);
+        self.decl.create_buffer(info)
+    }
+
+    /// An image owned by the caller, in `state` now. Compile checks its usage covers the uses.
+    pub fn import_image(
+        &mut self,
+        image: &'r skin_vk::Image,
+        state: impl Into<ImageState>,
+    ) -> Handle<Image> {
+        let d = &image.desc;
+        let info = ImageInfo {
+            name: d.name.clone(),
+            width: d.width,
+            height: d.height,
+            format: d.format,
+            mip_levels: d.mip_levels,
+        };
+        self.bound.push(Bound::Image(image));
+        self.decl.import_image(info, d.usage, state.into())
+    }
+
+    /// A buffer owned by the caller, in `state` now.
+    pub fn import_buffer(
+        &mut self,
+        buffer: &'r skin_vk::Buffer,
+        state: BufferState,
+    ) -> Handle<Buffer> {
+        let info = BufferInfo::new(buffer.desc.name.clone(), buffer.desc.size);
+        self.bound.push(Bound::Buffer(buffer));
+        self.decl.import_buffer(info, buffer.desc.usage, state)
+    }
+
+    /// Keep this version; after the last pass the image is moved into `state`.
+    pub fn export_image(&mut self, handle: Handle<Image>, state: impl Into<ImageState>) {
+        self.decl.export_image(handle, state.into());
+    }
+
+    pub fn export_buffer(&mut self, handle: Handle<Buffer>, state: BufferState) {
+        self.decl.export_buffer(handle, state);
+    }
+
+    /// Declare a pass: declare its uses on the builder, then give it a closure with `record`.
+    pub fn add_pass(&mut self, name: impl Into<String>) -> PassBuilder<'_, 'r> {
+        self.records.push(None);
+        let slot = self.records.last_mut().expect("just pushed");
+        PassBuilder {
+            decl: self.decl.add_pass(name),
+            slot,
+        }
+    }
+
+    /// The device-free declaration (for hashing, dumping, or compiling without a device).
+    pub fn decl(&self) -> &GraphDecl {
+        &self.decl
+    }
+
+    /// Compile (no Vulkan calls).
+    pub fn compile(self) -> Result<CompiledGraph<'r>, GraphError> {
+        let plan = Arc::new(compile(&self.decl)?);
+        Ok(self.with_plan(plan))
+    }
+
+    /// Compile, reusing the cached plan when the structure is unchanged.
+    pub fn compile_cached(self, cache: &mut GraphCache) -> Result<CompiledGraph<'r>, GraphError> {
+        let plan = cache.compile(&self.decl)?;
+        Ok(self.with_plan(plan))
+    }
+
+    fn with_plan(self, plan: Arc<Plan>) -> CompiledGraph<'r> {
+        CompiledGraph {
+            plan,
+            records: self.records,
+            bound: self.bound,
+            clears: self.decl.clears,
+        }
+    }
+}
+
+/// A pass being declared. Derefs to [`PassDecl`] (`read`, `write`, `color_attachment`, ...).
+pub struct PassBuilder<'g, 'r> {
+    decl: PassDecl<'g>,
+    slot: &'g mut Option<RecordFn<'r>>,
+}
+
+impl<'g, 'r> PassBuilder<'g, 'r> {
+    /// What the pass records. Without one the pass only has its barriers recorded.
+    pub fn record(self, f: impl FnOnce(&mut PassContext<'_>) + 'r) {
+        *self.slot = Some(Box::new(f));
+    }
+}
+
+impl<'g> Deref for PassBuilder<'g, '_> {
+    type Target = PassDecl<'g>;
+    fn deref(&self) -> &PassDecl<'g> {
+        &self.decl
+    }
+}
+
+impl<'g> DerefMut for PassBuilder<'g, '_> {
+    fn deref_mut(&mut self) -> &mut PassDecl<'g> {
+        &mut self.decl
+    }
+}
+
+/// A compiled graph, ready for [`execute`] (which consumes it: the closures are `FnOnce`).
+pub struct CompiledGraph<'r> {
+    plan: Arc<Plan>,
+    records: Vec<Option<RecordFn<'r>>>,
+    bound: Vec<Bound<'r>>,
+    clears: Vec<PassClears>,
+}
+
+impl CompiledGraph<'_> {
+    pub fn plan(&self) -> &Plan {
+        &self.plan
+    }
+    /// Graphviz dump of the plan.
+    pub fn to_dot(&self) -> String {
+        self.plan.to_dot()
+    }
+}
+
+impl fmt::Display for CompiledGraph<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.plan.fmt(f)
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+struct ImageKey {
+    width: u32,
+    height: u32,
+    format: vk::Format,
+    mip_levels: u32,
+    usage: vk::ImageUsageFlags,
+}
+
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+struct BufferKey {
+    size: u64,
+    usage: vk::BufferUsageFlags,
+}
+
+/// Transient images and buffers kept across frames, keyed by description + inferred usage, so
+/// a steady-state frame allocates nothing. Images are free again when `execute` returns, so
+/// the next frame's GPU work must start after this frame's finished (wait for its fence) or
+/// use another pool: keep one pool per frame in flight. Destroy with [`TransientPool::destroy`].
+#[derive(Default)]
+pub struct TransientPool {
+    images: HashMap<ImageKey, Vec<skin_vk::Image>>,
+    buffers: HashMap<BufferKey, Vec<skin_vk::Buffer>>,
+    created: u64,
+}
+
+impl TransientPool {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Images and buffers created by this pool so far.
+    pub fn created(&self) -> u64 {
+        self.created
+    }
+
+    /// Images and buffers held (all free between executions).
+    pub fn len(&self) -> usize {
+        self.images.values().map(Vec::len).sum::<usize>()
+            + self.buffers.values().map(Vec::len).sum::<usize>()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn take_image(
+        &mut self,
+        ctx: &Context,
+        info: &ImageInfo,
+        usage: vk::ImageUsageFlags,
+    ) -> Result<skin_vk::Image, ExecError> {
+        let key = ImageKey {
+            width: info.width,
+            height: info.height,
+            format: info.format,
+            mip_levels: info.mip_levels,
+            usage,
+        };
+        if let Some(img) = self.images.get_mut(&key).and_then(Vec::pop) {
+            return Ok(img);
+        }
+        let desc = skin_vk::ImageDesc {
+            name: info.name.clone(),
+            width: info.width,
+            height: info.height,
+            format: info.format,
+            usage,
+            mip_levels: info.mip_levels,
+        };
+        self.created += 1;
+        ctx.create_image(&desc)
+            .map_err(|source| ExecError::Transient {
+                resource: info.name.clone(),
+                source,
+            })
+    }
+
+    fn take_buffer(
+        &mut self,
+        ctx: &Context,
+        info: &BufferInfo,
+        usage: vk::BufferUsageFlags,
+    ) -> Result<skin_vk::Buffer, ExecError> {
+        let key = BufferKey {
+            size: info.size,
+            usage,
+        };
+        if let Some(b) = self.buffers.get_mut(&key).and_then(Vec::pop) {
+            return Ok(b);
+        }
+        let desc = skin_vk::BufferDesc {
+            name: info.name.clone(),
+            size: info.size,
+            usage,
+            location: MemoryLocation::GpuOnly,
+        };
+        self.created += 1;
+        ctx.create_buffer(&desc)
+            .map_err(|source| ExecError::Transient {
+                resource: info.name.clone(),
+                source,
+            })
+    }
+
+    fn give_back(&mut self, t: Transient) {
+        match t {
+            Transient::Image(img) => {
+                let d = &img.desc;
+                let key = ImageKey {
+                    width: d.width,
+                    height: d.height,
+                    format: d.format,
+                    mip_levels: d.mip_levels,
+                    usage: d.usage,
+                };
+                self.images.entry(key).or_default().push(img);
+            }
+            Transient::Buffer(b) => {
+                let key = BufferKey {
+                    size: b.desc.size,
+                    usage: b.desc.usage,
+                };
+                self.buffers.entry(key).or_default().push(b);
+            }
+            Transient::None => {}
+        }
+    }
+
+    /// Destroy everything held. The GPU must be done with it.
+    pub fn destroy(self, ctx: &Context) {
+        for img in self.images.into_values().flatten() {
+            ctx.destroy_image(img);
+        }
+        for b in self.buffers.into_values().flatten() {
+            ctx.destroy_buffer(b);
+        }
+    }
+}
+
+enum Transient {
+    None,
+    Image(skin_vk::Image),
+    Buffer(skin_vk::Buffer),
+}
+
+/// What a record closure gets: the command buffer, the context, and the device resources
+/// behind the graph's handles.
+pub struct PassContext<'a> {
+    pub cmd: vk::CommandBuffer,
+    pub ctx: &'a Context,
+    images: &'a [Option<&'a skin_vk::Image>],
+    buffers: &'a [Option<&'a skin_vk::Buffer>],
+    pass: &'a PlannedPass,
+    clears: &'a PassClears,
+}
+
+impl<'a> PassContext<'a> {
+    /// The image behind `handle` (any version).
+    ///
+    /// # Panics
+    /// If `handle` is not an image of this graph (a handle from another graph).
+    pub fn image(&self, handle: Handle<Image>) -> &'a skin_vk::Image {
+        self.try_image(handle)
+            .unwrap_or_else(|| panic!("{handle:?} is not an allocated image of this graph"))
+    }
+
+    /// The image behind `handle`, `None` for a foreign handle or an unallocated transient.
+    pub fn try_image(&self, handle: Handle<Image>) -> Option<&'a skin_vk::Image> {
+        self.images.get(handle.id as usize).copied().flatten()
+    }
+
+    /// The buffer behind `handle` (any version).
+    ///
+    /// # Panics
+    /// If `handle` is not a buffer of this graph.
+    pub fn buffer(&self, handle: Handle<Buffer>) -> &'a skin_vk::Buffer {
+        self.try_buffer(handle)
+            .unwrap_or_else(|| panic!("{handle:?} is not an allocated buffer of this graph"))
+    }
+
+    pub fn try_buffer(&self, handle: Handle<Buffer>) -> Option<&'a skin_vk::Buffer> {
+        self.buffers.get(handle.id as usize).copied().flatten()
+    }
+
+    /// Name of the pass being recorded.
+    pub fn pass_name(&self) -> &str {
+        &self.pass.name
+    }
+
+    /// Size of the pass's attachments (`None` without attachments).
+    pub fn extent(&self) -> Option<vk::Extent2D> {
+        let first = self
+            .pass
+            .color_attachments
+            .first()
+            .or(self.pass.depth_attachment.as_ref())?;
+        self.images
+            .get(first.0 as usize)
+            .copied()
+            .flatten()
+            .map(|i| i.extent())
+    }
+
+    /// `vkCmdBeginRendering` on the attachments declared with `color_attachment` /
+    /// `depth_attachment*` (in declaration order, with their load ops and clear values), and a
+    /// full-size viewport and scissor. Returns the render extent; `None` (and records nothing)
+    /// when the pass declared no attachments.
+    pub fn begin_rendering(&mut self) -> Option<vk::Extent2D> {
+        let extent = self.extent()?;
+        let view = |id: u32| self.images[id as usize].map(|i| i.view).unwrap_or_default();
+        let colors: Vec<vk::RenderingAttachmentInfo> = self
+            .pass
+            .color_attachments
+            .iter()
+            .zip(&self.clears.colors)
+            .map(|(&(id, load), clear)| {
+                vk::RenderingAttachmentInfo::default()
+                    .image_view(view(id))
+                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                    .load_op(load.vk())
+                    .store_op(vk::AttachmentStoreOp::STORE)
+                    .clear_value(vk::ClearValue {
+                        color: vk::ClearColorValue { float32: *clear },
+                    })
+            })
+            .collect();
+        let depth = self.pass.depth_attachment.map(|(id, load)| {
+            let format = self.images[id as usize]
+                .map(|i| i.desc.format)
+                .unwrap_or_default();
+            let read_only = load == LoadKind::ReadOnly;
+            let layout = depth_layout(format, read_only);
+            vk::RenderingAttachmentInfo::default()
+                .image_view(view(id))
+                .image_layout(layout)
+                .load_op(load.vk())
+                // A read-only attachment must not be stored (that would be a write).
+                .store_op(if read_only {
+                    vk::AttachmentStoreOp::NONE
+                } else {
+                    vk::AttachmentStoreOp::STORE
+                })
+                .clear_value(vk::ClearValue {
+                    depth_stencil: vk::ClearDepthStencilValue {
+                        depth: self.clears.depth,
+                        stencil: 0,
+                    },
+                })
+        });
+        let area = vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent,
+        };
+        let mut info = vk::RenderingInfo::default()
+            .render_area(area)
+            .layer_count(1)
+            .color_attachments(&colors);
+        if let Some(d) = depth.as_ref() {
+            info = info.depth_attachment(d);
+        }
+        let viewport = vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: extent.width as f32,
+            height: extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
+        let d = self.ctx.device();
+        // SAFETY: `cmd` is recording outside a render pass; the views are live images in the
+        // layouts this pass's barrier batch just moved them to.
+        unsafe {
+            d.cmd_begin_rendering(self.cmd, &info);
+            d.cmd_set_viewport(self.cmd, 0, &[viewport]);
+            d.cmd_set_scissor(self.cmd, 0, &[area]);
+        }
+        Some(extent)
+    }
+
+    /// `vkCmdEndRendering` (after `begin_rendering` returned `Some`).
+    pub fn end_rendering(&mut self) {
+        // SAFETY: `cmd` is inside the dynamic render pass begun by `begin_rendering`.
+        unsafe { self.ctx.device().cmd_end_rendering(self.cmd) };
+    }
+}
+
+fn record_batch(
+    ctx: &Context,
+    cmd: vk::CommandBuffer,
+    batch: &BarrierBatch,
+    images: &[Option<&skin_vk::Image>],
+    buffers: &[Option<&skin_vk::Buffer>],
+) {
+    if batch.is_empty() {
+        return;
+    }
+    let image_barriers: Vec<vk::ImageMemoryBarrier2> = batch
+        .images
+        .iter()
+        .filter_map(|b| {
+            let img = images[b.resource as usize]?;
+            Some(
+                vk::ImageMemoryBarrier2::default()
+                    .src_stage_mask(b.src_stage)
+                    .src_access_mask(b.src_access)
+                    .dst_stage_mask(b.dst_stage)
+                    .dst_access_mask(b.dst_access)
+                    .old_layout(b.old_layout)
+                    .new_layout(b.new_layout)
+                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .image(img.raw)
+                    .subresource_range(vk::ImageSubresourceRange {
+                        aspect_mask: b.aspect,
+                        base_mip_level: 0,
+                        level_count: b.mip_levels,
+                        base_array_layer: 0,
+                        layer_count: 1,
+                    }),
+            )
+        })
+        .collect();
+    let buffer_barriers: Vec<vk::BufferMemoryBarrier2> = batch
+        .buffers
+        .iter()
+        .filter_map(|b| {
+            let buf = buffers[b.resource as usize]?;
+            Some(
+                vk::BufferMemoryBarrier2::default()
+                    .src_stage_mask(b.src_stage)
+                    .src_access_mask(b.src_access)
+                    .dst_stage_mask(b.dst_stage)
+                    .dst_access_mask(b.dst_access)
+                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .buffer(buf.raw)
+                    .offset(0)
+                    .size(vk::WHOLE_SIZE),
+            )
+        })
+        .collect();
+    let dep = vk::DependencyInfo::default()
+        .image_memory_barriers(&image_barriers)
+        .buffer_memory_barriers(&buffer_barriers);
+    // SAFETY: `cmd` is recording outside a render pass; every handle is a live resource of
+    // this device (imports outlive the graph, transients are held by `execute`).
+    unsafe { ctx.device().cmd_pipeline_barrier2(cmd, &dep) };
+}
+
+/// Record a compiled graph into `cmd`: transients from `pool`, then for each live pass (in a
+/// debug label and, with `timer`, a timestamp scope named by the pass) its barrier batch and its
+/// closure; then the exports' final batch. Culled passes' closures are dropped unrun.
+/// With a timer, the caller resets it (`timer.reset`) before and resolves it after the fence.
+pub fn execute(
+    graph: CompiledGraph<'_>,
+    ctx: &Context,
+    cmd: vk::CommandBuffer,
+    pool: &mut TransientPool,
+    mut timer: Option<&mut GpuTimer>,
+) -> Result<(), ExecError> {
+    let CompiledGraph {
+        plan,
+        mut records,
+        bound,
+        clears,
+    } = graph;
+
+    // Transients for this frame, taken from (or created into) the pool.
+    let mut transients: Vec<Transient> = Vec::with_capacity(plan.resources.len());
+    for r in plan.resources.iter() {
+        let t = if !r.needs_allocation() {
+            Ok(Transient::None)
+        } else {
+            match &r.kind {
+                PlannedKind::Image { info, usage, .. } => {
+                    pool.take_image(ctx, info, *usage).map(Transient::Image)
+                }
+                PlannedKind::Buffer { info, usage } => {
+                    pool.take_buffer(ctx, info, *usage).map(Transient::Buffer)
+                }
+            }
+        };
+        match t {
+            Ok(t) => transients.push(t),
+            Err(e) => {
+                for t in transients {
+                    pool.give_back(t);
+                }
+                return Err(e);
+            }
+        }
+    }
+
+    {
+        let images: Vec<Option<&skin_vk::Image>> = transients
+            .iter()
+            .zip(&bound)
+            .map(|(t, b)| match (t, b) {
+                (Transient::Image(i), _) => Some(i),
+                (_, Bound::Image(i)) => Some(*i),
+                _ => None,
+            })
+            .collect();
+        let buffers: Vec<Option<&skin_vk::Buffer>> = transients
+            .iter()
+            .zip(&bound)
+            .map(|(t, b)| match (t, b) {
+                (Transient::Buffer(x), _) => Some(x),
+                (_, Bound::Buffer(x)) => Some(*x),
+                _ => None,
+            })
+            .collect();
+
+        for pass in &plan.passes {
+            ctx.cmd_begin_label(cmd, &pass.name);
+            if let Some(t) = timer.as_deref_mut() {
+                t.begin(ctx, cmd, &pass.name);
+            }
+            record_batch(ctx, cmd, &pass.barriers, &images, &buffers);
+            if let Some(record) = records[pass.decl_index].take() {
+                let mut pc = PassContext {
+                    cmd,
+                    ctx,
+                    images: &images,
+                    buffers: &buffers,
+                    pass,
+                    clears: &clears[pass.decl_index],
+                };
+                record(&mut pc);
+            }
+            if let Some(t) = timer.as_deref_mut() {
+                t.end(ctx, cmd);
+            }
+            ctx.cmd_end_label(cmd);
+        }
+        record_batch(ctx, cmd, &plan.final_barriers, &images, &buffers);
+    }
+
+    for t in transients {
+        pool.give_back(t);
+    }
+    Ok(())
+}
