@@ -32,3 +32,15 @@ pub use pipeline::{
 };
 pub use resources::{Buffer, BufferDesc, Image, ImageDesc, ImageState, Sampler, SamplerDesc};
 pub use timer::GpuTimer;
+
+#[cfg(test)]
+mod send_sync {
+    fn assert_send_sync<T: Send + Sync>() {}
+    #[test]
+    fn context_and_resources_can_be_shared_across_threads() {
+        assert_send_sync::<crate::Context>();
+        assert_send_sync::<crate::Image>();
+        assert_send_sync::<crate::Buffer>();
+        assert_send_sync::<crate::Pipeline>();
+    }
+}

@@ -103,9 +103,8 @@ impl GpuTimer {
             return Ok(Vec::new());
         }
         let mut ticks = vec![0u64; self.next_query as usize];
-        // SAFETY: queries 0..next_query were all written (open scopes are filtered below but
-        // their begin was written; their end is never read because of WAIT only on closed
-        // ones: we only ask for closed scopes' ranges).
+        // Only closed scopes are read (an open scope's end query was never written, and waiting
+        // on it would block forever). Ticks wrap at timestampValidBits.
         let bits = ctx.device_info().timestamp_valid_bits;
         let mask = if bits >= 64 {
             u64::MAX

@@ -120,3 +120,28 @@ fn external_handles_are_never_destroyed_by_the_wrapper() {
     owner.destroy_buffer(buf);
     common::finish(owner);
 }
+
+#[test]
+fn core_validation_only_and_drop_without_finish_are_clean() {
+    skin_vk::testing::ensure_xdg_runtime_dir();
+    let ctx = Context::new(&ContextDesc {
+        app_name: "validation_on".into(),
+        validation: Validation::On,
+        device: DeviceSelector::Default,
+    })
+    .unwrap();
+    common::finish(ctx);
+    // Dropping a context that still owns a buffer must destroy both without crashing
+    // (it prints a loud warning instead of checking).
+    let ctx = test_context("dropped");
+    let buf = ctx
+        .upload_buffer(
+            "dropped-buffer",
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            &[0u8; 64],
+        )
+        .unwrap();
+    assert_eq!(ctx.live_object_count(), 1);
+    std::mem::forget(buf);
+    drop(ctx);
+}
