@@ -1,1 +1,32 @@
-fn main() {}
+//! The `skin` command line: one module per subcommand (`cmd_<name>.rs`). To add a subcommand,
+//! add a module, a variant to [`Command`] and a match arm in `main`.
+
+use clap::{Parser, Subcommand};
+
+mod cmd_profile;
+
+#[derive(Parser)]
+#[command(name = "skin", version, about = "Real-time skin rendering tools")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Diffusion profile of a material or layer stack, and its sum-of-Gaussians fit.
+    Profile(cmd_profile::Args),
+}
+
+fn main() -> std::process::ExitCode {
+    let result = match Cli::parse().command {
+        Command::Profile(args) => cmd_profile::run(args),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,168 @@
+//! `skin profile` end to end.
+
+use std::process::Command;
+
+fn skin(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_skin"))
+        .args(args)
+        .output()
+        .expect("run skin")
+}
+
+#[test]
+fn material_json_has_the_keys_and_jensen_rd() {
+    let out = skin(&["profile", "--material", "skin1", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    for key in ["rd", "td", "r_mm", "R", "T", "gaussians", "fit_error"] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    // Jensen et al. 2001 closed-form Rd for skin1 (REFERENCE.md)
+    let want = [0.436, 0.227, 0.131];
+    for c in 0..3 {
+        let rd = v["rd"][c].as_f64().unwrap();
+        assert!((rd - want[c]).abs() < 1e-3, "rd[{c}] = {rd}");
+        assert_eq!(v["td"][c].as_f64().unwrap(), 0.0);
+        assert!(v["fit_error"][c].as_f64().unwrap() < 0.01);
+    }
+    let n = v["r_mm"].as_array().unwrap().len();
+    assert!(n > 100);
+    for key in ["R", "T"] {
+        let a = v[key].as_array().unwrap();
+        assert_eq!(a.len(), 3);
+        assert!(a.iter().all(|ch| ch.as_array().unwrap().len() == n));
+    }
+    let g = v["gaussians"].as_array().unwrap();
+    assert_eq!(g.len(), 6);
+    assert!(g[0]["variance_mm2"].as_f64().unwrap() > 0.0);
+    assert_eq!(g[0]["weights"].as_array().unwrap().len(), 3);
+}
+
+#[test]
+fn negative_sigma_a_fails_naming_the_parameter() {
+    let out = skin(&[
+        "profile",
+        "--sigma-a",
+        "-1,0.17,0.48",
+        "--sigma-s-prime",
+        "0.74,0.88,1.01",
+        "--eta",
+        "1.3",
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("sigma_a"), "{err}");
+}
+
+#[test]
+fn bad_counts_and_eta_fail_with_messages() {
+    let out = skin(&["profile", "--material", "skin1", "--gaussians", "17"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("gaussians"));
+    let out = skin(&[
+        "profile",
+        "--sigma-a",
+        "0.03,0.17,0.48",
+        "--sigma-s-prime",
+        "0.74,0.88,1.01",
+        "--eta",
+        "0",
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("eta"));
+    let out = skin(&[
+        "profile",
+        "--sigma-a",
+        "0.032,0.17,0.48",
+        "--sigma-s-prime",
+        "0.74,0.88,1.01",
+        "--eta",
+        "1.3",
+        "--thickness",
+        "0.5",
+    ]);
+    assert!(
+        !out.status.success(),
+        "0.5 mm is thinner than 1/sigma_t' = 1.3 mm"
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("mean free path"));
+    let out = skin(&["profile", "--material", "nope"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown material"));
+}
+
+#[test]
+fn slab_from_coefficients_has_transmittance() {
+    let out = skin(&[
+        "profile",
+        "--sigma-a",
+        "0.032,0.17,0.48",
+        "--sigma-s-prime",
+        "0.74,0.88,1.01",
+        "--eta",
+        "1.3",
+        "--thickness",
+        "3",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (rd, td) = (v["rd"][0].as_f64().unwrap(), v["td"][0].as_f64().unwrap());
+    assert!(td > 0.0 && rd + td < 1.0, "rd {rd} td {td}");
+}
+
+#[test]
+fn layers_file_plot_and_time() {
+    let dir = std::env::temp_dir().join(format!("skin-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let toml = dir.join("layers.toml");
+    std::fs::write(
+        &toml,
+        "[[layer]]\nthickness_mm = 0.25\nsigma_a = [0.6, 1.0, 2.0]\nsigma_s_prime = [5.6, 6.2, 7.2]\neta = 1.4\n\n\
+         [[layer]]\nsigma_a = [0.03, 0.5, 0.8]\nsigma_s_prime = [3.0, 3.8, 5.0]\neta = 1.4\n",
+    )
+    .unwrap();
+    let svg = dir.join("fit.svg");
+    let out = skin(&[
+        "profile",
+        "--layers",
+        toml.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+        "--time",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("Rd") && text.contains("time: profile"),
+        "{text}"
+    );
+    let plot = std::fs::read_to_string(&svg).unwrap();
+    assert!(plot.starts_with("<svg") && plot.matches("<polyline").count() == 6);
+    // a bad key in the file names the file
+    std::fs::write(
+        &toml,
+        "[[layer]]\nsigma_a = [0.1, 0.1, 0.1]\nsigma_s_prime = [1, 1, 1]\neta = 1.4\nthick = 2\n",
+    )
+    .unwrap();
+    let out = skin(&["profile", "--layers", toml.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("layers.toml") && err.contains("thick"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
