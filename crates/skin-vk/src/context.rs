@@ -432,7 +432,13 @@ impl Context {
         let instance = unsafe { entry.create_instance(&create, None) }.call("vkCreateInstance")?;
 
         // From here on, failures must destroy the instance.
-        let result = Self::with_instance(entry.clone(), instance.clone(), desc, messages.clone());
+        let result = Self::with_instance(
+            entry.clone(),
+            instance.clone(),
+            desc,
+            messages.clone(),
+            has_debug_utils,
+        );
         match result {
             Ok(ctx) => Ok(ctx),
             Err((e, messenger)) => {
@@ -454,21 +460,11 @@ impl Context {
         instance: ash::Instance,
         desc: &ContextDesc,
         messages: Arc<MessageSink>,
+        has_debug_utils: bool,
     ) -> Result<Context, (VkError, vk::DebugUtilsMessengerEXT)> {
         let validate = desc.validation != Validation::Off;
-        // SAFETY: instance-level queries and the messenger use the live instance.
-        let debug_instance = unsafe {
-            // The instance only has debug utils if we enabled it (always when validating).
-            let exts = entry
-                .enumerate_instance_extension_properties(None)
-                .unwrap_or_default();
-            exts.iter()
-                .any(|e| {
-                    e.extension_name_as_c_str()
-                        .is_ok_and(|n| n == ash::ext::debug_utils::NAME)
-                })
-                .then(|| ash::ext::debug_utils::Instance::new(&entry, &instance))
-        };
+        let debug_instance =
+            has_debug_utils.then(|| ash::ext::debug_utils::Instance::new(&entry, &instance));
         let messenger = match (&debug_instance, validate) {
             (Some(du), true) => {
                 // SAFETY: the sink pointer outlives the messenger (destroyed in teardown first).
