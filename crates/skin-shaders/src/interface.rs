@@ -1,0 +1,217 @@
+//! What each program binds (set 0, pushed descriptors) and its push constants, as the Rust side uses
+//! them. `tests/interface.rs` reflects the SPIR-V and checks every table here against it.
+
+/// Kind of a descriptor, as the shaders declare it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum DescriptorKind {
+    /// `sampler2D` (combined image sampler).
+    SampledImage,
+    /// `image2D` (storage image).
+    StorageImage,
+    UniformBuffer,
+    StorageBuffer,
+}
+
+/// One binding of set 0: `count` > 1 for arrays (`sampler2D tsm[4]`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Binding {
+    pub binding: u32,
+    pub kind: DescriptorKind,
+    pub count: u32,
+}
+
+/// A pipeline's shader modules and the interface they share.
+#[derive(Clone, Copy, Debug)]
+pub struct Program {
+    pub name: &'static str,
+    /// Module names below `shaders/`: one compute module, or a vertex and a fragment module.
+    pub modules: &'static [&'static str],
+    pub bindings: &'static [Binding],
+    pub push_constant_bytes: u32,
+}
+
+pub const MAX_LIGHTS: usize = 4;
+pub const MAX_GAUSSIANS: usize = 8;
+
+const fn b(binding: u32, kind: DescriptorKind, count: u32) -> Binding {
+    Binding {
+        binding,
+        kind,
+        count,
+    }
+}
+use DescriptorKind::{SampledImage as S, StorageImage as I, UniformBuffer as U};
+
+pub const SHADOW: Program = Program {
+    name: "shadow",
+    modules: &["shadow.vert", "shadow.frag"],
+    bindings: &[b(0, U, 1)],
+    push_constant_bytes: std::mem::size_of::<ShadowPush>() as u32,
+};
+pub const STRETCH: Program = Program {
+    name: "stretch",
+    modules: &["uv_space.vert", "stretch.frag"],
+    bindings: &[],
+    push_constant_bytes: 0,
+};
+pub const IRRADIANCE: Program = Program {
+    name: "irradiance",
+    modules: &["uv_space.vert", "irradiance.frag"],
+    bindings: &[
+        b(0, U, 1),
+        b(1, S, MAX_LIGHTS as u32),
+        b(2, S, 1),
+        b(3, S, 1),
+        b(4, S, 1),
+        b(5, S, 1),
+    ],
+    push_constant_bytes: 0,
+};
+pub const BLUR: Program = Program {
+    name: "blur",
+    modules: &["blur.comp"],
+    bindings: &[b(0, S, 1), b(1, S, 1), b(2, I, 1)],
+    push_constant_bytes: std::mem::size_of::<BlurPush>() as u32,
+};
+pub const DILATE: Program = Program {
+    name: "dilate",
+    modules: &["dilate.comp"],
+    bindings: &[b(0, S, 1), b(1, I, 1)],
+    push_constant_bytes: 0,
+};
+pub const COPY: Program = Program {
+    name: "copy",
+    modules: &["copy.comp"],
+    bindings: &[b(0, S, 1), b(1, I, 1)],
+    push_constant_bytes: 0,
+};
+pub const FINAL: Program = Program {
+    name: "final",
+    modules: &["camera.vert", "final.frag"],
+    bindings: &[
+        b(0, U, 1),
+        b(1, S, MAX_GAUSSIANS as u32),
+        b(2, S, 1),
+        b(3, S, 1),
+        b(4, S, 1),
+        b(5, S, 1),
+        b(6, S, 1),
+        b(7, S, 1),
+        b(8, S, MAX_LIGHTS as u32),
+        b(9, S, 1),
+    ],
+    push_constant_bytes: 0,
+};
+pub const PROOF_MESH: Program = Program {
+    name: "proof-mesh",
+    modules: &["proof/mesh.vert", "proof/mesh.frag"],
+    bindings: &[b(0, S, 1)],
+    push_constant_bytes: std::mem::size_of::<ProofMeshPush>() as u32,
+};
+pub const PROOF_COMPOSITE: Program = Program {
+    name: "proof-composite",
+    modules: &["proof/composite.comp"],
+    bindings: &[b(0, S, 1), b(1, S, 1), b(2, I, 1)],
+    push_constant_bytes: 0,
+};
+
+/// Every program, for the interface test and for pipeline creation.
+pub const PROGRAMS: &[Program] = &[
+    SHADOW,
+    STRETCH,
+    IRRADIANCE,
+    BLUR,
+    DILATE,
+    COPY,
+    FINAL,
+    PROOF_MESH,
+    PROOF_COMPOSITE,
+];
+
+/// Plain-old-data values that go to the GPU byte for byte.
+///
+/// # Safety
+/// Implementors are `#[repr(C)]`, contain only `f32`/`u32` fields and arrays of them, and have no padding.
+pub unsafe trait Pod: Copy + 'static {
+    fn as_bytes(&self) -> &[u8] {
+        // SAFETY: the trait's contract: repr(C), no padding, every byte initialised.
+        unsafe {
+            std::slice::from_raw_parts(
+                (self as *const Self).cast::<u8>(),
+                std::mem::size_of::<Self>(),
+            )
+        }
+    }
+}
+
+/// `shadow.vert` push constants.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ShadowPush {
+    pub light: u32,
+}
+
+/// `blur.comp` push constants.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct BlurPush {
+    pub direction: [f32; 2],
+    pub sigma_mm: f32,
+    pub texels_per_mm: f32,
+    /// bit 0: use the stretch map; bit 1: coverage-aware (drop taps outside the UV islands).
+    pub flags: u32,
+}
+pub const BLUR_USE_STRETCH: u32 = 1;
+pub const BLUR_COVERAGE: u32 = 2;
+
+/// `proof/mesh.*` push constants.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ProofMeshPush {
+    pub view_proj: [[f32; 4]; 4],
+    pub light_dir: [f32; 4],
+}
+
+/// One light in [`FrameUniforms`] (std140, mirrors `struct Light` in `shaders/include/frame.glsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LightUniform {
+    /// xyz: position (mm, point) or unit direction towards the light (directional); w: 0 point, 1 directional.
+    pub position_kind: [f32; 4],
+    /// rgb: intensity W/sr (point) or irradiance at normal incidence (directional).
+    pub radiance: [f32; 4],
+    pub view_proj: [[f32; 4]; 4],
+    /// x: depth bias (mm), y: 1 if the light has a shadow map, z: 1 / shadow map size.
+    pub shadow: [f32; 4],
+}
+
+/// The per-frame uniform block (`frame.glsl`, binding 0 of the skin passes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FrameUniforms {
+    pub view_proj: [[f32; 4]; 4],
+    pub camera_pos: [f32; 4],
+    /// rgb: constant environment radiance.
+    pub environment: [f32; 4],
+    /// x: rho_s, y: Beckmann roughness m, z: mix, w: Fresnel F0.
+    pub material: [f32; 4],
+    /// x: tsm, y: stretch, z: specular, w: seams (1 = on).
+    pub flags: [f32; 4],
+    /// x: lights, y: gaussians, z: irradiance size (texels), w: mean texels per mm.
+    pub counts: [f32; 4],
+    /// x: variance mm^2, yzw: weights r, g, b.
+    pub gaussians: [[f32; 4]; MAX_GAUSSIANS],
+    pub lights: [LightUniform; MAX_LIGHTS],
+}
+
+// SAFETY: all four are repr(C) aggregates of f32/u32 with sizes that are multiples of 4 and no padding
+// (every field is 4-byte aligned and the structs end on a 4-byte boundary).
+unsafe impl Pod for ShadowPush {}
+unsafe impl Pod for BlurPush {}
+unsafe impl Pod for ProofMeshPush {}
+unsafe impl Pod for FrameUniforms {}
+
+/// Size of `Frame` in std140, which [`FrameUniforms`] must match.
+pub const FRAME_UNIFORMS_STD140_BYTES: usize =
+    64 + 5 * 16 + MAX_GAUSSIANS * 16 + MAX_LIGHTS * (3 * 16 + 64);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == FRAME_UNIFORMS_STD140_BYTES);

@@ -1,0 +1,48 @@
+#version 460
+// One separable pass of the blur chain (GPU Gems 3 ch. 14.4.3): a 7-tap Gaussian of standard deviation
+// sigma_mm along U or V, its step in texels corrected by the stretch map (texels per mm). Variances add,
+// so blurring texture i-1 by v_i - v_(i-1) gives texture i. With coverage on, taps outside the mesh's UV
+// islands (alpha = 0) are dropped and the rest renormalised, so empty texture space does not bleed in.
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(set = 0, binding = 0) uniform sampler2D src;
+layout(set = 0, binding = 1) uniform sampler2D stretch;
+layout(set = 0, binding = 2, rgba16f) uniform writeonly image2D dst;
+layout(push_constant) uniform Push {
+    vec2 direction;          // (1, 0) for U, (0, 1) for V
+    float sigma_mm;
+    float texels_per_mm;     // used when the stretch map is off
+    uint flags;              // bit 0: use stretch map, bit 1: coverage-aware
+} push;
+
+// Unit-sigma taps at -3..3 (REFERENCE.md s. 2). Their variance is sum w k^2 / sum w = 1.0789, so the
+// step is sigma / sqrt(1.0789) to make each pass add exactly sigma^2.
+const float W[4] = float[4](0.383, 0.242, 0.061, 0.006);
+const float STEP_SCALE = 0.962746;
+
+void main() {
+    ivec2 size = imageSize(dst);
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
+    if (any(greaterThanEqual(p, size))) return;
+    vec2 uv = (vec2(p) + 0.5) / vec2(size);
+
+    float tpm = push.texels_per_mm;
+    if ((push.flags & 1u) != 0u) {
+        vec2 s = texture(stretch, uv).xy;
+        tpm = dot(s, push.direction);
+        if (!(tpm > 0.0)) tpm = push.texels_per_mm;   // empty stretch texel: fall back to the mean
+    }
+    vec2 step_uv = push.direction * (push.sigma_mm * tpm * STEP_SCALE) / vec2(size);
+    bool coverage = (push.flags & 2u) != 0u;
+
+    vec4 centre = texture(src, uv);
+    vec3 sum = vec3(0.0);
+    float wsum = 0.0;
+    for (int k = -3; k <= 3; ++k) {
+        vec4 s = k == 0 ? centre : texture(src, uv + float(k) * step_uv);
+        float w = W[abs(k)] * (coverage ? s.a : 1.0);
+        sum += w * s.rgb;
+        wsum += w;
+    }
+    vec3 result = wsum > 0.0 ? sum / wsum : vec3(0.0);
+    imageStore(dst, p, vec4(result, centre.a));
+}

@@ -1,0 +1,62 @@
+#version 460
+// Final pass (GPU Gems 3 ch. 14.4.4 and 14.5): the weighted sum of the Gaussian-blurred irradiance
+// textures per channel, light through thin regions from the translucent shadow maps, albedo^(1-mix),
+// rho_dt on the way out, and the Kelemen / Szirmay-Kalos specular. Output: linear radiance.
+#include "frame.glsl"
+#include "lighting.glsl"
+layout(set = 0, binding = 1) uniform sampler2D blurred[MAX_GAUSSIANS]; // [0] irradiance, [i] after Gaussian i+1
+layout(set = 0, binding = 2) uniform sampler2D tsm_term;
+layout(set = 0, binding = 3) uniform sampler2D albedo_map;
+layout(set = 0, binding = 4) uniform sampler2D normal_map;
+layout(set = 0, binding = 5) uniform sampler2D specular_map;
+layout(set = 0, binding = 6) uniform sampler2D beckmann_table;
+layout(set = 0, binding = 7) uniform sampler2D specular_albedo_table;
+layout(set = 0, binding = 8) uniform sampler2D tsm[MAX_LIGHTS];
+layout(set = 0, binding = 9) uniform sampler2D stretch;
+
+layout(location = 0) in vec3 world_pos;
+layout(location = 1) in vec3 world_normal;
+layout(location = 2) in vec4 world_tangent;
+layout(location = 3) in vec2 tex;
+layout(location = 0) out vec4 out_radiance;
+
+void main() {
+    int count = int(frame.counts.y);
+    vec3 diffuse = vec3(0.0);
+    for (int i = 0; i < count; ++i) diffuse += frame.gaussians[i].yzw * texture(blurred[i], tex).rgb;
+
+    // Translucent shadow maps: R(sqrt(r^2 + d^2)) = sum w_i e^(-d^2 / 2 v_i) G(v_i, r), so light through a
+    // region of thickness d is blurred texture i at the light-facing (u, v), weighted by e^(-d^2 / 2 v_i).
+    // Faded out where that (u, v) is within a few sigma of this point, which the local sum already counts.
+    vec4 term = texture(tsm_term, tex);
+    if (frame.flags.x > 0.5 && term.w > 0.5) {
+        vec2 tpm = max(texture(stretch, tex).xy, vec2(1e-3));
+        float dist_mm = length((term.yz - tex) * frame.counts.z / tpm);
+        float d2 = term.x * term.x;
+        for (int i = 0; i < count; ++i) {
+            float v = frame.gaussians[i].x;
+            float fade = smoothstep(1.0, 3.0, dist_mm * inversesqrt(v));
+            diffuse += frame.gaussians[i].yzw * (exp(-d2 / (2.0 * v)) * fade) * texture(blurred[i], term.yz).rgb;
+        }
+    }
+
+    vec3 albedo = texture(albedo_map, tex).rgb;
+    diffuse *= pow(albedo, vec3(1.0 - frame.material.z));
+
+    vec3 n = shading_normal(normal_map, tex, world_normal, world_tangent);
+    vec3 v = normalize(frame.camera_pos.xyz - world_pos);
+    float m = frame.material.y;
+    float rho_s = frame.material.x * texture(specular_map, tex).r;
+    vec3 radiance = diffuse / PI;
+    if (frame.flags.z > 0.5) {
+        radiance *= rho_dt(specular_albedo_table, dot(n, v), m, rho_s);
+        for (int i = 0; i < int(frame.counts.x); ++i) {
+            Light l = frame.lights[i];
+            vec3 to_light;
+            vec3 e = light_irradiance(l, world_pos, to_light);
+            float s = kelemen_specular(beckmann_table, n, to_light, v, m, frame.material.w);
+            radiance += e * (rho_s * s * shadow_factor(l, tsm[i], world_pos));
+        }
+    }
+    out_radiance = vec4(radiance, 1.0);
+}

@@ -1,0 +1,33 @@
+// Per-frame uniforms shared by every skin pass (std140; mirrored by skin_shaders::interface::FrameUniforms).
+#ifndef FRAME_GLSL
+#define FRAME_GLSL
+
+#define MAX_LIGHTS 4
+#define MAX_GAUSSIANS 8
+const float PI = 3.14159265358979;
+
+struct Light {
+    vec4 position_kind;   // xyz: position (mm, point) or unit direction towards the light (directional); w: 0 point, 1 directional
+    vec4 radiance;        // rgb: intensity W/sr (point) or irradiance at normal incidence (directional)
+    mat4 view_proj;       // light camera for the shadow / translucent shadow map
+    vec4 shadow;          // x: depth bias (mm), y: 1 if this light has a shadow map, z: texel size (1/shadow_size)
+};
+
+layout(std140, set = 0, binding = 0) uniform Frame {
+    mat4 view_proj;       // camera
+    vec4 camera_pos;      // xyz mm
+    vec4 environment;     // rgb: constant environment radiance
+    vec4 material;        // x: rho_s, y: Beckmann roughness m, z: mix, w: Fresnel F0
+    vec4 flags;           // x: tsm, y: stretch, z: specular, w: seams (1 = on)
+    vec4 counts;          // x: lights, y: gaussians, z: irradiance size (texels), w: mean texels per mm (stretch off)
+    vec4 gaussians[MAX_GAUSSIANS]; // x: variance mm^2, yzw: weights r, g, b
+    Light lights[MAX_LIGHTS];
+} frame;
+
+// Distance of p from light l along its axis (mm): radial for a point light, planar for a directional
+// one (relative to the origin plane; only differences matter). Shadow and irradiance passes agree on it.
+float light_distance(Light l, vec3 p) {
+    return l.position_kind.w > 0.5 ? -dot(p, l.position_kind.xyz) : distance(p, l.position_kind.xyz);
+}
+
+#endif

@@ -1,0 +1,74 @@
+// Lights, shadows and the Kelemen / Szirmay-Kalos specular (GPU Gems 3 ch. 14.3, REFERENCE.md s. 3).
+#ifndef LIGHTING_GLSL
+#define LIGHTING_GLSL
+#include "frame.glsl"
+
+// Unshadowed irradiance at normal incidence from light l at p, and the unit vector towards it.
+vec3 light_irradiance(Light l, vec3 p, out vec3 to_light) {
+    if (l.position_kind.w > 0.5) {
+        to_light = normalize(l.position_kind.xyz);
+        return l.radiance.rgb;                       // E = E0 cos(theta), cos applied by the caller
+    }
+    vec3 d = l.position_kind.xyz - p;
+    float d2 = dot(d, d);
+    to_light = d * inversesqrt(d2);
+    return l.radiance.rgb / d2;                      // E = I cos(theta) / d^2
+}
+
+// Where p falls in light l's (translucent) shadow map: texture coordinate, and whether it is inside.
+vec2 shadow_coord(Light l, vec3 p, out bool inside) {
+    vec4 clip = l.view_proj * vec4(p, 1.0);
+    vec3 ndc = clip.xyz / clip.w;
+    inside = clip.w > 0.0 && all(lessThanEqual(abs(ndc.xy), vec2(1.0))) && ndc.z >= 0.0 && ndc.z <= 1.0;
+    return ndc.xy * 0.5 + 0.5;
+}
+
+// 3x3 percentage-closer filter on the TSM's stored distance (z). 1 = lit.
+float shadow_factor(Light l, sampler2D tsm, vec3 p) {
+    if (l.shadow.y < 0.5) return 1.0;
+    bool inside;
+    vec2 sc = shadow_coord(l, p, inside);
+    if (!inside) return 1.0;
+    float own = light_distance(l, p);
+    float lit = 0.0;
+    for (int y = -1; y <= 1; ++y)
+        for (int x = -1; x <= 1; ++x) {
+            vec4 t = texture(tsm, sc + vec2(x, y) * l.shadow.z);
+            lit += (t.w < 0.5 || own <= t.z + l.shadow.x) ? 1.0 : 0.0;
+        }
+    return lit / 9.0;
+}
+
+// Beckmann distribution PH(N.H, m), tabulated in beckmann (R32F) over (N.H, m) in [0, 1]^2.
+float beckmann(sampler2D table, float ndoth, float m) { return texture(table, vec2(ndoth, m)).r; }
+
+// Schlick's Fresnel with F0 = 0.028 for skin (eta 1.4).
+float fresnel_schlick(float f0, float hdotv) { return f0 + (1.0 - f0) * pow(1.0 - hdotv, 5.0); }
+
+// Kelemen / Szirmay-Kalos BRDF times cos: f = PH F / dot(h, h), h = L + V unnormalised; returns N.L f.
+float kelemen_specular(sampler2D table, vec3 n, vec3 l, vec3 v, float m, float f0) {
+    float ndotl = dot(n, l);
+    if (ndotl <= 0.0) return 0.0;
+    vec3 h = l + v;
+    vec3 hn = normalize(h);
+    float ph = beckmann(table, clamp(dot(n, hn), 0.0, 1.0), m);
+    float f = fresnel_schlick(f0, clamp(dot(hn, v), 0.0, 1.0));
+    return ndotl * max(ph * f / dot(h, h), 0.0);
+}
+
+// Energy left for the subsurface term after specular reflection: rho_dt = 1 - rho_s * int f_r cos dw
+// (GPU Gems 3 ch. 14.3.2). `table` holds the hemispherical integral of the specular with rho_s = 1
+// over (cos, m).
+float rho_dt(sampler2D table, float cos_theta, float m, float rho_s) {
+    return 1.0 - rho_s * texture(table, vec2(clamp(cos_theta, 0.0, 1.0), m)).r;
+}
+
+// Shading normal from a tangent-space normal map (OpenGL convention, +Y = +V), tangent.w = handedness.
+vec3 shading_normal(sampler2D normal_map, vec2 tex, vec3 n, vec4 t) {
+    vec3 N = normalize(n);
+    vec3 T = normalize(t.xyz - N * dot(N, t.xyz));
+    vec3 B = cross(N, T) * (t.w < 0.0 ? -1.0 : 1.0);
+    vec3 m = texture(normal_map, tex).xyz * 2.0 - 1.0;
+    return normalize(T * m.x + B * m.y + N * m.z);
+}
+#endif

@@ -1,0 +1,7 @@
+#version 460
+// Translucent shadow map texel: (u, v) of the light-facing surface and its distance from the light (mm).
+layout(location = 0) in vec2 tex;
+layout(location = 1) in float dist_from_light;
+layout(location = 0) out vec4 out_tsm;
+
+void main() { out_tsm = vec4(tex, dist_from_light, 1.0); }
