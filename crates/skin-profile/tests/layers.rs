@@ -201,3 +201,83 @@ fn gaussian_domain_combination_matches_frequency_domain() {
         assert!(rel < 0.1);
     }
 }
+
+#[test]
+fn rough_top_surface_in_a_stack() {
+    let m = skin1();
+    let smooth = combine(&[Layer::new(m, 5.0)]).unwrap();
+    let nearly = combine(&[Layer {
+        roughness: Some(0.005),
+        ..Layer::new(m, 5.0)
+    }])
+    .unwrap();
+    let rough = combine(&[Layer {
+        roughness: Some(0.5),
+        ..Layer::new(m, 5.0)
+    }])
+    .unwrap();
+    for c in 0..3 {
+        // smooth limit within the 1 % Fdr-polynomial vs exact-Fresnel difference
+        assert!((nearly.rd[c] - smooth.rd[c]).abs() < 0.01 * smooth.rd[c]);
+        // the Cook-Torrance surface at m = 0.5 reflects less light back inside than the smooth
+        // one (A 1.88 vs 2.60 for eta 1.3, see the physics tests), and Rd falls monotonically
+        // with A (dipole closed form), so more light leaves: Rd rises
+        assert!(rough.rd[c] > smooth.rd[c]);
+    }
+}
+
+#[test]
+fn layers_toml_format() {
+    let text = r#"
+        [[layer]]
+        thickness_mm = 0.25
+        sigma_a = [0.6, 1.0, 2.0]
+        sigma_s_prime = [5.6, 6.2, 7.2]
+        eta = 1.4
+        roughness = 0.3
+
+        [[layer]]              # no thickness: semi-infinite
+        sigma_a = [0.03, 0.5, 0.8]
+        sigma_s_prime = [3.0, 3.8, 5.0]
+        eta = 1.4
+    "#;
+    let layers = skin_profile::layers::parse_layers_toml(text, "inline.toml").unwrap();
+    assert_eq!(layers.len(), 2);
+    assert_eq!(layers[0].thickness_mm, 0.25);
+    assert_eq!(layers[0].roughness, Some(0.3));
+    assert!(layers[1].thickness_mm.is_infinite());
+    let bad = text.replace(
+        "eta = 1.4\n        roughness",
+        "eta = -2\n        roughness",
+    );
+    let e = skin_profile::layers::parse_layers_toml(&bad, "inline.toml").unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("inline.toml") && msg.contains("layer 0") && msg.contains("eta"),
+        "{msg}"
+    );
+    let bad = text.replace("[0.6, 1.0, 2.0]", "[0.6, 1.0]");
+    let msg = skin_profile::layers::parse_layers_toml(&bad, "inline.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("sigma_a"), "{msg}");
+}
+
+#[test]
+fn every_preset_loads() {
+    use skin_profile::presets::{material, Material, NAMES};
+    for name in NAMES {
+        match material(name).unwrap() {
+            Material::Physical(layers) => {
+                let p = combine(&layers).unwrap();
+                assert!(p.rd.iter().all(|r| *r > 0.0 && *r < 1.0), "{name}");
+            }
+            Material::Gaussians(g) => {
+                // d'Eon's table: each channel's weights sum to 1 (to its printed digits)
+                let t = skin_profile::gauss_layers::total(&g);
+                assert!(t.iter().all(|s| (s - 1.0).abs() < 2e-3), "{name}: {t:?}");
+            }
+        }
+    }
+    assert!(matches!(material("velvet"), Err(Error::UnknownMaterial(_))));
+}
