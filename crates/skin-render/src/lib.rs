@@ -1,1 +1,16 @@
-//! skin-render
+//! skin-render: the skin renderer (d'Eon, Luebke & Enderton 2007; GPU Gems 3 ch. 14).
+//!
+//! CPU side (no Vulkan): scene files ([`scene`]), meshes ([`mesh`]), materials resolved into sums
+//! of Gaussians ([`material`]), specular lookup tables ([`tables`]) and CPU references for the GPU
+//! tests ([`cpu_reference`]). See `README.md` for the public API.
+
+pub mod cpu_reference;
+pub mod material;
+pub mod mesh;
+pub mod scene;
+pub mod tables;
+
+pub use material::{MaterialError, ResolvedMaterial};
+pub use mesh::{Bounds, Deformation, Mesh, MeshError, Vertex, VertexAttribute};
+pub use scene::{Scene, SceneError};
+pub use tables::{Table2D, TableError};

@@ -1,0 +1,186 @@
+//! Lookup tables for the specular model (GPU Gems 3 ch. 14, "Specular Surface Reflectance"), as
+//! `f32` arrays to upload as `R32_SFLOAT` textures.
+//!
+//! Both tables are indexed by texel centres: texel `(i, j)` holds the value at
+//! `x = (i + 0.5) / width`, `m = (j + 0.5) / height`, row `j = 0` first in memory. Sample with
+//! `texture(table, vec2(x, m))` and linear filtering; no flip.
+//!
+//! * [`beckmann_table`]: `PH(N.H, m) = e^(-tan^2 a / m^2) / (m^2 cos^4 a)` (REFERENCE.md section 3). The
+//!   book stores `0.5 * pow(PH, 0.1)` in an 8-bit texture and undoes it in the shader; we use a float
+//!   texture and store PH directly. Like the book, PH has no 1/pi, so `int PH (N.H) dw_h = pi` (not 1).
+//! * [`rho_dt_table`]: `rho_dt(N.L, m) = 1 - int f_r(L, V) (N.V) dw_V` with the Kelemen / Szirmay-Kalos
+//!   `f_r = PH(N.H) F(H.V) / |L + V|^2`, Schlick F0 = 0.028, and rho_s = 1. The shader's diffuse
+//!   transmission factor for a specular weight rho_s is `1 - rho_s (1 - rho_dt)`
+//!   ([`diffuse_transmission`]). Because the book's PH has no 1/pi, the specular albedo with rho_s = 1
+//!   reaches pi F at grazing angles, so this table spans [1 - pi, 1], not [0, 1]; with skin's
+//!   rho_s = 0.18 the transmission factor stays within [0, 1] (tested).
+
+use std::f64::consts::PI;
+
+/// Schlick's F0 for skin (eta = 1.4), GPU Gems 3 ch. 14.
+pub const SKIN_F0: f64 = 0.028;
+
+#[derive(Debug, thiserror::Error)]
+pub enum TableError {
+    #[error("table {table}: {parameter} = {value} is out of range {range}")]
+    OutOfRange {
+        table: &'static str,
+        parameter: &'static str,
+        value: u32,
+        range: &'static str,
+    },
+}
+
+/// A 2D `f32` table, row-major, `data[j * width + i]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table2D {
+    pub width: u32,
+    pub height: u32,
+    pub data: Vec<f32>,
+}
+
+impl Table2D {
+    pub fn at(&self, i: u32, j: u32) -> f32 {
+        self.data[(j * self.width + i) as usize]
+    }
+
+    /// Bilinear lookup at (x, y) in [0,1]^2 with clamp-to-edge, as a GPU sampler does.
+    pub fn sample(&self, x: f32, y: f32) -> f32 {
+        let fx = (x * self.width as f32 - 0.5).clamp(0.0, (self.width - 1) as f32);
+        let fy = (y * self.height as f32 - 0.5).clamp(0.0, (self.height - 1) as f32);
+        let (i0, j0) = (fx.floor() as u32, fy.floor() as u32);
+        let (i1, j1) = ((i0 + 1).min(self.width - 1), (j0 + 1).min(self.height - 1));
+        let (tx, ty) = (fx - i0 as f32, fy - j0 as f32);
+        let row = |j| self.at(i0, j) * (1.0 - tx) + self.at(i1, j) * tx;
+        row(j0) * (1.0 - ty) + row(j1) * ty
+    }
+
+    /// Little-endian bytes for an `R32_SFLOAT` upload.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        self.data.iter().flat_map(|f| f.to_le_bytes()).collect()
+    }
+}
+
+/// The book's Beckmann distribution without 1/pi: `PH = e^(-tan^2 a / m^2) / (m^2 cos^4 a)` with
+/// `cos a = ndoth`. Zero for `ndoth <= 0`.
+pub fn beckmann_ph(ndoth: f64, m: f64) -> f64 {
+    if ndoth <= 0.0 || m <= 0.0 {
+        return 0.0;
+    }
+    let c2 = ndoth * ndoth;
+    let tan2 = (1.0 - c2) / c2;
+    (-tan2 / (m * m)).exp() / (m * m * c2 * c2)
+}
+
+/// Schlick's Fresnel approximation `F0 + (1 - F0)(1 - cos)^5`.
+pub fn schlick(cos: f64, f0: f64) -> f64 {
+    f0 + (1.0 - f0) * (1.0 - cos.clamp(0.0, 1.0)).powi(5)
+}
+
+/// The Kelemen / Szirmay-Kalos specular BRDF of REFERENCE.md section 3 with rho_s = 1:
+/// `PH(N.H) F(H.V) / |L + V|^2` (N = +z; L, V unit vectors).
+pub fn ks_specular_brdf(l: [f64; 3], v: [f64; 3], m: f64, f0: f64) -> f64 {
+    if l[2] <= 0.0 || v[2] <= 0.0 {
+        return 0.0;
+    }
+    let h = [l[0] + v[0], l[1] + v[1], l[2] + v[2]];
+    let hh = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
+    if hh <= 0.0 {
+        return 0.0;
+    }
+    let inv = 1.0 / hh.sqrt();
+    let ndoth = h[2] * inv;
+    let hdotv = (h[0] * v[0] + h[1] * v[1] + h[2] * v[2]) * inv;
+    beckmann_ph(ndoth, m) * schlick(hdotv, f0) / hh
+}
+
+/// `int f_r(L, V) (N.V) dw_V` for `N.L = ndotl` (rho_s = 1), by a deterministic midpoint grid of
+/// `nu x nphi` points in Beckmann-sampling coordinates: `tan^2 a = -m^2 ln(1 - u)`, `phi = 2 pi w` has
+/// the solid-angle density `PH cos a / pi` over half vectors H, and `dw_V = 4 (V.H) dw_H` for the
+/// mirrored `V = 2 (L.H) H - L`. With `|L + V|^2 = 4 (L.H)^2` the estimator of each point is
+/// `pi F(L.H) (N.V) / ((L.H) cos a)`: smooth, so the grid converges fast even for small m.
+pub fn specular_albedo(ndotl: f64, m: f64, f0: f64, nu: u32, nphi: u32) -> f64 {
+    let x = ndotl.clamp(1e-6, 1.0);
+    let l = [(1.0 - x * x).max(0.0).sqrt(), 0.0, x];
+    let mut sum = 0.0;
+    for iu in 0..nu {
+        let u = (iu as f64 + 0.5) / nu as f64;
+        let tan2 = -m * m * (1.0 - u).ln();
+        let cos_a = 1.0 / (1.0 + tan2).sqrt();
+        let sin_a = (1.0 - cos_a * cos_a).max(0.0).sqrt();
+        for ip in 0..nphi {
+            let phi = 2.0 * PI * (ip as f64 + 0.5) / nphi as f64;
+            let h = [sin_a * phi.cos(), sin_a * phi.sin(), cos_a];
+            let lh = l[0] * h[0] + l[1] * h[1] + l[2] * h[2];
+            if lh <= 0.0 {
+                continue;
+            }
+            let nv = 2.0 * lh * h[2] - l[2];
+            if nv <= 0.0 {
+                continue;
+            }
+            sum += PI * schlick(lh, f0) * nv / (lh * cos_a);
+        }
+    }
+    sum / (nu as f64 * nphi as f64)
+}
+
+/// The diffuse transmission factor the final pass applies for specular weight `rho_s`:
+/// `1 - rho_s int f_r cos = 1 - rho_s (1 - rho_dt)`, read from [`rho_dt_table`].
+pub fn diffuse_transmission(rho_dt: &Table2D, n_dot: f32, m: f32, rho_s: f32) -> f32 {
+    1.0 - rho_s * (1.0 - rho_dt.sample(n_dot, m))
+}
+
+fn check_size(table: &'static str, size: u32) -> Result<(), TableError> {
+    if (2..=4096).contains(&size) {
+        Ok(())
+    } else {
+        Err(TableError::OutOfRange {
+            table,
+            parameter: "size",
+            value: size,
+            range: "2..=4096",
+        })
+    }
+}
+
+/// Fills a `size x size` table with `f(x, m)` at texel centres, rows split across threads.
+fn fill(size: u32, f: impl Fn(f64, f64) -> f64 + Sync) -> Table2D {
+    let mut data = vec![0.0f32; (size * size) as usize];
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let rows_per = (size as usize).div_ceil(threads);
+    std::thread::scope(|s| {
+        for (chunk_index, chunk) in data.chunks_mut(rows_per * size as usize).enumerate() {
+            let f = &f;
+            s.spawn(move || {
+                for (k, v) in chunk.iter_mut().enumerate() {
+                    let j = chunk_index * rows_per + k / size as usize;
+                    let i = k % size as usize;
+                    let x = (i as f64 + 0.5) / size as f64;
+                    let m = (j as f64 + 0.5) / size as f64;
+                    *v = f(x, m) as f32;
+                }
+            });
+        }
+    });
+    Table2D {
+        width: size,
+        height: size,
+        data,
+    }
+}
+
+/// Beckmann table `PH(N.H, m)`, `size x size` texels over N.H in [0,1] (x) and m in [0,1] (y).
+pub fn beckmann_table(size: u32) -> Result<Table2D, TableError> {
+    check_size("beckmann", size)?;
+    Ok(fill(size, beckmann_ph))
+}
+
+/// `rho_dt(N.L, m)` table, `size x size` texels over N.L in [0,1] (x) and m in [0,1] (y), with
+/// F0 = 0.028, rho_s = 1, and a 64 x 128 quadrature grid per texel ([`specular_albedo`]).
+pub fn rho_dt_table(size: u32) -> Result<Table2D, TableError> {
+    check_size("rho_dt", size)?;
+    Ok(fill(size, |x, m| {
+        1.0 - specular_albedo(x, m, SKIN_F0, 64, 128)
+    }))
+}

@@ -1,0 +1,127 @@
+//! Specular lookup tables against closed forms and an independent quadrature.
+
+use skin_render::tables::*;
+use std::f64::consts::PI;
+
+/// int PH(h) (N.h) dw_h over the hemisphere on a fine midpoint grid in theta. The book's PH has no
+/// 1/pi, and the substitution s = tan^2 a turns the integral into pi int e^(-s/m^2)/m^2 ds = pi exactly.
+fn ph_cos_integral(m: f64) -> f64 {
+    let n = 200_000;
+    let dt = 0.5 * PI / n as f64;
+    (0..n)
+        .map(|i| {
+            let t = (i as f64 + 0.5) * dt;
+            2.0 * PI * beckmann_ph(t.cos(), m) * t.cos() * t.sin() * dt
+        })
+        .sum()
+}
+
+#[test]
+fn beckmann_integrates_to_pi() {
+    for m in [0.2, 0.35, 0.6, 1.0] {
+        let i = ph_cos_integral(m);
+        assert!(
+            (i / PI - 1.0).abs() < 1e-3,
+            "m = {m}: int PH cos = {i}, expected pi"
+        );
+    }
+}
+
+#[test]
+fn beckmann_values_and_table() {
+    // Hand-computed: PH(1, 0.3) = 1 / 0.09; PH(cos 30deg, 0.3) = e^(-(1/3)/0.09) / (0.09 * 0.5625).
+    assert!((beckmann_ph(1.0, 0.3) - 11.111111).abs() < 1e-5);
+    assert!((beckmann_ph(30f64.to_radians().cos(), 0.3) - 0.486561).abs() < 1e-5);
+    let t = beckmann_table(32).unwrap();
+    assert_eq!((t.width, t.height, t.data.len()), (32, 32, 1024));
+    let (i, j) = (20u32, 9u32);
+    let (x, m) = ((i as f64 + 0.5) / 32.0, (j as f64 + 0.5) / 32.0);
+    assert!((t.at(i, j) as f64 / beckmann_ph(x, m) - 1.0).abs() < 1e-6);
+    assert!(t.data.iter().all(|v| v.is_finite() && *v >= 0.0));
+    assert_eq!(t.to_bytes().len(), 4096);
+    assert!(beckmann_table(1).is_err() && beckmann_table(5000).is_err());
+}
+
+#[test]
+fn specular_albedo_mirror_limit() {
+    // As m -> 0 the lobe becomes a mirror: int f (N.V) dw = pi F(N.L) (the book's PH lacks 1/pi).
+    for x in [1.0, 0.7, 0.4] {
+        let got = specular_albedo(x, 0.01, SKIN_F0, 64, 128);
+        let want = PI * schlick(x, SKIN_F0);
+        assert!(
+            (got / want - 1.0).abs() < 1e-3,
+            "N.L = {x}: {got} vs {want}"
+        );
+    }
+}
+
+#[test]
+fn specular_albedo_matches_brute_force_hemisphere() {
+    // Independent check: a plain midpoint grid over the outgoing hemisphere (theta_v, phi_v).
+    for (x, m) in [(0.7, 0.5), (0.3, 0.3), (1.0, 0.8)] {
+        let l = [(1.0f64 - x * x).sqrt(), 0.0, x];
+        let (nt, np) = (1500, 1500);
+        let mut sum = 0.0;
+        for it in 0..nt {
+            let th = (it as f64 + 0.5) * 0.5 * PI / nt as f64;
+            for ip in 0..np {
+                let ph = (ip as f64 + 0.5) * 2.0 * PI / np as f64;
+                let v = [th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()];
+                sum += ks_specular_brdf(l, v, m, SKIN_F0) * th.cos() * th.sin();
+            }
+        }
+        let brute = sum * (0.5 * PI / nt as f64) * (2.0 * PI / np as f64);
+        let fast = specular_albedo(x, m, SKIN_F0, 64, 128);
+        assert!(
+            (fast / brute - 1.0).abs() < 1e-3,
+            "N.L = {x}, m = {m}: importance grid {fast} vs brute force {brute}"
+        );
+    }
+}
+
+#[test]
+fn rho_dt_table_in_unit_range_and_consistent() {
+    let t = rho_dt_table(16).unwrap();
+    // With rho_s = 1 and the book's PH (no 1/pi) the specular albedo reaches pi F at grazing angles,
+    // so rho_dt = 1 - int f cos lies in [1 - pi, 1]; with skin's rho_s = 0.18 the diffuse
+    // transmission 1 - rho_s (1 - rho_dt) must lie in [0, 1] everywhere.
+    assert!(
+        t.data.iter().all(|v| (1.0 - PI as f32..=1.0).contains(v)),
+        "rho_dt outside [1 - pi, 1]"
+    );
+    for j in 0..16 {
+        for i in 0..16 {
+            let d = 1.0 - 0.18 * (1.0 - t.at(i, j));
+            assert!((0.0..=1.0).contains(&d), "transmission {d} at ({i}, {j})");
+        }
+    }
+    let (i, j) = (15u32, 4u32);
+    let want = 1.0
+        - specular_albedo(
+            (i as f64 + 0.5) / 16.0,
+            (j as f64 + 0.5) / 16.0,
+            SKIN_F0,
+            64,
+            128,
+        );
+    assert!((t.at(i, j) as f64 - want).abs() < 1e-6);
+    // Near-normal incidence with a smooth surface: 1 - pi F0 (mirror limit) to 1e-2.
+    assert!((t.at(15, 0) as f64 - (1.0 - PI * SKIN_F0)).abs() < 1e-2);
+    // Diffuse transmission with rho_s = 0.18: 1 - 0.18 (1 - rho_dt).
+    let d = diffuse_transmission(&t, 0.96875, 0.03125, 0.18);
+    assert!((d - (1.0 - 0.18 * (1.0 - t.at(15, 0)))).abs() < 1e-6);
+}
+
+#[test]
+fn bilinear_sample_reproduces_linear_data() {
+    let t = Table2D {
+        width: 4,
+        height: 3,
+        data: (0..12)
+            .map(|k| (k % 4) as f32 + 10.0 * (k / 4) as f32)
+            .collect(),
+    };
+    // value(i, j) = i + 10 j, texel centres at (i + 0.5)/4, (j + 0.5)/3.
+    let v = t.sample(1.25 / 4.0 + 0.125, 1.5 / 3.0);
+    assert!((v - (1.25 + 10.0)).abs() < 1e-5, "{v}");
+}
