@@ -4,7 +4,9 @@
 //! ([`Handle<Image>`], [`Handle<Buffer>`]); a write needs `&mut` to the handle and moves it to a
 //! new version. [`compile`] is pure logic (no Vulkan calls): cull, order, first/last use, usage
 //! inference, one barrier batch per pass. [`GraphCache`] reuses a plan while the structure is
-//! unchanged. See `docs/render-graph.md`.
+//! unchanged. [`RenderGraph`] adds record closures and imported `skin_vk` resources to the
+//! device-free [`GraphDecl`]; [`execute`] records a compiled graph (one `vkCmdPipelineBarrier2`
+//! per pass) with transients from a [`TransientPool`]. See `docs/render-graph.md`.
 
 mod access;
 mod cache;
