@@ -201,8 +201,8 @@ fn svg_plot(name: &str, p: &Profile, fit: &GaussianFit) -> String {
     let mut ymax = 0.0f64;
     for (k, &i) in pts.iter().enumerate() {
         let r2 = p.r_mm[i] * p.r_mm[i];
-        for c in 0..3 {
-            ymax = ymax.max(r2 * p.r[c][i]).max(r2 * fitted[k][c]);
+        for (c, fit_c) in fitted[k].iter().enumerate() {
+            ymax = ymax.max(r2 * p.r[c][i]).max(r2 * fit_c);
         }
     }
     let ymax = if ymax > 0.0 { ymax * 1.05 } else { 1.0 };

@@ -13,6 +13,9 @@
 //! - [`gauss_layers::combine_gaussian`]: the seed's "Hack 1" (layers combined as Gaussian sums).
 //! - [`presets::material`]: Jensen's measured table, a three-layer skin, d'Eon's six Gaussians.
 
+// Per-channel formulas read best with an explicit channel index c.
+#![allow(clippy::needless_range_loop)]
+
 pub mod boundary;
 pub mod dipole;
 pub mod fit;

@@ -179,11 +179,7 @@ impl SlabChannel {
     /// The convergence rule of the module docs.
     fn count_pairs(&self, d: f64) -> usize {
         let s = self.sigma_tr.max(MIN_SL / self.big_l(d));
-        let (mut tot, mut centre) = (0.0, 0.0);
-        for i in [0i64] {
-            tot += self.pair_total(d, i, s);
-            centre += self.pair_centre(d, i);
-        }
+        let (mut tot, mut centre) = (self.pair_total(d, 0, s), self.pair_centre(d, 0));
         for n in 1..=MAX_PAIRS as i64 {
             let dt = self.pair_total(d, n, s) + self.pair_total(d, -n, s);
             let dc = self.pair_centre(d, n) + self.pair_centre(d, -n);
