@@ -79,12 +79,14 @@ fn error_falls_as_the_count_grows() {
             e[2],
             t0.elapsed().as_secs_f64()
         );
-        let worst = e.iter().fold(0.0f64, |m, x| m.max(*x));
-        let worst_last = last.iter().fold(0.0f64, |m, x| m.max(*x));
-        assert!(
-            worst <= worst_last * (1.0 + 1e-9),
-            "k={k}: {worst} > {worst_last}"
-        );
+        for c in 0..3 {
+            assert!(
+                e[c] <= last[c] * (1.0 + 1e-9),
+                "k={k} channel {c}: {} > {}",
+                e[c],
+                last[c]
+            );
+        }
         last = e;
     }
 }
