@@ -23,6 +23,8 @@
 
 use std::path::{Path, PathBuf};
 
+use std::f32::consts::TAU;
+
 use glam::{Mat4, Vec3};
 use serde::Deserialize;
 
@@ -865,7 +867,7 @@ fn validate_animation(ck: &Check, a: RawAnimation) -> Result<Animation, SceneErr
             }
         }
         "bend" => {
-            ck.range_f(S, "amplitude", a.amplitude, -6.28, 6.28)?;
+            ck.range_f(S, "amplitude", a.amplitude, -TAU, TAU)?;
             Deformation::Bend {
                 amplitude: a.amplitude,
             }
