@@ -21,9 +21,8 @@
 //! [animation]              # optional: kind = "stretch" | "bend", amplitude, frames
 //! ```
 
-use std::path::{Path, PathBuf};
-
 use std::f32::consts::TAU;
+use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3};
 use serde::Deserialize;

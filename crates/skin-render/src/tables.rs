@@ -95,7 +95,7 @@ pub fn ks_specular_brdf(l: [f64; 3], v: [f64; 3], m: f64, f0: f64) -> f64 {
 }
 
 /// `int f_r(L, V) (N.V) dw_V` for `N.L = ndotl` (rho_s = 1), by a deterministic midpoint grid of
-/// `nu x nphi` points in Beckmann-sampling coordinates: `tan^2 a = -m^2 ln(1 - u)`, `phi = 2 pi w` has
+/// `nu x nphi` points (half of them, by symmetry) in Beckmann-sampling coordinates: `tan^2 a = -m^2 ln(1 - u)`, `phi = 2 pi w` has
 /// the solid-angle density `PH cos a / pi` over half vectors H, and `dw_V = 4 (V.H) dw_H` for the
 /// mirrored `V = 2 (L.H) H - L`. With `|L + V|^2 = 4 (L.H)^2` the estimator of each point is
 /// `pi F(L.H) (N.V) / ((L.H) cos a)`: smooth, so the grid converges fast even for small m.
@@ -108,8 +108,9 @@ pub fn specular_albedo(ndotl: f64, m: f64, f0: f64, nu: u32, nphi: u32) -> f64 {
         let tan2 = -m * m * (1.0 - u).ln();
         let cos_a = 1.0 / (1.0 + tan2).sqrt();
         let sin_a = (1.0 - cos_a * cos_a).max(0.0).sqrt();
-        for ip in 0..nphi {
-            let phi = 2.0 * PI * (ip as f64 + 0.5) / nphi as f64;
+        // L lies in the xz-plane, so the integrand is even in phi: integrate [0, pi] and double.
+        for ip in 0..nphi.div_ceil(2) {
+            let phi = PI * (ip as f64 + 0.5) / nphi.div_ceil(2) as f64;
             let h = [sin_a * phi.cos(), sin_a * phi.sin(), cos_a];
             let lh = l[0] * h[0] + l[1] * h[1] + l[2] * h[2];
             if lh <= 0.0 {
@@ -122,7 +123,7 @@ pub fn specular_albedo(ndotl: f64, m: f64, f0: f64, nu: u32, nphi: u32) -> f64 {
             sum += PI * schlick(lh, f0) * nv / (lh * cos_a);
         }
     }
-    sum / (nu as f64 * nphi as f64)
+    sum / (nu as f64 * nphi.div_ceil(2) as f64)
 }
 
 /// The diffuse transmission factor the final pass applies for specular weight `rho_s`:
