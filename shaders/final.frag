@@ -10,7 +10,7 @@ layout(set = 0, binding = 3) uniform sampler2D albedo_map;
 layout(set = 0, binding = 4) uniform sampler2D normal_map;
 layout(set = 0, binding = 5) uniform sampler2D specular_map;
 layout(set = 0, binding = 6) uniform sampler2D beckmann_table;
-layout(set = 0, binding = 7) uniform sampler2D specular_albedo_table;
+layout(set = 0, binding = 7) uniform sampler2D rho_dt_table;
 layout(set = 0, binding = 8) uniform sampler2D tsm[MAX_LIGHTS];
 layout(set = 0, binding = 9) uniform sampler2D stretch;
 
@@ -49,13 +49,13 @@ void main() {
     float rho_s = frame.material.x * texture(specular_map, tex).r;
     vec3 radiance = diffuse / PI;
     if (frame.flags.z > 0.5) {
-        radiance *= rho_dt(specular_albedo_table, dot(n, v), m, rho_s);
+        radiance *= rho_dt(rho_dt_table, dot(n, v), m, rho_s);
         for (int i = 0; i < int(frame.counts.x); ++i) {
             Light l = frame.lights[i];
             vec3 to_light;
             vec3 e = light_irradiance(l, world_pos, to_light);
             float s = kelemen_specular(beckmann_table, n, to_light, v, m, frame.material.w);
-            radiance += e * (rho_s * s * shadow_factor(l, tsm[i], world_pos));
+            radiance += e * (rho_s * s * shadow_factor(l, tsm[i], world_pos, world_normal));
         }
     }
     out_radiance = vec4(radiance, 1.0);

@@ -9,7 +9,7 @@ layout(set = 0, binding = 1) uniform sampler2D tsm[MAX_LIGHTS];
 layout(set = 0, binding = 2) uniform sampler2D albedo_map;
 layout(set = 0, binding = 3) uniform sampler2D normal_map;
 layout(set = 0, binding = 4) uniform sampler2D specular_map;
-layout(set = 0, binding = 5) uniform sampler2D specular_albedo_table;
+layout(set = 0, binding = 5) uniform sampler2D rho_dt_table;
 
 layout(location = 0) in vec3 world_pos;
 layout(location = 1) in vec3 world_normal;
@@ -32,8 +32,8 @@ void main() {
         vec3 to_light;
         vec3 e = light_irradiance(l, world_pos, to_light);
         float ndotl = max(dot(n, to_light), 0.0);
-        float energy = specular ? rho_dt(specular_albedo_table, ndotl, m, rho_s) : 1.0;
-        irradiance += e * ndotl * energy * shadow_factor(l, tsm[i], world_pos);
+        float energy = specular ? rho_dt(rho_dt_table, ndotl, m, rho_s) : 1.0;
+        irradiance += e * ndotl * energy * shadow_factor(l, tsm[i], world_pos, world_normal);
 
         if (frame.flags.x > 0.5 && l.shadow.y > 0.5) {
             bool inside;
@@ -45,7 +45,7 @@ void main() {
     }
     // Constant environment radiance L over the unoccluded hemisphere: E = pi L. The specular loss is
     // taken at the cosine-weighted mean incidence, cos = 2/3.
-    float env_energy = specular ? rho_dt(specular_albedo_table, 2.0 / 3.0, m, rho_s) : 1.0;
+    float env_energy = specular ? rho_dt(rho_dt_table, 2.0 / 3.0, m, rho_s) : 1.0;
     irradiance += PI * frame.environment.rgb * env_energy;
 
     vec3 albedo = texture(albedo_map, tex).rgb;

@@ -10,7 +10,7 @@ struct Light {
     vec4 position_kind;   // xyz: position (mm, point) or unit direction towards the light (directional); w: 0 point, 1 directional
     vec4 radiance;        // rgb: intensity W/sr (point) or irradiance at normal incidence (directional)
     mat4 view_proj;       // light camera for the shadow / translucent shadow map
-    vec4 shadow;          // x: depth bias (mm), y: 1 if this light has a shadow map, z: texel size (1/shadow_size)
+    vec4 shadow;          // x: depth bias (mm), y: 1 if this light has a shadow map, z: 1/shadow_size, w: shadow texel (mm)
 };
 
 layout(std140, set = 0, binding = 0) uniform Frame {

@@ -23,13 +23,16 @@ vec2 shadow_coord(Light l, vec3 p, out bool inside) {
     return ndc.xy * 0.5 + 0.5;
 }
 
-// 3x3 percentage-closer filter on the TSM's stored distance (z). 1 = lit.
-float shadow_factor(Light l, sampler2D tsm, vec3 p) {
+// 3x3 percentage-closer filter on the TSM's stored distance (z). 1 = lit. The lookup point is pushed
+// off the surface along the geometric normal by 1.5 shadow texels (normal-offset shadows), which with
+// the constant bias keeps grazing-angle acne away without detaching contact shadows.
+float shadow_factor(Light l, sampler2D tsm, vec3 p, vec3 geometric_normal) {
     if (l.shadow.y < 0.5) return 1.0;
+    vec3 q = p + normalize(geometric_normal) * (1.5 * l.shadow.w);
     bool inside;
-    vec2 sc = shadow_coord(l, p, inside);
+    vec2 sc = shadow_coord(l, q, inside);
     if (!inside) return 1.0;
-    float own = light_distance(l, p);
+    float own = light_distance(l, q);
     float lit = 0.0;
     for (int y = -1; y <= 1; ++y)
         for (int x = -1; x <= 1; ++x) {
@@ -56,11 +59,11 @@ float kelemen_specular(sampler2D table, vec3 n, vec3 l, vec3 v, float m, float f
     return ndotl * max(ph * f / dot(h, h), 0.0);
 }
 
-// Energy left for the subsurface term after specular reflection: rho_dt = 1 - rho_s * int f_r cos dw
-// (GPU Gems 3 ch. 14.3.2). `table` holds the hemispherical integral of the specular with rho_s = 1
-// over (cos, m).
+// Energy left for the subsurface term after specular reflection (GPU Gems 3 ch. 14.3.2):
+// 1 - rho_s * int f_r cos dw. `table` holds rho_dt(cos, m) = 1 - int f_r cos dw for rho_s = 1
+// (skin_render::tables::rho_dt_table), so the factor is 1 - rho_s (1 - table).
 float rho_dt(sampler2D table, float cos_theta, float m, float rho_s) {
-    return 1.0 - rho_s * texture(table, vec2(clamp(cos_theta, 0.0, 1.0), m)).r;
+    return 1.0 - rho_s * (1.0 - texture(table, vec2(clamp(cos_theta, 0.0, 1.0), m)).r);
 }
 
 // Shading normal from a tangent-space normal map (OpenGL convention, +Y = +V), tangent.w = handedness.

@@ -4,6 +4,8 @@
 use clap::{Parser, Subcommand};
 
 mod cmd_profile;
+mod cmd_proof;
+mod cmd_render;
 
 #[derive(Parser)]
 #[command(name = "skin", version, about = "Real-time skin rendering tools")]
@@ -16,11 +18,17 @@ struct Cli {
 enum Command {
     /// Diffusion profile of a material or layer stack, and its sum-of-Gaussians fit.
     Profile(cmd_profile::Args),
+    /// Proof frame: textured sphere, separable blur, composite through the render graph; GPU times.
+    Proof(cmd_proof::Args),
+    /// Render a scene (default: the embedded procedural head) to a linear EXR.
+    Render(cmd_render::Args),
 }
 
 fn main() -> std::process::ExitCode {
     let result = match Cli::parse().command {
         Command::Profile(args) => cmd_profile::run(args),
+        Command::Proof(args) => cmd_proof::run(args),
+        Command::Render(args) => cmd_render::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

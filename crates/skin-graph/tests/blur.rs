@@ -224,6 +224,7 @@ fn ping_pong_blur_fragment_and_compute_matches_cpu() {
             bindings: &[DescriptorBinding {
                 binding: 0,
                 kind: DescriptorKind::SampledImage,
+                count: 1,
                 stages: vk::ShaderStageFlags::FRAGMENT,
             }],
             push_constant_bytes: 8,
@@ -246,11 +247,13 @@ fn ping_pong_blur_fragment_and_compute_matches_cpu() {
                 DescriptorBinding {
                     binding: 0,
                     kind: DescriptorKind::SampledImage,
+                    count: 1,
                     stages: vk::ShaderStageFlags::COMPUTE,
                 },
                 DescriptorBinding {
                     binding: 1,
                     kind: DescriptorKind::StorageImage,
+                    count: 1,
                     stages: vk::ShaderStageFlags::COMPUTE,
                 },
             ],

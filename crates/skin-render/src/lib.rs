@@ -5,8 +5,12 @@
 //! tests ([`cpu_reference`]). See `README.md` for the public API.
 
 pub mod cpu_reference;
+pub mod gpu;
+pub mod harness;
 pub mod material;
 pub mod mesh;
+pub mod proof;
+pub mod renderer;
 pub mod scene;
 pub mod tables;
 

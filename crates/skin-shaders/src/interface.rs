@@ -181,7 +181,7 @@ pub struct LightUniform {
     /// rgb: intensity W/sr (point) or irradiance at normal incidence (directional).
     pub radiance: [f32; 4],
     pub view_proj: [[f32; 4]; 4],
-    /// x: depth bias (mm), y: 1 if the light has a shadow map, z: 1 / shadow map size.
+    /// x: depth bias (mm), y: 1 if the light has a shadow map, z: 1 / shadow map size, w: shadow texel (mm).
     pub shadow: [f32; 4],
 }
 

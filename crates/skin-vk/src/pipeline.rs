@@ -8,11 +8,13 @@ use crate::context::{Context, ObjectKind};
 use crate::error::{VkError, VkResultExt};
 use crate::resources::depth_has_stencil;
 
-/// One binding of descriptor set 0 (descriptor count 1).
+/// One binding of descriptor set 0; `count` > 1 for arrays (`sampler2D tsm[4]`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct DescriptorBinding {
     pub binding: u32,
     pub kind: DescriptorKind,
+    /// Descriptor count (array length), at least 1.
+    pub count: u32,
     pub stages: vk::ShaderStageFlags,
 }
 
@@ -133,7 +135,7 @@ impl Context {
                 vk::DescriptorSetLayoutBinding::default()
                     .binding(b.binding)
                     .descriptor_type(b.kind.vk_type())
-                    .descriptor_count(1)
+                    .descriptor_count(b.count.max(1))
                     .stage_flags(b.stages)
             })
             .collect();

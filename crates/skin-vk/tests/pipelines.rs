@@ -24,6 +24,7 @@ fn compute_fills_an_image_with_the_expected_pattern_and_is_timed() {
     let bindings = [DescriptorBinding {
         binding: 0,
         kind: DescriptorKind::StorageImage,
+        count: 1,
         stages: vk::ShaderStageFlags::COMPUTE,
     }];
     let pipe = ctx

@@ -1,0 +1,191 @@
+//! `skin render`: renders a scene (the embedded default, a scene file, or the head scan) to EXR.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context as _};
+use skin_render::renderer::{FrameOptions, Renderer};
+use skin_render::Scene;
+use skin_vk::{Context, ContextDesc, DeviceSelector, Validation};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scene file (TOML); without it, the embedded default scene (no external files).
+    #[arg(long, conflicts_with = "head_scan")]
+    scene: Option<PathBuf>,
+    /// Render the Lee Perry-Smith head scan from this folder (e.g. ../shared/assets/lpshead).
+    #[arg(long)]
+    head_scan: Option<PathBuf>,
+    /// Output EXR (linear radiance, half float RGBA).
+    #[arg(long, default_value = "frame.exr")]
+    out: PathBuf,
+    /// Also write a tonemapped sRGB PNG preview here.
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// Write every intermediate (irradiance, stretch, blur1..N, tsm0.., final) as EXR into this folder
+    /// (and as PNG previews too when --png is given).
+    #[arg(long)]
+    dump_passes: Option<PathBuf>,
+    /// Override the camera's image width / height (pixels).
+    #[arg(long)]
+    width: Option<u32>,
+    #[arg(long)]
+    height: Option<u32>,
+    /// Override [render] irradiance_size (texels per side).
+    #[arg(long)]
+    irradiance_size: Option<u32>,
+    /// Frames to render (an animated scene deforms over them); the last one is written.
+    #[arg(long, default_value_t = 1)]
+    frames: u32,
+    /// Vulkan device: index or part of its name.
+    #[arg(long)]
+    device: Option<String>,
+    /// Run with the Khronos validation layer and synchronization validation.
+    #[arg(long)]
+    validate: bool,
+    /// Print the compiled frame graph (passes, resources, barriers).
+    #[arg(long)]
+    print_graph: bool,
+    /// Exposure of the PNG preview, in stops.
+    #[arg(long, default_value_t = 0.0)]
+    exposure: f32,
+}
+
+pub fn device_selector(device: &Option<String>) -> DeviceSelector {
+    match device {
+        None => DeviceSelector::Default,
+        Some(s) => s.parse().map_or_else(
+            |_| DeviceSelector::NameContains(s.clone()),
+            DeviceSelector::Index,
+        ),
+    }
+}
+
+/// The scene the common flags describe, with size overrides applied and checked.
+pub fn load_scene(
+    scene: &Option<PathBuf>,
+    head_scan: &Option<PathBuf>,
+    width: Option<u32>,
+    height: Option<u32>,
+    irradiance_size: Option<u32>,
+) -> anyhow::Result<Scene> {
+    let mut scene = match (scene, head_scan) {
+        (Some(path), _) => Scene::load(path)?,
+        (None, Some(dir)) => Scene::head_scan(dir)?,
+        (None, None) => Scene::default_scene(),
+    };
+    let check = |name: &str, v: u32, max: u32| -> anyhow::Result<u32> {
+        if !(16..=max).contains(&v) {
+            bail!("--{name} {v} is out of range 16..={max}");
+        }
+        Ok(v)
+    };
+    if let Some(w) = width {
+        scene.camera.width = check("width", w, 16384)?;
+    }
+    if let Some(h) = height {
+        scene.camera.height = check("height", h, 16384)?;
+    }
+    if let Some(n) = irradiance_size {
+        scene.render.irradiance_size = check("irradiance-size", n, 8192)?;
+    }
+    Ok(scene)
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.frames == 0 || args.frames > 100_000 {
+        bail!("--frames {} is out of range 1..=100000", args.frames);
+    }
+    let scene = load_scene(
+        &args.scene,
+        &args.head_scan,
+        args.width,
+        args.height,
+        args.irradiance_size,
+    )?;
+    let ctx = Context::new(&ContextDesc {
+        app_name: "skin render".into(),
+        validation: if args.validate {
+            Validation::Sync
+        } else {
+            Validation::Off
+        },
+        device: device_selector(&args.device),
+    })?;
+    eprintln!(
+        "device: {} ({})",
+        ctx.device_info().name,
+        ctx.device_info().driver_info
+    );
+    let result = render(&ctx, &scene, &args);
+    ctx.finish().context("Vulkan teardown")?;
+    result
+}
+
+fn render(ctx: &Context, scene: &Scene, args: &Args) -> anyhow::Result<()> {
+    let mut renderer = Renderer::new(ctx, scene)?;
+    let mut result = Ok(());
+    for frame in 0..args.frames {
+        let last = frame + 1 == args.frames;
+        let options = FrameOptions {
+            readback: last,
+            dump_passes: last && args.dump_passes.is_some(),
+        };
+        let out = match renderer.render(ctx, frame, options) {
+            Ok(out) => out,
+            Err(e) => {
+                result = Err(e.into());
+                break;
+            }
+        };
+        if !last {
+            continue;
+        }
+        if args.print_graph {
+            println!("{}", renderer.graph_dump());
+        }
+        let total: f64 = out.pass_ms.iter().map(|(_, ms)| ms).sum();
+        println!(
+            "{} x {}, irradiance {}: GPU {total:.2} ms",
+            out.width, out.height, scene.render.irradiance_size
+        );
+        for (name, ms) in &out.pass_ms {
+            println!("  {name:<20} {ms:8.3} ms");
+        }
+        result = write_frame(&out, args);
+    }
+    renderer.destroy(ctx);
+    result
+}
+
+fn write_frame(out: &skin_render::renderer::FrameOutput, args: &Args) -> anyhow::Result<()> {
+    skin_io::write_exr_rgba(
+        &args.out,
+        out.width,
+        out.height,
+        &out.image,
+        skin_io::Precision::Half,
+    )?;
+    println!("wrote {}", args.out.display());
+    if let Some(png) = &args.png {
+        skin_io::write_png_preview(png, out.width, out.height, &out.image, args.exposure)?;
+        println!("wrote {}", png.display());
+    }
+    if let Some(dir) = &args.dump_passes {
+        std::fs::create_dir_all(dir).with_context(|| format!("--dump-passes {}", dir.display()))?;
+        for (name, w, h, rgba) in &out.dumps {
+            let path = dir.join(format!("{name}.exr"));
+            skin_io::write_exr_rgba(&path, *w, *h, rgba, skin_io::Precision::Float)?;
+            if args.png.is_some() {
+                skin_io::write_png_preview(
+                    path.with_extension("png"),
+                    *w,
+                    *h,
+                    rgba,
+                    args.exposure,
+                )?;
+            }
+        }
+        println!("wrote {} passes to {}", out.dumps.len(), dir.display());
+    }
+    Ok(())
+}
