@@ -6,7 +6,7 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 mod common;
-use common::shared_dir;
+use common::{ray_hits, shared_dir};
 
 fn tri_uv_area(m: &Mesh, t: &[u32]) -> f64 {
     let [a, b, c] = [0, 1, 2].map(|k| Vec2::from(m.uvs[t[k] as usize]));
@@ -163,30 +163,6 @@ fn slab_geometry_and_uv_layout() {
         .sum();
     let want = 2.0 * 0.48 * 0.88 + 4.0 * 0.24 * 0.08;
     assert!((total - want).abs() < 1e-5, "{total} vs {want}");
-}
-
-/// Distances along the ray o + s d to every triangle it hits (Moller-Trumbore), sorted.
-fn ray_hits(m: &Mesh, o: Vec3, d: Vec3) -> Vec<f32> {
-    let mut hits = vec![];
-    for t in m.indices.chunks_exact(3) {
-        let [a, b, c] = [0, 1, 2].map(|k| Vec3::from(m.positions[t[k] as usize]));
-        let (e1, e2) = (b - a, c - a);
-        let p = d.cross(e2);
-        let det = e1.dot(p);
-        if det.abs() < 1e-12 {
-            continue;
-        }
-        let s = o - a;
-        let u = s.dot(p) / det;
-        let q = s.cross(e1);
-        let v = d.dot(q) / det;
-        if u < 0.0 || v < 0.0 || u + v > 1.0 {
-            continue;
-        }
-        hits.push(e2.dot(q) / det);
-    }
-    hits.sort_by(f32::total_cmp);
-    hits
 }
 
 #[test]

@@ -1,5 +1,6 @@
 //! Scene files: the embedded default, the head scan, and error messages that name file and key.
 
+use glam::Vec3;
 use skin_render::material::{AlbedoSource, ProfileSource};
 use skin_render::mesh::Deformation;
 use skin_render::scene::*;
@@ -54,6 +55,29 @@ fn default_scene_is_complete() {
     }
     let m = s.resolve_material().unwrap();
     assert_eq!(m.gaussians.len(), 6);
+
+    // The back light reaches the inner face of the right ear flap unobstructed, and not its outer
+    // face, so what the camera sees of that light on the flap can only come through it (TSM).
+    let Light::Point { position, .. } = s.lights[1] else {
+        panic!("light 2 is a point light")
+    };
+    let tilt = 30f32.to_radians();
+    let thin = Vec3::new(tilt.cos(), 0.0, tilt.sin());
+    let centre = Vec3::new(72.0, -5.0, -10.0) + Vec3::new(tilt.sin(), 0.0, -tilt.cos()) * 13.0;
+    let inner = centre - thin * 1.5;
+    let to_light = (Vec3::from(position) - inner).normalize();
+    assert!(
+        to_light.dot(-thin) > 0.2 && to_light.dot(thin) < -0.2,
+        "{to_light}"
+    );
+    let hits = common::ray_hits(&mesh, inner + to_light * 0.01, to_light);
+    assert!(
+        hits.iter().all(|t| *t < 0.0),
+        "the back light is blocked: hits at {hits:?}"
+    );
+    // The camera sees the flap's outer face.
+    let to_camera = (Vec3::from(s.camera.position) - (centre + thin * 1.5)).normalize();
+    assert!(to_camera.dot(thin) > 0.3);
 }
 
 #[test]
