@@ -226,6 +226,8 @@ impl Renderer {
             self.output_state,
             &dump_targets,
         );
+        // A compile error is a bug in declare_frame, not bad input; the context's finish() then also
+        // reports the dump copies as leaked.
         let compiled = rg.compile_cached(&mut self.cache)?;
         let graph_cache_hit = self.cache.last_was_hit();
         if !graph_cache_hit || self.last_graph.is_empty() {
@@ -242,8 +244,12 @@ impl Renderer {
             r
         });
         let submit_wait_ms = submitted.elapsed().as_secs_f64() * 1e3;
-        let exec_result = result.and_then(|r| Ok(r.map_err(RenderError::from)));
         self.output_state = ImageState::TRANSFER_SRC;
+        let outcome: Result<(), RenderError> = match result {
+            Ok(Ok(())) => Ok(()),
+            Ok(Err(e)) => Err(e.into()),
+            Err(e) => Err(e.into()),
+        };
         let mut out = FrameOutput {
             width: self.res.output.desc.width,
             height: self.res.output.desc.height,
@@ -252,36 +258,23 @@ impl Renderer {
             graph_cache_hit,
             ..Default::default()
         };
-        let finish = |ctx: &Context,
-                      out: &mut FrameOutput,
-                      targets: Vec<(String, Image)>|
-         -> Result<(), RenderError> {
-            for (name, image) in targets {
-                let data = ctx.read_image_rgba_f32(&image, ImageState::TRANSFER_SRC.into());
-                let (w, h) = (image.desc.width, image.desc.height);
-                ctx.destroy_image(image);
-                out.dumps.push((name, w, h, data?));
-            }
-            Ok(())
-        };
-        // Destroy the dump copies whatever happened, then report the first error.
-        let exec_result = match exec_result {
-            Ok(r) => r,
-            Err(e) => {
-                finish(ctx, &mut out, Vec::new())?;
-                for (_, image) in dump_targets {
-                    ctx.destroy_image(image);
+        // Read the dump copies back if the frame ran, and destroy them either way.
+        let mut read_error = None;
+        for (name, image) in dump_targets {
+            if outcome.is_ok() && read_error.is_none() {
+                match ctx.read_image_rgba_f32(&image, ImageState::TRANSFER_SRC.into()) {
+                    Ok(data) => out
+                        .dumps
+                        .push((name, image.desc.width, image.desc.height, data)),
+                    Err(e) => read_error = Some(e),
                 }
-                return Err(e.into());
             }
-        };
-        if let Err(e) = exec_result {
-            for (_, image) in dump_targets {
-                ctx.destroy_image(image);
-            }
-            return Err(e);
+            ctx.destroy_image(image);
         }
-        finish(ctx, &mut out, dump_targets)?;
+        outcome?;
+        if let Some(e) = read_error {
+            return Err(e.into());
+        }
         out.pass_ms = self.timer.resolve(ctx)?;
         if options.readback || options.dump_passes {
             out.image =
