@@ -29,14 +29,14 @@ void main() {
     // region of thickness d is blurred texture i at the light-facing (u, v), weighted by e^(-d^2 / 2 v_i).
     // Faded out where that (u, v) is within a few sigma of this point, which the local sum already counts.
     vec4 term = texture(tsm_term, tex);
-    if (frame.flags.x > 0.5 && term.w > 0.5) {
+    if (frame.flags.x > 0.5 && term.w > 0.0) {
         vec2 tpm = max(texture(stretch, tex).xy, vec2(1e-3));
         float dist_mm = length((term.yz - tex) * frame.counts.z / tpm);
         float d2 = term.x * term.x;
         for (int i = 0; i < count; ++i) {
             float v = frame.gaussians[i].x;
             float fade = smoothstep(1.0, 3.0, dist_mm * inversesqrt(v));
-            diffuse += frame.gaussians[i].yzw * (exp(-d2 / (2.0 * v)) * fade) * texture(blurred[i], term.yz).rgb;
+            diffuse += frame.gaussians[i].yzw * (exp(-d2 / (2.0 * v)) * fade * term.w) * texture(blurred[i], term.yz).rgb;
         }
     }
 

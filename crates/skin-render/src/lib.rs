@@ -5,6 +5,7 @@
 //! tests ([`cpu_reference`]). See `README.md` for the public API.
 
 pub mod cpu_reference;
+pub mod environment;
 pub mod gpu;
 pub mod harness;
 pub mod material;

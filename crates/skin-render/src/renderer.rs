@@ -28,6 +28,7 @@ use skin_vk::{
     SamplerDesc,
 };
 
+use crate::environment::{sh9_constant, sh9_from_exr, Sh9};
 use crate::gpu::{self, Bind, GraphicsTargets};
 use crate::material::{AlbedoSource, ResolvedMaterial};
 use crate::mesh::{Mesh, Vertex};
@@ -128,6 +129,8 @@ pub struct Renderer {
     timer: GpuTimer,
     last_graph: String,
     mean_texels_per_mm: f32,
+    /// The environment radiance as order-2 SH (constant or projected from the equirect map).
+    environment_sh: Sh9,
 }
 
 impl Renderer {
@@ -140,13 +143,6 @@ impl Renderer {
                 scene.lights.len()
             )));
         }
-        if let EnvironmentSource::Map(path) = &scene.environment.source {
-            return Err(RenderError::Unsupported(format!(
-                "{}: [environment] map = {:?}: environment maps are not supported yet; use constant = [r, g, b]",
-                scene.label,
-                path.display()
-            )));
-        }
         let material = scene.resolve_material()?;
         if material.gaussians.len() > MAX_GAUSSIANS {
             return Err(RenderError::Unsupported(format!(
@@ -155,6 +151,11 @@ impl Renderer {
                 material.gaussians.len()
             )));
         }
+        let k = scene.environment.intensity;
+        let environment_sh = match &scene.environment.source {
+            EnvironmentSource::Constant(c) => sh9_constant(c.map(|v| v * k)),
+            EnvironmentSource::Map(path) => sh9_from_exr(path, k)?,
+        };
         let base_mesh = scene.mesh.build()?;
         let mesh = scene.mesh_for_frame(&base_mesh, 0)?;
         let res = Resources::new(ctx, scene, &material, &mesh)?;
@@ -170,6 +171,7 @@ impl Renderer {
             timer: GpuTimer::new(ctx, 64)?,
             last_graph: String::new(),
             mean_texels_per_mm,
+            environment_sh,
         })
     }
 
@@ -311,11 +313,11 @@ impl Renderer {
             camera_pos: [cam.position[0], cam.position[1], cam.position[2], 1.0],
             ..Default::default()
         };
-        let EnvironmentSource::Constant(env) = scene.environment.source else {
-            unreachable!("checked in Renderer::new")
-        };
-        let k = scene.environment.intensity;
-        u.environment = [env[0] * k, env[1] * k, env[2] * k, 0.0];
+        let mean = self.environment_sh[0].map(|c| c * 0.282_094_8); // L_00 Y_00
+        u.environment = [mean[0], mean[1], mean[2], 0.0];
+        for (slot, c) in u.environment_sh.iter_mut().zip(&self.environment_sh) {
+            *slot = [c[0], c[1], c[2], 0.0];
+        }
         let m = &self.material;
         u.material = [m.rho_s, m.roughness, m.mix, SKIN_F0];
         let r = &scene.render;

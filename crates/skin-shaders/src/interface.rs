@@ -191,7 +191,7 @@ pub struct LightUniform {
 pub struct FrameUniforms {
     pub view_proj: [[f32; 4]; 4],
     pub camera_pos: [f32; 4],
-    /// rgb: constant environment radiance.
+    /// rgb: mean environment radiance.
     pub environment: [f32; 4],
     /// x: rho_s, y: Beckmann roughness m, z: mix, w: Fresnel F0.
     pub material: [f32; 4],
@@ -202,6 +202,8 @@ pub struct FrameUniforms {
     /// x: variance mm^2, yzw: weights r, g, b.
     pub gaussians: [[f32; 4]; MAX_GAUSSIANS],
     pub lights: [LightUniform; MAX_LIGHTS],
+    /// rgb: order-2 spherical-harmonic coefficients of the environment radiance (9).
+    pub environment_sh: [[f32; 4]; 9],
 }
 
 // SAFETY: all four are repr(C) aggregates of f32/u32 with sizes that are multiples of 4 and no padding
@@ -213,5 +215,5 @@ unsafe impl Pod for FrameUniforms {}
 
 /// Size of `Frame` in std140, which [`FrameUniforms`] must match.
 pub const FRAME_UNIFORMS_STD140_BYTES: usize =
-    64 + 5 * 16 + MAX_GAUSSIANS * 16 + MAX_LIGHTS * (3 * 16 + 64);
+    64 + 5 * 16 + MAX_GAUSSIANS * 16 + MAX_LIGHTS * (3 * 16 + 64) + 9 * 16;
 const _: () = assert!(std::mem::size_of::<FrameUniforms>() == FRAME_UNIFORMS_STD140_BYTES);
