@@ -555,6 +555,13 @@ impl Mesh {
                 }
                 if angle.abs() < 1e-6 {
                     Box::new(|p| (p, Mat3::IDENTITY))
+                } else if !(b.size()[0].is_finite() && b.size()[0] > 0.0) {
+                    return Err(MeshError::Parameter {
+                        generator: "bend deformation",
+                        parameter: "mesh x extent",
+                        value: b.size()[0].to_string(),
+                        message: "bending needs a mesh with a positive extent along x",
+                    });
                 } else {
                     let r = b.size()[0] / angle;
                     // (x, z) -> ((r + z) sin(x / r), (r + z) cos(x / r) - r), relative to the centre:

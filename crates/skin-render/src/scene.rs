@@ -731,7 +731,8 @@ fn validate_material(ck: &Check, m: RawMaterial) -> Result<MaterialDesc, SceneEr
     }
     if let Some(n) = m.gaussian_count {
         ck.range_u(S, "gaussian_count", n, 2, 8)?;
-        if m.gaussians.is_some() || m.preset.as_deref().is_some_and(|p| p == "deon-skin") {
+        let fitted = physical || m.preset.as_deref().is_some_and(|p| p != "deon-skin");
+        if !fitted {
             return Err(ck.invalid(
                 S,
                 "gaussian_count",

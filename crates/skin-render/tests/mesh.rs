@@ -379,4 +379,13 @@ fn bend_deformation_is_isometric_with_radial_normals() {
         .unwrap();
     assert!((ds.signed_volume() / s.signed_volume() - 1.0).abs() < 1e-3);
     assert_tangent_frames(&ds);
+    // A mesh without x extent cannot be bent: an error, not NaNs.
+    let mut flat = Mesh::plane([10.0, 10.0], [1.0, 1.0], 1).unwrap();
+    for p in &mut flat.positions {
+        p[0] = 0.0;
+    }
+    let e = flat
+        .deformed(&Deformation::Bend { amplitude: 1.0 }, 1.0)
+        .unwrap_err();
+    assert!(e.to_string().contains("x extent"), "{e}");
 }

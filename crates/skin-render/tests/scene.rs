@@ -176,6 +176,11 @@ fn errors_name_file_section_and_key() {
         e.contains("[material] gaussian_count = 9 is out of range 2..=8"),
         "{e}"
     );
+    let e = err(parse("[material]\ngaussian_count = 4"));
+    assert!(
+        e.contains("[material] gaussian_count only applies to fitted profiles"),
+        "{e}"
+    );
     let e = err(parse("[material]\ngaussians = [[0.1, 1.0, 1.0, 1.0]]"));
     assert!(
         e.contains("[material] gaussians (count) = 1 is out of range 2..=8"),
