@@ -4,6 +4,7 @@
 //! of Gaussians ([`material`]), specular lookup tables ([`tables`]) and CPU references for the GPU
 //! tests ([`cpu_reference`]). See `README.md` for the public API.
 
+pub mod bench;
 pub mod cpu_reference;
 pub mod environment;
 pub mod gpu;

@@ -1,0 +1,594 @@
+//! What `skin bench` measures besides the renderer itself: the benchmark's settings (resolution rows,
+//! lighting configurations and how a scene is adapted to them), the device-side floors a frame is
+//! compared against, and the statistics (median, power-law fit) its tables report.
+//!
+//! Floors, same device, same run:
+//! - [`CopyFloor`]: `copy.comp` through a one-pass render graph, reading one RGBA16F texture of the
+//!   irradiance size and writing one. A blur pass reads (at least) as much and writes as much, so
+//!   this is the bandwidth floor of one blur pass.
+//! - [`empty_frame_ms`]: `Context::submit_and_wait` of an empty command buffer (command pool,
+//!   fence, submit, wait): the submission overhead every frame pays.
+
+use std::time::Instant;
+
+use skin_graph::{ImageRead, ImageState, ImageWrite, RenderGraph, TransientPool};
+use skin_shaders::interface::COPY;
+use skin_vk::{vk, Context, GpuTimer, Image, ImageDesc, Pipeline, Sampler};
+
+use crate::harness::{self, Descriptor, HarnessError};
+use crate::scene::Scene;
+
+const RGBA16F: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+
+/// Errors of the benchmark helpers; messages name the parameter, scene or configuration.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    #[error(transparent)]
+    Vk(#[from] skin_vk::VkError),
+    #[error(transparent)]
+    Harness(#[from] HarnessError),
+    #[error("invalid parameter {param}: {reason}")]
+    InvalidParameter { param: &'static str, reason: String },
+    #[error("{scene}: configuration {config} needs a light, but the scene has none")]
+    NoLights { scene: String, config: &'static str },
+    #[error("unknown lighting configuration {0:?} (expected one of env, 1light, 1light-tsm, 2light-tsm)")]
+    UnknownConfig(String),
+}
+
+// ---------------------------------------------------------------------------------------------
+// Settings
+
+/// One row of the bench table: output size and texture-space sizes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Resolution {
+    pub name: &'static str,
+    pub width: u32,
+    pub height: u32,
+    pub irradiance_size: u32,
+    pub shadow_size: u32,
+}
+
+/// The paper's setting (d'Eon et al. 2007, REFERENCE.md s. 4): final 1024x1024, irradiance 1024,
+/// shadow maps 1024.
+pub const PAPER: Resolution = Resolution {
+    name: "paper",
+    width: 1024,
+    height: 1024,
+    irradiance_size: 1024,
+    shadow_size: 1024,
+};
+
+/// Full HD output with 2048 texture-space maps.
+pub const HIGH: Resolution = Resolution {
+    name: "high",
+    width: 1920,
+    height: 1080,
+    irradiance_size: 2048,
+    shadow_size: 2048,
+};
+
+/// The `--quick` smoke row: small enough for validation on a software rasteriser.
+pub const QUICK: Resolution = Resolution {
+    name: "quick",
+    width: 128,
+    height: 128,
+    irradiance_size: 128,
+    shadow_size: 128,
+};
+
+/// A column of the bench table: which lights and whether translucent shadow maps are on. The
+/// configurations of the paper's table (REFERENCE.md s. 4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LightConfig {
+    /// Environment light only: no point/directional lights (so no shadow maps), no TSM.
+    Env,
+    /// The scene's first light with its shadow map, TSM term off.
+    OneLight,
+    /// The scene's first light with the TSM transmission term.
+    OneLightTsm,
+    /// The scene's first two lights (the first one twice when the scene has one) with TSM.
+    TwoLightTsm,
+}
+
+impl LightConfig {
+    pub const ALL: [LightConfig; 4] = [
+        LightConfig::Env,
+        LightConfig::OneLight,
+        LightConfig::OneLightTsm,
+        LightConfig::TwoLightTsm,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            LightConfig::Env => "env",
+            LightConfig::OneLight => "1light",
+            LightConfig::OneLightTsm => "1light-tsm",
+            LightConfig::TwoLightTsm => "2light-tsm",
+        }
+    }
+
+    pub fn parse(name: &str) -> Result<LightConfig, BenchError> {
+        LightConfig::ALL
+            .into_iter()
+            .find(|c| c.name() == name)
+            .ok_or_else(|| BenchError::UnknownConfig(name.to_owned()))
+    }
+
+    /// Number of lights rendered.
+    pub fn light_count(self) -> usize {
+        match self {
+            LightConfig::Env => 0,
+            LightConfig::OneLight | LightConfig::OneLightTsm => 1,
+            LightConfig::TwoLightTsm => 2,
+        }
+    }
+
+    pub fn tsm(self) -> bool {
+        matches!(self, LightConfig::OneLightTsm | LightConfig::TwoLightTsm)
+    }
+}
+
+/// `scene` at `res` with `config`'s lights: the scene's lights truncated to the count, or the
+/// first light repeated when the scene has fewer; `[render] tsm` set by the configuration. Every
+/// other setting (environment, stretch, seams, specular, material) stays as the scene has it.
+pub fn configure(
+    scene: &Scene,
+    res: &Resolution,
+    config: LightConfig,
+) -> Result<Scene, BenchError> {
+    for (param, v, max) in [
+        ("width", res.width, 16384),
+        ("height", res.height, 16384),
+        ("irradiance_size", res.irradiance_size, 8192),
+        ("shadow_size", res.shadow_size, 8192),
+    ] {
+        if !(16..=max).contains(&v) {
+            return Err(BenchError::InvalidParameter {
+                param,
+                reason: format!("{v} is out of range 16..={max} (row {})", res.name),
+            });
+        }
+    }
+    let n = config.light_count();
+    if n > 0 && scene.lights.is_empty() {
+        return Err(BenchError::NoLights {
+            scene: scene.label.clone(),
+            config: config.name(),
+        });
+    }
+    let mut out = scene.clone();
+    out.lights = (0..n)
+        .map(|i| scene.lights.get(i).unwrap_or(&scene.lights[0]).clone())
+        .collect();
+    out.render.tsm = config.tsm();
+    out.render.irradiance_size = res.irradiance_size;
+    out.render.shadow_size = res.shadow_size;
+    out.camera.width = res.width;
+    out.camera.height = res.height;
+    Ok(out)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Statistics
+
+/// Median (mean of the middle two for an even count); `None` when empty or any value is NaN.
+pub fn median(values: &[f64]) -> Option<f64> {
+    if values.is_empty() || values.iter().any(|v| v.is_nan()) {
+        return None;
+    }
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
+}
+
+/// `y = coefficient * x^exponent`, fitted by least squares on `(ln x, ln y)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PowerFit {
+    pub exponent: f64,
+    pub coefficient: f64,
+    /// Coefficient of determination of the log-log line (1 = exact power law).
+    pub r_squared: f64,
+}
+
+/// Least-squares line through `(ln x, ln y)`. Needs at least two distinct positive `x` and
+/// positive `y`.
+pub fn power_law_fit(points: &[(f64, f64)]) -> Result<PowerFit, BenchError> {
+    if points.len() < 2
+        || points
+            .iter()
+            .any(|&(x, y)| !(x > 0.0 && y > 0.0 && x.is_finite() && y.is_finite()))
+    {
+        return Err(BenchError::InvalidParameter {
+            param: "points",
+            reason: format!("a power-law fit needs >= 2 positive finite points, got {points:?}"),
+        });
+    }
+    let n = points.len() as f64;
+    let logs: Vec<(f64, f64)> = points.iter().map(|&(x, y)| (x.ln(), y.ln())).collect();
+    let (mx, my) = logs
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &(x, y)| (a + x / n, b + y / n));
+    let sxx: f64 = logs.iter().map(|&(x, _)| (x - mx).powi(2)).sum();
+    let sxy: f64 = logs.iter().map(|&(x, y)| (x - mx) * (y - my)).sum();
+    let syy: f64 = logs.iter().map(|&(_, y)| (y - my).powi(2)).sum();
+    if sxx <= 0.0 {
+        return Err(BenchError::InvalidParameter {
+            param: "points",
+            reason: "all x are equal: the exponent is undetermined".into(),
+        });
+    }
+    let exponent = sxy / sxx;
+    let r_squared = if syy > 0.0 {
+        (sxy * sxy) / (sxx * syy)
+    } else {
+        1.0
+    };
+    Ok(PowerFit {
+        exponent,
+        coefficient: (my - exponent * mx).exp(),
+        r_squared,
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Floors
+
+/// Wall time of one empty submission: a fresh command pool and buffer, begin/end, submit, wait on
+/// a fence (exactly what every `Renderer::render` frame pays around its commands), ms.
+pub fn empty_frame_ms(ctx: &Context) -> Result<f64, BenchError> {
+    let t = Instant::now();
+    ctx.submit_and_wait(|_cmd| ())?;
+    Ok(t.elapsed().as_secs_f64() * 1e3)
+}
+
+/// One run of the copy floor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FloorSample {
+    /// GPU time of the `copy` pass (timestamp scope, including its barrier batch), ms.
+    pub gpu_ms: f64,
+    /// Wall time of building, recording, submitting and waiting for the one-pass frame, ms.
+    pub wall_ms: f64,
+}
+
+/// The bandwidth floor of one blur pass: `copy.comp` reads an RGBA16F `size x size` texture
+/// (texelFetch) and writes another (imageStore), as the only pass of a render graph, timed by
+/// timestamp queries like the renderer's passes.
+pub struct CopyFloor {
+    size: u32,
+    pipeline: Pipeline,
+    sampler: Sampler,
+    src: Image,
+    dst: Image,
+    dst_state: ImageState,
+    pool: TransientPool,
+    timer: GpuTimer,
+}
+
+impl CopyFloor {
+    /// Uploads [`CopyFloor::source_texel`]'s pattern into the source; builds the pipeline.
+    pub fn new(ctx: &Context, size: u32) -> Result<CopyFloor, BenchError> {
+        if !(1..=16384).contains(&size) {
+            return Err(BenchError::InvalidParameter {
+                param: "size",
+                reason: format!("copy floor size {size} is out of range 1..=16384"),
+            });
+        }
+        let bytes: Vec<u8> = (0..size * size)
+            .flat_map(|i| Self::source_texel(i % size, i / size))
+            .flat_map(|c| half::f16::from_f32(c).to_le_bytes())
+            .collect();
+        let src = ctx.upload_image(
+            &ImageDesc::new(
+                format!("copy floor src {size}"),
+                size,
+                size,
+                RGBA16F,
+                vk::ImageUsageFlags::SAMPLED,
+            ),
+            &bytes,
+        )?;
+        let made = (|| -> Result<_, BenchError> {
+            let dst = ctx.create_image(&ImageDesc::new(
+                format!("copy floor dst {size}"),
+                size,
+                size,
+                RGBA16F,
+                vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+            ))?;
+            let rest = (|| -> Result<_, BenchError> {
+                let pipeline = harness::compute_pipeline(ctx, &COPY)?;
+                let sampler = match harness::linear_clamp_sampler(ctx, "copy floor") {
+                    Ok(s) => s,
+                    Err(e) => {
+                        ctx.destroy_pipeline(pipeline);
+                        return Err(e.into());
+                    }
+                };
+                match GpuTimer::new(ctx, 4) {
+                    Ok(t) => Ok((pipeline, sampler, t)),
+                    Err(e) => {
+                        ctx.destroy_pipeline(pipeline);
+                        ctx.destroy_sampler(sampler);
+                        Err(e.into())
+                    }
+                }
+            })();
+            match rest {
+                Ok(r) => Ok((dst, r)),
+                Err(e) => {
+                    ctx.destroy_image(dst);
+                    Err(e)
+                }
+            }
+        })();
+        let (dst, (pipeline, sampler, timer)) = match made {
+            Ok(m) => m,
+            Err(e) => {
+                ctx.destroy_image(src);
+                return Err(e);
+            }
+        };
+        Ok(CopyFloor {
+            size,
+            pipeline,
+            sampler,
+            src,
+            dst,
+            dst_state: ImageState::UNDEFINED,
+            pool: TransientPool::new(),
+            timer,
+        })
+    }
+
+    /// Texel `(x, y)` of the source: small multiples of 1/8, exact in f16, distinct per channel.
+    pub fn source_texel(x: u32, y: u32) -> [f32; 4] {
+        let v = |k: u32| ((x * 7 + y * 13 + k * 5) % 64) as f32 / 8.0;
+        [v(0), v(1), v(2), 1.0 + v(3)]
+    }
+
+    pub fn size(&self) -> u32 {
+        self.size
+    }
+
+    /// One frame with the single `copy` pass; the destination ends in `TRANSFER_SRC`.
+    pub fn run(&mut self, ctx: &Context) -> Result<FloorSample, BenchError> {
+        let started = Instant::now();
+        let CopyFloor {
+            size,
+            pipeline,
+            sampler,
+            src,
+            dst,
+            dst_state,
+            pool,
+            timer,
+        } = self;
+        let (n, sampler) = (*size, sampler.raw);
+        let mut rg = RenderGraph::new();
+        // `upload_image` leaves the source in SHADER_READ; the copy only reads it.
+        let src_h = rg.import_image(src, ImageState::SHADER_READ);
+        let mut dst_h = rg.import_image(dst, *dst_state);
+        let mut pass = rg.add_pass("copy");
+        pass.read(&src_h, ImageRead::SampledCompute)
+            .write(&mut dst_h, ImageWrite::StorageCompute);
+        let (s, d, pipeline) = (src_h, dst_h, &*pipeline);
+        pass.record(move |pc| {
+            harness::bind(pc.ctx, pc.cmd, pipeline);
+            harness::push_descriptors(
+                pc.ctx,
+                pc.cmd,
+                pipeline,
+                &[
+                    Descriptor::Sampled(pc.image(s).view, sampler),
+                    Descriptor::Storage(pc.image(d).view),
+                ],
+            );
+            harness::dispatch_2d(pc.ctx, pc.cmd, n, n, 8);
+        });
+        rg.export_image(dst_h, ImageState::TRANSFER_SRC);
+        let compiled = rg.compile().map_err(HarnessError::from)?;
+        let times = harness::run_graph(ctx, compiled, pool, Some(timer))?;
+        *dst_state = ImageState::TRANSFER_SRC;
+        let wall_ms = started.elapsed().as_secs_f64() * 1e3;
+        let gpu_ms = times
+            .iter()
+            .find(|(name, _)| name == "copy")
+            .map(|(_, ms)| *ms)
+            .ok_or_else(|| BenchError::InvalidParameter {
+                param: "timer",
+                reason: format!("no timestamp scope named \"copy\" in {times:?}"),
+            })?;
+        Ok(FloorSample { gpu_ms, wall_ms })
+    }
+
+    /// The destination read back as RGBA f32 (after at least one [`CopyFloor::run`]).
+    pub fn read_destination(&self, ctx: &Context) -> Result<Vec<f32>, BenchError> {
+        if self.dst_state == ImageState::UNDEFINED {
+            return Err(BenchError::InvalidParameter {
+                param: "CopyFloor",
+                reason: "read_destination before the first run".into(),
+            });
+        }
+        Ok(ctx.read_image_rgba_f32(&self.dst, self.dst_state.into())?)
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        self.pool.destroy(ctx);
+        self.timer.destroy(ctx);
+        ctx.destroy_pipeline(self.pipeline);
+        ctx.destroy_sampler(self.sampler);
+        ctx.destroy_image(self.src);
+        ctx.destroy_image(self.dst);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_of_odd_even_empty_and_nan() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median(&[4.0, 1.0]), Some(2.5));
+        assert_eq!(median(&[]), None);
+        assert_eq!(median(&[1.0, f64::NAN]), None);
+    }
+
+    #[test]
+    fn power_fit_recovers_an_exact_power_law() {
+        // t = 0.003 * N^0.8 at N = 256^2 .. 2048^2 (the bench's irradiance sweep).
+        let pts: Vec<(f64, f64)> = [256.0f64, 512.0, 1024.0, 2048.0]
+            .iter()
+            .map(|s| (s * s, 0.003 * (s * s).powf(0.8)))
+            .collect();
+        let fit = power_law_fit(&pts).unwrap();
+        assert!((fit.exponent - 0.8).abs() < 1e-12, "{fit:?}");
+        assert!((fit.coefficient / 0.003 - 1.0).abs() < 1e-9, "{fit:?}");
+        assert!((fit.r_squared - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn power_fit_of_a_constant_plus_linear_term_lies_between_zero_and_one() {
+        // t = 10 + N / 1000: fixed cost dominates at small N; the log-log slope through the four
+        // points is the least-squares slope computed independently below.
+        let xs = [65536.0f64, 262144.0, 1048576.0, 4194304.0];
+        let pts: Vec<(f64, f64)> = xs.iter().map(|&x| (x, 10.0 + x / 1000.0)).collect();
+        let fit = power_law_fit(&pts).unwrap();
+        // Independent check: ln x is equally spaced (step ln 4), so the least-squares slope is
+        // sum (k - 1.5) ln y_k / (5 ln 4) = (-3, -1, 1, 3) . ln y / (10 ln 4).
+        let ly: Vec<f64> = pts.iter().map(|p| p.1.ln()).collect();
+        let slope = (-3.0 * ly[0] - ly[1] + ly[2] + 3.0 * ly[3]) / (10.0 * 4f64.ln());
+        assert!((fit.exponent - slope).abs() < 1e-12, "{fit:?} vs {slope}");
+        assert!(fit.exponent > 0.0 && fit.exponent < 1.0);
+        assert!(fit.r_squared < 1.0);
+    }
+
+    #[test]
+    fn power_fit_rejects_bad_points_naming_them() {
+        for pts in [
+            vec![(1.0, 1.0)],
+            vec![(1.0, 1.0), (1.0, 2.0)],
+            vec![(0.0, 1.0), (2.0, 1.0)],
+        ] {
+            let e = power_law_fit(&pts).unwrap_err().to_string();
+            assert!(e.contains("points"), "{e}");
+        }
+    }
+
+    #[test]
+    fn configs_parse_and_name_round_trip() {
+        for c in LightConfig::ALL {
+            assert_eq!(LightConfig::parse(c.name()).unwrap(), c);
+        }
+        let e = LightConfig::parse("3light").unwrap_err().to_string();
+        assert!(e.contains("3light") && e.contains("2light-tsm"), "{e}");
+    }
+
+    #[test]
+    fn configure_truncates_and_duplicates_lights_and_sets_sizes() {
+        let scene = Scene::default_scene();
+        assert_eq!(
+            scene.lights.len(),
+            2,
+            "the default scene has a key and a back light"
+        );
+        let env = configure(&scene, &PAPER, LightConfig::Env).unwrap();
+        assert!(env.lights.is_empty() && !env.render.tsm);
+        let one = configure(&scene, &HIGH, LightConfig::OneLight).unwrap();
+        assert_eq!(one.lights, scene.lights[..1]);
+        assert!(!one.render.tsm);
+        assert_eq!(
+            (
+                one.camera.width,
+                one.camera.height,
+                one.render.irradiance_size,
+                one.render.shadow_size
+            ),
+            (1920, 1080, 2048, 2048)
+        );
+        let two = configure(&scene, &PAPER, LightConfig::TwoLightTsm).unwrap();
+        assert_eq!(two.lights, scene.lights);
+        assert!(two.render.tsm);
+        // Everything else is the scene's.
+        assert_eq!(two.material, scene.material);
+        assert_eq!(two.render.stretch, scene.render.stretch);
+        assert_eq!(two.environment, scene.environment);
+
+        let mut single = scene.clone();
+        single.lights.truncate(1);
+        let two = configure(&single, &PAPER, LightConfig::TwoLightTsm).unwrap();
+        assert_eq!(
+            two.lights,
+            vec![scene.lights[0].clone(), scene.lights[0].clone()]
+        );
+
+        let mut dark = scene.clone();
+        dark.lights.clear();
+        assert!(configure(&dark, &PAPER, LightConfig::Env).is_ok());
+        let e = configure(&dark, &PAPER, LightConfig::OneLightTsm)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("1light-tsm") && e.contains("default-scene.toml"),
+            "{e}"
+        );
+    }
+
+    /// The floor pass copies exactly (f16 pattern read back unchanged), is timed, and its steady
+    /// state allocates nothing; the empty frame takes positive time. Sync validation on.
+    #[test]
+    fn copy_floor_copies_exactly_and_steady_state_allocates_nothing() {
+        let ctx = skin_vk::testing::test_context("bench copy floor");
+        let n = 40; // not a multiple of the 8x8 work group: the bounds check matters
+        let mut floor = CopyFloor::new(&ctx, n).unwrap();
+        let first = floor.run(&ctx).unwrap();
+        let before = ctx.allocation_count();
+        let again = [floor.run(&ctx).unwrap(), floor.run(&ctx).unwrap()];
+        assert_eq!(
+            ctx.allocation_count(),
+            before,
+            "steady-state copy frames allocated"
+        );
+        for s in std::iter::once(first).chain(again) {
+            // The timed pass lies inside the submission the wall clock spans.
+            assert!(s.gpu_ms > 0.0 && s.wall_ms > s.gpu_ms, "{s:?}");
+        }
+        let got = floor.read_destination(&ctx).unwrap();
+        for y in 0..n {
+            for x in 0..n {
+                let i = ((y * n + x) * 4) as usize;
+                assert_eq!(
+                    got[i..i + 4],
+                    CopyFloor::source_texel(x, y),
+                    "texel ({x}, {y})"
+                );
+            }
+        }
+        assert!(empty_frame_ms(&ctx).unwrap() > 0.0);
+        floor.destroy(&ctx);
+        ctx.finish().unwrap();
+    }
+
+    #[test]
+    fn copy_floor_rejects_size_zero() {
+        let ctx = skin_vk::testing::test_context("bench copy floor size");
+        let e = CopyFloor::new(&ctx, 0).err().unwrap().to_string();
+        assert!(e.contains("size"), "{e}");
+        ctx.finish().unwrap();
+    }
+
+    #[test]
+    fn configure_rejects_out_of_range_sizes_naming_them() {
+        let mut r = QUICK;
+        r.irradiance_size = 8;
+        let e = configure(&Scene::default_scene(), &r, LightConfig::Env)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("irradiance_size") && e.contains('8'), "{e}");
+    }
+}
