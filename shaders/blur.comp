@@ -11,7 +11,7 @@ layout(push_constant) uniform Push {
     vec2 direction;          // (1, 0) for U, (0, 1) for V
     float sigma_mm;
     float texels_per_mm;     // used when the stretch map is off
-    uint flags;              // bit 0: use stretch map, bit 1: coverage-aware
+    uint flags;              // bit 0: use stretch map, bit 1: coverage-aware, bit 2: dense (sharp input)
 } push;
 
 // Unit-sigma taps at -3..3 (REFERENCE.md s. 2). Their variance is sum w k^2 / sum w = 1.0789, so the
@@ -31,17 +31,43 @@ void main() {
         tpm = dot(s, push.direction);
         if (!(tpm > 0.0)) tpm = push.texels_per_mm;   // empty stretch texel: fall back to the mean
     }
-    vec2 step_uv = push.direction * (push.sigma_mm * tpm * STEP_SCALE) / vec2(size);
     bool coverage = (push.flags & 2u) != 0u;
-
+    float sigma_texels = push.sigma_mm * tpm;
     vec4 centre = texture(src, uv);
     vec3 sum = vec3(0.0);
     float wsum = 0.0;
-    for (int k = -3; k <= 3; ++k) {
-        vec4 s = k == 0 ? centre : texture(src, uv + float(k) * step_uv);
-        float w = W[abs(k)] * (coverage ? s.a : 1.0);
-        sum += w * s.rgb;
-        wsum += w;
+    if ((push.flags & 4u) != 0u && sigma_texels * STEP_SCALE > 1.0) {
+        // Dense kernel for a sharp input (the first pass reads the unblurred irradiance): seven taps
+        // more than a texel apart would sample its texel-sharp edges as a staircase. Sampled Gaussian
+        // over +-3.5 sigma with taps at most a texel apart (at most 2 x 24 + 1), positions rescaled so
+        // that the discrete kernel's variance is exactly sigma^2.
+        int n = min(int(ceil(3.5 * sigma_texels)), 24);
+        float h = 3.5 * sigma_texels / float(n);
+        float m0 = 0.0, m2 = 0.0;
+        for (int k = 1; k <= n; ++k) {
+            float w = exp(-0.5 * float(k * k) * h * h / (sigma_texels * sigma_texels));
+            m0 += w;
+            m2 += w * float(k * k) * h * h;
+        }
+        h *= sigma_texels * inversesqrt(2.0 * m2 / (1.0 + 2.0 * m0));
+        vec2 step_uv = push.direction * h / vec2(size);
+        float inv2s2 = 0.5 / (sigma_texels * sigma_texels);
+        float h0 = 3.5 * sigma_texels / float(n);
+        for (int k = -n; k <= n; ++k) {
+            vec4 s = k == 0 ? centre : texture(src, uv + float(k) * step_uv);
+            // Same weights as above (a function of k), only the positions were stretched.
+            float w = exp(-float(k * k) * h0 * h0 * inv2s2) * (coverage ? s.a : 1.0);
+            sum += w * s.rgb;
+            wsum += w;
+        }
+    } else {
+        vec2 step_uv = push.direction * (sigma_texels * STEP_SCALE) / vec2(size);
+        for (int k = -3; k <= 3; ++k) {
+            vec4 s = k == 0 ? centre : texture(src, uv + float(k) * step_uv);
+            float w = W[abs(k)] * (coverage ? s.a : 1.0);
+            sum += w * s.rgb;
+            wsum += w;
+        }
     }
     vec3 result = wsum > 0.0 ? sum / wsum : vec3(0.0);
     imageStore(dst, p, vec4(result, centre.a));

@@ -1,1 +1,244 @@
-//! Shared helpers for the workspace-level integration tests.
+//! Shared helpers for the workspace-level integration tests: render a scene through the real
+//! renderer under validation + synchronization validation (and fail on any message or leak), fetch
+//! dumped intermediates as [`RgbaImage`]s, map camera pixels onto the z = 0 plane, write small
+//! albedo maps, and compare images over an interior region.
+
+use std::path::{Path, PathBuf};
+
+use glam::{Mat4, Vec3, Vec4};
+use skin_render::cpu_reference::{gaussian_kernel, RgbaImage};
+use skin_render::renderer::{FrameOptions, FrameOutput, Renderer};
+use skin_render::scene::Camera;
+use skin_render::{ResolvedMaterial, Scene};
+
+/// What [`render`] returns: the resolved material and one output per requested frame.
+pub struct Rendered {
+    pub material: ResolvedMaterial,
+    pub mean_texels_per_mm: f32,
+    pub frames: Vec<FrameOutput>,
+}
+
+/// Parses scene TOML (relative paths against `base`), panicking with the parser's message.
+pub fn scene(toml: &str, base: &Path, label: &str) -> Scene {
+    Scene::from_toml_str(toml, base, label).unwrap_or_else(|e| panic!("{label}: {e}"))
+}
+
+/// Renders `frames` of `scene` with every intermediate dumped, on a fresh validated context, then
+/// destroys everything and requires `ctx.finish()` to report no validation message and no leak.
+pub fn render(label: &str, scene: &Scene, frames: &[u32]) -> Rendered {
+    let ctx = skin_vk::testing::test_context(label);
+    let mut renderer =
+        Renderer::new(&ctx, scene).unwrap_or_else(|e| panic!("{label}: Renderer::new: {e}"));
+    let mut outputs = Vec::new();
+    for &f in frames {
+        let out = renderer
+            .render(
+                &ctx,
+                f,
+                FrameOptions {
+                    readback: true,
+                    dump_passes: true,
+                },
+            )
+            .unwrap_or_else(|e| panic!("{label}: frame {f}: {e}"));
+        outputs.push(out);
+    }
+    let material = renderer.material().clone();
+    let mean_texels_per_mm = renderer.mean_texels_per_mm();
+    renderer.destroy(&ctx);
+    ctx.finish()
+        .unwrap_or_else(|e| panic!("{label}: validation messages or leaks: {e}"));
+    Rendered {
+        material,
+        mean_texels_per_mm,
+        frames: outputs,
+    }
+}
+
+/// A dumped intermediate (`"irradiance"`, `"blur3"`, `"stretch"`, `"final"`, ...) as an image.
+pub fn dump(out: &FrameOutput, name: &str) -> RgbaImage {
+    let (_, w, h, data) = out
+        .dumps
+        .iter()
+        .find(|(n, ..)| n == name)
+        .unwrap_or_else(|| {
+            let names: Vec<_> = out.dumps.iter().map(|d| d.0.as_str()).collect();
+            panic!("no dump named {name:?}; have {names:?}")
+        });
+    to_image(*w, *h, data)
+}
+
+/// The final frame (linear radiance).
+pub fn final_image(out: &FrameOutput) -> RgbaImage {
+    to_image(out.width, out.height, &out.image)
+}
+
+fn to_image(w: u32, h: u32, data: &[f32]) -> RgbaImage {
+    assert_eq!(data.len(), (w * h * 4) as usize, "image size");
+    RgbaImage {
+        width: w as usize,
+        height: h as usize,
+        data: data
+            .chunks_exact(4)
+            .map(|c| [c[0], c[1], c[2], c[3]])
+            .collect(),
+    }
+}
+
+/// A fresh, empty folder under the system temp dir for files a test writes.
+pub fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("skin-tests-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("create temp dir");
+    dir
+}
+
+/// Writes an 8-bit RGB PNG, `f(x, y)` per texel, top row first (as the renderer samples it).
+pub fn write_png(path: &Path, w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 3]) {
+    let img = image::RgbImage::from_fn(w, h, |x, y| image::Rgb(f(x, y)));
+    img.save(path)
+        .unwrap_or_else(|e| panic!("write {}: {e}", path.display()));
+}
+
+/// The point where the camera ray through the centre of pixel (px, py) meets the plane z = 0.
+/// Vulkan NDC: y = -1 is the top row; [`Camera::proj`] flips y so that the top row shows +up.
+pub fn pixel_on_plane_z0(cam: &Camera, px: usize, py: usize) -> Option<Vec3> {
+    let inv = (cam.proj(1.0, 10_000.0) * cam.view()).inverse();
+    let ndc_x = (px as f32 + 0.5) / cam.width as f32 * 2.0 - 1.0;
+    let ndc_y = (py as f32 + 0.5) / cam.height as f32 * 2.0 - 1.0;
+    let unproject = |z: f32| {
+        let p: Vec4 = inv * Vec4::new(ndc_x, ndc_y, z, 1.0);
+        p.truncate() / p.w
+    };
+    let (a, b) = (unproject(0.0), unproject(1.0));
+    let d = b - a;
+    if d.z.abs() < 1e-9 {
+        return None;
+    }
+    let s = -a.z / d.z;
+    (s > 0.0).then(|| a + d * s)
+}
+
+/// Camera-space projection of a world point to pixel coordinates (continuous, x right, y down).
+pub fn project(cam: &Camera, p: Vec3) -> Option<[f32; 2]> {
+    let vp: Mat4 = cam.proj(1.0, 10_000.0) * cam.view();
+    let c = vp * p.extend(1.0);
+    if c.w <= 0.0 {
+        return None;
+    }
+    let (x, y) = (c.x / c.w, c.y / c.w);
+    Some([
+        (x + 1.0) * 0.5 * cam.width as f32,
+        (y + 1.0) * 0.5 * cam.height as f32,
+    ])
+}
+
+/// Separable Gaussian blur with different variances along x (U) and y (V), in texels^2,
+/// clamp-to-edge: the reference for the stretch-corrected blur chain.
+pub fn blur_aniso(img: &RgbaImage, var_u: f64, var_v: f64) -> RgbaImage {
+    let pass = |src: &RgbaImage, k: &[f64], along_x: bool| {
+        let r = (k.len() / 2) as isize;
+        RgbaImage::from_fn(src.width, src.height, |x, y| {
+            let mut acc = [0.0f64; 4];
+            for (i, w) in k.iter().enumerate() {
+                let o = i as isize - r;
+                let (sx, sy) = if along_x {
+                    (
+                        (x as isize + o).clamp(0, src.width as isize - 1),
+                        y as isize,
+                    )
+                } else {
+                    (
+                        x as isize,
+                        (y as isize + o).clamp(0, src.height as isize - 1),
+                    )
+                };
+                let c = src.get(sx as usize, sy as usize);
+                for ch in 0..4 {
+                    acc[ch] += w * c[ch] as f64;
+                }
+            }
+            acc.map(|a| a as f32)
+        })
+    };
+    let u = pass(img, &gaussian_kernel(var_u), true);
+    pass(&u, &gaussian_kernel(var_v), false)
+}
+
+/// Comparison of two images over the texels `margin` or more from every border, RGB only.
+#[derive(Debug, Clone, Copy)]
+pub struct Diff {
+    /// RMS of (test - reference) over the region and channels.
+    pub rms: f64,
+    /// Mean of the reference over the region and channels.
+    pub mean: f64,
+    /// Standard deviation of the reference (its contrast).
+    pub std: f64,
+    pub max_abs: f64,
+}
+
+impl Diff {
+    /// RMS error relative to the reference's mean.
+    pub fn rel_mean(&self) -> f64 {
+        self.rms / self.mean
+    }
+    /// RMS error relative to the reference's contrast (standard deviation).
+    pub fn rel_contrast(&self) -> f64 {
+        self.rms / self.std
+    }
+}
+
+pub fn diff_interior(test: &RgbaImage, reference: &RgbaImage, margin: usize) -> Diff {
+    assert_eq!(
+        (test.width, test.height),
+        (reference.width, reference.height)
+    );
+    let (mut se, mut sum, mut sum2, mut max_abs, mut n) = (0.0, 0.0, 0.0, 0.0f64, 0.0);
+    for y in margin..reference.height - margin {
+        for x in margin..reference.width - margin {
+            let (a, b) = (test.get(x, y), reference.get(x, y));
+            for ch in 0..3 {
+                let e = a[ch] as f64 - b[ch] as f64;
+                se += e * e;
+                sum += b[ch] as f64;
+                sum2 += (b[ch] as f64).powi(2);
+                max_abs = max_abs.max(e.abs());
+                n += 1.0;
+            }
+        }
+    }
+    let mean = sum / n;
+    Diff {
+        rms: (se / n).sqrt(),
+        mean,
+        std: (sum2 / n - mean * mean).max(0.0).sqrt(),
+        max_abs,
+    }
+}
+
+/// Rec. 709 luminance of a linear RGB pixel.
+pub fn luminance(c: [f32; 4]) -> f64 {
+    0.2126 * c[0] as f64 + 0.7152 * c[1] as f64 + 0.0722 * c[2] as f64
+}
+
+/// Whether every RGB value is finite.
+pub fn all_finite(img: &RgbaImage) -> bool {
+    img.data
+        .iter()
+        .all(|c| c[..3].iter().all(|v| v.is_finite()))
+}
+
+/// The head-scan folder: `$SKIN_SHARED_DIR/assets/lpshead`, else `shared/assets/lpshead` next to
+/// or above the workspace. `None` when it is missing.
+pub fn lpshead_dir() -> Option<PathBuf> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    [
+        std::env::var_os("SKIN_SHARED_DIR").map(PathBuf::from),
+        Some(root.join("shared")),
+        Some(root.join("../shared")),
+    ]
+    .into_iter()
+    .flatten()
+    .map(|d| d.join("assets/lpshead"))
+    .find(|d| d.join("head.obj").is_file())
+}

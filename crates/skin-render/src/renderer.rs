@@ -850,11 +850,13 @@ impl Resources {
             let mut tmp =
                 rg.create_image(ImageInfo::new(format!("blur{}_tmp", i + 1), n, n, RGBA16F));
             let mut out = rg.create_image(ImageInfo::new(format!("blur{}", i + 1), n, n, RGBA16F));
+            // The first step reads the unblurred irradiance, sharp at the texel level (BLUR_DENSE).
+            let dense = if i == 0 { si::BLUR_DENSE } else { 0 };
             let push = |d| BlurPush {
                 direction: axis(d),
                 sigma_mm: sigma,
                 texels_per_mm: mean_tpm,
-                flags: stretch_flags,
+                flags: stretch_flags | dense,
             };
             blur_pass(
                 rg,

@@ -163,6 +163,8 @@ pub struct BlurPush {
 }
 pub const BLUR_USE_STRETCH: u32 = 1;
 pub const BLUR_COVERAGE: u32 = 2;
+/// `blur.comp` flag: the input is sharp (the unblurred irradiance): taps at most a texel apart.
+pub const BLUR_DENSE: u32 = 4;
 
 /// `proof/mesh.*` push constants.
 #[repr(C)]

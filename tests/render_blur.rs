@@ -1,0 +1,186 @@
+//! Blur chain correctness (GPU Gems 3 ch. 14.4.3; REFERENCE.md s. 2-3): texture i of the chain is the
+//! irradiance convolved with a Gaussian of variance v_(i+1) - v_1 (variances add; the first Gaussian is
+//! the irradiance itself), which on a flat plane is, in texels^2, (v_(i+1) - v_1) t_u^2 along U and
+//! (v_(i+1) - v_1) t_v^2 along V, with t the plane's texels per mm. The plane carries a checker albedo
+//! with mix = 1, so the irradiance texture is the sharp checker and every blur is visible; each
+//! dumped `blur{i}` is compared with that CPU convolution of the dumped irradiance, over the interior
+//! (3 sigma of the widest blur from the border, where clamp-to-edge sampling differs).
+//!
+//! Tolerance: RMS error below 2 % of the mean. The GPU pass is a 7-tap kernel at bilinear offsets,
+//! not a sampled Gaussian; it matches the variance exactly (step scaled by 1/sqrt(1.0789)) but not
+//! the shape, and its bilinear taps add a little variance where a step is a fraction of a texel.
+//! On a plane mapped 2:1 (uv_scale = [2, 1]) the same must hold with stretch correction on, and fail
+//! by a wide margin with it off (the blur then uses one mean texel density for both axes).
+
+use skin_render::cpu_reference::RgbaImage;
+use skin_tests::{blur_aniso, diff_interior, dump, render, scene, temp_dir, write_png, Diff};
+
+const SIZE_MM: f32 = 100.0;
+const TEX: u32 = 512;
+/// Checker squares of 64 texels (12.5 mm along V; 6.25 mm along U on the 2:1 plane), wide enough
+/// that the widest blur (sigma 2.7 mm) leaves contrast to measure.
+const SQUARE: u32 = 64;
+
+struct Case {
+    /// Per blur{i}: the comparison with the CPU convolution.
+    diffs: Vec<Diff>,
+    /// Interior mean of the stretch map (U, V) in texels per mm.
+    stretch: [f64; 2],
+    mean_tpm: f32,
+}
+
+fn run(label: &str, uv_scale: [f32; 2], stretch: bool) -> Case {
+    let dir = temp_dir(label);
+    write_png(&dir.join("checker.png"), TEX, TEX, |x, y| {
+        if ((x / SQUARE) + (y / SQUARE)) % 2 == 0 {
+            [255, 255, 255]
+        } else {
+            [64, 64, 64]
+        }
+    });
+    let text = format!(
+        r#"
+        [camera]
+        position = [0.0, 0.0, 200.0]
+        target = [0.0, 0.0, 0.0]
+        width = 128
+        height = 128
+        [[light]]
+        kind = "directional"
+        direction = [0.0, 0.0, -1.0]
+        irradiance = [1.0, 1.0, 1.0]
+        [mesh]
+        primitive = "plane"
+        size = [{SIZE_MM}, {SIZE_MM}]
+        uv_scale = {uv_scale:?}
+        segments = 4
+        [material]
+        preset = "deon-skin"
+        albedo_map = "checker.png"
+        mix = 1.0
+        [render]
+        irradiance_size = {TEX}
+        shadow_size = 256
+        specular = false
+        tsm = false
+        stretch = {stretch}
+        "#
+    );
+    let s = scene(&text, &dir, label);
+    let r = render(label, &s, &[0]);
+    let out = &r.frames[0];
+    let irradiance = dump(out, "irradiance");
+    let g = &r.material.gaussians;
+    // The plane's texel density, analytically: u = 0.5 + su x / w, so t_u = TEX su / w.
+    let (tu, tv) = (
+        (TEX as f32 * uv_scale[0] / SIZE_MM) as f64,
+        (TEX as f32 * uv_scale[1] / SIZE_MM) as f64,
+    );
+    let widest = ((g.last().unwrap().0 - g[0].0) as f64).sqrt() * tu.max(tv);
+    let margin = (3.0 * widest).ceil() as usize + 4;
+    let mut diffs = Vec::new();
+    for i in 1..g.len() {
+        let v = (g[i].0 - g[0].0) as f64;
+        let reference = blur_aniso(&irradiance, v * tu * tu, v * tv * tv);
+        diffs.push(diff_interior(
+            &dump(out, &format!("blur{i}")),
+            &reference,
+            margin,
+        ));
+    }
+    let st = dump(out, "stretch");
+    let stretch = mean_xy(&st, margin);
+    let _ = std::fs::remove_dir_all(&dir);
+    Case {
+        diffs,
+        stretch,
+        mean_tpm: r.mean_texels_per_mm,
+    }
+}
+
+fn mean_xy(img: &RgbaImage, margin: usize) -> [f64; 2] {
+    let (mut s, mut n) = ([0.0; 2], 0.0);
+    for y in margin..img.height - margin {
+        for x in margin..img.width - margin {
+            let c = img.get(x, y);
+            s[0] += c[0] as f64;
+            s[1] += c[1] as f64;
+            n += 1.0;
+        }
+    }
+    s.map(|v| v / n)
+}
+
+fn report(label: &str, c: &Case) {
+    for (i, d) in c.diffs.iter().enumerate() {
+        eprintln!(
+            "{label}: blur{}: RMS {:.3} % of mean, {:.3} % of contrast, max |err| {:.4} (mean {:.4})",
+            i + 1,
+            100.0 * d.rel_mean(),
+            100.0 * d.rel_contrast(),
+            d.max_abs,
+            d.mean
+        );
+    }
+    eprintln!(
+        "{label}: stretch map interior mean (U, V) = ({:.4}, {:.4}) texels/mm; mean density {:.4}",
+        c.stretch[0], c.stretch[1], c.mean_tpm
+    );
+}
+
+#[test]
+fn blur_chain_matches_cpu_gaussians_on_a_square_plane() {
+    let c = run("blur_square", [1.0, 1.0], true);
+    report("blur_square", &c);
+    let t = (TEX as f32 / SIZE_MM) as f64;
+    for k in 0..2 {
+        assert!(
+            (c.stretch[k] / t - 1.0).abs() < 0.01,
+            "stretch {k} = {}",
+            c.stretch[k]
+        );
+    }
+    for (i, d) in c.diffs.iter().enumerate() {
+        assert!(
+            d.rel_mean() < 0.02,
+            "blur{}: RMS {:.4} of the mean",
+            i + 1,
+            d.rel_mean()
+        );
+    }
+}
+
+#[test]
+fn stretch_correction_makes_a_2to1_plane_blur_anisotropically() {
+    let on = run("blur_stretch_on", [2.0, 1.0], true);
+    report("blur_stretch_on", &on);
+    let off = run("blur_stretch_off", [2.0, 1.0], false);
+    report("blur_stretch_off", &off);
+    let t = (TEX as f32 / SIZE_MM) as f64;
+    assert!(
+        (on.stretch[0] / (2.0 * t) - 1.0).abs() < 0.01,
+        "stretch U {}",
+        on.stretch[0]
+    );
+    assert!(
+        (on.stretch[1] / t - 1.0).abs() < 0.01,
+        "stretch V {}",
+        on.stretch[1]
+    );
+    for (i, (a, b)) in on.diffs.iter().zip(&off.diffs).enumerate() {
+        assert!(
+            a.rel_mean() < 0.02,
+            "stretch on, blur{}: RMS {:.4} of the mean",
+            i + 1,
+            a.rel_mean()
+        );
+        // Stretch off blurs U with variance (7.24 / 10.24)^2 = 0.5x and V with 2x the right one.
+        assert!(
+            b.rms > 5.0 * a.rms,
+            "stretch off, blur{}: RMS {:.4} is not much larger than with stretch on ({:.4})",
+            i + 1,
+            b.rms,
+            a.rms
+        );
+    }
+}

@@ -1,0 +1,129 @@
+//! Energy: a flat, uniformly lit plane of a physical material, specular off, must leave with radiance
+//! Rd E / pi (REFERENCE.md s. 1: a diffusing half-space returns the fraction Rd of the irradiance,
+//! spread as a Lambertian). Rd comes from the profile crate's closed form (Jensen et al. 2001), not
+//! from the renderer's Gaussian weights. The renderer scales the fitted weights so that their sum is
+//! exactly that Rd (material.rs); the unscaled fit's sum differs by the fit's error, and the test
+//! prints both so the size of that correction is on record.
+
+use skin_profile::{dipole, Medium};
+use skin_render::cpu_reference::{point_irradiance, RgbaImage};
+use skin_tests::{final_image, pixel_on_plane_z0, render, scene};
+use std::path::Path;
+
+/// Jensen et al. 2001's skin1 (REFERENCE.md s. 1), 1/mm.
+const SIGMA_A: [f64; 3] = [0.032, 0.17, 0.48];
+const SIGMA_S_PRIME: [f64; 3] = [0.74, 0.88, 1.01];
+const ETA: f64 = 1.3;
+
+fn closed_form_rd() -> [f64; 3] {
+    dipole::total_reflectance(&Medium::new(SIGMA_A, SIGMA_S_PRIME, ETA).expect("skin1 is valid"))
+}
+
+fn plane_toml(light: &str, material: &str) -> String {
+    format!(
+        r#"
+        [camera]
+        position = [0.0, 0.0, 150.0]
+        target = [0.0, 0.0, 0.0]
+        fov_y_deg = 30.0
+        width = 128
+        height = 128
+        {light}
+        [mesh]
+        primitive = "plane"
+        size = [100.0, 100.0]
+        segments = 4
+        [material]
+        {material}
+        albedo = [1.0, 1.0, 1.0]
+        mix = 0.5
+        [render]
+        irradiance_size = 256
+        shadow_size = 256
+        specular = false
+        "#
+    )
+}
+
+/// Max relative deviation of `img` from `expected(px, py)` over the pixels 16 or more from the border
+/// (the camera sees only the plane's interior: +-40 mm of its +-50 mm).
+fn max_rel_error(img: &RgbaImage, expected: impl Fn(usize, usize) -> [f64; 3]) -> [f64; 3] {
+    let mut worst = [0.0f64; 3];
+    for y in 16..img.height - 16 {
+        for x in 16..img.width - 16 {
+            let (got, want) = (img.get(x, y), expected(x, y));
+            for c in 0..3 {
+                worst[c] = worst[c].max((got[c] as f64 / want[c] - 1.0).abs());
+            }
+        }
+    }
+    worst
+}
+
+#[test]
+fn uniformly_lit_plane_returns_rd_e_over_pi() {
+    let rd = closed_form_rd();
+    // REFERENCE.md's table rounds the same closed form to 0.436, 0.227, 0.131.
+    for (c, published) in [0.436, 0.227, 0.131].iter().enumerate() {
+        assert!((rd[c] - published).abs() < 6e-4, "Rd[{c}] = {}", rd[c]);
+    }
+    let e0 = 2.0f32;
+    let text = plane_toml(
+        &format!(
+            "[[light]]\nkind = \"directional\"\ndirection = [0.0, 0.0, -1.0]\nirradiance = [{e0}, {e0}, {e0}]"
+        ),
+        "sigma_a = [0.032, 0.17, 0.48]\nsigma_s_prime = [0.74, 0.88, 1.01]\neta = 1.3",
+    );
+    let s = scene(&text, Path::new("."), "energy-directional");
+    let r = render("energy_directional", &s, &[0]);
+    let img = final_image(&r.frames[0]);
+    let want = rd.map(|rd| rd * e0 as f64 / std::f64::consts::PI);
+    let err = max_rel_error(&img, |_, _| want);
+    let centre = img.get(64, 64);
+    eprintln!(
+        "energy (directional, E = {e0}): closed-form Rd = {rd:.5?}, renderer's weight sum = {:.5?}, \
+         unscaled fit error {:?}; centre radiance {:.5?} vs Rd E / pi = {want:.5?}; max rel. error {err:.3?}",
+        r.material.rd, r.material.fit_rel_error, &centre[..3]
+    );
+    for c in 0..3 {
+        assert!(
+            err[c] < 0.01,
+            "channel {c}: max rel. error {} >= 1 %",
+            err[c]
+        );
+    }
+}
+
+#[test]
+fn point_light_plane_follows_cos_over_d2() {
+    let rd = closed_form_rd();
+    // Far away (400 mm) relative to the profile (sigma < 3 mm): the blur of the smooth E(x) changes
+    // it by ~ v |laplacian E| / 2 ~ 1e-5 relative, so radiance = Rd E(x) / pi pixel by pixel.
+    let (light, intensity) = ([30.0f32, -20.0, 400.0], [160000.0f32, 150000.0, 140000.0]);
+    let text = plane_toml(
+        &format!("[[light]]\nkind = \"point\"\nposition = {light:?}\nintensity = {intensity:?}"),
+        "preset = \"skin1\"",
+    );
+    let s = scene(&text, Path::new("."), "energy-point");
+    let r = render("energy_point", &s, &[0]);
+    let img = final_image(&r.frames[0]);
+    let cam = &s.camera;
+    let expected = |x: usize, y: usize| {
+        let p = pixel_on_plane_z0(cam, x, y).expect("pixel sees the plane");
+        let e = point_irradiance(intensity, light, p.into(), [0.0, 0.0, 1.0]);
+        [0, 1, 2].map(|c| rd[c] * e[c] / std::f64::consts::PI)
+    };
+    let err = max_rel_error(&img, expected);
+    eprintln!(
+        "energy (point light, preset skin1): weight sum {:.5?} vs closed-form Rd {rd:.5?}; \
+         max rel. error vs Rd I cos / (pi d^2) per pixel {err:.3?}",
+        r.material.rd
+    );
+    for c in 0..3 {
+        assert!(
+            err[c] < 0.01,
+            "channel {c}: max rel. error {} >= 1 %",
+            err[c]
+        );
+    }
+}
