@@ -41,7 +41,7 @@ void main() {
     }
 
     vec3 albedo = texture(albedo_map, tex).rgb;
-    diffuse *= pow(albedo, vec3(1.0 - frame.material.z));
+    diffuse *= albedo_power(albedo, 1.0 - frame.material.z);
 
     vec3 n = shading_normal(normal_map, tex, world_normal, world_tangent);
     vec3 v = normalize(frame.camera_pos.xyz - world_pos);

@@ -55,6 +55,6 @@ void main() {
     irradiance += environment_irradiance(n) * env_energy;
 
     vec3 albedo = texture(albedo_map, tex).rgb;
-    out_irradiance = vec4(irradiance * pow(albedo, vec3(frame.material.z)), 1.0);
+    out_irradiance = vec4(irradiance * albedo_power(albedo, frame.material.z), 1.0);
     out_tsm_term = thickness < 1e29 ? vec4(thickness, far_uv, facing) : vec4(0.0);
 }

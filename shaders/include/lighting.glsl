@@ -66,6 +66,12 @@ float rho_dt(sampler2D table, float cos_theta, float m, float rho_s) {
     return 1.0 - rho_s * (1.0 - texture(table, vec2(clamp(cos_theta, 0.0, 1.0), m)).r);
 }
 
+// albedo^e for the mix split (GPU Gems 3 ch. 14.5.2). GLSL leaves pow(0, 0) undefined (lavapipe
+// returns 0), which would make a black texel swallow all the light scattered into it when e = 0.
+vec3 albedo_power(vec3 albedo, float e) {
+    return e > 0.0 ? pow(max(albedo, vec3(0.0)), vec3(e)) : vec3(1.0);
+}
+
 // Shading normal from a tangent-space normal map (OpenGL convention, +Y = +V), tangent.w = handedness.
 vec3 shading_normal(sampler2D normal_map, vec2 tex, vec3 n, vec4 t) {
     vec3 N = normalize(n);

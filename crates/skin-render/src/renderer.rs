@@ -474,6 +474,29 @@ impl Resources {
         material: &ResolvedMaterial,
         mesh: &Mesh,
     ) -> Result<Resources, RenderError> {
+        // Everything that reads user files runs before any device object exists, so a bad file
+        // returns its error without leaking pipelines or images.
+        enum AlbedoTexels {
+            Constant([f32; 3]),
+            Map(skin_io::Texture),
+        }
+        let albedo_texels = match &material.albedo {
+            AlbedoSource::Constant(c) => AlbedoTexels::Constant(*c),
+            AlbedoSource::Map(path) => AlbedoTexels::Map(skin_io::load_texture_rgba8(path, true)?),
+            AlbedoSource::ProceduralSkin => {
+                AlbedoTexels::Map(crate::material::procedural_skin_albedo(1024)?)
+            }
+        };
+        let load_linear = |path: &Option<std::path::PathBuf>| {
+            path.as_ref()
+                .map(|p| skin_io::load_texture_rgba8(p, false))
+                .transpose()
+        };
+        let normal_texels = load_linear(&material.normal_map)?;
+        let specular_texels = load_linear(&material.specular_map)?;
+        let beckmann_table = crate::tables::beckmann_table(128)?;
+        let rho_dt_table = crate::tables::rho_dt_table(32)?;
+
         let uv = |formats| GraphicsTargets {
             color_formats: formats,
             depth_format: None,
@@ -515,35 +538,20 @@ impl Resources {
         let linear = ctx.create_sampler(&sampler("linear-clamp", vk::Filter::LINEAR))?;
         let nearest = ctx.create_sampler(&sampler("nearest-clamp", vk::Filter::NEAREST))?;
 
-        let albedo = match &material.albedo {
-            AlbedoSource::Constant(c) => constant_texture(ctx, "albedo", [c[0], c[1], c[2], 1.0])?,
-            AlbedoSource::Map(path) => {
-                texture_from_rgba8(ctx, "albedo", &skin_io::load_texture_rgba8(path, true)?)?
-            }
-            AlbedoSource::ProceduralSkin => texture_from_rgba8(
-                ctx,
-                "albedo",
-                &crate::material::procedural_skin_albedo(1024)?,
-            )?,
+        let albedo = match &albedo_texels {
+            AlbedoTexels::Map(t) => texture_from_rgba8(ctx, "albedo", t)?,
+            AlbedoTexels::Constant(c) => constant_texture(ctx, "albedo", [c[0], c[1], c[2], 1.0])?,
         };
-        let normal = match &material.normal_map {
-            Some(path) => texture_from_rgba8(
-                ctx,
-                "normal-map",
-                &skin_io::load_texture_rgba8(path, false)?,
-            )?,
+        let normal = match &normal_texels {
+            Some(t) => texture_from_rgba8(ctx, "normal-map", t)?,
             None => constant_texture(ctx, "normal-map", [0.5, 0.5, 1.0, 1.0])?,
         };
-        let specular = match &material.specular_map {
-            Some(path) => texture_from_rgba8(
-                ctx,
-                "specular-map",
-                &skin_io::load_texture_rgba8(path, false)?,
-            )?,
+        let specular = match &specular_texels {
+            Some(t) => texture_from_rgba8(ctx, "specular-map", t)?,
             None => constant_texture(ctx, "specular-map", [1.0; 4])?,
         };
-        let beckmann = table_texture(ctx, "beckmann", &crate::tables::beckmann_table(128)?)?;
-        let rho_dt = table_texture(ctx, "rho_dt", &crate::tables::rho_dt_table(32)?)?;
+        let beckmann = table_texture(ctx, "beckmann", &beckmann_table)?;
+        let rho_dt = table_texture(ctx, "rho_dt", &rho_dt_table)?;
         let black = constant_texture(ctx, "black", [0.0; 4])?;
 
         let mut vertices = ctx.create_buffer(&BufferDesc {

@@ -1,0 +1,102 @@
+//! Edge response: across a sharp albedo edge (black | white, mix = 1 so the edge is in the irradiance
+//! before the blurs), the final diffuse radiance along a line is (E / pi) sum_i w_i S_i(x), the
+//! response of the sum of Gaussians to a unit step (REFERENCE.md s. 2; cpu_reference::edge_response).
+//!
+//! What is compared, and why: the chain's texture 0 is the irradiance itself and texture i is blurred
+//! by v_(i+1) - v_1, so the renderer's profile is sum w_i G(v_i - v_1) (the first, 0.08 mm Gaussian is
+//! below a texel and treated as a delta). The reference is therefore `edge_response` with variances
+//! v_i - v_1, in which the first term is a sharp step; that step is a texel-sampled edge that the
+//! final pass reads through a bilinear filter, i.e. a linear ramp one texel wide, and the reference
+//! uses that ramp for it. The difference from the ideal sum w_i Phi(x / sqrt v_i) is printed too.
+//! Tolerance: 1.5 % of the step height at every pixel on the line.
+
+use std::f64::consts::PI;
+
+use skin_render::cpu_reference::edge_response;
+use skin_tests::{final_image, pixel_on_plane_z0, render, scene, temp_dir, write_png};
+
+const SIZE_MM: f32 = 100.0;
+const TEX: u32 = 512;
+
+#[test]
+fn albedo_edge_follows_the_sum_of_gaussians_step_response() {
+    let dir = temp_dir("edge");
+    // u = 0.5 + x / w: the edge between texel columns 255 and 256 is at x = 0.
+    write_png(&dir.join("edge.png"), TEX, TEX, |x, _| {
+        if x < TEX / 2 {
+            [0, 0, 0]
+        } else {
+            [255, 255, 255]
+        }
+    });
+    let e0 = 3.0f64;
+    let text = format!(
+        r#"
+        [camera]
+        position = [0.0, 0.0, 20.0]
+        target = [0.0, 0.0, 0.0]
+        fov_y_deg = 30.0
+        width = 256
+        height = 64
+        [[light]]
+        kind = "directional"
+        direction = [0.0, 0.0, -1.0]
+        irradiance = [{e0}, {e0}, {e0}]
+        [mesh]
+        primitive = "plane"
+        size = [{SIZE_MM}, {SIZE_MM}]
+        segments = 4
+        [material]
+        preset = "deon-skin"
+        albedo_map = "edge.png"
+        mix = 1.0
+        [render]
+        irradiance_size = {TEX}
+        shadow_size = 256
+        specular = false
+        tsm = false
+        "#
+    );
+    let s = scene(&text, &dir, "edge");
+    let r = render("edge", &s, &[0]);
+    let img = final_image(&r.frames[0]);
+    let g = &r.material.gaussians;
+    let texel_mm = (SIZE_MM / TEX as f32) as f64;
+    let chain: Vec<(f32, [f32; 3])> = g.iter().map(|&(v, w)| (v - g[0].0, w)).collect();
+    let (w0, rest) = (g[0].1, &chain[1..]);
+    let reference = |x: f64| {
+        let smooth = edge_response(x, rest);
+        let ramp = (0.5 + x / texel_mm).clamp(0.0, 1.0);
+        [0, 1, 2].map(|c| e0 / PI * (smooth[c] + w0[c] as f64 * ramp))
+    };
+    let row = img.height / 2;
+    let (mut worst, mut worst_ideal, mut worst_x) = (0.0f64, 0.0f64, 0.0);
+    let mut samples = Vec::new();
+    for px in 0..img.width {
+        let p = pixel_on_plane_z0(&s.camera, px, row).expect("pixel sees the plane");
+        let x = p.x as f64;
+        let got = img.get(px, row);
+        let want = reference(x);
+        let ideal = edge_response(x, g);
+        for c in 0..3 {
+            let step = e0 / PI * g.iter().map(|gi| gi.1[c] as f64).sum::<f64>();
+            let err = (got[c] as f64 - want[c]).abs() / step;
+            if err > worst {
+                (worst, worst_x) = (err, x);
+            }
+            worst_ideal = worst_ideal.max((got[c] as f64 - e0 / PI * ideal[c]).abs() / step);
+        }
+        if px % 32 == 0 {
+            samples.push(format!("x={x:+.2}mm R {:.4}/{:.4}", got[0], want[0]));
+        }
+    }
+    eprintln!("edge: samples (got/reference): {}", samples.join(", "));
+    eprintln!(
+        "edge: max |error| {:.3} % of the step (at x = {worst_x:+.3} mm) vs the chain's response; \
+         {:.3} % vs the ideal sum w_i Phi(x / sqrt v_i)",
+        100.0 * worst,
+        100.0 * worst_ideal
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(worst < 0.015, "max error {worst} of the step height");
+}

@@ -1,0 +1,99 @@
+//! Thin regions (GPU Gems 3 ch. 14.5; REFERENCE.md s. 3): a slab lit only from behind by a
+//! directional light, seen from the front. The front face gets no direct light, so all its radiance
+//! comes through the translucent shadow map: (E / pi) T(d) with T(d) = sum_i w_i e^(-d^2 / 2 v_i)
+//! (`cpu_reference::tsm_transmittance`), the back face being uniformly lit. With TSM off it must be
+//! black; the ratio between two thicknesses must follow T(d1) / T(d2) within 10 %.
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use skin_render::cpu_reference::tsm_transmittance;
+use skin_tests::{final_image, render, scene};
+
+const E0: f64 = 10.0;
+
+/// Mean front-face radiance over the central quarter of the image.
+fn front_radiance(thickness: f32, tsm: bool) -> ([f64; 3], Vec<(f32, [f32; 3])>) {
+    let text = format!(
+        r#"
+        [camera]
+        position = [0.0, 0.0, 60.0]
+        target = [0.0, 0.0, 0.0]
+        fov_y_deg = 30.0
+        width = 128
+        height = 128
+        [[light]]
+        kind = "directional"
+        direction = [0.0, 0.0, 1.0]
+        irradiance = [{E0}, {E0}, {E0}]
+        [mesh]
+        primitive = "slab"
+        size = [40.0, 40.0]
+        thickness = {thickness}
+        segments = 4
+        [material]
+        preset = "deon-skin"
+        albedo = [1.0, 1.0, 1.0]
+        [render]
+        irradiance_size = 256
+        shadow_size = 256
+        specular = false
+        tsm = {tsm}
+        "#
+    );
+    let label = format!("tsm_d{thickness}_{tsm}");
+    let s = scene(&text, Path::new("."), &label);
+    let r = render(&label, &s, &[0]);
+    let img = final_image(&r.frames[0]);
+    let (mut sum, mut n) = ([0.0f64; 3], 0.0);
+    for y in 48..80 {
+        for x in 48..80 {
+            let c = img.get(x, y);
+            for k in 0..3 {
+                sum[k] += c[k] as f64;
+            }
+            n += 1.0;
+        }
+    }
+    (sum.map(|s| s / n), r.material.gaussians)
+}
+
+#[test]
+fn back_lit_slab_transmits_through_the_tsm_only() {
+    let (d1, d2) = (1.0f32, 2.0f32);
+    let (l1, g) = front_radiance(d1, true);
+    let (l2, _) = front_radiance(d2, true);
+    let (off, _) = front_radiance(d1, false);
+    let (t1, t2) = (
+        tsm_transmittance(d1 as f64, &g),
+        tsm_transmittance(d2 as f64, &g),
+    );
+    eprintln!(
+        "tsm: front radiance d = {d1} mm: {l1:.5?} (E T / pi = {:.5?}); d = {d2} mm: {l2:.5?} (E T / pi = {:.5?}); TSM off: {off:?}",
+        t1.map(|t| E0 * t / PI),
+        t2.map(|t| E0 * t / PI)
+    );
+    for c in 0..3 {
+        let (ratio, want) = (l1[c] / l2[c], t1[c] / t2[c]);
+        eprintln!(
+            "tsm: channel {c}: L(1 mm) / L(2 mm) = {ratio:.4}, T(1) / T(2) = {want:.4} ({:+.2} %)",
+            100.0 * (ratio / want - 1.0)
+        );
+        assert!(
+            (ratio / want - 1.0).abs() < 0.10,
+            "channel {c}: ratio {ratio} vs {want}"
+        );
+        for (l, t) in [(l1[c], t1[c]), (l2[c], t2[c])] {
+            let want = E0 * t / PI;
+            assert!(
+                (l / want - 1.0).abs() < 0.10,
+                "channel {c}: {l} vs E T / pi = {want}"
+            );
+        }
+        assert!(
+            off[c].abs() < 1e-6,
+            "TSM off: channel {c} = {} (no light may arrive)",
+            off[c]
+        );
+    }
+}
