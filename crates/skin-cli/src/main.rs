@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod cmd_bench;
 mod cmd_profile;
 mod cmd_proof;
 mod cmd_render;
@@ -22,6 +23,8 @@ enum Command {
     Proof(cmd_proof::Args),
     /// Render a scene (default: the embedded procedural head) to a linear EXR.
     Render(cmd_render::Args),
+    /// Benchmark: fps over resolution x lighting configurations, per-pass GPU times, floors.
+    Bench(cmd_bench::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -29,6 +32,7 @@ fn main() -> std::process::ExitCode {
         Command::Profile(args) => cmd_profile::run(args),
         Command::Proof(args) => cmd_proof::run(args),
         Command::Render(args) => cmd_render::run(args),
+        Command::Bench(args) => cmd_bench::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

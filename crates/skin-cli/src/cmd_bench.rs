@@ -1,0 +1,1115 @@
+//! `skin bench`: frame rate of the skin renderer over resolution rows x lighting configurations
+//! (the paper's table, REFERENCE.md s. 4), per-pass GPU times, floors (a copy pass and an empty
+//! frame), the irradiance-size scaling exponent, CPU record time and a zero-allocation check.
+//!
+//! fps is from the wall time of `Renderer::render` (build, record, submit, wait, timestamp
+//! readback: what a user sees); the GPU time is the sum of the frame's timestamp scopes. Both are
+//! medians over the counted frames, after the warm-up frames (which allocate the transients).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context as _};
+use serde::Serialize;
+use skin_render::bench::{
+    self, configure, power_law_fit, CopyFloor, LightConfig, PowerFit, Resolution,
+};
+use skin_render::harness::median_timings;
+use skin_render::renderer::{FrameOptions, Renderer};
+use skin_render::Scene;
+use skin_vk::{Context, ContextDesc, Validation};
+
+use crate::cmd_render::{device_selector, load_scene};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scene file (TOML). Without --scene or --head-scan: the embedded default scene, and the
+    /// head scan too if ../shared/assets/lpshead exists.
+    #[arg(long, conflicts_with = "head_scan")]
+    scene: Option<PathBuf>,
+    /// Bench the Lee Perry-Smith head scan in this folder (e.g. ../shared/assets/lpshead).
+    #[arg(long)]
+    head_scan: Option<PathBuf>,
+    /// Lighting configuration (repeatable): env, 1light, 1light-tsm, 2light-tsm. Default: all four.
+    #[arg(long = "config", value_name = "NAME")]
+    configs: Vec<String>,
+    /// Counted frames per cell (default 3; 1 with --quick).
+    #[arg(long)]
+    frames: Option<u32>,
+    /// Warm-up frames per cell, not counted (default 2: frame 0 allocates the transients, frame 1
+    /// is the first whose graph matches the steady state's, so frame 2 on reuse the cached plan).
+    #[arg(long)]
+    warmup: Option<u32>,
+    /// Vulkan device: index or part of its name.
+    #[arg(long)]
+    device: Option<String>,
+    /// Write every number of the tables here.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Write an SVG bar chart of the per-pass GPU breakdown here.
+    #[arg(long)]
+    chart: Option<PathBuf>,
+    /// Smoke run: one 128x128 row (irradiance and shadow 128), scaling 64..256, default scene only.
+    #[arg(long)]
+    quick: bool,
+    /// Run with the Khronos validation layer and synchronization validation (slow; timings are
+    /// then not representative).
+    #[arg(long)]
+    validate: bool,
+}
+
+const FPS_SOURCE: &str = "fps = 1000 / median wall ms of Renderer::render (graph build + record + \
+    submit + fence wait + timestamp readback); GPU ms = median of the sum of the frame's \
+    timestamp scopes";
+
+// ---------------------------------------------------------------------------------------------
+// Report (serialised as --json; the printed tables are made from it)
+
+#[derive(Serialize)]
+struct Report {
+    device: DeviceJson,
+    machine: Machine,
+    frames: u32,
+    warmup: u32,
+    quick: bool,
+    validation: bool,
+    fps_source: &'static str,
+    configs: Vec<ConfigJson>,
+    rows: Vec<RowJson>,
+    scenes: Vec<SceneReport>,
+    skipped: Vec<String>,
+    floors: Floors,
+    /// Sum over all cells of the allocations made during counted frames (must be 0).
+    allocation_growth_total: u64,
+    allocation_count_at_end: u64,
+    elapsed_s: f64,
+}
+
+#[derive(Serialize)]
+struct DeviceJson {
+    name: String,
+    driver_name: String,
+    driver_info: String,
+    api_version: String,
+    device_type: String,
+}
+
+#[derive(Serialize)]
+struct Machine {
+    cpus: usize,
+    cpu_model: String,
+}
+
+#[derive(Serialize)]
+struct ConfigJson {
+    name: &'static str,
+    lights: usize,
+    tsm: bool,
+}
+
+#[derive(Serialize)]
+struct RowJson {
+    name: &'static str,
+    width: u32,
+    height: u32,
+    irradiance_size: u32,
+    shadow_size: u32,
+}
+
+#[derive(Serialize)]
+struct SceneReport {
+    name: String,
+    label: String,
+    scene_lights: usize,
+    cells: Vec<Cell>,
+    scaling: Option<Scaling>,
+}
+
+#[derive(Serialize, Clone)]
+struct Cell {
+    row: &'static str,
+    config: &'static str,
+    width: u32,
+    height: u32,
+    irradiance_size: u32,
+    shadow_size: u32,
+    lights: usize,
+    tsm: bool,
+    frames: usize,
+    wall_ms: f64,
+    fps_wall: f64,
+    gpu_ms: f64,
+    fps_gpu: f64,
+    cpu_record_ms: f64,
+    submit_wait_ms: f64,
+    /// Sum of the passes at irradiance size (stretch, irradiance, dilate, blurs), ms.
+    texture_space_gpu_ms: f64,
+    pass_ms: Vec<PassMs>,
+    allocations_before: u64,
+    allocations_after: u64,
+    allocation_growth: u64,
+    graph_cache_hits: usize,
+    wall_ms_samples: Vec<f64>,
+    gpu_ms_samples: Vec<f64>,
+}
+
+#[derive(Serialize, Clone)]
+struct PassMs {
+    name: String,
+    ms: f64,
+    /// Blur passes: `ms` over the copy floor's GPU ms at this irradiance size.
+    x_copy_floor: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct Scaling {
+    row: &'static str,
+    config: &'static str,
+    points: Vec<ScalePoint>,
+    wall: FitJson,
+    gpu: FitJson,
+    texture_space_gpu: FitJson,
+}
+
+#[derive(Serialize)]
+struct ScalePoint {
+    irradiance_size: u32,
+    texels: u64,
+    wall_ms: f64,
+    gpu_ms: f64,
+    texture_space_gpu_ms: f64,
+}
+
+#[derive(Serialize)]
+struct FitJson {
+    exponent: f64,
+    coefficient: f64,
+    r_squared: f64,
+}
+
+impl From<PowerFit> for FitJson {
+    fn from(f: PowerFit) -> Self {
+        FitJson {
+            exponent: f.exponent,
+            coefficient: f.coefficient,
+            r_squared: f.r_squared,
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct Floors {
+    copy: Vec<CopyFloorJson>,
+    empty_frame_ms: f64,
+    empty_frame_samples: Vec<f64>,
+}
+
+#[derive(Serialize, Clone, Copy)]
+struct CopyFloorJson {
+    size: u32,
+    gpu_ms: f64,
+    wall_ms: f64,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Plan
+
+struct Plan {
+    scenes: Vec<(String, Scene)>,
+    skipped: Vec<String>,
+    rows: Vec<Resolution>,
+    configs: Vec<LightConfig>,
+    /// Irradiance sizes of the scaling sweep (at the first row, the last config).
+    scaling: Vec<u32>,
+    frames: u32,
+    warmup: u32,
+}
+
+impl Plan {
+    fn from_args(args: &Args) -> anyhow::Result<Plan> {
+        let frames = args.frames.unwrap_or(if args.quick { 1 } else { 3 });
+        if !(1..=10_000).contains(&frames) {
+            bail!("--frames {frames} is out of range 1..=10000");
+        }
+        let warmup = args.warmup.unwrap_or(2);
+        if !(1..=1000).contains(&warmup) {
+            bail!(
+                "--warmup {warmup} is out of range 1..=1000 (the first frame of a configuration \
+                 allocates its transients, so at least one frame must not be counted)"
+            );
+        }
+        let mut configs = Vec::new();
+        for name in &args.configs {
+            let c = LightConfig::parse(name).with_context(|| format!("--config {name}"))?;
+            if !configs.contains(&c) {
+                configs.push(c);
+            }
+        }
+        if configs.is_empty() {
+            configs = LightConfig::ALL.to_vec();
+        }
+        let mut scenes = Vec::new();
+        let mut skipped = Vec::new();
+        if args.scene.is_some() || args.head_scan.is_some() {
+            let name = match (&args.scene, &args.head_scan) {
+                (Some(p), _) => p.display().to_string(),
+                (None, Some(_)) => "head-scan".to_string(),
+                (None, None) => unreachable!(),
+            };
+            let scene = load_scene(&args.scene, &args.head_scan, None, None, None)?;
+            scenes.push((name, scene));
+        } else {
+            scenes.push(("default".to_string(), Scene::default_scene()));
+            if args.quick {
+                skipped.push("head scan: skipped by --quick (pass --head-scan DIR)".to_string());
+            } else {
+                match find_head_scan() {
+                    Ok(dir) => {
+                        let scene = Scene::head_scan(&dir)
+                            .with_context(|| format!("head scan in {}", dir.display()))?;
+                        scenes.push(("head-scan".to_string(), scene));
+                    }
+                    Err(tried) => skipped.push(format!(
+                        "head scan: SKIPPED, no head.obj in {tried} (pass --head-scan DIR)"
+                    )),
+                }
+            }
+        }
+        let (rows, scaling) = if args.quick {
+            (vec![bench::QUICK], vec![64, 128, 256])
+        } else {
+            (vec![bench::PAPER, bench::HIGH], vec![256, 512, 1024, 2048])
+        };
+        Ok(Plan {
+            scenes,
+            skipped,
+            rows,
+            configs,
+            scaling,
+            frames,
+            warmup,
+        })
+    }
+
+    /// The config the scaling sweep and the x-floor column use: the fullest one benched.
+    fn full_config(&self) -> LightConfig {
+        *self.configs.last().expect("at least one config")
+    }
+
+    fn cell_count(&self) -> usize {
+        let extra = self
+            .scaling
+            .iter()
+            .filter(|&&s| s != self.rows[0].irradiance_size)
+            .count();
+        self.scenes.len() * (self.rows.len() * self.configs.len() + extra)
+    }
+}
+
+/// `../shared/assets/lpshead` relative to the current folder, else relative to this repository.
+fn find_head_scan() -> Result<PathBuf, String> {
+    let candidates = [
+        PathBuf::from("../shared/assets/lpshead"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/lpshead"),
+    ];
+    for c in &candidates {
+        if c.join("head.obj").is_file() {
+            return Ok(c.clone());
+        }
+    }
+    Err(candidates
+        .iter()
+        .map(|c| c.display().to_string())
+        .collect::<Vec<_>>()
+        .join(" or "))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Running
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let plan = Plan::from_args(&args)?;
+    skin_vk::testing::ensure_xdg_runtime_dir();
+    let ctx = Context::new(&ContextDesc {
+        app_name: "skin bench".into(),
+        validation: if args.validate {
+            Validation::Sync
+        } else {
+            Validation::Off
+        },
+        device: device_selector(&args.device),
+    })
+    .context("creating the Vulkan context")?;
+    let result = bench_all(&ctx, &plan, &args);
+    // Tear down even when a frame failed, so leaks and validation messages are reported once.
+    let finished = ctx.finish().context("Vulkan teardown");
+    let report = result?;
+    finished?;
+    if report.allocation_growth_total != 0 {
+        bail!(
+            "steady-state frames allocated GPU memory: {} allocation(s) during counted frames \
+             (see the cells marked FAIL above)",
+            report.allocation_growth_total
+        );
+    }
+    Ok(())
+}
+
+struct Progress {
+    done: usize,
+    total: usize,
+}
+
+impl Progress {
+    fn step(&mut self, what: &str, plan: &Plan) {
+        self.done += 1;
+        eprintln!(
+            "bench [{:>2}/{}] {what}: {} warm-up + {} counted frame(s)",
+            self.done, self.total, plan.warmup, plan.frames
+        );
+    }
+}
+
+fn bench_all(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<Report> {
+    let started = Instant::now();
+    let info = ctx.device_info();
+    let report_device = DeviceJson {
+        name: info.name.clone(),
+        driver_name: info.driver_name.clone(),
+        driver_info: info.driver_info.clone(),
+        api_version: info.api_version_string(),
+        device_type: format!("{:?}", info.device_type),
+    };
+    let machine = Machine {
+        cpus: std::thread::available_parallelism().map_or(0, |n| n.get()),
+        cpu_model: cpu_model(),
+    };
+    print_header(&report_device, &machine, plan, args);
+    for s in &plan.skipped {
+        eprintln!("!!!!!!!! {s}");
+        println!("!!!!!!!! {s}");
+    }
+
+    // Floors first: every irradiance size that appears in a row or the sweep.
+    let mut sizes: Vec<u32> = plan
+        .rows
+        .iter()
+        .map(|r| r.irradiance_size)
+        .chain(plan.scaling.iter().copied())
+        .collect();
+    sizes.sort_unstable();
+    sizes.dedup();
+    let mut copy = Vec::new();
+    for &size in &sizes {
+        eprintln!("bench floor: copy.comp {size}x{size}");
+        copy.push(copy_floor(ctx, size, plan)?);
+    }
+    eprintln!("bench floor: empty frame");
+    let mut empty = Vec::new();
+    for i in 0..plan.warmup + plan.frames {
+        let ms = bench::empty_frame_ms(ctx)?;
+        if i >= plan.warmup {
+            empty.push(ms);
+        }
+    }
+    let floors = Floors {
+        copy,
+        empty_frame_ms: bench::median(&empty).unwrap_or(f64::NAN),
+        empty_frame_samples: empty,
+    };
+
+    let mut progress = Progress {
+        done: 0,
+        total: plan.cell_count(),
+    };
+    let mut scenes = Vec::new();
+    for (name, scene) in &plan.scenes {
+        let mut cells = Vec::new();
+        for row in &plan.rows {
+            for &config in &plan.configs {
+                progress.step(
+                    &format!(
+                        "scene {name}, row {} ({}x{}, irradiance {}, shadow {}), config {}",
+                        row.name,
+                        row.width,
+                        row.height,
+                        row.irradiance_size,
+                        row.shadow_size,
+                        config.name()
+                    ),
+                    plan,
+                );
+                let cell =
+                    bench_cell(ctx, scene, row, config, plan, &floors).with_context(|| {
+                        format!("scene {name}, row {}, {}", row.name, config.name())
+                    })?;
+                cells.push(cell);
+            }
+        }
+        let scaling = scaling(ctx, name, scene, &cells, plan, &floors, &mut progress)?;
+        let report = SceneReport {
+            name: name.clone(),
+            label: scene.label.clone(),
+            scene_lights: scene.lights.len(),
+            cells,
+            scaling,
+        };
+        print_scene(&report, plan, &floors);
+        scenes.push(report);
+    }
+    print_floors(&floors, &scenes, plan);
+
+    let growth: u64 = scenes
+        .iter()
+        .flat_map(|s| &s.cells)
+        .map(|c| c.allocation_growth)
+        .sum();
+    let report = Report {
+        device: report_device,
+        machine,
+        frames: plan.frames,
+        warmup: plan.warmup,
+        quick: args.quick,
+        validation: args.validate,
+        fps_source: FPS_SOURCE,
+        configs: plan
+            .configs
+            .iter()
+            .map(|c| ConfigJson {
+                name: c.name(),
+                lights: c.light_count(),
+                tsm: c.tsm(),
+            })
+            .collect(),
+        rows: plan
+            .rows
+            .iter()
+            .map(|r| RowJson {
+                name: r.name,
+                width: r.width,
+                height: r.height,
+                irradiance_size: r.irradiance_size,
+                shadow_size: r.shadow_size,
+            })
+            .collect(),
+        scenes,
+        skipped: plan.skipped.clone(),
+        floors,
+        allocation_growth_total: growth,
+        allocation_count_at_end: ctx.allocation_count(),
+        elapsed_s: started.elapsed().as_secs_f64(),
+    };
+    print_allocations(&report);
+    println!("bench took {:.0} s", report.elapsed_s);
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&report)?;
+        std::fs::write(path, text).with_context(|| format!("writing --json {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    if let Some(path) = &args.chart {
+        std::fs::write(path, chart_svg(&report))
+            .with_context(|| format!("writing --chart {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(report)
+}
+
+fn copy_floor(ctx: &Context, size: u32, plan: &Plan) -> anyhow::Result<CopyFloorJson> {
+    let mut floor = CopyFloor::new(ctx, size)?;
+    let mut samples = Vec::new();
+    let mut result = Ok(());
+    for i in 0..plan.warmup + plan.frames {
+        match floor.run(ctx) {
+            Ok(s) if i >= plan.warmup => samples.push(s),
+            Ok(_) => {}
+            Err(e) => {
+                result = Err(e);
+                break;
+            }
+        }
+    }
+    floor.destroy(ctx);
+    result?;
+    let med = |f: fn(&bench::FloorSample) -> f64| {
+        bench::median(&samples.iter().map(f).collect::<Vec<_>>()).unwrap_or(f64::NAN)
+    };
+    Ok(CopyFloorJson {
+        size,
+        gpu_ms: med(|s| s.gpu_ms),
+        wall_ms: med(|s| s.wall_ms),
+    })
+}
+
+fn is_texture_space(pass: &str) -> bool {
+    !(pass.starts_with("tsm") || pass == "final")
+}
+
+fn is_blur(pass: &str) -> bool {
+    pass.contains("blur")
+}
+
+fn bench_cell(
+    ctx: &Context,
+    scene: &Scene,
+    row: &Resolution,
+    config: LightConfig,
+    plan: &Plan,
+    floors: &Floors,
+) -> anyhow::Result<Cell> {
+    let configured = configure(scene, row, config)?;
+    let mut renderer = Renderer::new(ctx, &configured)?;
+    let result = (|| -> anyhow::Result<Cell> {
+        let options = FrameOptions::default();
+        for f in 0..plan.warmup {
+            renderer.render(ctx, f, options)?;
+        }
+        let allocations_before = ctx.allocation_count();
+        let (mut wall, mut gpu, mut record, mut submit, mut passes) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut hits = 0;
+        for f in 0..plan.frames {
+            let t = Instant::now();
+            let out = renderer.render(ctx, plan.warmup + f, options)?;
+            wall.push(t.elapsed().as_secs_f64() * 1e3);
+            gpu.push(out.pass_ms.iter().map(|(_, ms)| ms).sum::<f64>());
+            record.push(out.cpu_record_ms);
+            submit.push(out.submit_wait_ms);
+            hits += usize::from(out.graph_cache_hit);
+            passes.push(out.pass_ms);
+        }
+        let allocations_after = ctx.allocation_count();
+        let median = |v: &[f64]| bench::median(v).unwrap_or(f64::NAN);
+        let floor = floors
+            .copy
+            .iter()
+            .find(|c| c.size == row.irradiance_size)
+            .map(|c| c.gpu_ms);
+        let pass_ms: Vec<PassMs> = median_timings(&passes)
+            .into_iter()
+            .map(|(name, ms)| PassMs {
+                x_copy_floor: floor.filter(|_| is_blur(&name)).map(|f| ms / f),
+                name,
+                ms,
+            })
+            .collect();
+        let texture_space: Vec<f64> = passes
+            .iter()
+            .map(|p| {
+                p.iter()
+                    .filter(|(n, _)| is_texture_space(n))
+                    .map(|(_, ms)| ms)
+                    .sum()
+            })
+            .collect();
+        let (wall_ms, gpu_ms) = (median(&wall), median(&gpu));
+        Ok(Cell {
+            row: row.name,
+            config: config.name(),
+            width: row.width,
+            height: row.height,
+            irradiance_size: row.irradiance_size,
+            shadow_size: row.shadow_size,
+            lights: configured.lights.len(),
+            tsm: configured.render.tsm,
+            frames: wall.len(),
+            wall_ms,
+            fps_wall: 1e3 / wall_ms,
+            gpu_ms,
+            fps_gpu: 1e3 / gpu_ms,
+            cpu_record_ms: median(&record),
+            submit_wait_ms: median(&submit),
+            texture_space_gpu_ms: median(&texture_space),
+            pass_ms,
+            allocations_before,
+            allocations_after,
+            allocation_growth: allocations_after - allocations_before,
+            graph_cache_hits: hits,
+            wall_ms_samples: wall,
+            gpu_ms_samples: gpu,
+        })
+    })();
+    renderer.destroy(ctx);
+    let cell = result?;
+    if cell.allocation_growth != 0 {
+        eprintln!(
+            "!!!!!!!! FAIL: {} / {}: allocation_count grew {} -> {} during counted frames",
+            row.name, cell.config, cell.allocations_before, cell.allocations_after
+        );
+    }
+    Ok(cell)
+}
+
+fn scaling(
+    ctx: &Context,
+    name: &str,
+    scene: &Scene,
+    cells: &[Cell],
+    plan: &Plan,
+    floors: &Floors,
+    progress: &mut Progress,
+) -> anyhow::Result<Option<Scaling>> {
+    let base = plan.rows[0];
+    let config = plan.full_config();
+    let mut points = Vec::new();
+    for &size in &plan.scaling {
+        let reuse = cells
+            .iter()
+            .find(|c| c.row == base.name && c.config == config.name() && c.irradiance_size == size)
+            .cloned();
+        let cell = match reuse {
+            Some(c) => c,
+            None => {
+                let row = Resolution {
+                    irradiance_size: size,
+                    ..base
+                };
+                progress.step(
+                    &format!(
+                        "scene {name}, scaling: row {} with irradiance {size}, config {}",
+                        base.name,
+                        config.name()
+                    ),
+                    plan,
+                );
+                bench_cell(ctx, scene, &row, config, plan, floors)
+                    .with_context(|| format!("scene {name}, scaling at irradiance {size}"))?
+            }
+        };
+        points.push(ScalePoint {
+            irradiance_size: size,
+            texels: u64::from(size) * u64::from(size),
+            wall_ms: cell.wall_ms,
+            gpu_ms: cell.gpu_ms,
+            texture_space_gpu_ms: cell.texture_space_gpu_ms,
+        });
+    }
+    let fit = |f: fn(&ScalePoint) -> f64| -> anyhow::Result<FitJson> {
+        let pts: Vec<(f64, f64)> = points.iter().map(|p| (p.texels as f64, f(p))).collect();
+        Ok(power_law_fit(&pts)?.into())
+    };
+    Ok(Some(Scaling {
+        row: base.name,
+        config: config.name(),
+        wall: fit(|p| p.wall_ms)?,
+        gpu: fit(|p| p.gpu_ms)?,
+        texture_space_gpu: fit(|p| p.texture_space_gpu_ms)?,
+        points,
+    }))
+}
+
+fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".into())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Printing
+
+fn print_header(device: &DeviceJson, machine: &Machine, plan: &Plan, args: &Args) {
+    println!("skin bench");
+    println!(
+        "device: {} ({}, {}; Vulkan {}; {})",
+        device.name, device.driver_name, device.driver_info, device.api_version, device.device_type
+    );
+    println!("machine: {} CPUs, {}", machine.cpus, machine.cpu_model);
+    if args.validate {
+        println!("!!!!!!!! validation layer + sync validation ON: timings are not representative");
+    }
+    for r in &plan.rows {
+        println!(
+            "row {:<6} final {}x{}, irradiance {}x{}, shadow maps {}x{}",
+            r.name,
+            r.width,
+            r.height,
+            r.irradiance_size,
+            r.irradiance_size,
+            r.shadow_size,
+            r.shadow_size
+        );
+    }
+    println!(
+        "configs: env = environment only (no lights, no shadow maps, TSM off); 1light = the \
+         scene's first light with its shadow map, TSM off; 1light-tsm = first light, TSM on; \
+         2light-tsm = the first two lights (the first one twice if the scene has one), TSM on"
+    );
+    println!(
+        "frames: {} counted after {} warm-up per cell; {FPS_SOURCE}",
+        plan.frames, plan.warmup
+    );
+}
+
+fn print_scene(s: &SceneReport, plan: &Plan, floors: &Floors) {
+    println!();
+    println!(
+        "== scene {} ({}, {} light(s)) ==",
+        s.name, s.label, s.scene_lights
+    );
+    let w = 12;
+    let mut head = format!("{:<30}", "row / metric");
+    for c in &plan.configs {
+        head += &format!("{:>w$}", c.name());
+    }
+    println!("{head}");
+    type Metric = (&'static str, fn(&Cell) -> f64, usize);
+    let metrics: [Metric; 6] = [
+        ("fps (wall, primary)", |c| c.fps_wall, 2),
+        ("wall ms / frame", |c| c.wall_ms, 1),
+        ("GPU ms / frame (timestamps)", |c| c.gpu_ms, 1),
+        ("fps (GPU)", |c| c.fps_gpu, 2),
+        ("CPU build+record ms", |c| c.cpu_record_ms, 3),
+        ("submit+wait ms", |c| c.submit_wait_ms, 1),
+    ];
+    for row in &plan.rows {
+        println!(
+            "{} ({}x{}, irr {}, shadow {})",
+            row.name, row.width, row.height, row.irradiance_size, row.shadow_size
+        );
+        for (label, f, prec) in metrics {
+            let mut line = format!("  {label:<28}");
+            for c in &plan.configs {
+                match s
+                    .cells
+                    .iter()
+                    .find(|x| x.row == row.name && x.config == c.name())
+                {
+                    Some(cell) => line += &format!("{:>w$.prec$}", f(cell)),
+                    None => line += &format!("{:>w$}", "-"),
+                }
+            }
+            println!("{line}");
+        }
+    }
+
+    for row in &plan.rows {
+        let cells: Vec<&Cell> = plan
+            .configs
+            .iter()
+            .filter_map(|c| {
+                s.cells
+                    .iter()
+                    .find(|x| x.row == row.name && x.config == c.name())
+            })
+            .collect();
+        let Some(full) = cells.last() else { continue };
+        let floor = floors.copy.iter().find(|c| c.size == row.irradiance_size);
+        println!();
+        println!(
+            "GPU ms per pass, median of {} frame(s): scene {}, row {}{}",
+            plan.frames,
+            s.name,
+            row.name,
+            floor.map_or(String::new(), |f| format!(
+                "; x floor = {} pass / copy floor {:.3} ms ({}x{})",
+                full.config, f.gpu_ms, f.size, f.size
+            ))
+        );
+        let mut head = format!("  {:<18}", "pass");
+        for c in &cells {
+            head += &format!("{:>w$}", c.config);
+        }
+        head += &format!("{:>9}", "x floor");
+        println!("{head}");
+        // Pass order of the fullest configuration, then any pass only others have.
+        let mut names: Vec<&str> = full.pass_ms.iter().map(|p| p.name.as_str()).collect();
+        for c in &cells {
+            for p in &c.pass_ms {
+                if !names.contains(&p.name.as_str()) {
+                    names.push(&p.name);
+                }
+            }
+        }
+        for name in names {
+            let mut line = format!("  {name:<18}");
+            for c in &cells {
+                match c.pass_ms.iter().find(|p| p.name == name) {
+                    Some(p) => line += &format!("{:>w$.3}", p.ms),
+                    None => line += &format!("{:>w$}", "-"),
+                }
+            }
+            if let Some(x) = full
+                .pass_ms
+                .iter()
+                .find(|p| p.name == name)
+                .and_then(|p| p.x_copy_floor)
+            {
+                line += &format!("{:>8.2}x", x);
+            }
+            println!("{line}");
+        }
+        let mut line = format!("  {:<18}", "total");
+        for c in &cells {
+            line += &format!("{:>w$.3}", c.gpu_ms);
+        }
+        println!("{line}");
+    }
+
+    if let Some(sc) = &s.scaling {
+        println!();
+        println!(
+            "scaling: scene {}, row {} with the irradiance size varied, config {}",
+            s.name, sc.row, sc.config
+        );
+        println!(
+            "  {:>10} {:>10} {:>12} {:>12} {:>16}",
+            "irradiance", "texels", "wall ms", "GPU ms", "tex-space GPU ms"
+        );
+        for p in &sc.points {
+            println!(
+                "  {:>10} {:>10} {:>12.1} {:>12.1} {:>16.1}",
+                p.irradiance_size, p.texels, p.wall_ms, p.gpu_ms, p.texture_space_gpu_ms
+            );
+        }
+        println!(
+            "  fitted exponent b of time ~ texels^b (least squares on log-log): wall {:.3} \
+             (r^2 {:.3}), GPU {:.3} (r^2 {:.3}), texture-space passes {:.3} (r^2 {:.3})",
+            sc.wall.exponent,
+            sc.wall.r_squared,
+            sc.gpu.exponent,
+            sc.gpu.r_squared,
+            sc.texture_space_gpu.exponent,
+            sc.texture_space_gpu.r_squared
+        );
+    }
+}
+
+fn print_floors(floors: &Floors, scenes: &[SceneReport], plan: &Plan) {
+    println!();
+    println!(
+        "floors (same device, same run; median of {} after {} warm-up):",
+        plan.frames, plan.warmup
+    );
+    for c in &floors.copy {
+        println!(
+            "  copy.comp {0}x{0} RGBA16F, read one + write one (one-pass graph): GPU {1:.3} ms, wall {2:.3} ms",
+            c.size, c.gpu_ms, c.wall_ms
+        );
+    }
+    println!(
+        "  empty frame (submit + fence of an empty command buffer): wall {:.3} ms",
+        floors.empty_frame_ms
+    );
+    for s in scenes {
+        for c in &s.cells {
+            if c.config != plan.full_config().name() {
+                continue;
+            }
+            let Some(floor) = floors.copy.iter().find(|f| f.size == c.irradiance_size) else {
+                continue;
+            };
+            let blurs: Vec<&PassMs> = c.pass_ms.iter().filter(|p| is_blur(&p.name)).collect();
+            let xs: Vec<f64> = blurs.iter().filter_map(|p| p.x_copy_floor).collect();
+            if let (Some(lo), Some(hi)) = (
+                xs.iter().copied().reduce(f64::min),
+                xs.iter().copied().reduce(f64::max),
+            ) {
+                println!(
+                    "  scene {}, row {}, irradiance {}, {}: {} blur passes at {:.2}x..{:.2}x the copy floor \
+                     (sum {:.1} ms vs {} x floor = {:.1} ms)",
+                    s.name,
+                    c.row,
+                    c.irradiance_size,
+                    c.config,
+                    blurs.len(),
+                    lo,
+                    hi,
+                    blurs.iter().map(|p| p.ms).sum::<f64>(),
+                    blurs.len(),
+                    blurs.len() as f64 * floor.gpu_ms,
+                );
+            }
+        }
+    }
+}
+
+fn print_allocations(report: &Report) {
+    let cells: Vec<&Cell> = report.scenes.iter().flat_map(|s| &s.cells).collect();
+    let bad: Vec<String> = cells
+        .iter()
+        .filter(|c| c.allocation_growth != 0)
+        .map(|c| {
+            format!(
+                "{}/{}/irr {}: +{}",
+                c.row, c.config, c.irradiance_size, c.allocation_growth
+            )
+        })
+        .collect();
+    println!();
+    if bad.is_empty() {
+        println!(
+            "allocations: ctx.allocation_count() unchanged across the counted frames of all {} cells \
+             (growth 0; {} allocations in total at the end, all made at setup and warm-up)",
+            cells.len(),
+            report.allocation_count_at_end
+        );
+    } else {
+        println!(
+            "!!!!!!!! FAIL allocations: steady-state frames allocated GPU memory in {} cell(s): {}",
+            bad.len(),
+            bad.join(", ")
+        );
+    }
+    let hits: usize = cells.iter().map(|c| c.graph_cache_hits).sum();
+    let frames: usize = cells.iter().map(|c| c.frames).sum();
+    println!("graph cache: {hits} of {frames} counted frames reused the compiled plan");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Chart
+
+/// Colour of a pass in the chart: shadow maps, stretch, irradiance, dilate, blurs (shaded by
+/// index), final.
+fn pass_colour(name: &str) -> String {
+    if name.starts_with("tsm") {
+        return "#6b6b6b".into();
+    }
+    match name {
+        "stretch" => "#2e86c1".into(),
+        "irradiance" => "#e67e22".into(),
+        "dilate" => "#af7ac5".into(),
+        "final" => "#27ae60".into(),
+        "stretch_blur_u" | "stretch_blur_v" => "#85c1e9".into(),
+        _ if name.starts_with("blur") => {
+            // blur{i}_u / blur{i}_v: reds, lighter with i.
+            let i: u32 = name
+                .trim_start_matches("blur")
+                .split('_')
+                .next()
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(1);
+            let l = 35 + 8 * i.min(6);
+            format!("hsl(0, 65%, {l}%)")
+        }
+        _ => "#cccccc".into(),
+    }
+}
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// Horizontal stacked bars, one per cell, each pass a segment (widths: median GPU ms), plus a
+/// bar per row for the copy-floor equivalent of that row's blur passes.
+fn chart_svg(report: &Report) -> String {
+    struct Bar {
+        label: String,
+        segments: Vec<(String, f64)>,
+        note: String,
+    }
+    let mut bars = Vec::new();
+    for s in &report.scenes {
+        for c in &s.cells {
+            bars.push(Bar {
+                label: format!("{} / {} / {}", s.name, c.row, c.config),
+                segments: c.pass_ms.iter().map(|p| (p.name.clone(), p.ms)).collect(),
+                note: format!("{:.1} ms GPU, {:.1} ms wall", c.gpu_ms, c.wall_ms),
+            });
+        }
+    }
+    let full = report.configs.last().map_or("", |c| c.name);
+    for f in &report.floors.copy {
+        if let Some(c) = report
+            .scenes
+            .iter()
+            .flat_map(|s| &s.cells)
+            .find(|c| c.irradiance_size == f.size && c.config == full)
+        {
+            let n = c.pass_ms.iter().filter(|p| is_blur(&p.name)).count();
+            bars.push(Bar {
+                label: format!("floor: {n} x copy {0}x{0}", f.size),
+                segments: vec![("copy floor".into(), n as f64 * f.gpu_ms)],
+                note: format!("{:.1} ms = {n} x {:.2} ms", n as f64 * f.gpu_ms, f.gpu_ms),
+            });
+        }
+    }
+    let max = bars
+        .iter()
+        .map(|b| b.segments.iter().map(|s| s.1).sum::<f64>())
+        .fold(0.0, f64::max)
+        .max(1e-9);
+    let (left, bar_w, bar_h, gap, top) = (250.0, 560.0, 18.0, 8.0, 60.0);
+    let mut legend: Vec<(String, String)> = Vec::new();
+    for b in &bars {
+        for (name, _) in &b.segments {
+            let key = if name.starts_with("tsm") {
+                "tsm*".to_string()
+            } else {
+                name.clone()
+            };
+            if !legend.iter().any(|(k, _)| *k == key) {
+                let colour = if name == "copy floor" {
+                    "#000000".into()
+                } else {
+                    pass_colour(name)
+                };
+                legend.push((key, colour));
+            }
+        }
+    }
+    let legend_rows = legend.len().div_ceil(6);
+    let height = top + bars.len() as f64 * (bar_h + gap) + 40.0 + legend_rows as f64 * 18.0;
+    let width = left + bar_w + 200.0;
+    let mut svg = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" \
+         font-family=\"sans-serif\" font-size=\"11\">\n\
+         <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n\
+         <text x=\"10\" y=\"20\" font-size=\"14\">skin bench: GPU time per pass (median, timestamps)</text>\n\
+         <text x=\"10\" y=\"38\">{}</text>\n",
+        xml_escape(&format!(
+            "{} ({}); {} frames after {} warm-up",
+            report.device.name, report.device.driver_info, report.frames, report.warmup
+        ))
+    );
+    for (i, b) in bars.iter().enumerate() {
+        let y = top + i as f64 * (bar_h + gap);
+        svg += &format!(
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">{}</text>\n",
+            left - 6.0,
+            y + bar_h * 0.7,
+            xml_escape(&b.label)
+        );
+        let mut x = left;
+        for (name, ms) in &b.segments {
+            let w = ms / max * bar_w;
+            let colour = if name == "copy floor" {
+                "#000000".into()
+            } else {
+                pass_colour(name)
+            };
+            svg += &format!(
+                "<rect x=\"{x:.2}\" y=\"{y:.2}\" width=\"{w:.2}\" height=\"{bar_h}\" fill=\"{colour}\" \
+                 stroke=\"white\" stroke-width=\"0.5\"><title>{}: {ms:.3} ms</title></rect>\n",
+                xml_escape(name)
+            );
+            x += w;
+        }
+        svg += &format!(
+            "<text x=\"{:.2}\" y=\"{}\">{}</text>\n",
+            x + 4.0,
+            y + bar_h * 0.7,
+            xml_escape(&b.note)
+        );
+    }
+    let ly = top + bars.len() as f64 * (bar_h + gap) + 16.0;
+    for (i, (name, colour)) in legend.iter().enumerate() {
+        let (col, row) = (i % 6, i / 6);
+        let (x, y) = (10.0 + col as f64 * 160.0, ly + row as f64 * 18.0);
+        svg += &format!(
+            "<rect x=\"{x}\" y=\"{y}\" width=\"12\" height=\"12\" fill=\"{colour}\"/>\
+             <text x=\"{}\" y=\"{}\">{}</text>\n",
+            x + 16.0,
+            y + 10.0,
+            xml_escape(name)
+        );
+    }
+    svg += "</svg>\n";
+    svg
+}

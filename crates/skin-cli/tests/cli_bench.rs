@@ -1,0 +1,207 @@
+//! `skin bench --quick` end to end on the default device (lavapipe here), with sync validation on
+//! (any validation message or leaked object makes the command fail).
+
+use std::process::Command;
+
+use serde_json::Value;
+
+fn skin(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_skin"))
+        .args(args)
+        .output()
+        .expect("run skin")
+}
+
+fn f(v: &Value, key: &str) -> f64 {
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} is not a number in {v}"))
+}
+
+/// Passes of one frame of the default scene (renderer.rs module docs): a TSM per light, stretch,
+/// irradiance, dilate (seams on), the stretch map's U/V blur, U/V blurs for Gaussians 2..6 of
+/// d'Eon's six-Gaussian skin, final.
+fn expected_passes(lights: usize) -> Vec<String> {
+    let mut p: Vec<String> = (0..lights).map(|i| format!("tsm{i}")).collect();
+    for s in [
+        "stretch",
+        "irradiance",
+        "dilate",
+        "stretch_blur_u",
+        "stretch_blur_v",
+    ] {
+        p.push(s.into());
+    }
+    for i in 1..=5 {
+        p.push(format!("blur{i}_u"));
+        p.push(format!("blur{i}_v"));
+    }
+    p.push("final".into());
+    p
+}
+
+#[test]
+fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_allocation() {
+    let dir = std::env::temp_dir().join(format!("skin-cli-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (json, svg) = (dir.join("out.json"), dir.join("breakdown.svg"));
+    let out = skin(&[
+        "bench",
+        "--quick",
+        "--validate",
+        "--json",
+        json.to_str().unwrap(),
+        "--chart",
+        svg.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stdout}\n{stderr}");
+    // Header, progress and the tables.
+    assert!(
+        stdout.contains("device: ") && stdout.contains("machine: "),
+        "{stdout}"
+    );
+    assert!(stderr.contains("bench [ 1/"), "no progress line:\n{stderr}");
+    for needle in [
+        "fps (wall, primary)",
+        "GPU ms per pass",
+        "x floor",
+        "fitted exponent",
+    ] {
+        assert!(
+            stdout.contains(needle),
+            "stdout lacks {needle:?}:\n{stdout}"
+        );
+    }
+
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(
+        v["allocation_growth_total"], 0,
+        "steady-state frames allocated"
+    );
+    assert_eq!(v["frames"], 1);
+    let scenes = v["scenes"].as_array().unwrap();
+    assert_eq!(scenes.len(), 1, "--quick benches the default scene only");
+    let cells = scenes[0]["cells"].as_array().unwrap();
+    let configs: Vec<&str> = cells
+        .iter()
+        .map(|c| c["config"].as_str().unwrap())
+        .collect();
+    assert_eq!(configs, ["env", "1light", "1light-tsm", "2light-tsm"]);
+
+    let copy = v["floors"]["copy"].as_array().unwrap();
+    let floor_128 = copy
+        .iter()
+        .find(|c| c["size"] == 128)
+        .expect("copy floor at 128");
+    assert!(f(floor_128, "gpu_ms") > 0.0 && f(floor_128, "wall_ms") > 0.0);
+    assert!(f(&v["floors"], "empty_frame_ms") > 0.0);
+
+    for (cell, (lights, tsm)) in cells
+        .iter()
+        .zip([(0, false), (1, false), (1, true), (2, true)])
+    {
+        assert_eq!(
+            (cell["lights"].as_u64(), cell["tsm"].as_bool()),
+            (Some(lights), Some(tsm))
+        );
+        assert_eq!(
+            (
+                cell["width"].as_u64(),
+                cell["irradiance_size"].as_u64(),
+                cell["shadow_size"].as_u64()
+            ),
+            (Some(128), Some(128), Some(128))
+        );
+        assert_eq!(cell["allocation_growth"], 0, "{cell}");
+        assert_eq!(cell["allocations_before"], cell["allocations_after"]);
+        // With two warm-up frames the counted frame reuses the compiled graph.
+        assert_eq!(cell["graph_cache_hits"], 1, "{cell}");
+        for key in [
+            "wall_ms",
+            "gpu_ms",
+            "fps_wall",
+            "fps_gpu",
+            "cpu_record_ms",
+            "submit_wait_ms",
+        ] {
+            assert!(f(cell, key) > 0.0, "{key} in {cell}");
+        }
+        // fps is 1000 / ms of its source; the GPU time lies inside the wall time.
+        assert!((f(cell, "fps_wall") * f(cell, "wall_ms") - 1e3).abs() < 1e-6);
+        assert!((f(cell, "fps_gpu") * f(cell, "gpu_ms") - 1e3).abs() < 1e-6);
+        assert!(f(cell, "gpu_ms") < f(cell, "wall_ms"), "{cell}");
+        let passes = cell["pass_ms"].as_array().unwrap();
+        let names: Vec<String> = passes
+            .iter()
+            .map(|p| p["name"].as_str().unwrap().to_owned())
+            .collect();
+        assert_eq!(names, expected_passes(lights as usize));
+        // One counted frame: the frame's GPU time is the sum of its passes.
+        let sum: f64 = passes.iter().map(|p| f(p, "ms")).sum();
+        assert!((sum - f(cell, "gpu_ms")).abs() < 1e-9, "{sum} vs {cell}");
+        for p in passes {
+            assert!(f(p, "ms") > 0.0, "{p}");
+            let name = p["name"].as_str().unwrap();
+            if name.contains("blur") {
+                let x = f(p, "x_copy_floor");
+                assert!(
+                    (x * f(floor_128, "gpu_ms") - f(p, "ms")).abs() < 1e-9,
+                    "{p}"
+                );
+            } else {
+                assert!(p["x_copy_floor"].is_null(), "{p}");
+            }
+        }
+    }
+
+    // Scaling: 64, 128, 256 at the quick row, 2light-tsm; the exponent is the least-squares
+    // slope of ln(ms) on ln(texels), recomputed here.
+    let sc = &scenes[0]["scaling"];
+    let pts = sc["points"].as_array().unwrap();
+    let sizes: Vec<u64> = pts
+        .iter()
+        .map(|p| p["irradiance_size"].as_u64().unwrap())
+        .collect();
+    assert_eq!(sizes, [64, 128, 256]);
+    let xy: Vec<(f64, f64)> = pts
+        .iter()
+        .map(|p| {
+            let n = p["irradiance_size"].as_f64().unwrap();
+            assert_eq!(p["texels"].as_f64().unwrap(), n * n);
+            ((n * n).ln(), f(p, "gpu_ms").ln())
+        })
+        .collect();
+    let k = xy.len() as f64;
+    let (mx, my) = (
+        xy.iter().map(|p| p.0).sum::<f64>() / k,
+        xy.iter().map(|p| p.1).sum::<f64>() / k,
+    );
+    let slope = xy.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>()
+        / xy.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+    assert!((f(&sc["gpu"], "exponent") - slope).abs() < 1e-9, "{sc}");
+    // The 128 point is the 2light-tsm cell itself.
+    assert_eq!(f(&pts[1], "gpu_ms"), f(&cells[3], "gpu_ms"));
+
+    let chart = std::fs::read_to_string(&svg).unwrap();
+    assert!(chart.starts_with("<svg") && chart.contains("blur5_v") && chart.contains("copy floor"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bench_rejects_bad_flags_naming_them() {
+    let out = skin(&["bench", "--config", "3light", "--quick"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--config 3light") && err.contains("2light-tsm"),
+        "{err}"
+    );
+    let out = skin(&["bench", "--warmup", "0", "--quick"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--warmup 0"));
+    let out = skin(&["bench", "--frames", "0", "--quick"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--frames 0"));
+}
