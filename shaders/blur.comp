@@ -3,6 +3,7 @@
 // sigma_mm along U or V, its step in texels corrected by the stretch map (texels per mm). Variances add,
 // so blurring texture i-1 by v_i - v_(i-1) gives texture i. With coverage on, taps outside the mesh's UV
 // islands (alpha = 0) are dropped and the rest renormalised, so empty texture space does not bleed in.
+// Alpha out is the blurred coverage.
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 0, binding = 0) uniform sampler2D src;
 layout(set = 0, binding = 1) uniform sampler2D stretch;
@@ -36,6 +37,7 @@ void main() {
     vec4 centre = texture(src, uv);
     vec3 sum = vec3(0.0);
     float wsum = 0.0;
+    float coverage_sum = 0.0, plain_sum = 0.0;   // the blurred coverage, carried to the next pass
     if ((push.flags & 4u) != 0u && sigma_texels * STEP_SCALE > 1.0) {
         // Dense kernel for a sharp input (the first pass reads the unblurred irradiance): seven taps
         // more than a texel apart would sample its texel-sharp edges as a staircase. Sampled Gaussian
@@ -56,9 +58,12 @@ void main() {
         for (int k = -n; k <= n; ++k) {
             vec4 s = k == 0 ? centre : texture(src, uv + float(k) * step_uv);
             // Same weights as above (a function of k), only the positions were stretched.
-            float w = exp(-float(k * k) * h0 * h0 * inv2s2) * (coverage ? s.a : 1.0);
+            float g = exp(-float(k * k) * h0 * h0 * inv2s2);
+            float w = g * (coverage ? s.a : 1.0);
             sum += w * s.rgb;
             wsum += w;
+            coverage_sum += g * s.a;
+            plain_sum += g;
         }
     } else {
         vec2 step_uv = push.direction * (sigma_texels * STEP_SCALE) / vec2(size);
@@ -67,8 +72,14 @@ void main() {
             float w = W[abs(k)] * (coverage ? s.a : 1.0);
             sum += w * s.rgb;
             wsum += w;
+            coverage_sum += W[abs(k)] * s.a;
+            plain_sum += W[abs(k)];
         }
     }
     vec3 result = wsum > 0.0 ? sum / wsum : vec3(0.0);
-    imageStore(dst, p, vec4(result, centre.a));
+    // Alpha out = the blurred coverage (not the centre's): the next pass then weights by it, so U then V
+    // is the 2D normalised convolution G * (rgb a) / G * a (cpu_reference::coverage_blur), chains compose,
+    // and texels just outside an island get the island's values instead of black, which the final
+    // pass's bilinear lookups at UV seams would otherwise mix in (a dark line along every seam).
+    imageStore(dst, p, vec4(result, coverage_sum / plain_sum));
 }
