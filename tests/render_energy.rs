@@ -85,12 +85,8 @@ fn uniformly_lit_plane_returns_rd_e_over_pi() {
          unscaled fit error {:?}; centre radiance {:.5?} vs Rd E / pi = {want:.5?}; max rel. error {err:.3?}",
         r.material.rd, r.material.fit_rel_error, &centre[..3]
     );
-    for c in 0..3 {
-        assert!(
-            err[c] < 0.01,
-            "channel {c}: max rel. error {} >= 1 %",
-            err[c]
-        );
+    for (c, e) in err.iter().enumerate() {
+        assert!(*e < 0.01, "channel {c}: max rel. error {e} >= 1 %");
     }
 }
 
@@ -119,11 +115,7 @@ fn point_light_plane_follows_cos_over_d2() {
          max rel. error vs Rd I cos / (pi d^2) per pixel {err:.3?}",
         r.material.rd
     );
-    for c in 0..3 {
-        assert!(
-            err[c] < 0.01,
-            "channel {c}: max rel. error {} >= 1 %",
-            err[c]
-        );
+    for (c, e) in err.iter().enumerate() {
+        assert!(*e < 0.01, "channel {c}: max rel. error {e} >= 1 %");
     }
 }
