@@ -7,7 +7,6 @@
 pub mod bench;
 pub mod cpu_reference;
 pub mod environment;
-pub mod gpu;
 pub mod harness;
 pub mod material;
 pub mod mesh;

@@ -29,7 +29,7 @@ use skin_vk::{
 };
 
 use crate::environment::{sh9_constant, sh9_from_exr, Sh9};
-use crate::gpu::{self, Bind, GraphicsTargets};
+use crate::harness::{self, Descriptor, GraphicsTargets};
 use crate::material::{AlbedoSource, ResolvedMaterial};
 use crate::mesh::{Mesh, Vertex};
 use crate::scene::{EnvironmentSource, Light, Scene};
@@ -57,6 +57,8 @@ pub enum RenderError {
     Table(#[from] crate::tables::TableError),
     #[error(transparent)]
     Io(#[from] skin_io::IoError),
+    #[error(transparent)]
+    Harness(#[from] crate::harness::HarnessError),
     #[error("{0}")]
     Unsupported(String),
 }
@@ -497,37 +499,19 @@ impl Resources {
         let beckmann_table = crate::tables::beckmann_table(128)?;
         let rho_dt_table = crate::tables::rho_dt_table(32)?;
 
-        let uv = |formats| GraphicsTargets {
-            color_formats: formats,
-            depth_format: None,
-            cull: vk::CullModeFlags::NONE,
+        // UV-space passes: no culling (islands may be mirrored), conservative raster with seams on.
+        let uv = |formats: &[vk::Format]| GraphicsTargets {
             conservative_raster: scene.render.seams,
+            ..GraphicsTargets::color(formats)
         };
+        let camera = |formats: &[vk::Format]| GraphicsTargets::color(formats).with_depth(DEPTH);
         let pipelines = Pipelines {
-            shadow: gpu::graphics_pipeline(
-                ctx,
-                &si::SHADOW,
-                GraphicsTargets {
-                    color_formats: &[RGBA32F],
-                    depth_format: Some(DEPTH),
-                    cull: vk::CullModeFlags::NONE,
-                    conservative_raster: false,
-                },
-            )?,
-            stretch: gpu::graphics_pipeline(ctx, &si::STRETCH, uv(&[RGBA16F]))?,
-            irradiance: gpu::graphics_pipeline(ctx, &si::IRRADIANCE, uv(&[RGBA16F, RGBA16F]))?,
-            blur: gpu::compute_pipeline(ctx, &si::BLUR)?,
-            dilate: gpu::compute_pipeline(ctx, &si::DILATE)?,
-            final_: gpu::graphics_pipeline(
-                ctx,
-                &si::FINAL,
-                GraphicsTargets {
-                    color_formats: &[RGBA16F],
-                    depth_format: Some(DEPTH),
-                    cull: vk::CullModeFlags::NONE,
-                    conservative_raster: false,
-                },
-            )?,
+            shadow: harness::graphics_pipeline(ctx, &si::SHADOW, &camera(&[RGBA32F]))?,
+            stretch: harness::graphics_pipeline(ctx, &si::STRETCH, &uv(&[RGBA16F]))?,
+            irradiance: harness::graphics_pipeline(ctx, &si::IRRADIANCE, &uv(&[RGBA16F, RGBA16F]))?,
+            blur: harness::compute_pipeline(ctx, &si::BLUR)?,
+            dilate: harness::compute_pipeline(ctx, &si::DILATE)?,
+            final_: harness::graphics_pipeline(ctx, &si::FINAL, &camera(&[RGBA16F]))?,
         };
         let sampler = |name: &str, filter| SamplerDesc {
             name: name.into(),
@@ -626,16 +610,7 @@ impl Resources {
     }
 
     fn draw_mesh(&self, ctx: &Context, cmd: vk::CommandBuffer) {
-        // SAFETY: `cmd` is recording inside dynamic rendering with a graphics pipeline bound; the
-        // buffers are live and hold `index_count` valid indices into the vertex buffer.
-        unsafe {
-            ctx.device()
-                .cmd_bind_vertex_buffers(cmd, 0, &[self.vertices.raw], &[0]);
-            ctx.device()
-                .cmd_bind_index_buffer(cmd, self.indices.raw, 0, vk::IndexType::UINT32);
-            ctx.device()
-                .cmd_draw_indexed(cmd, self.index_count, 1, 0, 0, 0);
-        }
+        harness::draw_indexed(ctx, cmd, &self.vertices, &self.indices, self.index_count);
     }
 
     /// Images that receive a copy of each intermediate, in the order [`Self::declare_frame`] fills them.
@@ -705,17 +680,18 @@ impl Resources {
                 .depth_attachment(&mut depth, DepthLoad::Clear(1.0));
             pass.record(move |pc| {
                 pc.begin_rendering();
-                gpu::bind(
+                harness::bind(pc.ctx, pc.cmd, &self.pipelines.shadow);
+                harness::push_descriptors(
                     pc.ctx,
                     pc.cmd,
                     &self.pipelines.shadow,
-                    &[Bind::Uniform(&self.uniforms)],
+                    &[Descriptor::Uniform(&self.uniforms)],
                 );
-                gpu::push_constants(
+                harness::push_constants(
                     pc.ctx,
                     pc.cmd,
                     &self.pipelines.shadow,
-                    ShadowPush { light: i as u32 }.as_bytes(),
+                    &ShadowPush { light: i as u32 },
                 );
                 self.draw_mesh(pc.ctx, pc.cmd);
                 pc.end_rendering();
@@ -730,7 +706,7 @@ impl Resources {
         pass.color_attachment(&mut stretch, ColorLoad::Clear([0.0; 4]));
         pass.record(move |pc| {
             pc.begin_rendering();
-            gpu::bind(pc.ctx, pc.cmd, &self.pipelines.stretch, &[]);
+            harness::bind(pc.ctx, pc.cmd, &self.pipelines.stretch);
             self.draw_mesh(pc.ctx, pc.cmd);
             pc.end_rendering();
         });
@@ -754,18 +730,20 @@ impl Resources {
                     .map(|h| pc.image(*h).view)
                     .collect::<Vec<_>>(),
                 MAX_LIGHTS,
+                self.nearest.raw,
             );
-            gpu::bind(
+            harness::bind(pc.ctx, pc.cmd, &self.pipelines.irradiance);
+            harness::push_descriptors(
                 pc.ctx,
                 pc.cmd,
                 &self.pipelines.irradiance,
                 &[
-                    Bind::Uniform(&self.uniforms),
-                    Bind::Sampled(&tsm_views, self.nearest.raw),
-                    Bind::Sampled(&[self.albedo.view], self.linear.raw),
-                    Bind::Sampled(&[self.normal.view], self.linear.raw),
-                    Bind::Sampled(&[self.specular.view], self.linear.raw),
-                    Bind::Sampled(&[self.rho_dt.view], self.linear.raw),
+                    Descriptor::Uniform(&self.uniforms),
+                    Descriptor::SampledArray(&tsm_views),
+                    Descriptor::Sampled(self.albedo.view, self.linear.raw),
+                    Descriptor::Sampled(self.normal.view, self.linear.raw),
+                    Descriptor::Sampled(self.specular.view, self.linear.raw),
+                    Descriptor::Sampled(self.rho_dt.view, self.linear.raw),
                 ],
             );
             self.draw_mesh(pc.ctx, pc.cmd);
@@ -780,13 +758,17 @@ impl Resources {
                 .write(&mut dilated, ImageWrite::StorageCompute);
             pass.record(move |pc| {
                 let (src, dst) = (pc.image(irradiance).view, pc.image(dilated).view);
-                gpu::bind(
+                harness::bind(pc.ctx, pc.cmd, &self.pipelines.dilate);
+                harness::push_descriptors(
                     pc.ctx,
                     pc.cmd,
                     &self.pipelines.dilate,
-                    &[Bind::Sampled(&[src], self.nearest.raw), Bind::Storage(dst)],
+                    &[
+                        Descriptor::Sampled(src, self.nearest.raw),
+                        Descriptor::Storage(dst),
+                    ],
                 );
-                gpu::dispatch_2d(pc.ctx, pc.cmd, n, n);
+                harness::dispatch_2d(pc.ctx, pc.cmd, n, n, 8);
             });
             irradiance = dilated;
         }
@@ -812,18 +794,19 @@ impl Resources {
             let dst = *dst;
             pass.record(move |pc| {
                 let st_view = stretch.map_or(self.black.view, |h| pc.image(h).view);
-                gpu::bind(
+                harness::bind(pc.ctx, pc.cmd, &self.pipelines.blur);
+                harness::push_descriptors(
                     pc.ctx,
                     pc.cmd,
                     &self.pipelines.blur,
                     &[
-                        Bind::Sampled(&[pc.image(src).view], self.linear.raw),
-                        Bind::Sampled(&[st_view], self.linear.raw),
-                        Bind::Storage(pc.image(dst).view),
+                        Descriptor::Sampled(pc.image(src).view, self.linear.raw),
+                        Descriptor::Sampled(st_view, self.linear.raw),
+                        Descriptor::Storage(pc.image(dst).view),
                     ],
                 );
-                gpu::push_constants(pc.ctx, pc.cmd, &self.pipelines.blur, push.as_bytes());
-                gpu::dispatch_2d(pc.ctx, pc.cmd, n, n);
+                harness::push_constants(pc.ctx, pc.cmd, &self.pipelines.blur, &push);
+                harness::dispatch_2d(pc.ctx, pc.cmd, n, n, 8);
             });
         };
         let axis = |d: usize| if d == 0 { [1.0, 0.0] } else { [0.0, 1.0] };
@@ -917,26 +900,29 @@ impl Resources {
             let chain_views = self.padded_views(
                 &chain.iter().map(|h| pc.image(*h).view).collect::<Vec<_>>(),
                 MAX_GAUSSIANS,
+                self.linear.raw,
             );
             let tsm_views = self.padded_views(
                 &tsm.iter().map(|h| pc.image(*h).view).collect::<Vec<_>>(),
                 MAX_LIGHTS,
+                self.nearest.raw,
             );
-            gpu::bind(
+            harness::bind(pc.ctx, pc.cmd, &self.pipelines.final_);
+            harness::push_descriptors(
                 pc.ctx,
                 pc.cmd,
                 &self.pipelines.final_,
                 &[
-                    Bind::Uniform(&self.uniforms),
-                    Bind::Sampled(&chain_views, self.linear.raw),
-                    Bind::Sampled(&[pc.image(tsm_term).view], self.nearest.raw),
-                    Bind::Sampled(&[self.albedo.view], self.linear.raw),
-                    Bind::Sampled(&[self.normal.view], self.linear.raw),
-                    Bind::Sampled(&[self.specular.view], self.linear.raw),
-                    Bind::Sampled(&[self.beckmann.view], self.linear.raw),
-                    Bind::Sampled(&[self.rho_dt.view], self.linear.raw),
-                    Bind::Sampled(&tsm_views, self.nearest.raw),
-                    Bind::Sampled(&[pc.image(blurred_stretch).view], self.linear.raw),
+                    Descriptor::Uniform(&self.uniforms),
+                    Descriptor::SampledArray(&chain_views),
+                    Descriptor::Sampled(pc.image(tsm_term).view, self.nearest.raw),
+                    Descriptor::Sampled(self.albedo.view, self.linear.raw),
+                    Descriptor::Sampled(self.normal.view, self.linear.raw),
+                    Descriptor::Sampled(self.specular.view, self.linear.raw),
+                    Descriptor::Sampled(self.beckmann.view, self.linear.raw),
+                    Descriptor::Sampled(self.rho_dt.view, self.linear.raw),
+                    Descriptor::SampledArray(&tsm_views),
+                    Descriptor::Sampled(pc.image(blurred_stretch).view, self.linear.raw),
                 ],
             );
             self.draw_mesh(pc.ctx, pc.cmd);
@@ -988,10 +974,16 @@ impl Resources {
         }
     }
 
-    /// `views` followed by the black texture up to `len` entries (unused array slots).
-    fn padded_views(&self, views: &[vk::ImageView], len: usize) -> Vec<vk::ImageView> {
-        let mut v = views.to_vec();
-        v.resize(len, self.black.view);
+    /// `views` followed by the black texture up to `len` entries (unused array slots), all sampled
+    /// with `sampler`.
+    fn padded_views(
+        &self,
+        views: &[vk::ImageView],
+        len: usize,
+        sampler: vk::Sampler,
+    ) -> Vec<(vk::ImageView, vk::Sampler)> {
+        let mut v: Vec<_> = views.iter().map(|&view| (view, sampler)).collect();
+        v.resize(len, (self.black.view, sampler));
         v
     }
 }

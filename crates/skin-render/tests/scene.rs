@@ -301,7 +301,10 @@ mod common;
 
 #[test]
 fn head_scan_scene_frames_the_face() {
-    let dir = common::shared_dir().join("assets/lpshead");
+    let Some(shared) = common::shared_dir("head_scan_scene_frames_the_face") else {
+        return;
+    };
+    let dir = shared.join("assets/lpshead");
     let s = Scene::head_scan(&dir).unwrap();
     assert!(matches!(s.material.albedo, AlbedoSource::Map(ref p) if p.ends_with("Map-COL.jpg")));
     assert!(s

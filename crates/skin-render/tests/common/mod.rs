@@ -5,8 +5,9 @@ use glam::Vec3;
 use skin_render::Mesh;
 use std::path::{Path, PathBuf};
 
-/// The shared asset folder: `$SKIN_SHARED_DIR`, `<repo>/shared` or `<repo>/../shared`.
-pub fn shared_dir() -> PathBuf {
+/// The shared asset folder: `$SKIN_SHARED_DIR`, `<repo>/shared` or `<repo>/../shared`; `None` (with a
+/// loud SKIPPED line naming the test) when the head scan is in none of them.
+pub fn shared_dir(test: &str) -> Option<PathBuf> {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let candidates = [
         std::env::var_os("SKIN_SHARED_DIR").map(PathBuf::from),
@@ -17,7 +18,13 @@ pub fn shared_dir() -> PathBuf {
         .into_iter()
         .flatten()
         .find(|d| d.join("assets/lpshead/head.obj").is_file())
-        .expect("shared/assets/lpshead/head.obj not found (set SKIN_SHARED_DIR)")
+        .or_else(|| {
+            eprintln!(
+                "SKIPPED: {test}: shared/assets/lpshead/head.obj not found next to the repo \
+                 (set SKIN_SHARED_DIR to the folder holding assets/lpshead)"
+            );
+            None
+        })
 }
 
 /// Distances along the ray o + s d to every triangle it hits (Moller-Trumbore), sorted.
