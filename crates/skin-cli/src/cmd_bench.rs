@@ -98,6 +98,9 @@ struct DeviceJson {
 struct Machine {
     cpus: usize,
     cpu_model: String,
+    /// `/proc/loadavg` when the bench started and ended (other load skews a CPU device's times).
+    load_average_start: String,
+    load_average_end: String,
 }
 
 #[derive(Serialize)]
@@ -178,6 +181,9 @@ struct ScalePoint {
     wall_ms: f64,
     gpu_ms: f64,
     texture_space_gpu_ms: f64,
+    /// Whether this point is a table cell (reused) or was benched for the sweep.
+    from_table: bool,
+    allocation_growth: u64,
 }
 
 #[derive(Serialize)]
@@ -383,6 +389,8 @@ fn bench_all(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<Report> 
     let machine = Machine {
         cpus: std::thread::available_parallelism().map_or(0, |n| n.get()),
         cpu_model: cpu_model(),
+        load_average_start: load_average(),
+        load_average_end: String::new(),
     };
     print_header(&report_device, &machine, plan, args);
     for s in &plan.skipped {
@@ -459,11 +467,21 @@ fn bench_all(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<Report> 
     }
     print_floors(&floors, &scenes, plan);
 
+    // Table cells plus the sweep's own cells (reused points are already counted).
     let growth: u64 = scenes
         .iter()
-        .flat_map(|s| &s.cells)
-        .map(|c| c.allocation_growth)
+        .map(|s| {
+            let sweep = s.scaling.iter().flat_map(|sc| &sc.points);
+            s.cells.iter().map(|c| c.allocation_growth).sum::<u64>()
+                + sweep
+                    .filter(|p| !p.from_table)
+                    .map(|p| p.allocation_growth)
+                    .sum::<u64>()
+        })
         .sum();
+    let mut machine = machine;
+    machine.load_average_end = load_average();
+    println!("load average at the end: {}", machine.load_average_end);
     let report = Report {
         device: report_device,
         machine,
@@ -656,6 +674,7 @@ fn scaling(
             .iter()
             .find(|c| c.row == base.name && c.config == config.name() && c.irradiance_size == size)
             .cloned();
+        let from_table = reuse.is_some();
         let cell = match reuse {
             Some(c) => c,
             None => {
@@ -681,6 +700,8 @@ fn scaling(
             wall_ms: cell.wall_ms,
             gpu_ms: cell.gpu_ms,
             texture_space_gpu_ms: cell.texture_space_gpu_ms,
+            from_table,
+            allocation_growth: cell.allocation_growth,
         });
     }
     let fit = |f: fn(&ScalePoint) -> f64| -> anyhow::Result<FitJson> {
@@ -695,6 +716,12 @@ fn scaling(
         texture_space_gpu: fit(|p| p.texture_space_gpu_ms)?,
         points,
     }))
+}
+
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".into())
 }
 
 fn cpu_model() -> String {
@@ -718,7 +745,10 @@ fn print_header(device: &DeviceJson, machine: &Machine, plan: &Plan, args: &Args
         "device: {} ({}, {}; Vulkan {}; {})",
         device.name, device.driver_name, device.driver_info, device.api_version, device.device_type
     );
-    println!("machine: {} CPUs, {}", machine.cpus, machine.cpu_model);
+    println!(
+        "machine: {} CPUs, {}; load average at the start: {}",
+        machine.cpus, machine.cpu_model, machine.load_average_start
+    );
     if args.validate {
         println!("!!!!!!!! validation layer + sync validation ON: timings are not representative");
     }
@@ -930,22 +960,37 @@ fn print_floors(floors: &Floors, scenes: &[SceneReport], plan: &Plan) {
 
 fn print_allocations(report: &Report) {
     let cells: Vec<&Cell> = report.scenes.iter().flat_map(|s| &s.cells).collect();
-    let bad: Vec<String> = cells
+    let sweep: Vec<&ScalePoint> = report
+        .scenes
         .iter()
-        .filter(|c| c.allocation_growth != 0)
-        .map(|c| {
+        .flat_map(|s| s.scaling.iter().flat_map(|sc| &sc.points))
+        .filter(|p| !p.from_table)
+        .collect();
+    let mut bad: Vec<String> = sweep
+        .iter()
+        .filter(|p| p.allocation_growth != 0)
+        .map(|p| {
             format!(
-                "{}/{}/irr {}: +{}",
-                c.row, c.config, c.irradiance_size, c.allocation_growth
+                "scaling/irr {}: +{}",
+                p.irradiance_size, p.allocation_growth
             )
         })
         .collect();
+    bad.extend(cells.iter().filter(|c| c.allocation_growth != 0).map(|c| {
+        format!(
+            "{}/{}/irr {}: +{}",
+            c.row, c.config, c.irradiance_size, c.allocation_growth
+        )
+    }));
     println!();
     if bad.is_empty() {
         println!(
             "allocations: ctx.allocation_count() unchanged across the counted frames of all {} cells \
-             (growth 0; {} allocations in total at the end, all made at setup and warm-up)",
+             ({} table + {} scaling; growth 0; {} allocations in total at the end, all made at \
+             setup and warm-up)",
+            cells.len() + sweep.len(),
             cells.len(),
+            sweep.len(),
             report.allocation_count_at_end
         );
     } else {
@@ -957,7 +1002,7 @@ fn print_allocations(report: &Report) {
     }
     let hits: usize = cells.iter().map(|c| c.graph_cache_hits).sum();
     let frames: usize = cells.iter().map(|c| c.frames).sum();
-    println!("graph cache: {hits} of {frames} counted frames reused the compiled plan");
+    println!("graph cache: {hits} of {frames} counted table frames reused the compiled plan");
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -181,8 +181,14 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
     let slope = xy.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>()
         / xy.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
     assert!((f(&sc["gpu"], "exponent") - slope).abs() < 1e-9, "{sc}");
-    // The 128 point is the 2light-tsm cell itself.
+    // The 128 point is the 2light-tsm cell itself; the others were benched for the sweep.
     assert_eq!(f(&pts[1], "gpu_ms"), f(&cells[3], "gpu_ms"));
+    let reused: Vec<bool> = pts
+        .iter()
+        .map(|p| p["from_table"].as_bool().unwrap())
+        .collect();
+    assert_eq!(reused, [false, true, false]);
+    assert!(pts.iter().all(|p| p["allocation_growth"] == 0), "{sc}");
 
     let chart = std::fs::read_to_string(&svg).unwrap();
     assert!(chart.starts_with("<svg") && chart.contains("blur5_v") && chart.contains("copy floor"));
