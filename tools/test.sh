@@ -1,9 +1,22 @@
 #!/usr/bin/env bash
 # Runs the whole test suite (installing what it needs first). Vulkan tests run on lavapipe with the
-# Khronos validation layer and synchronization validation; any message fails them.
+# Khronos validation layer and synchronization validation; any message fails them. Tests that need
+# something absent (the head scan in ../shared) print "SKIPPED: <test>: <why>" and are counted here.
+# The last line totals every cargo test binary: "tests: N passed, N failed, N skipped".
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 "$here/setup.sh"
 . "$here/env.sh"
 cd "$here/.."
-cargo test --workspace --no-fail-fast "$@"
+log="$(mktemp)"
+trap 'rm -f "$log"' EXIT
+status=0
+# --show-output: passing tests' output is kept, so their SKIPPED lines reach the log and the count.
+cargo test --workspace --no-fail-fast "$@" -- --show-output 2>&1 | tee "$log" || status=$?
+sum() { grep -E '^test result:' "$log" | grep -oE "[0-9]+ $1" | awk '{s += $1} END {print s + 0}'; }
+passed=$(sum passed)
+failed=$(sum failed)
+skipped=$(grep -cE '^SKIPPED: ' "$log" || true)
+echo
+echo "tests: $passed passed, $failed failed, $skipped skipped"
+exit "$status"
