@@ -120,8 +120,8 @@ fn every_status_has_its_own_string_and_unknown_ones_say_so() {
 
 #[test]
 fn last_error_truncates_returns_the_full_length_and_is_per_thread() {
-    let mut out: *mut SkinContext = 8 as *mut SkinContext; // a stale value the call must clear
-                                                           // SAFETY: desc NULL is what is tested; out is a valid slot.
+    let mut out: *mut SkinContext = ptr::dangling_mut(); // a stale value the call must clear
+                                                         // SAFETY: desc NULL is what is tested; out is a valid slot.
     let status = unsafe { skin_context_create(ptr::null(), &mut out) };
     assert!(out.is_null(), "out must be set to NULL on failure");
     let msg = expect_error(

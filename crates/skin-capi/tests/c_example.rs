@@ -90,14 +90,44 @@ fn the_header_compiles_as_strict_c_and_cpp() {
     );
 }
 
-#[test]
-fn the_c_example_links_against_the_static_library_and_renders_the_plane() {
-    let lib = profile_dir().join("libskin_capi.a");
+/// `cargo test` builds only the rlib, so build the static library (same target dir and profile;
+/// the dependencies are already built, so this compiles and archives just this crate).
+fn build_static_lib() -> PathBuf {
+    let profile = profile_dir();
+    let target = profile.parent().expect("<target>/<profile>");
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let mut cmd = Command::new(cargo);
+    cmd.current_dir(CRATE)
+        .args([
+            "build",
+            "--quiet",
+            "-p",
+            "skin-capi",
+            "--lib",
+            "--target-dir",
+        ])
+        .arg(target);
+    if profile.file_name().is_some_and(|n| n == "release") {
+        cmd.arg("--release");
+    }
+    let out = cmd.output().expect("run cargo build");
+    assert!(
+        out.status.success(),
+        "cargo build -p skin-capi --lib: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lib = profile.join("libskin_capi.a");
     assert!(
         lib.is_file(),
-        "{} is missing: cargo builds it with the crate's lib target",
+        "{} is missing after cargo build",
         lib.display()
     );
+    lib
+}
+
+#[test]
+fn the_c_example_links_against_the_static_library_and_renders_the_plane() {
+    let lib = build_static_lib();
     let dir = scratch("c");
     let exe = dir.join("render");
     let cc = Command::new("cc")

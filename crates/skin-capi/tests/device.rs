@@ -81,7 +81,7 @@ fn plane_under_a_directional_light_reflects_rd_e_over_pi() {
 fn argument_errors_on_a_live_context_name_the_argument() {
     let ctx = sync_context("capi errors");
     let toml = CString::new(PLANE_SCENE).unwrap();
-    let stale = 8 as *mut SkinRenderer;
+    let stale = ptr::dangling_mut::<SkinRenderer>();
     let mut r: *mut SkinRenderer = stale;
     // SAFETY: every call passes valid pointers except where NULL or bad data is what is tested;
     // ctx stays live throughout.
@@ -311,4 +311,33 @@ fn an_engines_handles_render_the_same_and_are_left_alive() {
     owner
         .finish()
         .expect("no leaks, no validation messages on the engine's device");
+}
+
+#[test]
+fn a_null_scene_path_renders_the_default_scene() {
+    let ctx = sync_context("capi default scene");
+    let mut r = ptr::null_mut();
+    // SAFETY: ctx is live; NULL selects the default scene; r is a valid out slot.
+    expect_ok(unsafe { skin_renderer_create(ctx, ptr::null(), &mut r) });
+    let started = std::time::Instant::now();
+    let (w, h, rgba, info) = render(r, 0);
+    eprintln!(
+        "default scene {w} x {h}: {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
+    // assets/default-scene.toml: a 512 x 512 camera on the procedural head.
+    assert_eq!((w, h), (512, 512));
+    assert_eq!((info.width, info.height), (512, 512));
+    assert!(
+        rgba.iter().all(|v| v.is_finite() && *v >= 0.0),
+        "radiance is finite and >= 0"
+    );
+    // The head fills the middle of the frame: the centre pixel is lit skin, not background.
+    let centre = &rgba[((256 * 512 + 256) * 4) as usize..][..3];
+    assert!(centre.iter().all(|&v| v > 0.0), "centre {centre:?}");
+    // SAFETY: live, destroyed once, renderer first.
+    unsafe {
+        expect_ok(skin_renderer_destroy(r));
+        expect_ok(skin_context_destroy(ctx));
+    }
 }

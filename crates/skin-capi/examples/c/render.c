@@ -3,9 +3,10 @@
  * (argv[1] = scene TOML file, or a small built-in plane scene), render one frame into a caller-owned
  * buffer, print its size and centre pixel, and tear everything down, checking every status.
  *
- * Build (static library; the extra system libraries are what Rust's std and the bundled glslang need):
+ * Build (cargo build -p skin-capi; the extra system libraries are what Rust's std and the bundled
+ * glslang need, as `--print native-static-libs` lists them):
  *   cc -std=c11 -Wall -Wextra -I crates/skin-capi/include crates/skin-capi/examples/c/render.c \
- *      $CARGO_TARGET_DIR/debug/libskin_capi.a -lstdc++ -lgcc_s -lutil -lrt -lpthread -lm -ldl -lc
+ *      $CARGO_TARGET_DIR/debug/libskin_capi.a -lstdc++ -ldl -lgcc_s -lutil -lrt -lpthread -lm -ldl -lc
  * Run: ./render [scene.toml]   (exit status 0 on success)
  */
 #include <stdio.h>

@@ -46,8 +46,9 @@ tsm = false
 specular = false
 "#;
 
-/// E of the plane scene's light (the radiance is Rd E / pi).
-pub const PLANE_E: f64 = 3.14159265;
+/// E of the plane scene's light (the radiance is Rd E / pi); the scene text writes it to 9 digits,
+/// 1e-9 off, far below what f32 keeps.
+pub const PLANE_E: f64 = std::f64::consts::PI;
 
 /// Total diffuse reflectance of a semi-infinite medium, the dipole's closed form (Jensen et al.
 /// 2001; REFERENCE.md s. 1): Rd = (a'/2)(1 + e^(-(4/3) A sqrt(3(1 - a')))) e^(-sqrt(3(1 - a'))),
