@@ -191,6 +191,36 @@ impl Context {
         }
     }
 
+    /// Tracks a freshly created pipeline, or frees its layouts when creation failed.
+    #[allow(clippy::too_many_arguments)]
+    fn pipeline_created(
+        &self,
+        created: Result<Vec<vk::Pipeline>, (Vec<vk::Pipeline>, vk::Result)>,
+        name: &str,
+        layout: vk::PipelineLayout,
+        set_layout: vk::DescriptorSetLayout,
+        bind_point: vk::PipelineBindPoint,
+        stages: vk::ShaderStageFlags,
+        call: &'static str,
+    ) -> Result<Pipeline, VkError> {
+        match created {
+            Ok(p) => {
+                self.track(ObjectKind::Pipeline, p[0], name);
+                Ok(Pipeline {
+                    raw: p[0],
+                    layout,
+                    set_layout,
+                    bind_point,
+                    push_constant_stages: stages,
+                })
+            }
+            Err((_, result)) => {
+                self.destroy_layouts(set_layout, layout);
+                Err(VkError::Vk { call, result })
+            }
+        }
+    }
+
     pub fn create_compute_pipeline(&self, d: &ComputePipelineDesc) -> Result<Pipeline, VkError> {
         let stages = vk::ShaderStageFlags::COMPUTE;
         let module = self.shader_module(&format!("{} cs", d.name), d.spirv)?;
@@ -218,25 +248,15 @@ impl Context {
         };
         // SAFETY: modules are not needed after pipeline creation.
         unsafe { self.device.destroy_shader_module(module, None) };
-        match r {
-            Ok(p) => {
-                self.track(ObjectKind::Pipeline, p[0], d.name);
-                Ok(Pipeline {
-                    raw: p[0],
-                    layout,
-                    set_layout,
-                    bind_point: vk::PipelineBindPoint::COMPUTE,
-                    push_constant_stages: stages,
-                })
-            }
-            Err((_, result)) => {
-                self.destroy_layouts(set_layout, layout);
-                Err(VkError::Vk {
-                    call: "vkCreateComputePipelines",
-                    result,
-                })
-            }
-        }
+        self.pipeline_created(
+            r,
+            d.name,
+            layout,
+            set_layout,
+            vk::PipelineBindPoint::COMPUTE,
+            stages,
+            "vkCreateComputePipelines",
+        )
     }
 
     pub fn create_graphics_pipeline(&self, d: &GraphicsPipelineDesc) -> Result<Pipeline, VkError> {
@@ -364,25 +384,15 @@ impl Context {
                 .create_graphics_pipelines(vk::PipelineCache::null(), &info, None)
         };
         destroy_modules();
-        match r {
-            Ok(p) => {
-                self.track(ObjectKind::Pipeline, p[0], d.name);
-                Ok(Pipeline {
-                    raw: p[0],
-                    layout,
-                    set_layout,
-                    bind_point: vk::PipelineBindPoint::GRAPHICS,
-                    push_constant_stages: stages,
-                })
-            }
-            Err((_, result)) => {
-                self.destroy_layouts(set_layout, layout);
-                Err(VkError::Vk {
-                    call: "vkCreateGraphicsPipelines",
-                    result,
-                })
-            }
-        }
+        self.pipeline_created(
+            r,
+            d.name,
+            layout,
+            set_layout,
+            vk::PipelineBindPoint::GRAPHICS,
+            stages,
+            "vkCreateGraphicsPipelines",
+        )
     }
 
     pub fn destroy_pipeline(&self, p: Pipeline) {

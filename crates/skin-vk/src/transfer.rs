@@ -387,18 +387,7 @@ impl Context {
                 initial_dst,
                 image.full_range(),
             )]);
-            let region = [vk::BufferImageCopy::default()
-                .image_subresource(vk::ImageSubresourceLayers {
-                    aspect_mask: aspect,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                })
-                .image_extent(vk::Extent3D {
-                    width: desc.width,
-                    height: desc.height,
-                    depth: 1,
-                })];
+            let region = [mip0_copy_region(aspect, desc.width, desc.height)];
             // SAFETY: staging holds exactly the mip-0 texels; the image is in TRANSFER_DST.
             unsafe {
                 d.cmd_copy_buffer_to_image(
@@ -559,18 +548,7 @@ impl Context {
                 .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
                 .buffer(host.raw)
                 .size(vk::WHOLE_SIZE)];
-            let region = [vk::BufferImageCopy::default()
-                .image_subresource(vk::ImageSubresourceLayers {
-                    aspect_mask: aspect,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                })
-                .image_extent(vk::Extent3D {
-                    width: desc.width,
-                    height: desc.height,
-                    depth: 1,
-                })];
+            let region = [mip0_copy_region(aspect, desc.width, desc.height)];
             // SAFETY: live image/buffer; the image is transitioned to TRANSFER_SRC before the
             // copy and back after; the buffer holds exactly mip 0.
             unsafe {
@@ -605,4 +583,20 @@ impl Context {
         self.destroy_buffer(host);
         out
     }
+}
+
+/// The whole of mip 0 of a 2D image, tightly packed in a buffer at offset 0.
+fn mip0_copy_region(aspect: vk::ImageAspectFlags, width: u32, height: u32) -> vk::BufferImageCopy {
+    vk::BufferImageCopy::default()
+        .image_subresource(vk::ImageSubresourceLayers {
+            aspect_mask: aspect,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        })
+        .image_extent(vk::Extent3D {
+            width,
+            height,
+            depth: 1,
+        })
 }
