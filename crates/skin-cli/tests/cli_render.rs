@@ -1,0 +1,125 @@
+//! `skin render` end to end on the default device (lavapipe here), with sync validation on: the
+//! embedded default scene renders, `--dump-passes` writes every documented intermediate, and bad input
+//! fails with a message naming the cause and leaves no output file behind.
+
+use std::path::Path;
+use std::process::Command;
+
+fn skin(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_skin"))
+        .args(args)
+        .output()
+        .expect("run skin")
+}
+
+fn temp_dir(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("skin-cli-render-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn default_scene_renders_and_dumps_every_pass() {
+    let dir = temp_dir("ok");
+    let (exr, passes) = (dir.join("frame.exr"), dir.join("passes"));
+    let out = skin(&[
+        "render",
+        "--out",
+        exr.to_str().unwrap(),
+        "--dump-passes",
+        passes.to_str().unwrap(),
+        "--width",
+        "96",
+        "--height",
+        "64",
+        "--irradiance-size",
+        "128",
+        "--validate",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "skin render failed: {stderr}");
+
+    let (w, h, rgba) = skin_io::read_exr_rgba(&exr).unwrap();
+    assert_eq!((w, h), (96, 64));
+    assert!(
+        rgba.iter().all(|v| v.is_finite() && *v >= 0.0),
+        "radiance must be finite, >= 0"
+    );
+    let centre = &rgba[((h / 2 * w + w / 2) * 4) as usize..][..4];
+    assert!(
+        centre[0] > 0.0 && centre[3] == 1.0,
+        "the head covers the centre: {centre:?}"
+    );
+
+    // The default scene: two lights, d'Eon's six Gaussians (blur1..blur5).
+    let mut names = vec!["irradiance", "stretch", "tsm_term", "final", "tsm0", "tsm1"];
+    names.extend(["blur1", "blur2", "blur3", "blur4", "blur5"]);
+    for name in names {
+        let path = passes.join(format!("{name}.exr"));
+        let (pw, ph, _) =
+            skin_io::read_exr_rgba(&path).unwrap_or_else(|e| panic!("{name}.exr: {e}"));
+        let expected = match name {
+            "final" => (96, 64),
+            "tsm0" | "tsm1" => (1024, 1024),
+            _ => (128, 128),
+        };
+        assert_eq!((pw, ph), expected, "{name}.exr size");
+    }
+    assert!(
+        !passes.join("blur6.exr").exists(),
+        "six Gaussians give five blur textures"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_input_names_the_cause_and_writes_nothing() {
+    let dir = temp_dir("bad");
+    let exr = dir.join("never.exr");
+    let exr_arg = exr.to_str().unwrap();
+    let missing = dir.join("missing.toml");
+    let cases: [(Vec<&str>, &str); 3] = [
+        (
+            vec![
+                "render",
+                "--scene",
+                missing.to_str().unwrap(),
+                "--out",
+                exr_arg,
+            ],
+            "missing.toml",
+        ),
+        (vec!["render", "--width", "0", "--out", exr_arg], "--width"),
+        (
+            vec!["render", "--frames", "0", "--out", exr_arg],
+            "--frames",
+        ),
+    ];
+    for (args, needle) in cases {
+        let out = skin(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} should fail");
+        assert!(
+            stderr.contains(needle),
+            "{args:?}: error should name {needle}: {stderr}"
+        );
+        assert!(!exr.exists(), "{args:?} left an output file");
+    }
+    // An output folder that does not exist: the render runs, the write fails cleanly, no file appears.
+    let nowhere = dir.join("no/such/dir/frame.exr");
+    let out = skin(&[
+        "render",
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--irradiance-size",
+        "64",
+        "--out",
+        nowhere.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("frame.exr"));
+    assert!(!Path::new(&nowhere).exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
