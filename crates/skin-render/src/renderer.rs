@@ -29,7 +29,7 @@ use skin_vk::{
 };
 
 use crate::environment::{sh9_constant, sh9_from_exr, Sh9};
-use crate::harness::{self, Descriptor, GraphicsTargets};
+use crate::harness::{self, Descriptor, GraphicsTargets, TrackedImage};
 use crate::material::{AlbedoSource, ResolvedMaterial};
 use crate::mesh::{Mesh, Vertex};
 use crate::scene::{EnvironmentSource, Light, Scene};
@@ -116,7 +116,7 @@ struct Resources {
     indices: Buffer,
     index_count: u32,
     uniforms: Buffer,
-    output: Image,
+    output: TrackedImage,
 }
 
 /// The skin renderer for one scene.
@@ -125,7 +125,6 @@ pub struct Renderer {
     material: ResolvedMaterial,
     base_mesh: Mesh,
     res: Resources,
-    output_state: ImageState,
     pool: TransientPool,
     cache: GraphCache,
     timer: GpuTimer,
@@ -167,7 +166,6 @@ impl Renderer {
             material,
             base_mesh,
             res,
-            output_state: ImageState::UNDEFINED,
             pool: TransientPool::new(),
             cache: GraphCache::new(),
             timer: GpuTimer::new(ctx, 64)?,
@@ -227,7 +225,6 @@ impl Renderer {
             &self.scene,
             &self.material,
             self.mean_texels_per_mm,
-            self.output_state,
             &dump_targets,
         );
         // A compile error is a bug in declare_frame, not bad input; the context's finish() then also
@@ -248,15 +245,14 @@ impl Renderer {
             r
         });
         let submit_wait_ms = submitted.elapsed().as_secs_f64() * 1e3;
-        self.output_state = ImageState::TRANSFER_SRC;
         let outcome: Result<(), RenderError> = match result {
             Ok(Ok(())) => Ok(()),
             Ok(Err(e)) => Err(e.into()),
             Err(e) => Err(e.into()),
         };
         let mut out = FrameOutput {
-            width: self.res.output.desc.width,
-            height: self.res.output.desc.height,
+            width: self.res.output.width(),
+            height: self.res.output.height(),
             cpu_record_ms,
             submit_wait_ms,
             graph_cache_hit,
@@ -281,8 +277,7 @@ impl Renderer {
         }
         out.pass_ms = self.timer.resolve(ctx)?;
         if options.readback || options.dump_passes {
-            out.image =
-                ctx.read_image_rgba_f32(&self.res.output, ImageState::TRANSFER_SRC.into())?;
+            out.image = self.res.output.read(ctx)?;
             if options.dump_passes {
                 out.dumps
                     .push(("final".into(), out.width, out.height, out.image.clone()));
@@ -554,13 +549,18 @@ impl Resources {
             usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
             location: MemoryLocation::CpuToGpu,
         })?;
-        let output = ctx.create_image(&ImageDesc::new(
-            "final",
-            scene.camera.width,
-            scene.camera.height,
-            RGBA16F,
-            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
-        ))?;
+        // Tracked: created in TRANSFER_SRC, the state every frame leaves it in, so even the second
+        // frame's graph matches the first and comes from the cache.
+        let output = TrackedImage::new(
+            ctx,
+            &ImageDesc::new(
+                "final",
+                scene.camera.width,
+                scene.camera.height,
+                RGBA16F,
+                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            ),
+        )?;
         Ok(Resources {
             pipelines,
             linear,
@@ -600,10 +600,10 @@ impl Resources {
             self.beckmann,
             self.rho_dt,
             self.black,
-            self.output,
         ] {
             ctx.destroy_image(image);
         }
+        self.output.destroy(ctx);
         for buffer in [self.vertices, self.indices, self.uniforms] {
             ctx.destroy_buffer(buffer);
         }
@@ -662,7 +662,6 @@ impl Resources {
         scene: &Scene,
         material: &ResolvedMaterial,
         mean_tpm: f32,
-        output_state: ImageState,
         dumps: &'r [(String, Image)],
     ) {
         let n = scene.render.irradiance_size;
@@ -877,11 +876,11 @@ impl Resources {
         );
 
         // 6. Final pass.
-        let mut target = rg.import_image(&self.output, output_state);
+        let mut target = self.output.import(rg);
         let mut depth = rg.create_image(ImageInfo::new(
             "final_depth",
-            self.output.desc.width,
-            self.output.desc.height,
+            self.output.width(),
+            self.output.height(),
             DEPTH,
         ));
         let mut pass = rg.add_pass("final");
@@ -928,7 +927,7 @@ impl Resources {
             self.draw_mesh(pc.ctx, pc.cmd);
             pc.end_rendering();
         });
-        rg.export_image(target, ImageState::TRANSFER_SRC);
+        self.output.export(rg, target);
 
         // Copies for --dump-passes, matched by name with `create_dump_targets`.
         for (name, image) in dumps {
