@@ -119,3 +119,41 @@ fn point_light_plane_follows_cos_over_d2() {
         assert!(*e < 0.01, "channel {c}: max rel. error {e} >= 1 %");
     }
 }
+
+/// An equirectangular environment map whose radiance is L(w) = a + b w_z (order 1, so its order-2 SH
+/// irradiance is exact) lights a plane facing +z: E = pi a + (2 pi / 3) b (the cosine-weighted
+/// hemisphere integrals of 1 and of w_z), so the plane shows Rd E / pi. The map's directions follow
+/// `skin_render::environment`'s documented lat-long convention (row 0 = +Y, u = 0 along -Z towards +X).
+#[test]
+fn environment_map_lights_the_plane_with_its_analytic_irradiance() {
+    let (a, b) = (0.4f64, 0.3f64);
+    let (w, h) = (128u32, 64u32);
+    let mut rgba = Vec::with_capacity((w * h * 4) as usize);
+    for row in 0..h {
+        let theta = std::f64::consts::PI * (row as f64 + 0.5) / h as f64;
+        for col in 0..w {
+            let phi = 2.0 * std::f64::consts::PI * (col as f64 + 0.5) / w as f64;
+            let wz = -theta.sin() * phi.cos();
+            let l = (a + b * wz) as f32;
+            rgba.extend_from_slice(&[l, l, l, 1.0]);
+        }
+    }
+    let dir = skin_tests::temp_dir("env-map");
+    skin_io::write_exr_rgba(dir.join("env.exr"), w, h, &rgba, skin_io::Precision::Float).unwrap();
+    let text = plane_toml(
+        "[environment]\nmap = \"env.exr\"\nintensity = 1.0",
+        "sigma_a = [0.032, 0.17, 0.48]\nsigma_s_prime = [0.74, 0.88, 1.01]\neta = 1.3",
+    );
+    let s = scene(&text, &dir, "energy-environment");
+    let r = render("energy_environment", &s, &[0]);
+    let img = final_image(&r.frames[0]);
+    let e = std::f64::consts::PI * a + 2.0 * std::f64::consts::PI / 3.0 * b;
+    let rd = closed_form_rd();
+    let want = rd.map(|rd| rd * e / std::f64::consts::PI);
+    let err = max_rel_error(&img, |_, _| want);
+    eprintln!("environment map a + b w_z: E = {e:.5}, want {want:.5?}, max rel. error {err:.4?}");
+    for (c, e) in err.iter().enumerate() {
+        assert!(*e < 0.01, "channel {c}: max rel. error {e} >= 1 %");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
