@@ -117,6 +117,7 @@ fn bad_input_names_the_cause_and_writes_nothing() {
         "64",
         "--out",
         nowhere.to_str().unwrap(),
+        "--validate",
     ]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("frame.exr"));
