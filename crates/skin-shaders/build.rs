@@ -8,7 +8,10 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 fn main() {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shaders");
+    // Read at run time, not with env!(): cargo may reuse this build script's binary for another
+    // checkout of the workspace (its hashes do not include the workspace's path).
+    let manifest_dir = std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR");
+    let root = PathBuf::from(manifest_dir).join("../../shaders");
     let root = root
         .canonicalize()
         .expect("the top-level shaders/ folder exists");
