@@ -276,13 +276,33 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// the variance search; the final weights use the QR form [`nnls`].
 pub fn nnls_gram(g: &[f64], c: &[f64]) -> Vec<f64> {
     let n = c.len();
+    let tol = 1e-12 * c.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+    lawson_hanson(
+        n,
+        tol,
+        |x| {
+            (0..n)
+                .map(|i| c[i] - dot(&g[i * n..(i + 1) * n], x))
+                .collect()
+        },
+        |idx| cholesky_solve(g, n, idx, c),
+    )
+}
+
+/// The Lawson-Hanson active-set iteration (Lawson & Hanson 1974, ch. 23) shared by both NNLS forms:
+/// `gradient(x)` is the negative gradient of the objective (A^T (b - A x)), `solve(idx)` the
+/// unconstrained minimiser over the passive variables `idx`. Variables whose gradient exceeds `tol`
+/// enter the passive set one at a time; infeasible steps are cut back to the boundary.
+fn lawson_hanson(
+    n: usize,
+    tol: f64,
+    gradient: impl Fn(&[f64]) -> Vec<f64>,
+    solve: impl Fn(&[usize]) -> Vec<f64>,
+) -> Vec<f64> {
     let mut x = vec![0.0; n];
     let mut passive = vec![false; n];
-    let tol = 1e-12 * c.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
     for _outer in 0..3 * n + 3 {
-        let w: Vec<f64> = (0..n)
-            .map(|i| c[i] - dot(&g[i * n..(i + 1) * n], &x))
-            .collect();
+        let w = gradient(&x);
         let cand = (0..n)
             .filter(|&i| !passive[i] && w[i] > tol)
             .max_by(|&a, &b| w[a].total_cmp(&w[b]));
@@ -290,7 +310,7 @@ pub fn nnls_gram(g: &[f64], c: &[f64]) -> Vec<f64> {
         passive[t] = true;
         for _inner in 0..3 * n + 3 {
             let idx: Vec<usize> = (0..n).filter(|&i| passive[i]).collect();
-            let zs = cholesky_solve(g, n, &idx, c);
+            let zs = solve(&idx);
             let mut z = vec![0.0; n];
             for (k, &i) in idx.iter().enumerate() {
                 z[i] = zs[k];
@@ -356,12 +376,7 @@ fn cholesky_solve(g: &[f64], n: usize, idx: &[usize], c: &[f64]) -> Vec<f64> {
 
 /// Lawson-Hanson NNLS: min ||A x - b|| subject to x >= 0, A given by columns (each of length m).
 pub fn nnls(cols: &[Vec<f64>], b: &[f64], m: usize) -> Vec<f64> {
-    let n = cols.len();
-    let mut x = vec![0.0; n];
-    let mut passive = vec![false; n];
-    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(a, b)| a * b).sum::<f64>();
-    let bnorm = dot(b, b).sqrt();
-    let tol = 1e-12 * bnorm.max(1e-300);
+    let tol = 1e-12 * dot(b, b).sqrt().max(1e-300);
     let gradient = |x: &[f64]| -> Vec<f64> {
         let mut r = b.to_vec();
         for (i, c) in cols.iter().enumerate() {
@@ -373,40 +388,11 @@ pub fn nnls(cols: &[Vec<f64>], b: &[f64], m: usize) -> Vec<f64> {
         }
         cols.iter().map(|c| dot(c, &r)).collect()
     };
-    for _outer in 0..3 * n + 3 {
-        let w = gradient(&x);
-        let cand = (0..n)
-            .filter(|&i| !passive[i] && w[i] > tol)
-            .max_by(|&a, &b| w[a].total_cmp(&w[b]));
-        let Some(t) = cand else { break };
-        passive[t] = true;
-        for _inner in 0..3 * n + 3 {
-            let idx: Vec<usize> = (0..n).filter(|&i| passive[i]).collect();
-            let sub: Vec<&[f64]> = idx.iter().map(|&i| cols[i].as_slice()).collect();
-            let zs = least_squares(&sub, b, m);
-            let mut z = vec![0.0; n];
-            for (k, &i) in idx.iter().enumerate() {
-                z[i] = zs[k];
-            }
-            if idx.iter().all(|&i| z[i] > 0.0) {
-                x = z;
-                break;
-            }
-            let alpha = idx
-                .iter()
-                .filter(|&&i| z[i] <= 0.0)
-                .map(|&i| x[i] / (x[i] - z[i]))
-                .fold(1.0f64, f64::min);
-            for i in 0..n {
-                x[i] += alpha * (z[i] - x[i]);
-                if passive[i] && x[i] <= 1e-15 * (1.0 + x[i].abs()) {
-                    passive[i] = false;
-                    x[i] = 0.0;
-                }
-            }
-        }
-    }
-    x
+    let solve = |idx: &[usize]| {
+        let sub: Vec<&[f64]> = idx.iter().map(|&i| cols[i].as_slice()).collect();
+        least_squares(&sub, b, m)
+    };
+    lawson_hanson(cols.len(), tol, gradient, solve)
 }
 
 /// Unconstrained least squares by Householder QR (columns of length m).
