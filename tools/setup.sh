@@ -2,7 +2,8 @@
 # Installs everything the workspace needs on a fresh Debian 12 machine (idempotent, quiet when done).
 # System packages: lavapipe (mesa-vulkan-drivers), the Vulkan loader and headers, the Khronos validation
 # layer, glslang/SPIRV-Tools (spirv-val for the shader tests), and cmake/ninja/python3 for shaderc's
-# build-from-source. Rust comes from rustup when cargo is missing.
+# build-from-source. Rust comes from rustup when cargo is missing. Then glslang/shaderc is built from
+# source once per machine into ~/.cache/skin-shaderc (tools/shaderc-lib), which every checkout links.
 set -euo pipefail
 pkgs=(mesa-vulkan-drivers libvulkan1 libvulkan-dev vulkan-validationlayers vulkan-tools
       cmake ninja-build python3 glslang-tools spirv-tools pkg-config git ca-certificates curl)
@@ -21,4 +22,34 @@ if ! command -v cargo >/dev/null 2>&1; then
     echo "setup: installing Rust with rustup" >&2
     curl -sSf https://sh.rustup.rs | sh -s -- -y --profile minimal >/dev/null
   fi
+fi
+
+# glslang/shaderc, once per machine and shaderc-sys version (about 10 minutes on 2 cores). A lock keeps
+# two checkouts' setups from building it at the same time; the library appears in place atomically.
+. "$(dirname "$0")/env.sh"
+here="$(cd "$(dirname "$0")" && pwd)"
+if ! grep -q "\"=$SKIN_SHADERC_VERSION\"" "$here/shaderc-lib/Cargo.toml"; then
+  echo "setup: Cargo.lock has shaderc-sys $SKIN_SHADERC_VERSION but tools/shaderc-lib/Cargo.toml pins another version" >&2
+  exit 1
+fi
+if [ ! -f "$SHADERC_LIB_DIR/libshaderc_combined.a" ]; then
+  mkdir -p "$SKIN_SHADERC_CACHE"
+  exec 9>"$SKIN_SHADERC_CACHE/.lock"
+  flock 9
+  if [ ! -f "$SHADERC_LIB_DIR/libshaderc_combined.a" ]; then
+    echo "setup: building glslang/shaderc $SKIN_SHADERC_VERSION from source into $SKIN_SHADERC_CACHE (once per machine, about 10 minutes on 2 cores)" >&2
+    build="$SKIN_SHADERC_CACHE/build"
+    (unset SHADERC_LIB_DIR; cargo build -q --release --manifest-path "$here/shaderc-lib/Cargo.toml" --target-dir "$build")
+    lib="$(find "$build/release/build" -name libshaderc_combined.a -path '*/out/*' | head -n 1)"
+    if [ -z "$lib" ]; then
+      echo "setup: the shaderc build finished but left no libshaderc_combined.a under $build" >&2
+      exit 1
+    fi
+    rm -rf "$SHADERC_LIB_DIR.tmp"
+    mkdir -p "$SHADERC_LIB_DIR.tmp"
+    cp "$lib" "$SHADERC_LIB_DIR.tmp/"
+    mv "$SHADERC_LIB_DIR.tmp" "$SHADERC_LIB_DIR"
+    rm -rf "$build"
+  fi
+  exec 9>&-
 fi

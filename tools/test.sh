@@ -2,7 +2,8 @@
 # Runs the whole test suite (installing what it needs first). Vulkan tests run on lavapipe with the
 # Khronos validation layer and synchronization validation; any message fails them. Tests that need
 # something absent (the head scan in ../shared) print "SKIPPED: <test>: <why>" and are counted here.
-# The last line totals every cargo test binary: "tests: N passed, N failed, N skipped".
+# The last line totals every cargo test binary and the build-cache check (tools/check-build-cache.sh):
+# "tests: N passed, N failed, N skipped".
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 "$here/setup.sh"
@@ -17,6 +18,11 @@ sum() { grep -E '^test result:' "$log" | grep -oE "[0-9]+ $1" | awk '{s += $1} E
 passed=$(sum passed)
 failed=$(sum failed)
 skipped=$(grep -cE '^SKIPPED: ' "$log" || true)
+# One more test outside cargo (whole-suite runs only, not `tools/test.sh -p CRATE`): two checkouts,
+# one with an edited shader, each embeds its own SPIR-V.
+if [ $# -eq 0 ]; then
+  if "$here/check-build-cache.sh"; then passed=$((passed + 1)); else failed=$((failed + 1)); status=1; fi
+fi
 echo
 echo "tests: $passed passed, $failed failed, $skipped skipped"
 exit "$status"

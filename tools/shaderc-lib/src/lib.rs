@@ -1,0 +1,1 @@
+//! Empty: this crate exists only so that cargo builds `shaderc-sys` from source (see Cargo.toml).
