@@ -10,7 +10,8 @@ export PATH="$HOME/.cargo/bin:$PATH"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$_skin_root/target}"
 SKIN_SHADERC_VERSION="$(awk '$0 == "name = \"shaderc-sys\"" { getline; gsub(/"/, "", $3); print $3 }' "$_skin_root/Cargo.lock")"
 export SKIN_SHADERC_VERSION
-export SKIN_SHADERC_CACHE="${SKIN_SHADERC_CACHE:-$HOME/.cache/skin-shaderc}/shaderc-sys-$SKIN_SHADERC_VERSION"
+# SKIN_SHADERC_HOME (default ~/.cache/skin-shaderc) holds one build per shaderc-sys version.
+export SKIN_SHADERC_CACHE="${SKIN_SHADERC_HOME:-$HOME/.cache/skin-shaderc}/shaderc-sys-$SKIN_SHADERC_VERSION"
 export SHADERC_LIB_DIR="$SKIN_SHADERC_CACHE/lib"
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$HOME/.cache/skin-xdg}"
 mkdir -p "$XDG_RUNTIME_DIR" && chmod 700 "$XDG_RUNTIME_DIR"
