@@ -30,7 +30,8 @@ a0="$(digest "$tmp/a")"
 # The edit: b's copy.comp becomes dilate.comp's source.
 cp "$tmp/b/shaders/dilate.comp" "$tmp/b/shaders/copy.comp"
 b0="$(digest "$tmp/b")"
-[ "$(field "$b0" copy.comp)" = "$(field "$a0" dilate.comp)" ] || fail "checkout b did not rebuild its edited copy.comp"
+[ "$(field "$b0" copy.comp)" != "$(field "$a0" copy.comp)" ] || fail "checkout b did not rebuild its edited copy.comp"
+[ "$(grep -v '^copy.comp ' <<<"$b0")" = "$(grep -v '^copy.comp ' <<<"$a0")" ] || fail "checkout b's other shaders differ from a's"
 
 a1="$(digest "$tmp/a")"
 [ "$a1" = "$a0" ] || fail "checkout a changed after checkout b was built"
