@@ -237,6 +237,31 @@ pub fn graphics_pipeline(
     })?)
 }
 
+/// Makes `N` objects in order with `makers`; if one fails, destroys those already made (last
+/// first) with `destroy` and returns its error. For constructors that must not leak on failure.
+pub fn create_all<T, E, const N: usize>(
+    ctx: &Context,
+    makers: [&dyn Fn() -> Result<T, E>; N],
+    destroy: impl Fn(&Context, T),
+) -> Result<[T; N], E> {
+    let mut made = Vec::with_capacity(N);
+    for make in makers {
+        match make() {
+            Ok(v) => made.push(v),
+            Err(e) => {
+                for v in made.into_iter().rev() {
+                    destroy(ctx, v);
+                }
+                return Err(e);
+            }
+        }
+    }
+    match made.try_into() {
+        Ok(all) => Ok(all),
+        Err(_) => unreachable!("exactly N objects were made"),
+    }
+}
+
 /// A bilinear, clamp-to-edge sampler (what the blur and composite passes sample with).
 pub fn linear_clamp_sampler(ctx: &Context, name: &str) -> Result<Sampler, HarnessError> {
     Ok(ctx.create_sampler(&SamplerDesc {

@@ -1,42 +1,39 @@
 //! The texture-space diffusion renderer (d'Eon, Luebke & Enderton 2007; GPU Gems 3 ch. 14), one frame
-//! as a render graph:
+//! as a render graph. Each pass of the paper has its own file in [`crate::passes`]; a frame is:
 //!
-//! 1. `tsm{i}`: shadow / translucent shadow map per light (depth + (u, v, distance) of the light-facing
-//!    surface);
-//! 2. `stretch`: texels per mm along U and V, from derivatives in texture space (every frame);
-//! 3. `irradiance`: lights with shadows, environment, normal map, rho_dt, albedo^mix; also the TSM term;
-//! 4. `dilate` (seams on): fill empty texels next to the UV islands;
-//! 5. `stretch_blur_u/v`, then for each Gaussian after the first `blur{i}_u` and `blur{i}_v` with
-//!    variance v_i - v_(i-1), stretch-corrected;
-//! 6. `final`: weighted sum, TSM transmission, albedo^(1-mix), specular; linear radiance.
+//! 1. [`shadow`]: `tsm{i}`, a shadow / translucent shadow map per light;
+//! 2. [`stretch`]: texels per mm along U and V (every frame, so it follows a deforming mesh);
+//! 3. [`irradiance`]: lights with shadows, environment, normal map, rho_dt, albedo^mix; the TSM term;
+//! 4. [`seams`] (seams on): `dilate` the irradiance into the empty texels around the UV islands;
+//! 5. [`blur_chain`]: `stretch_blur_u/v`, then per Gaussian after the first `blur{i}_u/v`;
+//! 6. [`final_pass`]: weighted sum, TSM transmission, albedo^(1-mix), specular; linear radiance.
 //!
 //! Every barrier comes from `skin_graph`; images are transients pooled across frames, except the
-//! output (owned here) and, when asked, copies of each intermediate for `--dump-passes`.
+//! output (owned here) and, when asked, copies of each intermediate for `--dump-passes` ([`dump`]).
 
 use std::time::Instant;
 
 use glam::{Mat4, Vec3};
 use skin_graph::{
-    execute, ColorLoad, DepthLoad, GraphCache, Handle, Image as GraphImage, ImageInfo, ImageRead,
-    ImageState, ImageWrite, RenderGraph, TransientPool,
+    execute, GraphCache, Handle, Image as GraphImage, ImageState, RenderGraph, TransientPool,
 };
-use skin_shaders::interface::{
-    self as si, BlurPush, FrameUniforms, LightUniform, Pod, ShadowPush, MAX_GAUSSIANS, MAX_LIGHTS,
-};
+use skin_shaders::interface::{FrameUniforms, LightUniform, Pod, MAX_GAUSSIANS, MAX_LIGHTS};
 use skin_vk::{
-    vk, Buffer, BufferDesc, Context, GpuTimer, Image, ImageDesc, MemoryLocation, Pipeline, Sampler,
+    vk, Buffer, BufferDesc, Context, GpuTimer, Image, ImageDesc, MemoryLocation, Sampler,
     SamplerDesc,
 };
 
 use crate::environment::{sh9_constant, sh9_from_exr, Sh9};
-use crate::harness::{self, Descriptor, GraphicsTargets, TrackedImage};
-use crate::material::{AlbedoSource, ResolvedMaterial};
+use crate::harness::TrackedImage;
+use crate::material::ResolvedMaterial;
+use crate::material_textures::{TextureTexels, Textures};
 use crate::mesh::{Mesh, Vertex};
+use crate::passes::{
+    blur_chain, dump, final_pass, irradiance, seams, shadow, stretch, FrameInputs, Pipelines,
+    RGBA16F,
+};
 use crate::scene::{EnvironmentSource, Light, Scene};
 
-const RGBA16F: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
-const RGBA32F: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
-const DEPTH: vk::Format = vk::Format::D32_SFLOAT;
 /// Fresnel reflectance at normal incidence for skin, eta = 1.4 (REFERENCE.md s. 3).
 const SKIN_F0: f32 = 0.028;
 
@@ -91,34 +88,6 @@ pub struct FrameOptions {
     pub dump_passes: bool,
 }
 
-struct Pipelines {
-    shadow: Pipeline,
-    stretch: Pipeline,
-    irradiance: Pipeline,
-    blur: Pipeline,
-    dilate: Pipeline,
-    final_: Pipeline,
-}
-
-/// Device objects that stay fixed while a frame is recorded (the graph's closures borrow them).
-struct Resources {
-    pipelines: Pipelines,
-    linear: Sampler,
-    nearest: Sampler,
-    albedo: Image,
-    normal: Image,
-    specular: Image,
-    beckmann: Image,
-    rho_dt: Image,
-    /// 1x1 zero texture for unused array slots (no light, fewer Gaussians).
-    black: Image,
-    vertices: Buffer,
-    indices: Buffer,
-    index_count: u32,
-    uniforms: Buffer,
-    output: TrackedImage,
-}
-
 /// The skin renderer for one scene.
 pub struct Renderer {
     scene: Scene,
@@ -159,7 +128,10 @@ impl Renderer {
         };
         let base_mesh = scene.mesh.build()?;
         let mesh = scene.mesh_for_frame(&base_mesh, 0)?;
-        let res = Resources::new(ctx, scene, &material, &mesh)?;
+        // Everything that reads user files runs before any device object exists, so a bad file
+        // returns its error without leaking pipelines or images.
+        let texels = TextureTexels::load(&material)?;
+        let res = Resources::new(ctx, scene, &texels, &mesh)?;
         let mean_texels_per_mm = mean_texels_per_mm(&mesh, scene.render.irradiance_size);
         Ok(Renderer {
             scene: scene.clone(),
@@ -212,8 +184,13 @@ impl Renderer {
             .copy_from_slice(uniforms.as_bytes());
 
         let dump_targets = if options.dump_passes {
-            self.res
-                .create_dump_targets(ctx, &self.scene, &self.material)?
+            let layout = dump::Layout {
+                lights: self.scene.lights.len(),
+                shadow_size: self.scene.render.shadow_size,
+                irradiance_size: self.scene.render.irradiance_size,
+                gaussians: self.material.gaussians.len(),
+            };
+            dump::create_targets(ctx, &layout)?
         } else {
             Vec::new()
         };
@@ -419,95 +396,27 @@ fn write_vertices(buffer: &mut Buffer, mesh: &Mesh) {
     mapped[..bytes.len()].copy_from_slice(&bytes);
 }
 
-/// A colour/normal/specular map with a full mip chain (the final pass minifies them).
-fn texture_from_rgba8(
-    ctx: &Context,
-    name: &str,
-    tex: &skin_io::Texture,
-) -> Result<Image, RenderError> {
-    let format = if tex.srgb {
-        vk::Format::R8G8B8A8_SRGB
-    } else {
-        vk::Format::R8G8B8A8_UNORM
-    };
-    let mut desc = ImageDesc::new(
-        name,
-        tex.width,
-        tex.height,
-        format,
-        vk::ImageUsageFlags::SAMPLED,
-    );
-    desc.mip_levels = 32 - tex.width.max(tex.height).leading_zeros();
-    Ok(ctx.upload_image(&desc, &tex.rgba8)?)
-}
-
-fn constant_texture(ctx: &Context, name: &str, rgba: [f32; 4]) -> Result<Image, RenderError> {
-    let bytes: Vec<u8> = rgba.iter().flat_map(|c| c.to_le_bytes()).collect();
-    Ok(ctx.upload_image(
-        &ImageDesc::new(name, 1, 1, RGBA32F, vk::ImageUsageFlags::SAMPLED),
-        &bytes,
-    )?)
-}
-
-fn table_texture(
-    ctx: &Context,
-    name: &str,
-    table: &crate::tables::Table2D,
-) -> Result<Image, RenderError> {
-    let desc = ImageDesc::new(
-        name,
-        table.width,
-        table.height,
-        vk::Format::R32_SFLOAT,
-        vk::ImageUsageFlags::SAMPLED,
-    );
-    Ok(ctx.upload_image(&desc, &table.to_bytes())?)
+/// Device objects that stay fixed while a frame is recorded (the graph's closures borrow them).
+struct Resources {
+    pipelines: Pipelines,
+    linear: Sampler,
+    nearest: Sampler,
+    textures: Textures,
+    vertices: Buffer,
+    indices: Buffer,
+    index_count: u32,
+    uniforms: Buffer,
+    output: TrackedImage,
 }
 
 impl Resources {
     fn new(
         ctx: &Context,
         scene: &Scene,
-        material: &ResolvedMaterial,
+        texels: &TextureTexels,
         mesh: &Mesh,
     ) -> Result<Resources, RenderError> {
-        // Everything that reads user files runs before any device object exists, so a bad file
-        // returns its error without leaking pipelines or images.
-        enum AlbedoTexels {
-            Constant([f32; 3]),
-            Map(skin_io::Texture),
-        }
-        let albedo_texels = match &material.albedo {
-            AlbedoSource::Constant(c) => AlbedoTexels::Constant(*c),
-            AlbedoSource::Map(path) => AlbedoTexels::Map(skin_io::load_texture_rgba8(path, true)?),
-            AlbedoSource::ProceduralSkin => {
-                AlbedoTexels::Map(crate::material::procedural_skin_albedo(1024)?)
-            }
-        };
-        let load_linear = |path: &Option<std::path::PathBuf>| {
-            path.as_ref()
-                .map(|p| skin_io::load_texture_rgba8(p, false))
-                .transpose()
-        };
-        let normal_texels = load_linear(&material.normal_map)?;
-        let specular_texels = load_linear(&material.specular_map)?;
-        let beckmann_table = crate::tables::beckmann_table(128)?;
-        let rho_dt_table = crate::tables::rho_dt_table(32)?;
-
-        // UV-space passes: no culling (islands may be mirrored), conservative raster with seams on.
-        let uv = |formats: &[vk::Format]| GraphicsTargets {
-            conservative_raster: scene.render.seams,
-            ..GraphicsTargets::color(formats)
-        };
-        let camera = |formats: &[vk::Format]| GraphicsTargets::color(formats).with_depth(DEPTH);
-        let pipelines = Pipelines {
-            shadow: harness::graphics_pipeline(ctx, &si::SHADOW, &camera(&[RGBA32F]))?,
-            stretch: harness::graphics_pipeline(ctx, &si::STRETCH, &uv(&[RGBA16F]))?,
-            irradiance: harness::graphics_pipeline(ctx, &si::IRRADIANCE, &uv(&[RGBA16F, RGBA16F]))?,
-            blur: harness::compute_pipeline(ctx, &si::BLUR)?,
-            dilate: harness::compute_pipeline(ctx, &si::DILATE)?,
-            final_: harness::graphics_pipeline(ctx, &si::FINAL, &camera(&[RGBA16F]))?,
-        };
+        let pipelines = Pipelines::new(ctx, scene.render.seams)?;
         let sampler = |name: &str, filter| SamplerDesc {
             name: name.into(),
             filter,
@@ -516,22 +425,7 @@ impl Resources {
         };
         let linear = ctx.create_sampler(&sampler("linear-clamp", vk::Filter::LINEAR))?;
         let nearest = ctx.create_sampler(&sampler("nearest-clamp", vk::Filter::NEAREST))?;
-
-        let albedo = match &albedo_texels {
-            AlbedoTexels::Map(t) => texture_from_rgba8(ctx, "albedo", t)?,
-            AlbedoTexels::Constant(c) => constant_texture(ctx, "albedo", [c[0], c[1], c[2], 1.0])?,
-        };
-        let normal = match &normal_texels {
-            Some(t) => texture_from_rgba8(ctx, "normal-map", t)?,
-            None => constant_texture(ctx, "normal-map", [0.5, 0.5, 1.0, 1.0])?,
-        };
-        let specular = match &specular_texels {
-            Some(t) => texture_from_rgba8(ctx, "specular-map", t)?,
-            None => constant_texture(ctx, "specular-map", [1.0; 4])?,
-        };
-        let beckmann = table_texture(ctx, "beckmann", &beckmann_table)?;
-        let rho_dt = table_texture(ctx, "rho_dt", &rho_dt_table)?;
-        let black = constant_texture(ctx, "black", [0.0; 4])?;
+        let textures = Textures::new(ctx, texels)?;
 
         let mut vertices = ctx.create_buffer(&BufferDesc {
             name: "vertices".into(),
@@ -565,12 +459,7 @@ impl Resources {
             pipelines,
             linear,
             nearest,
-            albedo,
-            normal,
-            specular,
-            beckmann,
-            rho_dt,
-            black,
+            textures,
             vertices,
             indices,
             index_count: mesh.indices.len() as u32,
@@ -580,409 +469,86 @@ impl Resources {
     }
 
     fn destroy(self, ctx: &Context) {
-        let p = self.pipelines;
-        for pipeline in [
-            p.shadow,
-            p.stretch,
-            p.irradiance,
-            p.blur,
-            p.dilate,
-            p.final_,
-        ] {
-            ctx.destroy_pipeline(pipeline);
-        }
+        self.pipelines.destroy(ctx);
         ctx.destroy_sampler(self.linear);
         ctx.destroy_sampler(self.nearest);
-        for image in [
-            self.albedo,
-            self.normal,
-            self.specular,
-            self.beckmann,
-            self.rho_dt,
-            self.black,
-        ] {
-            ctx.destroy_image(image);
-        }
+        self.textures.destroy(ctx);
         self.output.destroy(ctx);
         for buffer in [self.vertices, self.indices, self.uniforms] {
             ctx.destroy_buffer(buffer);
         }
     }
 
-    fn draw_mesh(&self, ctx: &Context, cmd: vk::CommandBuffer) {
-        harness::draw_indexed(ctx, cmd, &self.vertices, &self.indices, self.index_count);
+    /// What the passes read besides graph resources.
+    fn inputs(&self) -> FrameInputs<'_> {
+        FrameInputs {
+            pipelines: &self.pipelines,
+            textures: &self.textures,
+            linear: self.linear.raw,
+            nearest: self.nearest.raw,
+            uniforms: &self.uniforms,
+            vertices: &self.vertices,
+            indices: &self.indices,
+            index_count: self.index_count,
+        }
     }
 
-    /// Images that receive a copy of each intermediate, in the order [`Self::declare_frame`] fills them.
-    fn create_dump_targets(
-        &self,
-        ctx: &Context,
-        scene: &Scene,
-        material: &ResolvedMaterial,
-    ) -> Result<Vec<(String, Image)>, RenderError> {
-        let n = scene.render.irradiance_size;
-        let s = scene.render.shadow_size;
-        let mut names: Vec<(String, u32, vk::Format)> = Vec::new();
-        for i in 0..scene.lights.len() {
-            names.push((format!("tsm{i}"), s, RGBA32F));
-        }
-        names.push(("stretch".into(), n, RGBA16F));
-        names.push(("irradiance".into(), n, RGBA16F));
-        names.push(("tsm_term".into(), n, RGBA16F));
-        for i in 1..material.gaussians.len() {
-            names.push((format!("blur{i}"), n, RGBA16F));
-        }
-        let usage = vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC;
-        let mut out = Vec::new();
-        for (name, size, format) in names {
-            match ctx.create_image(&ImageDesc::new(
-                format!("dump {name}"),
-                size,
-                size,
-                format,
-                usage,
-            )) {
-                Ok(image) => out.push((name, image)),
-                Err(e) => {
-                    for (_, image) in out {
-                        ctx.destroy_image(image);
-                    }
-                    return Err(e.into());
-                }
-            }
-        }
-        Ok(out)
-    }
-
-    /// Declares one frame's passes (see the module docs).
-    #[allow(clippy::too_many_arguments)]
+    /// Declares one frame: the passes of the paper in order (see the module docs), then the
+    /// copies for `--dump-passes`.
     fn declare_frame<'r>(
         &'r self,
         rg: &mut RenderGraph<'r>,
         scene: &Scene,
         material: &ResolvedMaterial,
-        mean_tpm: f32,
+        mean_texels_per_mm: f32,
         dumps: &'r [(String, Image)],
     ) {
-        let n = scene.render.irradiance_size;
-        let s = scene.render.shadow_size;
+        let f = self.inputs();
         let r = &scene.render;
-        let mut dumped: Vec<(String, Handle<GraphImage>)> = Vec::new();
+        let n = r.irradiance_size;
 
-        // 1. Shadow / translucent shadow maps.
-        let mut tsm = Vec::new();
-        for i in 0..scene.lights.len() {
-            let mut map = rg.create_image(ImageInfo::new(format!("tsm{i}"), s, s, RGBA32F));
-            let mut depth = rg.create_image(ImageInfo::new(format!("tsm{i}_depth"), s, s, DEPTH));
-            let mut pass = rg.add_pass(format!("tsm{i}"));
-            pass.color_attachment(&mut map, ColorLoad::Clear([0.0; 4]))
-                .depth_attachment(&mut depth, DepthLoad::Clear(1.0));
-            pass.record(move |pc| {
-                pc.begin_rendering();
-                harness::bind(pc.ctx, pc.cmd, &self.pipelines.shadow);
-                harness::push_descriptors(
-                    pc.ctx,
-                    pc.cmd,
-                    &self.pipelines.shadow,
-                    &[Descriptor::Uniform(&self.uniforms)],
-                );
-                harness::push_constants(
-                    pc.ctx,
-                    pc.cmd,
-                    &self.pipelines.shadow,
-                    &ShadowPush { light: i as u32 },
-                );
-                self.draw_mesh(pc.ctx, pc.cmd);
-                pc.end_rendering();
-            });
-            tsm.push(map);
-        }
-        dumped.extend(tsm.iter().enumerate().map(|(i, h)| (format!("tsm{i}"), *h)));
-
-        // 2. Stretch map.
-        let mut stretch = rg.create_image(ImageInfo::new("stretch", n, n, RGBA16F));
-        let mut pass = rg.add_pass("stretch");
-        pass.color_attachment(&mut stretch, ColorLoad::Clear([0.0; 4]));
-        pass.record(move |pc| {
-            pc.begin_rendering();
-            harness::bind(pc.ctx, pc.cmd, &self.pipelines.stretch);
-            self.draw_mesh(pc.ctx, pc.cmd);
-            pc.end_rendering();
-        });
-        dumped.push(("stretch".into(), stretch));
-
-        // 3. Irradiance and the TSM term.
-        let mut irradiance = rg.create_image(ImageInfo::new("irradiance", n, n, RGBA16F));
-        let mut tsm_term = rg.create_image(ImageInfo::new("tsm_term", n, n, RGBA16F));
-        let mut pass = rg.add_pass("irradiance");
-        for map in &tsm {
-            pass.read(map, ImageRead::SampledFragment);
-        }
-        pass.color_attachment(&mut irradiance, ColorLoad::Clear([0.0; 4]))
-            .color_attachment(&mut tsm_term, ColorLoad::Clear([0.0; 4]));
-        let tsm_handles = tsm.clone();
-        pass.record(move |pc| {
-            pc.begin_rendering();
-            let tsm_views = self.padded_views(
-                &tsm_handles
-                    .iter()
-                    .map(|h| pc.image(*h).view)
-                    .collect::<Vec<_>>(),
-                MAX_LIGHTS,
-                self.nearest.raw,
-            );
-            harness::bind(pc.ctx, pc.cmd, &self.pipelines.irradiance);
-            harness::push_descriptors(
-                pc.ctx,
-                pc.cmd,
-                &self.pipelines.irradiance,
-                &[
-                    Descriptor::Uniform(&self.uniforms),
-                    Descriptor::SampledArray(&tsm_views),
-                    Descriptor::Sampled(self.albedo.view, self.linear.raw),
-                    Descriptor::Sampled(self.normal.view, self.linear.raw),
-                    Descriptor::Sampled(self.specular.view, self.linear.raw),
-                    Descriptor::Sampled(self.rho_dt.view, self.linear.raw),
-                ],
-            );
-            self.draw_mesh(pc.ctx, pc.cmd);
-            pc.end_rendering();
-        });
-
-        // 4. Seams: dilate the irradiance into the empty texels around each UV island.
-        if r.seams {
-            let mut dilated = rg.create_image(ImageInfo::new("irradiance_dilated", n, n, RGBA16F));
-            let mut pass = rg.add_pass("dilate");
-            pass.read(&irradiance, ImageRead::SampledCompute)
-                .write(&mut dilated, ImageWrite::StorageCompute);
-            pass.record(move |pc| {
-                let (src, dst) = (pc.image(irradiance).view, pc.image(dilated).view);
-                harness::bind(pc.ctx, pc.cmd, &self.pipelines.dilate);
-                harness::push_descriptors(
-                    pc.ctx,
-                    pc.cmd,
-                    &self.pipelines.dilate,
-                    &[
-                        Descriptor::Sampled(src, self.nearest.raw),
-                        Descriptor::Storage(dst),
-                    ],
-                );
-                harness::dispatch_2d(pc.ctx, pc.cmd, n, n, 8);
-            });
-            irradiance = dilated;
-        }
-        dumped.push(("irradiance".into(), irradiance));
-        dumped.push(("tsm_term".into(), tsm_term));
-
-        // 5. Blur chain. The stretch map is blurred once (coverage-aware, at the second Gaussian's
-        // width) and that blurred map corrects every blur pass.
-        let coverage = if r.seams { si::BLUR_COVERAGE } else { 0 };
-        let stretch_flags = if r.stretch { si::BLUR_USE_STRETCH } else { 0 } | coverage;
-        let blur_pass = |rg: &mut RenderGraph<'r>,
-                         name: String,
-                         src: Handle<GraphImage>,
-                         stretch: Option<Handle<GraphImage>>,
-                         dst: &mut Handle<GraphImage>,
-                         push: BlurPush| {
-            let mut pass = rg.add_pass(name);
-            pass.read(&src, ImageRead::SampledCompute);
-            if let Some(st) = &stretch {
-                pass.read(st, ImageRead::SampledCompute);
-            }
-            pass.write(dst, ImageWrite::StorageCompute);
-            let dst = *dst;
-            pass.record(move |pc| {
-                let st_view = stretch.map_or(self.black.view, |h| pc.image(h).view);
-                harness::bind(pc.ctx, pc.cmd, &self.pipelines.blur);
-                harness::push_descriptors(
-                    pc.ctx,
-                    pc.cmd,
-                    &self.pipelines.blur,
-                    &[
-                        Descriptor::Sampled(pc.image(src).view, self.linear.raw),
-                        Descriptor::Sampled(st_view, self.linear.raw),
-                        Descriptor::Storage(pc.image(dst).view),
-                    ],
-                );
-                harness::push_constants(pc.ctx, pc.cmd, &self.pipelines.blur, &push);
-                harness::dispatch_2d(pc.ctx, pc.cmd, n, n, 8);
-            });
+        let tsm = shadow::declare(rg, f, scene.lights.len(), r.shadow_size);
+        let stretch_map = stretch::declare(rg, f, n);
+        let lit = irradiance::declare(rg, f, n, &tsm);
+        let irradiance = if r.seams {
+            seams::declare(rg, f, n, lit.irradiance)
+        } else {
+            lit.irradiance
         };
-        let axis = |d: usize| if d == 0 { [1.0, 0.0] } else { [0.0, 1.0] };
-        let mut blurred_stretch = stretch;
-        if r.stretch && material.gaussians.len() > 1 {
-            let sigma = (material.gaussians[1].0 - material.gaussians[0].0)
-                .max(0.0)
-                .sqrt();
-            let mut tmp = rg.create_image(ImageInfo::new("stretch_tmp", n, n, RGBA16F));
-            let mut out = rg.create_image(ImageInfo::new("stretch_blurred", n, n, RGBA16F));
-            let push = |d| BlurPush {
-                direction: axis(d),
-                sigma_mm: sigma,
-                texels_per_mm: mean_tpm,
-                flags: coverage,
-            };
-            blur_pass(
-                rg,
-                "stretch_blur_u".into(),
-                stretch,
-                None,
-                &mut tmp,
-                push(0),
-            );
-            blur_pass(rg, "stretch_blur_v".into(), tmp, None, &mut out, push(1));
-            blurred_stretch = out;
-        }
-        let mut chain = vec![irradiance];
-        let mut prev = irradiance;
-        for (i, pair) in material.gaussians.windows(2).enumerate() {
-            let sigma = (pair[1].0 - pair[0].0).max(0.0).sqrt();
-            let mut tmp =
-                rg.create_image(ImageInfo::new(format!("blur{}_tmp", i + 1), n, n, RGBA16F));
-            let mut out = rg.create_image(ImageInfo::new(format!("blur{}", i + 1), n, n, RGBA16F));
-            // The first step reads the unblurred irradiance, sharp at the texel level (BLUR_DENSE).
-            let dense = if i == 0 { si::BLUR_DENSE } else { 0 };
-            let push = |d| BlurPush {
-                direction: axis(d),
-                sigma_mm: sigma,
-                texels_per_mm: mean_tpm,
-                flags: stretch_flags | dense,
-            };
-            blur_pass(
-                rg,
-                format!("blur{}_u", i + 1),
-                prev,
-                Some(blurred_stretch),
-                &mut tmp,
-                push(0),
-            );
-            blur_pass(
-                rg,
-                format!("blur{}_v", i + 1),
-                tmp,
-                Some(blurred_stretch),
-                &mut out,
-                push(1),
-            );
-            chain.push(out);
-            prev = out;
-        }
-        dumped.extend(
+        let chain_settings = blur_chain::Settings {
+            n,
+            gaussians: &material.gaussians,
+            stretch: r.stretch,
+            seams: r.seams,
+            mean_texels_per_mm,
+        };
+        let chain = blur_chain::declare(rg, f, &chain_settings, irradiance, stretch_map);
+        let mut target = self.output.import(rg);
+        let final_inputs = final_pass::Inputs {
+            chain: &chain.textures,
+            tsm: &tsm,
+            tsm_term: lit.tsm_term,
+            stretch: chain.stretch,
+        };
+        let size = (self.output.width(), self.output.height());
+        let pipeline = &self.pipelines.final_;
+        final_pass::declare(rg, f, pipeline, &final_inputs, &mut target, size);
+        self.output.export(rg, target);
+
+        // The intermediates by the names `--dump-passes` writes them under.
+        let mut named: Vec<(String, Handle<GraphImage>)> = Vec::new();
+        named.extend(tsm.iter().enumerate().map(|(i, h)| (format!("tsm{i}"), *h)));
+        named.push(("stretch".into(), stretch_map));
+        named.push(("irradiance".into(), irradiance));
+        named.push(("tsm_term".into(), lit.tsm_term));
+        named.extend(
             chain
+                .textures
                 .iter()
                 .enumerate()
                 .skip(1)
                 .map(|(i, h)| (format!("blur{i}"), *h)),
         );
-
-        // 6. Final pass.
-        let mut target = self.output.import(rg);
-        let mut depth = rg.create_image(ImageInfo::new(
-            "final_depth",
-            self.output.width(),
-            self.output.height(),
-            DEPTH,
-        ));
-        let mut pass = rg.add_pass("final");
-        for h in &chain {
-            pass.read(h, ImageRead::SampledFragment);
-        }
-        for h in &tsm {
-            pass.read(h, ImageRead::SampledFragment);
-        }
-        pass.read(&tsm_term, ImageRead::SampledFragment)
-            .read(&blurred_stretch, ImageRead::SampledFragment);
-        pass.color_attachment(&mut target, ColorLoad::Clear([0.0; 4]))
-            .depth_attachment(&mut depth, DepthLoad::Clear(1.0));
-        pass.record(move |pc| {
-            pc.begin_rendering();
-            let chain_views = self.padded_views(
-                &chain.iter().map(|h| pc.image(*h).view).collect::<Vec<_>>(),
-                MAX_GAUSSIANS,
-                self.linear.raw,
-            );
-            let tsm_views = self.padded_views(
-                &tsm.iter().map(|h| pc.image(*h).view).collect::<Vec<_>>(),
-                MAX_LIGHTS,
-                self.nearest.raw,
-            );
-            harness::bind(pc.ctx, pc.cmd, &self.pipelines.final_);
-            harness::push_descriptors(
-                pc.ctx,
-                pc.cmd,
-                &self.pipelines.final_,
-                &[
-                    Descriptor::Uniform(&self.uniforms),
-                    Descriptor::SampledArray(&chain_views),
-                    Descriptor::Sampled(pc.image(tsm_term).view, self.nearest.raw),
-                    Descriptor::Sampled(self.albedo.view, self.linear.raw),
-                    Descriptor::Sampled(self.normal.view, self.linear.raw),
-                    Descriptor::Sampled(self.specular.view, self.linear.raw),
-                    Descriptor::Sampled(self.beckmann.view, self.linear.raw),
-                    Descriptor::Sampled(self.rho_dt.view, self.linear.raw),
-                    Descriptor::SampledArray(&tsm_views),
-                    Descriptor::Sampled(pc.image(blurred_stretch).view, self.linear.raw),
-                ],
-            );
-            self.draw_mesh(pc.ctx, pc.cmd);
-            pc.end_rendering();
-        });
-        self.output.export(rg, target);
-
-        // Copies for --dump-passes, matched by name with `create_dump_targets`.
-        for (name, image) in dumps {
-            let Some(&(_, src)) = dumped.iter().find(|(n, _)| n == name) else {
-                continue;
-            };
-            let mut dst = rg.import_image(image, ImageState::UNDEFINED);
-            let mut pass = rg.add_pass(format!("dump {name}"));
-            pass.read(&src, ImageRead::TransferSrc)
-                .write(&mut dst, ImageWrite::TransferDst);
-            pass.record(move |pc| {
-                let (from, to) = (pc.image(src), pc.image(dst));
-                let layers = vk::ImageSubresourceLayers {
-                    aspect_mask: vk::ImageAspectFlags::COLOR,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                };
-                let region = vk::ImageCopy {
-                    src_subresource: layers,
-                    dst_subresource: layers,
-                    extent: vk::Extent3D {
-                        width: from.desc.width,
-                        height: from.desc.height,
-                        depth: 1,
-                    },
-                    ..Default::default()
-                };
-                // SAFETY: both images are live, of the same size and format, and in the layouts the
-                // graph's barrier batch just put them in (TRANSFER_SRC / TRANSFER_DST).
-                unsafe {
-                    pc.ctx.device().cmd_copy_image(
-                        pc.cmd,
-                        from.raw,
-                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                        to.raw,
-                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                        &[region],
-                    );
-                }
-            });
-            rg.export_image(dst, ImageState::TRANSFER_SRC);
-        }
-    }
-
-    /// `views` followed by the black texture up to `len` entries (unused array slots), all sampled
-    /// with `sampler`.
-    fn padded_views(
-        &self,
-        views: &[vk::ImageView],
-        len: usize,
-        sampler: vk::Sampler,
-    ) -> Vec<(vk::ImageView, vk::Sampler)> {
-        let mut v: Vec<_> = views.iter().map(|&view| (view, sampler)).collect();
-        v.resize(len, (self.black.view, sampler));
-        v
+        dump::declare(rg, dumps, &named);
     }
 }

@@ -1,0 +1,150 @@
+//! The material's textures on the device: albedo, normal and specular maps (with full mip chains,
+//! since the final pass minifies them), the Beckmann and rho_dt lookup tables ([`crate::tables`])
+//! and a black texture for unused slots. Files are read into [`TextureTexels`] first, so that a
+//! bad file is reported before any device object exists.
+
+use skin_vk::{vk, Context, Image, ImageDesc, VkError};
+
+use crate::harness;
+use crate::material::{AlbedoSource, ResolvedMaterial};
+use crate::passes::RGBA32F;
+use crate::renderer::RenderError;
+use crate::tables::{self, Table2D};
+
+/// Beckmann table size (N.H x m texels).
+const BECKMANN_SIZE: u32 = 128;
+/// rho_dt table size (N.L x m texels).
+const RHO_DT_SIZE: u32 = 32;
+/// Side of the procedural skin albedo.
+const PROCEDURAL_ALBEDO_SIZE: u32 = 1024;
+
+/// An albedo, normal or specular map as loaded, before upload.
+pub(crate) enum MapTexels {
+    /// A 1x1 RGBA32F texture of this value.
+    Constant([f32; 4]),
+    Image(skin_io::Texture),
+}
+
+/// Everything [`Textures::new`] uploads, read from files and computed on the CPU.
+pub(crate) struct TextureTexels {
+    pub albedo: MapTexels,
+    pub normal: MapTexels,
+    pub specular: MapTexels,
+    pub beckmann: Table2D,
+    pub rho_dt: Table2D,
+}
+
+impl TextureTexels {
+    /// Reads the material's maps (errors name the file) and computes the tables.
+    pub fn load(material: &ResolvedMaterial) -> Result<TextureTexels, RenderError> {
+        let albedo = match &material.albedo {
+            AlbedoSource::Constant(c) => MapTexels::Constant([c[0], c[1], c[2], 1.0]),
+            AlbedoSource::Map(path) => MapTexels::Image(skin_io::load_texture_rgba8(path, true)?),
+            AlbedoSource::ProceduralSkin => MapTexels::Image(
+                crate::material::procedural_skin_albedo(PROCEDURAL_ALBEDO_SIZE)?,
+            ),
+        };
+        let linear_map = |path: &Option<std::path::PathBuf>, default: [f32; 4]| {
+            Ok::<_, RenderError>(match path {
+                Some(p) => MapTexels::Image(skin_io::load_texture_rgba8(p, false)?),
+                None => MapTexels::Constant(default),
+            })
+        };
+        Ok(TextureTexels {
+            albedo,
+            normal: linear_map(&material.normal_map, [0.5, 0.5, 1.0, 1.0])?,
+            specular: linear_map(&material.specular_map, [1.0; 4])?,
+            beckmann: tables::beckmann_table(BECKMANN_SIZE)?,
+            rho_dt: tables::rho_dt_table(RHO_DT_SIZE)?,
+        })
+    }
+}
+
+/// The material's textures and lookup tables (sampled by the irradiance and final passes).
+pub(crate) struct Textures {
+    pub albedo: Image,
+    pub normal: Image,
+    pub specular: Image,
+    pub beckmann: Image,
+    pub rho_dt: Image,
+    /// 1x1 zero texture for unused array slots (no light, fewer Gaussians) and absent inputs.
+    pub black: Image,
+}
+
+impl Textures {
+    /// Uploads everything; on failure destroys what was already made.
+    pub fn new(ctx: &Context, t: &TextureTexels) -> Result<Textures, VkError> {
+        let makers: [&dyn Fn() -> Result<Image, VkError>; 6] = [
+            &|| upload_map(ctx, "albedo", &t.albedo),
+            &|| upload_map(ctx, "normal-map", &t.normal),
+            &|| upload_map(ctx, "specular-map", &t.specular),
+            &|| upload_table(ctx, "beckmann", &t.beckmann),
+            &|| upload_table(ctx, "rho_dt", &t.rho_dt),
+            &|| constant_texture(ctx, "black", [0.0; 4]),
+        ];
+        let [albedo, normal, specular, beckmann, rho_dt, black] =
+            harness::create_all(ctx, makers, Context::destroy_image)?;
+        Ok(Textures {
+            albedo,
+            normal,
+            specular,
+            beckmann,
+            rho_dt,
+            black,
+        })
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        for image in [
+            self.albedo,
+            self.normal,
+            self.specular,
+            self.beckmann,
+            self.rho_dt,
+            self.black,
+        ] {
+            ctx.destroy_image(image);
+        }
+    }
+}
+
+/// A map: an RGBA8 image with a full mip chain (sRGB when the texture says so), or a constant.
+pub(crate) fn upload_map(ctx: &Context, name: &str, map: &MapTexels) -> Result<Image, VkError> {
+    let tex = match map {
+        MapTexels::Constant(c) => return constant_texture(ctx, name, *c),
+        MapTexels::Image(tex) => tex,
+    };
+    let format = if tex.srgb {
+        vk::Format::R8G8B8A8_SRGB
+    } else {
+        vk::Format::R8G8B8A8_UNORM
+    };
+    let mut desc = ImageDesc::new(
+        name,
+        tex.width,
+        tex.height,
+        format,
+        vk::ImageUsageFlags::SAMPLED,
+    );
+    desc.mip_levels = 32 - tex.width.max(tex.height).leading_zeros();
+    ctx.upload_image(&desc, &tex.rgba8)
+}
+
+fn constant_texture(ctx: &Context, name: &str, rgba: [f32; 4]) -> Result<Image, VkError> {
+    let bytes: Vec<u8> = rgba.iter().flat_map(|c| c.to_le_bytes()).collect();
+    ctx.upload_image(
+        &ImageDesc::new(name, 1, 1, RGBA32F, vk::ImageUsageFlags::SAMPLED),
+        &bytes,
+    )
+}
+
+fn upload_table(ctx: &Context, name: &str, table: &Table2D) -> Result<Image, VkError> {
+    let desc = ImageDesc::new(
+        name,
+        table.width,
+        table.height,
+        vk::Format::R32_SFLOAT,
+        vk::ImageUsageFlags::SAMPLED,
+    );
+    ctx.upload_image(&desc, &table.to_bytes())
+}

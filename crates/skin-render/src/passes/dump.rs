@@ -1,0 +1,97 @@
+//! `dump {name}`: copies of the frame's intermediates into images that outlive the frame, for
+//! `--dump-passes` and the image tests (not a pass of the paper). The targets are made before the
+//! graph is declared, and matched to the frame's images by name.
+
+use skin_graph::{Handle, Image as GraphImage, ImageRead, ImageState, ImageWrite, RenderGraph};
+use skin_vk::{vk, Context, Image, ImageDesc, VkError};
+
+use super::{RGBA16F, RGBA32F};
+
+/// Sizes of what a frame can dump.
+pub(crate) struct Layout {
+    pub lights: usize,
+    pub shadow_size: u32,
+    pub irradiance_size: u32,
+    pub gaussians: usize,
+}
+
+/// One copy target per intermediate, in the order the frame declares them: `tsm{i}`,
+/// `stretch`, `irradiance`, `tsm_term`, `blur{i}`. On failure destroys those already made.
+pub(crate) fn create_targets(ctx: &Context, l: &Layout) -> Result<Vec<(String, Image)>, VkError> {
+    let (n, s) = (l.irradiance_size, l.shadow_size);
+    let mut names: Vec<(String, u32, vk::Format)> = Vec::new();
+    for i in 0..l.lights {
+        names.push((format!("tsm{i}"), s, RGBA32F));
+    }
+    names.push(("stretch".into(), n, RGBA16F));
+    names.push(("irradiance".into(), n, RGBA16F));
+    names.push(("tsm_term".into(), n, RGBA16F));
+    for i in 1..l.gaussians {
+        names.push((format!("blur{i}"), n, RGBA16F));
+    }
+    let usage = vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC;
+    let mut out = Vec::new();
+    for (name, size, format) in names {
+        let desc = ImageDesc::new(format!("dump {name}"), size, size, format, usage);
+        match ctx.create_image(&desc) {
+            Ok(image) => out.push((name, image)),
+            Err(e) => {
+                for (_, image) in out {
+                    ctx.destroy_image(image);
+                }
+                return Err(e);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// A `dump {name}` copy pass for every target whose name is in `frame` (the frame's images by
+/// name); each target is exported in `TRANSFER_SRC` for readback.
+pub(crate) fn declare<'r>(
+    rg: &mut RenderGraph<'r>,
+    targets: &'r [(String, Image)],
+    frame: &[(String, Handle<GraphImage>)],
+) {
+    for (name, image) in targets {
+        let Some(&(_, src)) = frame.iter().find(|(n, _)| n == name) else {
+            continue;
+        };
+        let mut dst = rg.import_image(image, ImageState::UNDEFINED);
+        let mut pass = rg.add_pass(format!("dump {name}"));
+        pass.read(&src, ImageRead::TransferSrc)
+            .write(&mut dst, ImageWrite::TransferDst);
+        pass.record(move |pc| {
+            let (from, to) = (pc.image(src), pc.image(dst));
+            let layers = vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            };
+            let region = vk::ImageCopy {
+                src_subresource: layers,
+                dst_subresource: layers,
+                extent: vk::Extent3D {
+                    width: from.desc.width,
+                    height: from.desc.height,
+                    depth: 1,
+                },
+                ..Default::default()
+            };
+            // SAFETY: both images are live, of the same size and format, and in the layouts the
+            // graph's barrier batch just put them in (TRANSFER_SRC / TRANSFER_DST).
+            unsafe {
+                pc.ctx.device().cmd_copy_image(
+                    pc.cmd,
+                    from.raw,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    to.raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &[region],
+                );
+            }
+        });
+        rg.export_image(dst, ImageState::TRANSFER_SRC);
+    }
+}

@@ -1,0 +1,89 @@
+//! `final`: the skin as the camera sees it (`camera.vert` + `final.frag`): the weighted sum of
+//! the blur chain, sum_i w_i texture_i (each Gaussian's weights per channel), plus light through
+//! thin regions from the translucent shadow maps (the blurred texture i read at the far side's
+//! (u, v), weighted by e^(-d^2 / 2 v_i)), times albedo^(1-mix) and the energy the specular lobe
+//! leaves (1 - rho_s rho_dt(N.V)), plus the Kelemen / Szirmay-Kalos specular (REFERENCE.md s. 3).
+//! Linear radiance, depth-tested against a transient depth image.
+
+use skin_graph::{
+    ColorLoad, DepthLoad, Handle, Image as GraphImage, ImageInfo, ImageRead, RenderGraph,
+};
+use skin_shaders::interface::{self as si, MAX_GAUSSIANS, MAX_LIGHTS};
+use skin_vk::{vk, Context, Pipeline};
+
+use super::{camera_targets, FrameInputs, DEPTH, RGBA16F};
+use crate::harness::{self, Descriptor, HarnessError};
+
+/// The final pass's pipeline for a colour target of `format`.
+pub(crate) fn pipeline_for(ctx: &Context, format: vk::Format) -> Result<Pipeline, HarnessError> {
+    harness::graphics_pipeline(ctx, &si::FINAL, &camera_targets(&[format]))
+}
+
+/// The final pass's pipeline for the renderer's own RGBA16F image.
+pub(crate) fn pipeline(ctx: &Context) -> Result<Pipeline, HarnessError> {
+    pipeline_for(ctx, RGBA16F)
+}
+
+/// The graph images the final pass samples.
+pub(crate) struct Inputs<'a> {
+    /// The blur chain: texture 0 (irradiance) then one per Gaussian after the first.
+    pub chain: &'a [Handle<GraphImage>],
+    /// Shadow / translucent shadow map per light.
+    pub tsm: &'a [Handle<GraphImage>],
+    /// The irradiance pass's TSM term.
+    pub tsm_term: Handle<GraphImage>,
+    /// The stretch map the blurs used (for the TSM fade, in mm).
+    pub stretch: Handle<GraphImage>,
+}
+
+/// The `final` pass into `target` (`width` x `height`), rendered with `pipeline` (whose colour
+/// format is the target's).
+pub(crate) fn declare<'r>(
+    rg: &mut RenderGraph<'r>,
+    f: FrameInputs<'r>,
+    pipeline: &'r Pipeline,
+    inputs: &Inputs<'_>,
+    target: &mut Handle<GraphImage>,
+    (width, height): (u32, u32),
+) {
+    let mut depth = rg.create_image(ImageInfo::new("final_depth", width, height, DEPTH));
+    let mut pass = rg.add_pass("final");
+    for h in inputs.chain.iter().chain(inputs.tsm) {
+        pass.read(h, ImageRead::SampledFragment);
+    }
+    pass.read(&inputs.tsm_term, ImageRead::SampledFragment)
+        .read(&inputs.stretch, ImageRead::SampledFragment);
+    pass.color_attachment(target, ColorLoad::Clear([0.0; 4]))
+        .depth_attachment(&mut depth, DepthLoad::Clear(1.0));
+    let (chain, tsm) = (inputs.chain.to_vec(), inputs.tsm.to_vec());
+    let (tsm_term, stretch) = (inputs.tsm_term, inputs.stretch);
+    pass.record(move |pc| {
+        let t = f.textures;
+        pc.begin_rendering();
+        let views = |hs: &[Handle<GraphImage>]| -> Vec<_> {
+            hs.iter().map(|h| pc.image(*h).view).collect()
+        };
+        let chain_views = f.padded_views(&views(&chain), MAX_GAUSSIANS, f.linear);
+        let tsm_views = f.padded_views(&views(&tsm), MAX_LIGHTS, f.nearest);
+        harness::bind(pc.ctx, pc.cmd, pipeline);
+        harness::push_descriptors(
+            pc.ctx,
+            pc.cmd,
+            pipeline,
+            &[
+                Descriptor::Uniform(f.uniforms),
+                Descriptor::SampledArray(&chain_views),
+                Descriptor::Sampled(pc.image(tsm_term).view, f.nearest),
+                Descriptor::Sampled(t.albedo.view, f.linear),
+                Descriptor::Sampled(t.normal.view, f.linear),
+                Descriptor::Sampled(t.specular.view, f.linear),
+                Descriptor::Sampled(t.beckmann.view, f.linear),
+                Descriptor::Sampled(t.rho_dt.view, f.linear),
+                Descriptor::SampledArray(&tsm_views),
+                Descriptor::Sampled(pc.image(stretch).view, f.linear),
+            ],
+        );
+        f.draw_mesh(pc.ctx, pc.cmd);
+        pc.end_rendering();
+    });
+}

@@ -1,0 +1,73 @@
+//! `irradiance`: the light arriving at the skin, rasterised into texture space
+//! (`uv_space.vert` + `irradiance.frag`): every light with its shadow, the environment (order-2
+//! SH), the normal map, the energy the specular lobe leaves (rho_dt) and albedo^mix before
+//! scattering (REFERENCE.md s. 3). A second target holds the translucent-shadow-map term for the
+//! final pass: the thickness to the nearest light-facing surface and that surface's (u, v).
+
+use skin_graph::{ColorLoad, Handle, Image as GraphImage, ImageInfo, ImageRead, RenderGraph};
+use skin_shaders::interface::{self as si, MAX_LIGHTS};
+use skin_vk::{Context, Pipeline};
+
+use super::{uv_targets, FrameInputs, RGBA16F};
+use crate::harness::{self, Descriptor, HarnessError};
+
+pub(crate) fn pipeline(ctx: &Context, seams: bool) -> Result<Pipeline, HarnessError> {
+    harness::graphics_pipeline(
+        ctx,
+        &si::IRRADIANCE,
+        &uv_targets(&[RGBA16F, RGBA16F], seams),
+    )
+}
+
+/// What the pass writes.
+pub(crate) struct Irradiance {
+    /// rgb: E albedo^mix; a: coverage (0 outside every UV island).
+    pub irradiance: Handle<GraphImage>,
+    /// x: thickness mm, yz: (u, v) where the light entered, w: weight (0 = no transmission).
+    pub tsm_term: Handle<GraphImage>,
+}
+
+/// The `irradiance` pass into two `n`² images, reading the lights' shadow maps `tsm`.
+pub(crate) fn declare<'r>(
+    rg: &mut RenderGraph<'r>,
+    f: FrameInputs<'r>,
+    n: u32,
+    tsm: &[Handle<GraphImage>],
+) -> Irradiance {
+    let mut irradiance = rg.create_image(ImageInfo::new("irradiance", n, n, RGBA16F));
+    let mut tsm_term = rg.create_image(ImageInfo::new("tsm_term", n, n, RGBA16F));
+    let mut pass = rg.add_pass("irradiance");
+    for map in tsm {
+        pass.read(map, ImageRead::SampledFragment);
+    }
+    pass.color_attachment(&mut irradiance, ColorLoad::Clear([0.0; 4]))
+        .color_attachment(&mut tsm_term, ColorLoad::Clear([0.0; 4]));
+    let tsm = tsm.to_vec();
+    pass.record(move |pc| {
+        let pipeline = &f.pipelines.irradiance;
+        let t = f.textures;
+        pc.begin_rendering();
+        let tsm_views: Vec<_> = tsm.iter().map(|h| pc.image(*h).view).collect();
+        let tsm_views = f.padded_views(&tsm_views, MAX_LIGHTS, f.nearest);
+        harness::bind(pc.ctx, pc.cmd, pipeline);
+        harness::push_descriptors(
+            pc.ctx,
+            pc.cmd,
+            pipeline,
+            &[
+                Descriptor::Uniform(f.uniforms),
+                Descriptor::SampledArray(&tsm_views),
+                Descriptor::Sampled(t.albedo.view, f.linear),
+                Descriptor::Sampled(t.normal.view, f.linear),
+                Descriptor::Sampled(t.specular.view, f.linear),
+                Descriptor::Sampled(t.rho_dt.view, f.linear),
+            ],
+        );
+        f.draw_mesh(pc.ctx, pc.cmd);
+        pc.end_rendering();
+    });
+    Irradiance {
+        irradiance,
+        tsm_term,
+    }
+}
