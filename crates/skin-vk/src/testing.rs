@@ -44,3 +44,14 @@ pub fn test_context(name: &str) -> Context {
         Err(e) => panic!("test_context({name:?}): {e}"),
     }
 }
+
+/// [`Context::submit_and_wait`] whose fence wait fails with `failure` at once, without waiting:
+/// the submitted work may still be pending on the GPU, as after a real failed wait. For tests
+/// that an error path never destroys what the GPU may still use.
+pub fn submit_and_wait_failing<R>(
+    ctx: &Context,
+    record: impl FnOnce(ash::vk::CommandBuffer) -> R,
+    failure: ash::vk::Result,
+) -> Result<R, crate::VkError> {
+    ctx.submit_and_wait_with(record, |_, _| Err(failure))
+}

@@ -80,6 +80,18 @@ impl Context {
         &self,
         record: impl FnOnce(vk::CommandBuffer) -> R,
     ) -> Result<R, VkError> {
+        self.submit_and_wait_with(record, |d, fence| {
+            // SAFETY: `fence` is ours and was just submitted.
+            unsafe { d.wait_for_fences(&[fence], true, u64::MAX) }
+        })
+    }
+
+    /// [`Context::submit_and_wait`] with the fence wait given (tests inject a failing one).
+    pub(crate) fn submit_and_wait_with<R>(
+        &self,
+        record: impl FnOnce(vk::CommandBuffer) -> R,
+        wait: impl FnOnce(&ash::Device, vk::Fence) -> Result<(), vk::Result>,
+    ) -> Result<R, VkError> {
         let d = &self.device;
         let pool_info = vk::CommandPoolCreateInfo::default()
             .flags(vk::CommandPoolCreateFlags::TRANSIENT)
@@ -87,6 +99,8 @@ impl Context {
         // SAFETY: valid create info for our queue family.
         let pool =
             unsafe { d.create_command_pool(&pool_info, None) }.call("vkCreateCommandPool")?;
+        let mut fence = vk::Fence::null();
+        let mut submit_attempted = false;
         let result = (|| {
             self.set_name(pool, "submit_and_wait pool");
             let alloc = vk::CommandBufferAllocateInfo::default()
@@ -105,31 +119,38 @@ impl Context {
             // SAFETY: `cmd` is recording.
             unsafe { d.end_command_buffer(cmd) }.call("vkEndCommandBuffer")?;
             // SAFETY: default fence create info.
-            let fence = unsafe { d.create_fence(&vk::FenceCreateInfo::default(), None) }
+            fence = unsafe { d.create_fence(&vk::FenceCreateInfo::default(), None) }
                 .call("vkCreateFence")?;
             self.set_name(fence, "submit_and_wait fence");
             let cmd_infos = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
             let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmd_infos)];
-            let submitted = {
+            submit_attempted = true;
+            {
                 let _queue = self.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
                 // SAFETY: the queue is externally synchronised by `queue_lock`; `cmd` is
                 // executable; `fence` is unsignalled.
-                unsafe { d.queue_submit2(self.queue, &submit, fence) }.call("vkQueueSubmit2")
-            };
-            // SAFETY: waiting on our fence (only if it was submitted).
-            let waited = submitted.and_then(|()| {
-                unsafe { d.wait_for_fences(&[fence], true, u64::MAX) }.call("vkWaitForFences")
-            });
-            // SAFETY: the fence is signalled (or was never submitted).
-            unsafe { d.destroy_fence(fence, None) };
-            waited.map(|()| value)
+                unsafe { d.queue_submit2(self.queue, &submit, fence) }.call("vkQueueSubmit2")?;
+            }
+            wait(d, fence).call("vkWaitForFences")?;
+            Ok(value)
         })();
-        if result.is_err() {
-            // SAFETY: on error the submission may still be pending; wait before freeing.
+        if result.is_err() && submit_attempted {
+            // The work may still be pending (the fence wait failed, or a failed submit left
+            // it so): wait for the queue before destroying the fence and the command buffer
+            // it uses (VUID-vkDestroyFence-fence-01120, VUID-vkDestroyCommandPool-
+            // commandPool-00041). vkQueueWaitIdle's queue is externally synchronised too.
+            let _queue = self.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
+            // SAFETY: the queue is ours to wait on while we hold its lock. Its own failure
+            // (device lost) leaves nothing to wait for.
             let _ = unsafe { d.queue_wait_idle(self.queue) };
         }
-        // SAFETY: the command buffer finished executing (fence waited or queue idle).
-        unsafe { d.destroy_command_pool(pool, None) };
+        // SAFETY: the work finished (fence waited or queue idle), or was never submitted.
+        unsafe {
+            if fence != vk::Fence::null() {
+                d.destroy_fence(fence, None);
+            }
+            d.destroy_command_pool(pool, None);
+        }
         result
     }
 
