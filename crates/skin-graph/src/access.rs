@@ -3,6 +3,7 @@
 //! pairs follow the Khronos "Synchronization Examples" wiki).
 
 use ash::vk;
+use skin_vk::image_aspects;
 
 /// Ways a pass reads an image.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -83,39 +84,6 @@ pub enum Access {
     BufferWrite(BufferWrite),
 }
 
-/// The layout, stage and access an image is in (imports) or must end in (exports).
-/// Same fields as `skin_vk::ImageState`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct ImageState {
-    pub layout: vk::ImageLayout,
-    pub stage: vk::PipelineStageFlags2,
-    pub access: vk::AccessFlags2,
-}
-
-impl ImageState {
-    /// A freshly created image: contents undefined, no prior access.
-    pub const UNDEFINED: ImageState = ImageState {
-        layout: vk::ImageLayout::UNDEFINED,
-        stage: vk::PipelineStageFlags2::NONE,
-        access: vk::AccessFlags2::NONE,
-    };
-    /// Ready for a copy out (readback).
-    pub const TRANSFER_SRC: ImageState = ImageState {
-        layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-        stage: vk::PipelineStageFlags2::TRANSFER,
-        access: vk::AccessFlags2::TRANSFER_READ,
-    };
-    /// Ready to be sampled by fragment and compute shaders (what `upload_image` leaves).
-    pub const SHADER_READ: ImageState = ImageState {
-        layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-        stage: vk::PipelineStageFlags2::from_raw(
-            vk::PipelineStageFlags2::FRAGMENT_SHADER.as_raw()
-                | vk::PipelineStageFlags2::COMPUTE_SHADER.as_raw(),
-        ),
-        access: vk::AccessFlags2::SHADER_SAMPLED_READ,
-    };
-}
-
 /// The stage and access a buffer is in (imports) or must end in (exports).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct BufferState {
@@ -186,46 +154,31 @@ fn buffer(stage: S, access: A, usage: vk::BufferUsageFlags) -> UseInfo {
     }
 }
 
-/// Does this format have a depth (and maybe stencil) aspect?
-pub fn is_depth_format(format: vk::Format) -> bool {
-    matches!(
-        format,
-        vk::Format::D16_UNORM
-            | vk::Format::D32_SFLOAT
-            | vk::Format::X8_D24_UNORM_PACK32
-            | vk::Format::D16_UNORM_S8_UINT
-            | vk::Format::D24_UNORM_S8_UINT
-            | vk::Format::D32_SFLOAT_S8_UINT
-    )
+/// Is this a depth and/or stencil format (its read-only uses then share one layout)?
+fn is_depth_stencil(format: vk::Format) -> bool {
+    image_aspects(format).intersects(vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL)
 }
 
-fn has_stencil(format: vk::Format) -> bool {
-    matches!(
-        format,
-        vk::Format::D16_UNORM_S8_UINT
-            | vk::Format::D24_UNORM_S8_UINT
-            | vk::Format::D32_SFLOAT_S8_UINT
-            | vk::Format::S8_UINT
-    )
-}
-
-/// Aspect mask of a whole-image barrier for this format: DEPTH for depth formats (plus STENCIL
-/// when the format has one), COLOR otherwise.
-pub fn aspect_of(format: vk::Format) -> vk::ImageAspectFlags {
-    match (is_depth_format(format), has_stencil(format)) {
-        (true, true) => vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL,
-        (true, false) => vk::ImageAspectFlags::DEPTH,
-        (false, true) => vk::ImageAspectFlags::STENCIL,
-        (false, false) => vk::ImageAspectFlags::COLOR,
+/// The layout of a depth/stencil attachment: synchronization2's `ATTACHMENT_OPTIMAL` /
+/// `READ_ONLY_OPTIMAL`, which apply to the depth and the stencil aspect alike. The
+/// `DEPTH_*_OPTIMAL` layouts would need `separateDepthStencilLayouts`, which engine devices
+/// need not have enabled; synchronization2 is required anyway.
+pub(crate) fn depth_layout(read_only: bool) -> vk::ImageLayout {
+    if read_only {
+        vk::ImageLayout::READ_ONLY_OPTIMAL
+    } else {
+        vk::ImageLayout::ATTACHMENT_OPTIMAL
     }
 }
 
-pub(crate) fn depth_layout(format: vk::Format, read_only: bool) -> vk::ImageLayout {
-    match (has_stencil(format), read_only) {
-        (true, true) => vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL,
-        (true, false) => vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
-        (false, true) => vk::ImageLayout::DEPTH_READ_ONLY_OPTIMAL,
-        (false, false) => vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+/// The layout a sampled read needs: `SHADER_READ_ONLY_OPTIMAL` for colour, and for depth
+/// formats the one read-only layout every read-only use of a depth image shares, so that a
+/// pass may test against a depth image read-only and sample it at once.
+fn sampled_layout(format: vk::Format) -> vk::ImageLayout {
+    if is_depth_stencil(format) {
+        depth_layout(true)
+    } else {
+        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL
     }
 }
 
@@ -240,19 +193,19 @@ impl Access {
                 ImageRead::SampledVertex => image(
                     S::VERTEX_SHADER,
                     A::SHADER_SAMPLED_READ,
-                    L::SHADER_READ_ONLY_OPTIMAL,
+                    sampled_layout(format),
                     U::SAMPLED,
                 ),
                 ImageRead::SampledFragment => image(
                     S::FRAGMENT_SHADER,
                     A::SHADER_SAMPLED_READ,
-                    L::SHADER_READ_ONLY_OPTIMAL,
+                    sampled_layout(format),
                     U::SAMPLED,
                 ),
                 ImageRead::SampledCompute => image(
                     S::COMPUTE_SHADER,
                     A::SHADER_SAMPLED_READ,
-                    L::SHADER_READ_ONLY_OPTIMAL,
+                    sampled_layout(format),
                     U::SAMPLED,
                 ),
                 ImageRead::StorageFragment => image(
@@ -270,7 +223,7 @@ impl Access {
                 ImageRead::DepthAttachment => image(
                     depth_tests,
                     A::DEPTH_STENCIL_ATTACHMENT_READ,
-                    depth_layout(format, true),
+                    depth_layout(true),
                     U::DEPTH_STENCIL_ATTACHMENT,
                 ),
                 ImageRead::TransferSrc => image(
@@ -305,7 +258,7 @@ impl Access {
                         image(
                             depth_tests,
                             A::DEPTH_STENCIL_ATTACHMENT_READ | A::DEPTH_STENCIL_ATTACHMENT_WRITE,
-                            depth_layout(format, false),
+                            depth_layout(false),
                             U::DEPTH_STENCIL_ATTACHMENT,
                         ),
                         w == ImageWrite::DepthAttachmentLoad,
@@ -457,8 +410,9 @@ impl Access {
     }
 }
 
-/// Usage an image needs to be in `layout` (for exports: the next user's layout).
-pub(crate) fn usage_for_layout(layout: vk::ImageLayout) -> vk::ImageUsageFlags {
+/// Usage an image of `format` needs to be in `layout` (for exports: the next user's layout).
+/// `READ_ONLY_OPTIMAL` says nothing (sampled or depth-tested), so it adds none.
+pub(crate) fn usage_for_layout(layout: vk::ImageLayout, format: vk::Format) -> vk::ImageUsageFlags {
     use vk::ImageLayout as L;
     use vk::ImageUsageFlags as U;
     match layout {
@@ -466,6 +420,8 @@ pub(crate) fn usage_for_layout(layout: vk::ImageLayout) -> vk::ImageUsageFlags {
         L::TRANSFER_DST_OPTIMAL => U::TRANSFER_DST,
         L::SHADER_READ_ONLY_OPTIMAL => U::SAMPLED,
         L::COLOR_ATTACHMENT_OPTIMAL => U::COLOR_ATTACHMENT,
+        L::ATTACHMENT_OPTIMAL if is_depth_stencil(format) => U::DEPTH_STENCIL_ATTACHMENT,
+        L::ATTACHMENT_OPTIMAL => U::COLOR_ATTACHMENT,
         L::DEPTH_ATTACHMENT_OPTIMAL
         | L::DEPTH_READ_ONLY_OPTIMAL
         | L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL

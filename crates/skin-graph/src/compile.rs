@@ -2,24 +2,27 @@
 //!
 //! The steps (after Filament's FrameGraph and Granite's render graph):
 //! 1. [`validate`]: handles belong to the graph, versions are current (stale handles are errors),
-//!    transients are written before they are read, one use per resource per pass.
+//!    transients are written before they are read; a resource used more than once in a pass
+//!    is only read there, in one layout.
 //! 2. [`cull`]: walk passes backwards from the exports (and side-effect passes), keeping the
 //!    passes that produce a version someone needs.
 //! 3. order: declaration order of the kept passes. It is a valid topological order because a
 //!    handle can only name a version that an *earlier* declaration produced.
-//! 4. [`dependencies`]: which earlier passes each pass must wait for (RAW, WAR, WAW).
-//! 5. [`lifetimes_and_usage`]: first and last use of each resource; usage flags inferred from
+//! 4. [`merge_uses`]: per pass, one use per resource; several reads of one resource (a uniform
+//!    read by the vertex and the fragment stage, a depth image tested read-only and sampled)
+//!    become one use with the union of their stages and accesses.
+//! 5. [`dependencies`]: which earlier passes each pass must wait for (RAW, WAR, WAW).
+//! 6. [`lifetimes_and_usage`]: first and last use of each resource; usage flags inferred from
 //!    the declared uses and export layouts.
-//! 6. [`plan_barriers`]: one batched barrier per pass plus a final batch for exports, with exact
+//! 7. [`plan_barriers`]: one batched barrier per pass plus a final batch for exports, with exact
 //!    stages, accesses and layouts.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 
 use ash::vk;
+use skin_vk::{image_aspects, ImageState};
 
-use crate::access::{
-    aspect_of, usage_for_layout, Access, BufferState, ImageState, UseInfo, WRITE_ACCESSES,
-};
+use crate::access::{usage_for_layout, Access, BufferState, UseInfo, WRITE_ACCESSES};
 use crate::decl::{
     BufferInfo, BufferOrigin, ExportState, GraphDecl, ImageInfo, ImageOrigin, LoadKind, PassData,
     ResourceDecl, Structure,
@@ -75,12 +78,17 @@ impl BarrierBatch {
     }
 }
 
-/// A use as planned: `version` is the version read, or for a write the version before it.
+/// A use as declared: `version` is the version read, or for a write the version before it.
+/// A pass that reads a resource in several ways lists each read (the barrier planner merges
+/// them).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct PlannedUse {
     pub resource: u32,
     pub version: u32,
     pub access: Access,
+    /// The layout the image is in during the pass (`UNDEFINED` for buffers): what a
+    /// descriptor of it must name.
+    pub layout: vk::ImageLayout,
 }
 
 impl PlannedUse {
@@ -211,9 +219,10 @@ pub fn compile(decl: &GraphDecl) -> Result<Plan, GraphError> {
     validate(s)?;
     let live = cull(s);
     let order: Vec<usize> = (0..s.passes.len()).filter(|&i| live[i]).collect();
-    let depends_on = dependencies(s, &order);
+    let merged = merge_uses(s, &order);
+    let depends_on = dependencies(s.resources.len(), &merged);
     let mut resources = lifetimes_and_usage(s, &order)?;
-    let (barriers, final_barriers) = plan_barriers(s, &order, &mut resources);
+    let (barriers, final_barriers) = plan_barriers(s, &merged, &mut resources);
 
     let passes = order
         .iter()
@@ -225,7 +234,7 @@ pub fn compile(decl: &GraphDecl) -> Result<Plan, GraphError> {
                 decl_index: i,
                 name: p.name.clone(),
                 side_effect: p.side_effect,
-                uses: planned_uses(p),
+                uses: planned_uses(s, p),
                 depends_on,
                 barriers,
                 color_attachments: p.color_attachments.clone(),
@@ -238,7 +247,7 @@ pub fn compile(decl: &GraphDecl) -> Result<Plan, GraphError> {
         .map(|i| CulledPass {
             decl_index: i,
             name: s.passes[i].name.clone(),
-            uses: planned_uses(&s.passes[i]),
+            uses: planned_uses(s, &s.passes[i]),
         })
         .collect();
     Ok(Plan {
@@ -250,13 +259,14 @@ pub fn compile(decl: &GraphDecl) -> Result<Plan, GraphError> {
     })
 }
 
-fn planned_uses(p: &PassData) -> Vec<PlannedUse> {
+fn planned_uses(s: &Structure, p: &PassData) -> Vec<PlannedUse> {
     p.uses
         .iter()
         .map(|u| PlannedUse {
             resource: u.resource,
             version: u.version,
             access: u.access,
+            layout: use_info(s, u.resource, u.access).layout,
         })
         .collect()
 }
@@ -286,7 +296,8 @@ fn validate(s: &Structure) -> Result<(), GraphError> {
     }
     let mut current = vec![0u32; s.resources.len()];
     for p in &s.passes {
-        let mut seen = HashSet::new();
+        // Per resource used so far in this pass: (written?, layout).
+        let mut seen: HashMap<u32, (bool, vk::ImageLayout)> = HashMap::new();
         for u in &p.uses {
             let r = resource_of(s, u.resource, u.access.is_image()).ok_or_else(|| {
                 GraphError::UnknownResource {
@@ -295,14 +306,25 @@ fn validate(s: &Structure) -> Result<(), GraphError> {
                     kind: kind_name(u.access.is_image()),
                 }
             })?;
-            if !seen.insert(u.resource) {
-                return Err(GraphError::DuplicateUse {
-                    pass: p.name.clone(),
-                    resource: r.name().to_owned(),
-                });
-            }
-            let cur = current[u.resource as usize];
             let info = u.access.info(r.format());
+            if let Some(&(written, layout)) = seen.get(&u.resource) {
+                if written || info.is_write {
+                    return Err(GraphError::DuplicateUse {
+                        pass: p.name.clone(),
+                        resource: r.name().to_owned(),
+                    });
+                }
+                if layout != info.layout {
+                    return Err(GraphError::ConflictingLayouts {
+                        pass: p.name.clone(),
+                        resource: r.name().to_owned(),
+                        first: layout,
+                        second: info.layout,
+                    });
+                }
+            }
+            seen.insert(u.resource, (info.is_write, info.layout));
+            let cur = current[u.resource as usize];
             if u.version != cur {
                 let (pass, resource) = (p.name.clone(), r.name().to_owned());
                 return Err(if info.is_write {
@@ -407,20 +429,56 @@ fn cull(s: &Structure) -> Vec<bool> {
     live
 }
 
-/// Step 4: for each live pass, the earlier live passes it waits for: the writer of what it reads
+/// One resource's use in one live pass: the pass's declared uses of it merged.
+struct MergedUse {
+    resource: u32,
+    is_image: bool,
+    info: UseInfo,
+}
+
+/// Step 4: per live pass, one use per resource (in first-declaration order). `validate` let
+/// through several uses of a resource only if all are reads in one layout; their stages,
+/// accesses and usages are united, so one barrier makes the data visible to all of them and
+/// a later writer waits for all of them.
+fn merge_uses(s: &Structure, order: &[usize]) -> Vec<Vec<MergedUse>> {
+    order
+        .iter()
+        .map(|&i| {
+            let mut merged: Vec<MergedUse> = Vec::new();
+            for u in &s.passes[i].uses {
+                let info = use_info(s, u.resource, u.access);
+                match merged.iter_mut().find(|m| m.resource == u.resource) {
+                    Some(m) => {
+                        m.info.stage |= info.stage;
+                        m.info.access |= info.access;
+                        m.info.image_usage |= info.image_usage;
+                        m.info.buffer_usage |= info.buffer_usage;
+                    }
+                    None => merged.push(MergedUse {
+                        resource: u.resource,
+                        is_image: u.access.is_image(),
+                        info,
+                    }),
+                }
+            }
+            merged
+        })
+        .collect()
+}
+
+/// Step 5: for each live pass, the earlier live passes it waits for: the writer of what it reads
 /// (RAW), the previous writer of what it writes (WAW) and the readers of the version it
 /// overwrites (WAR).
-fn dependencies(s: &Structure, order: &[usize]) -> Vec<Vec<usize>> {
-    let mut last_writer: Vec<Option<usize>> = vec![None; s.resources.len()];
-    let mut readers: Vec<Vec<usize>> = vec![Vec::new(); s.resources.len()];
-    let mut deps = Vec::with_capacity(order.len());
-    for (pos, &i) in order.iter().enumerate() {
+fn dependencies(resource_count: usize, merged: &[Vec<MergedUse>]) -> Vec<Vec<usize>> {
+    let mut last_writer: Vec<Option<usize>> = vec![None; resource_count];
+    let mut readers: Vec<Vec<usize>> = vec![Vec::new(); resource_count];
+    let mut deps = Vec::with_capacity(merged.len());
+    for (pos, uses) in merged.iter().enumerate() {
         let mut d = Vec::new();
-        for u in &s.passes[i].uses {
+        for u in uses {
             let r = u.resource as usize;
-            let info = use_info(s, u.resource, u.access);
             d.extend(last_writer[r]);
-            if info.is_write {
+            if u.info.is_write {
                 d.append(&mut readers[r]);
                 last_writer[r] = Some(pos);
             } else {
@@ -434,7 +492,7 @@ fn dependencies(s: &Structure, order: &[usize]) -> Vec<Vec<usize>> {
     deps
 }
 
-/// Step 5: first/last use and inferred usage; imported resources must already have that usage.
+/// Step 6: first/last use and inferred usage; imported resources must already have that usage.
 fn lifetimes_and_usage(s: &Structure, order: &[usize]) -> Result<Vec<PlannedResource>, GraphError> {
     let n = s.resources.len();
     let mut first = vec![None; n];
@@ -461,7 +519,8 @@ fn lifetimes_and_usage(s: &Structure, order: &[usize]) -> Result<Vec<PlannedReso
     }
     for e in &s.exports {
         if let ExportState::Image(st) = e.state {
-            image_usage[e.resource as usize] |= usage_for_layout(st.layout);
+            let format = s.resources[e.resource as usize].format();
+            image_usage[e.resource as usize] |= usage_for_layout(st.layout, format);
         }
     }
     s.resources
@@ -482,7 +541,7 @@ fn lifetimes_and_usage(s: &Structure, order: &[usize]) -> Result<Vec<PlannedReso
                     PlannedKind::Image {
                         info: info.clone(),
                         usage: image_usage[r],
-                        aspect: aspect_of(info.format),
+                        aspect: image_aspects(info.format),
                     }
                 }
                 ResourceDecl::Buffer { info, origin } => {
@@ -576,8 +635,11 @@ impl Track {
         }
     }
 
-    /// An imported resource in `(layout, stage, access)`: write bits are a pending write; a
-    /// read-only state means earlier writes are already visible to those reads.
+    /// An imported resource in `(layout, stage, access)`. Write bits are a pending write (not
+    /// yet available). A read-only state says that earlier writes are visible to exactly
+    /// those stages and accesses, and ordered before them: a read by another stage or with
+    /// another access needs a barrier that chains after them (source = `stage`, access
+    /// NONE), and a write waits for them (WAR).
     fn imported(
         layout: vk::ImageLayout,
         stage: vk::PipelineStageFlags2,
@@ -587,6 +649,8 @@ impl Track {
         let mut t = Track::transient();
         t.layout = layout;
         if writes.is_empty() {
+            t.chain = stage;
+            t.visible = vec![(stage, access)];
             t.readers = stage;
             t.read_access = access;
         } else {
@@ -707,10 +771,10 @@ fn push_dep(batch: &mut BarrierBatch, resource: u32, r: &PlannedResource, d: Dep
     }
 }
 
-/// Step 6: one barrier batch per live pass, then the exports' final batch.
+/// Step 7: one barrier batch per live pass, then the exports' final batch.
 fn plan_barriers(
     s: &Structure,
-    order: &[usize],
+    merged: &[Vec<MergedUse>],
     resources: &mut [PlannedResource],
 ) -> (Vec<BarrierBatch>, BarrierBatch) {
     let mut tracks: Vec<Track> = s
@@ -728,13 +792,12 @@ fn plan_barriers(
             _ => Track::transient(),
         })
         .collect();
-    let mut batches = Vec::with_capacity(order.len());
-    for &i in order {
+    let mut batches = Vec::with_capacity(merged.len());
+    for uses in merged {
         let mut batch = BarrierBatch::default();
-        for u in &s.passes[i].uses {
-            let info = use_info(s, u.resource, u.access);
+        for u in uses {
             let r = u.resource as usize;
-            if let Some(d) = plan_use(&mut tracks[r], &info, u.access.is_image()) {
+            if let Some(d) = plan_use(&mut tracks[r], &u.info, u.is_image) {
                 push_dep(&mut batch, u.resource, &resources[r], d);
             }
         }

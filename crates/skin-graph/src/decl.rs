@@ -7,8 +7,9 @@ use std::collections::hash_map::DefaultHasher;
 use std::hash::{Hash, Hasher};
 
 use ash::vk;
+use skin_vk::ImageState;
 
-use crate::access::{Access, BufferState, ImageRead, ImageState, ImageWrite};
+use crate::access::{Access, BufferState, ImageRead, ImageWrite};
 use crate::handle::{Buffer, Handle, Image, ResourceKind};
 
 /// An image without usage flags (the graph infers them): what a transient is created from, and
@@ -61,7 +62,8 @@ pub enum ColorLoad {
     DontCare,
 }
 
-/// How a depth attachment starts a pass.
+/// How a depth attachment starts a pass. For a depth/stencil format the stencil aspect
+/// follows: cleared to 0 with `Clear`, loaded with `Load`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum DepthLoad {
     Clear(f32),
@@ -323,7 +325,12 @@ impl PassDecl<'_> {
         self.index
     }
 
-    /// This pass reads `handle` (at the version the handle names).
+    /// This pass reads `handle` (at the version the handle names). A resource may be read in
+    /// several ways by one pass (a uniform buffer by the vertex and the fragment stage, a depth
+    /// image tested read-only and sampled): declare each; the barrier before the pass covers
+    /// the union of their stages and accesses. The reads must share a layout
+    /// ([`crate::GraphError::ConflictingLayouts`]), and a written resource has no other use
+    /// in the pass ([`crate::GraphError::DuplicateUse`]).
     pub fn read<K: ResourceKind>(&mut self, handle: &Handle<K>, access: K::Read) -> &mut Self {
         self.push(handle.id, handle.version, K::read_access(access));
         self

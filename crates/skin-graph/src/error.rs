@@ -33,8 +33,15 @@ pub enum GraphError {
     ReadBeforeWrite { pass: String, resource: String },
     #[error("transient `{resource}` is exported but no pass writes it")]
     ExportUnwritten { resource: String },
-    #[error("pass `{pass}` declares `{resource}` more than once (declare one use per resource per pass)")]
+    #[error("pass `{pass}` writes `{resource}` and declares another use of it (a write must be the pass's only use of a resource; a Load / ReadWrite write reads the previous version)")]
     DuplicateUse { pass: String, resource: String },
+    #[error("pass `{pass}` reads `{resource}` in layout {first:?} and in layout {second:?}: the reads of one resource in one pass must share a layout")]
+    ConflictingLayouts {
+        pass: String,
+        resource: String,
+        first: ash::vk::ImageLayout,
+        second: ash::vk::ImageLayout,
+    },
     #[error("`{resource}` is exported more than once")]
     DuplicateExport { resource: String },
     #[error("export of resource #{resource}: not an {kind} of this graph")]

@@ -1,40 +1,20 @@
 //! The device side: a graph with record closures and imported `skin-vk` resources, the
 //! transient pool, and `execute()`, which records one `vkCmdPipelineBarrier2` per pass.
 
-use std::collections::HashMap;
 use std::fmt;
 use std::ops::{Deref, DerefMut};
 use std::sync::Arc;
 
 use ash::vk;
-use skin_vk::{Context, GpuTimer, MemoryLocation, VkError};
+use skin_vk::{has_stencil, Context, GpuTimer, ImageState, VkError};
 
-use crate::access::{depth_layout, BufferState, ImageState};
+use crate::access::{depth_layout, BufferState};
 use crate::cache::GraphCache;
 use crate::compile::{compile, BarrierBatch, Plan, PlannedKind, PlannedPass};
 use crate::decl::{BufferInfo, GraphDecl, ImageInfo, LoadKind, PassClears, PassDecl};
 use crate::error::GraphError;
 use crate::handle::{Buffer, Handle, Image};
-
-impl From<skin_vk::ImageState> for ImageState {
-    fn from(s: skin_vk::ImageState) -> Self {
-        ImageState {
-            layout: s.layout,
-            stage: s.stage,
-            access: s.access,
-        }
-    }
-}
-
-impl From<ImageState> for skin_vk::ImageState {
-    fn from(s: ImageState) -> Self {
-        skin_vk::ImageState {
-            layout: s.layout,
-            stage: s.stage,
-            access: s.access,
-        }
-    }
-}
+use crate::pool::{Transient, TransientPool};
 
 /// Errors while executing a compiled graph.
 #[derive(Debug, thiserror::Error)]
@@ -93,11 +73,7 @@ impl<'r> RenderGraph<'r> {
     }
 
     /// An image owned by the caller, in `state` now. Compile checks its usage covers the uses.
-    pub fn import_image(
-        &mut self,
-        image: &'r skin_vk::Image,
-        state: impl Into<ImageState>,
-    ) -> Handle<Image> {
+    pub fn import_image(&mut self, image: &'r skin_vk::Image, state: ImageState) -> Handle<Image> {
         let d = &image.desc;
         let info = ImageInfo {
             name: d.name.clone(),
@@ -107,7 +83,7 @@ impl<'r> RenderGraph<'r> {
             mip_levels: d.mip_levels,
         };
         self.bound.push(Bound::Image(image));
-        self.decl.import_image(info, d.usage, state.into())
+        self.decl.import_image(info, d.usage, state)
     }
 
     /// A buffer owned by the caller, in `state` now.
@@ -122,8 +98,8 @@ impl<'r> RenderGraph<'r> {
     }
 
     /// Keep this version; after the last pass the image is moved into `state`.
-    pub fn export_image(&mut self, handle: Handle<Image>, state: impl Into<ImageState>) {
-        self.decl.export_image(handle, state.into());
+    pub fn export_image(&mut self, handle: Handle<Image>, state: ImageState) {
+        self.decl.export_image(handle, state);
     }
 
     pub fn export_buffer(&mut self, handle: Handle<Buffer>, state: BufferState) {
@@ -217,152 +193,6 @@ impl fmt::Display for CompiledGraph<'_> {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Eq, Hash)]
-struct ImageKey {
-    width: u32,
-    height: u32,
-    format: vk::Format,
-    mip_levels: u32,
-    usage: vk::ImageUsageFlags,
-}
-
-#[derive(Clone, Debug, PartialEq, Eq, Hash)]
-struct BufferKey {
-    size: u64,
-    usage: vk::BufferUsageFlags,
-}
-
-/// Transient images and buffers kept across frames, keyed by description + inferred usage, so
-/// a steady-state frame allocates nothing. Images are free again when `execute` returns, so
-/// the next frame's GPU work must start after this frame's finished (wait for its fence) or
-/// use another pool: keep one pool per frame in flight. Destroy with [`TransientPool::destroy`].
-#[derive(Default)]
-pub struct TransientPool {
-    images: HashMap<ImageKey, Vec<skin_vk::Image>>,
-    buffers: HashMap<BufferKey, Vec<skin_vk::Buffer>>,
-    created: u64,
-}
-
-impl TransientPool {
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// Images and buffers created by this pool so far.
-    pub fn created(&self) -> u64 {
-        self.created
-    }
-
-    /// Images and buffers held (all free between executions).
-    pub fn len(&self) -> usize {
-        self.images.values().map(Vec::len).sum::<usize>()
-            + self.buffers.values().map(Vec::len).sum::<usize>()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
-    fn take_image(
-        &mut self,
-        ctx: &Context,
-        info: &ImageInfo,
-        usage: vk::ImageUsageFlags,
-    ) -> Result<skin_vk::Image, ExecError> {
-        let key = ImageKey {
-            width: info.width,
-            height: info.height,
-            format: info.format,
-            mip_levels: info.mip_levels,
-            usage,
-        };
-        if let Some(img) = self.images.get_mut(&key).and_then(Vec::pop) {
-            return Ok(img);
-        }
-        let desc = skin_vk::ImageDesc {
-            name: info.name.clone(),
-            width: info.width,
-            height: info.height,
-            format: info.format,
-            usage,
-            mip_levels: info.mip_levels,
-        };
-        self.created += 1;
-        ctx.create_image(&desc)
-            .map_err(|source| ExecError::Transient {
-                resource: info.name.clone(),
-                source,
-            })
-    }
-
-    fn take_buffer(
-        &mut self,
-        ctx: &Context,
-        info: &BufferInfo,
-        usage: vk::BufferUsageFlags,
-    ) -> Result<skin_vk::Buffer, ExecError> {
-        let key = BufferKey {
-            size: info.size,
-            usage,
-        };
-        if let Some(b) = self.buffers.get_mut(&key).and_then(Vec::pop) {
-            return Ok(b);
-        }
-        let desc = skin_vk::BufferDesc {
-            name: info.name.clone(),
-            size: info.size,
-            usage,
-            location: MemoryLocation::GpuOnly,
-        };
-        self.created += 1;
-        ctx.create_buffer(&desc)
-            .map_err(|source| ExecError::Transient {
-                resource: info.name.clone(),
-                source,
-            })
-    }
-
-    fn give_back(&mut self, t: Transient) {
-        match t {
-            Transient::Image(img) => {
-                let d = &img.desc;
-                let key = ImageKey {
-                    width: d.width,
-                    height: d.height,
-                    format: d.format,
-                    mip_levels: d.mip_levels,
-                    usage: d.usage,
-                };
-                self.images.entry(key).or_default().push(img);
-            }
-            Transient::Buffer(b) => {
-                let key = BufferKey {
-                    size: b.desc.size,
-                    usage: b.desc.usage,
-                };
-                self.buffers.entry(key).or_default().push(b);
-            }
-            Transient::None => {}
-        }
-    }
-
-    /// Destroy everything held. The GPU must be done with it.
-    pub fn destroy(self, ctx: &Context) {
-        for img in self.images.into_values().flatten() {
-            ctx.destroy_image(img);
-        }
-        for b in self.buffers.into_values().flatten() {
-            ctx.destroy_buffer(b);
-        }
-    }
-}
-
-enum Transient {
-    None,
-    Image(skin_vk::Image),
-    Buffer(skin_vk::Buffer),
-}
-
 /// What a record closure gets: the command buffer, the context, and the device resources
 /// behind the graph's handles.
 pub struct PassContext<'a> {
@@ -402,6 +232,21 @@ impl<'a> PassContext<'a> {
         self.buffers.get(handle.id as usize).copied().flatten()
     }
 
+    /// The layout this pass's declared use of `handle` puts the image in: what a descriptor
+    /// of it must name. (Every read-only use of a depth image is `READ_ONLY_OPTIMAL`, so a
+    /// depth image tested read-only can be sampled in the same pass.)
+    ///
+    /// # Panics
+    /// If this pass declared no use of `handle`.
+    pub fn layout(&self, handle: Handle<Image>) -> vk::ImageLayout {
+        self.pass
+            .uses
+            .iter()
+            .find(|u| u.resource == handle.id && u.access.is_image())
+            .map(|u| u.layout)
+            .unwrap_or_else(|| panic!("pass `{}` declared no use of {handle:?}", self.pass.name))
+    }
+
     /// Name of the pass being recorded.
     pub fn pass_name(&self) -> &str {
         &self.pass.name
@@ -422,7 +267,8 @@ impl<'a> PassContext<'a> {
     }
 
     /// `vkCmdBeginRendering` on the attachments declared with `color_attachment` /
-    /// `depth_attachment*` (in declaration order, with their load ops and clear values), and a
+    /// `depth_attachment*` (in declaration order, with their load ops and clear values; a
+    /// depth/stencil format is also the stencil attachment, stencil cleared to 0), and a
     /// full-size viewport and scissor. Returns the render extent; `None` (and records nothing)
     /// when the pass declared no attachments.
     pub fn begin_rendering(&mut self) -> Option<vk::Extent2D> {
@@ -445,14 +291,10 @@ impl<'a> PassContext<'a> {
             })
             .collect();
         let depth = self.pass.depth_attachment.map(|(id, load)| {
-            let format = self.images[id as usize]
-                .map(|i| i.desc.format)
-                .unwrap_or_default();
             let read_only = load == LoadKind::ReadOnly;
-            let layout = depth_layout(format, read_only);
             vk::RenderingAttachmentInfo::default()
                 .image_view(view(id))
-                .image_layout(layout)
+                .image_layout(depth_layout(read_only))
                 .load_op(load.vk())
                 // A read-only attachment must not be stored (that would be a write).
                 .store_op(if read_only {
@@ -471,12 +313,22 @@ impl<'a> PassContext<'a> {
             offset: vk::Offset2D { x: 0, y: 0 },
             extent,
         };
+        // A depth/stencil format's stencil aspect is attached too (same view, layout and
+        // load/store; cleared to 0 with the depth), so that the whole image is what the plan
+        // says: cleared, loaded or kept.
+        let stencil = self.pass.depth_attachment.and_then(|(id, _)| {
+            let format = self.images[id as usize]?.desc.format;
+            has_stencil(format).then_some(depth?)
+        });
         let mut info = vk::RenderingInfo::default()
             .render_area(area)
             .layer_count(1)
             .color_attachments(&colors);
         if let Some(d) = depth.as_ref() {
             info = info.depth_attachment(d);
+        }
+        if let Some(st) = stencil.as_ref() {
+            info = info.stencil_attachment(st);
         }
         let viewport = vk::Viewport {
             x: 0.0,
@@ -569,7 +421,8 @@ fn record_batch(
 
 /// Record a compiled graph into `cmd`: transients from `pool`, then for each live pass (in a
 /// debug label and, with `timer`, a timestamp scope named by the pass) its barrier batch and its
-/// closure; then the exports' final batch. Culled passes' closures are dropped unrun.
+/// closure; then the exports' final batch. Culled passes' closures are dropped unrun. Last,
+/// the pool destroys what it has held unused for too long ([`TransientPool`]).
 /// With a timer, the caller resets it (`timer.reset`) before and resolves it after the fence.
 pub fn execute(
     graph: CompiledGraph<'_>,
@@ -586,6 +439,7 @@ pub fn execute(
     } = graph;
 
     // Transients for this frame, taken from (or created into) the pool.
+    pool.begin_frame();
     let mut transients: Vec<Transient> = Vec::with_capacity(plan.resources.len());
     for r in plan.resources.iter() {
         let t = if !r.needs_allocation() {
@@ -659,5 +513,6 @@ pub fn execute(
     for t in transients {
         pool.give_back(t);
     }
+    pool.evict_unused(ctx);
     Ok(())
 }

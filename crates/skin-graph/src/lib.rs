@@ -16,10 +16,10 @@ mod dump;
 mod error;
 mod exec;
 mod handle;
+mod pool;
 
 pub use access::{
-    aspect_of, is_depth_format, Access, BufferRead, BufferState, BufferWrite, ImageRead,
-    ImageState, ImageWrite, WRITE_ACCESSES,
+    Access, BufferRead, BufferState, BufferWrite, ImageRead, ImageWrite, WRITE_ACCESSES,
 };
 pub use ash::vk;
 pub use cache::GraphCache;
@@ -31,9 +31,11 @@ pub use decl::{BufferInfo, ColorLoad, DepthLoad, GraphDecl, ImageInfo, LoadKind,
 pub use error::GraphError;
 pub use exec::{
     execute, CompiledGraph, ExecError, PassBuilder, PassContext, RecordFn, RenderGraph,
-    TransientPool,
 };
 pub use handle::{Buffer, Handle, Image, ResourceKind};
+pub use pool::TransientPool;
+/// The one image state of the device layer and the graph (imports, exports, readbacks).
+pub use skin_vk::ImageState;
 
 #[cfg(test)]
 mod tests;

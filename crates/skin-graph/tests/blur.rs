@@ -3,27 +3,17 @@
 //! reference (3-tap [1/4, 1/2, 1/4] on small integers: every intermediate is a dyadic rational
 //! exact in f32).
 
+mod common;
+
 use skin_graph::*;
 use skin_vk::testing::test_context;
 use skin_vk::{
-    ComputePipelineDesc, DescriptorBinding, DescriptorKind, GraphicsPipelineDesc, ImageDesc,
-    Pipeline, Sampler, SamplerDesc,
+    DescriptorBinding, DescriptorKind, GraphicsPipelineDesc, ImageDesc, Pipeline, Sampler,
 };
 
 const W: u32 = 40; // not a multiple of the 8x8 work group
 const H: u32 = 24;
 const RGBA32F: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
-
-fn spirv(name: &str) -> Vec<u32> {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name);
-    let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    bytes
-        .chunks_exact(4)
-        .map(|w| u32::from_le_bytes([w[0], w[1], w[2], w[3]]))
-        .collect()
-}
 
 /// CPU reference of blur.frag / blur.comp.
 fn blur(img: &[[f32; 4]], dir: (i32, i32)) -> Vec<[f32; 4]> {
@@ -42,13 +32,6 @@ fn blur(img: &[[f32; 4]], dir: (i32, i32)) -> Vec<[f32; 4]> {
     out
 }
 
-fn push_bytes(dir: (i32, i32)) -> [u8; 8] {
-    let mut b = [0u8; 8];
-    b[..4].copy_from_slice(&dir.0.to_le_bytes());
-    b[4..].copy_from_slice(&dir.1.to_le_bytes());
-    b
-}
-
 fn frag_blur(
     pc: &mut PassContext<'_>,
     pipe: &Pipeline,
@@ -60,112 +43,25 @@ fn frag_blur(
     let info = [vk::DescriptorImageInfo::default()
         .sampler(sampler.raw)
         .image_view(pc.image(src).view)
-        .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
+        .image_layout(pc.layout(src))];
     let writes = [vk::WriteDescriptorSet::default()
         .dst_binding(0)
         .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
         .image_info(&info)];
+    common::bind(pc, pipe, &writes);
     let d = pc.ctx.device();
-    // SAFETY: inside the pass's dynamic rendering; pipeline, layout, sampler and view are live;
-    // `src` is in SHADER_READ_ONLY_OPTIMAL (its declared use); 8 push-constant bytes.
+    // SAFETY: inside the pass's dynamic rendering with `pipe` bound; 8 push-constant bytes.
     unsafe {
-        d.cmd_bind_pipeline(pc.cmd, pipe.bind_point, pipe.raw);
-        pc.ctx.push_descriptor().cmd_push_descriptor_set(
-            pc.cmd,
-            pipe.bind_point,
-            pipe.layout,
-            0,
-            &writes,
-        );
         d.cmd_push_constants(
             pc.cmd,
             pipe.layout,
             pipe.push_constant_stages,
             0,
-            &push_bytes(dir),
+            &common::push_dir(dir),
         );
         d.cmd_draw(pc.cmd, 3, 1, 0, 0);
     }
     pc.end_rendering();
-}
-
-fn comp_blur(
-    pc: &mut PassContext<'_>,
-    pipe: &Pipeline,
-    sampler: &Sampler,
-    src: Handle<Image>,
-    dst: Handle<Image>,
-    dir: (i32, i32),
-) {
-    let src_info = [vk::DescriptorImageInfo::default()
-        .sampler(sampler.raw)
-        .image_view(pc.image(src).view)
-        .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
-    let dst_info = [vk::DescriptorImageInfo::default()
-        .image_view(pc.image(dst).view)
-        .image_layout(vk::ImageLayout::GENERAL)];
-    let writes = [
-        vk::WriteDescriptorSet::default()
-            .dst_binding(0)
-            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-            .image_info(&src_info),
-        vk::WriteDescriptorSet::default()
-            .dst_binding(1)
-            .descriptor_type(vk::DescriptorType::STORAGE_IMAGE)
-            .image_info(&dst_info),
-    ];
-    let d = pc.ctx.device();
-    // SAFETY: outside rendering; `src` in SHADER_READ_ONLY_OPTIMAL, `dst` in GENERAL (their
-    // declared uses); 8 push-constant bytes.
-    unsafe {
-        d.cmd_bind_pipeline(pc.cmd, pipe.bind_point, pipe.raw);
-        pc.ctx.push_descriptor().cmd_push_descriptor_set(
-            pc.cmd,
-            pipe.bind_point,
-            pipe.layout,
-            0,
-            &writes,
-        );
-        d.cmd_push_constants(
-            pc.cmd,
-            pipe.layout,
-            pipe.push_constant_stages,
-            0,
-            &push_bytes(dir),
-        );
-        d.cmd_dispatch(pc.cmd, W.div_ceil(8), H.div_ceil(8), 1);
-    }
-}
-
-fn copy_whole(pc: &mut PassContext<'_>, src: Handle<Image>, dst: Handle<Image>) {
-    let layers = vk::ImageSubresourceLayers {
-        aspect_mask: vk::ImageAspectFlags::COLOR,
-        mip_level: 0,
-        base_array_layer: 0,
-        layer_count: 1,
-    };
-    let region = vk::ImageCopy {
-        src_subresource: layers,
-        src_offset: vk::Offset3D::default(),
-        dst_subresource: layers,
-        dst_offset: vk::Offset3D::default(),
-        extent: vk::Extent3D {
-            width: W,
-            height: H,
-            depth: 1,
-        },
-    };
-    // SAFETY: outside rendering; the graph put `src`/`dst` in TRANSFER_SRC/DST_OPTIMAL.
-    unsafe {
-        pc.ctx.device().cmd_copy_image(
-            pc.cmd,
-            pc.image(src).raw,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            pc.image(dst).raw,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            &[region],
-        )
-    };
 }
 
 #[test]
@@ -203,18 +99,10 @@ fn ping_pong_blur_fragment_and_compute_matches_cpu() {
     };
     let out_img = readback("out");
     let side_img = readback("side_out");
-    let sampler = ctx
-        .create_sampler(&SamplerDesc {
-            name: "nearest".into(),
-            filter: vk::Filter::NEAREST,
-            address_mode: vk::SamplerAddressMode::CLAMP_TO_EDGE,
-            compare: None,
-        })
-        .unwrap();
-    let (vs, fs, cs) = (
-        spirv("fullscreen.vert.spv"),
-        spirv("blur.frag.spv"),
-        spirv("blur.comp.spv"),
+    let sampler = common::nearest_sampler(&ctx);
+    let (vs, fs) = (
+        common::spirv("fullscreen.vert.spv"),
+        common::spirv("blur.frag.spv"),
     );
     let frag = ctx
         .create_graphics_pipeline(&GraphicsPipelineDesc {
@@ -239,32 +127,12 @@ fn ping_pong_blur_fragment_and_compute_matches_cpu() {
             conservative_raster: false,
         })
         .unwrap();
-    let comp = ctx
-        .create_compute_pipeline(&ComputePipelineDesc {
-            name: "blur.comp",
-            spirv: &cs,
-            bindings: &[
-                DescriptorBinding {
-                    binding: 0,
-                    kind: DescriptorKind::SampledImage,
-                    count: 1,
-                    stages: vk::ShaderStageFlags::COMPUTE,
-                },
-                DescriptorBinding {
-                    binding: 1,
-                    kind: DescriptorKind::StorageImage,
-                    count: 1,
-                    stages: vk::ShaderStageFlags::COMPUTE,
-                },
-            ],
-            push_constant_bytes: 8,
-        })
-        .unwrap();
+    let comp = common::blur_compute_pipeline(&ctx);
     let mut pool = TransientPool::new();
 
     let (fp, cp, s) = (&frag, &comp, &sampler);
     let mut rg = RenderGraph::new();
-    let src = rg.import_image(&input_img, skin_vk::ImageState::SHADER_READ);
+    let src = rg.import_image(&input_img, ImageState::SHADER_READ);
     let mut ping = rg.create_image(ImageInfo::new("ping", W, H, RGBA32F));
     let mut pong = rg.create_image(ImageInfo::new("pong", W, H, RGBA32F));
     let mut side = rg.create_image(ImageInfo::new("side", W, H, RGBA32F));
@@ -280,7 +148,7 @@ fn ping_pong_blur_fragment_and_compute_matches_cpu() {
     p.read(&ping, ImageRead::SampledCompute)
         .write(&mut pong, ImageWrite::StorageCompute);
     let (a, b) = (ping, pong);
-    p.record(move |pc| comp_blur(pc, cp, s, a, b, (0, 1)));
+    p.record(move |pc| common::blur_compute(pc, cp, s, a, b, (0, 1)));
 
     // Fragment read of `ping` after a compute read in the same layout (dir 0: a plain copy).
     let mut p = rg.add_pass("side_frag");
@@ -293,13 +161,13 @@ fn ping_pong_blur_fragment_and_compute_matches_cpu() {
     p.read(&side, ImageRead::TransferSrc)
         .write(&mut side_out, ImageWrite::TransferDst);
     let (a, b) = (side, side_out);
-    p.record(move |pc| copy_whole(pc, a, b));
+    p.record(move |pc| common::copy_color(pc, a, b));
 
     let mut p = rg.add_pass("u1_comp");
     p.read(&pong, ImageRead::SampledCompute)
         .write(&mut ping, ImageWrite::StorageCompute);
     let (a, b) = (pong, ping);
-    p.record(move |pc| comp_blur(pc, cp, s, a, b, (1, 0)));
+    p.record(move |pc| common::blur_compute(pc, cp, s, a, b, (1, 0)));
 
     let mut p = rg.add_pass("v1_frag");
     p.read(&ping, ImageRead::SampledFragment)
@@ -311,7 +179,7 @@ fn ping_pong_blur_fragment_and_compute_matches_cpu() {
     p.read(&pong, ImageRead::TransferSrc)
         .write(&mut out, ImageWrite::TransferDst);
     let (a, b) = (pong, out);
-    p.record(move |pc| copy_whole(pc, a, b));
+    p.record(move |pc| common::copy_color(pc, a, b));
 
     rg.export_image(out, ImageState::TRANSFER_SRC);
     rg.export_image(side_out, ImageState::TRANSFER_SRC);
@@ -368,7 +236,7 @@ fn ping_pong_blur_fragment_and_compute_matches_cpu() {
         (&side_img, &want_side, "side_out"),
     ] {
         let got = ctx
-            .read_image_rgba_f32(img, ImageState::TRANSFER_SRC.into())
+            .read_image_rgba_f32(img, ImageState::TRANSFER_SRC)
             .unwrap();
         for (i, (g, w)) in got.chunks(4).zip(want.iter()).enumerate() {
             assert_eq!(g, w, "{name} texel ({}, {})", i as u32 % W, i as u32 / W);

@@ -4,54 +4,14 @@
 
 use std::cell::Cell;
 
+mod common;
+
 use skin_graph::*;
 use skin_vk::testing::test_context;
 use skin_vk::{BufferDesc, Context, GpuTimer, ImageDesc, MemoryLocation};
 
 const RGBA32F: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 const N: u32 = 64;
-
-fn full_range() -> vk::ImageSubresourceRange {
-    vk::ImageSubresourceRange {
-        aspect_mask: vk::ImageAspectFlags::COLOR,
-        base_mip_level: 0,
-        level_count: 1,
-        base_array_layer: 0,
-        layer_count: 1,
-    }
-}
-
-fn copy_whole(pc: &PassContext<'_>, src: Handle<Image>, dst: Handle<Image>) {
-    let layers = vk::ImageSubresourceLayers {
-        aspect_mask: vk::ImageAspectFlags::COLOR,
-        mip_level: 0,
-        base_array_layer: 0,
-        layer_count: 1,
-    };
-    let region = vk::ImageCopy {
-        src_subresource: layers,
-        src_offset: vk::Offset3D::default(),
-        dst_subresource: layers,
-        dst_offset: vk::Offset3D::default(),
-        extent: vk::Extent3D {
-            width: N,
-            height: N,
-            depth: 1,
-        },
-    };
-    // SAFETY: recording outside a render pass; the graph put `src` in TRANSFER_SRC_OPTIMAL and
-    // `dst` in TRANSFER_DST_OPTIMAL (their declared uses), both N x N RGBA32F.
-    unsafe {
-        pc.ctx.device().cmd_copy_image(
-            pc.cmd,
-            pc.image(src).raw,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            pc.image(dst).raw,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            &[region],
-        )
-    };
-}
 
 fn clear(pc: &PassContext<'_>, img: Handle<Image>, color: [f32; 4]) {
     // SAFETY: recording outside a render pass; the image is in TRANSFER_DST_OPTIMAL (its use).
@@ -61,7 +21,7 @@ fn clear(pc: &PassContext<'_>, img: Handle<Image>, color: [f32; 4]) {
             pc.image(img).raw,
             vk::ImageLayout::TRANSFER_DST_OPTIMAL,
             &vk::ClearColorValue { float32: color },
-            &[full_range()],
+            &[common::color_range()],
         )
     };
 }
@@ -110,12 +70,12 @@ fn transfer_chain_over_frames_allocates_once_and_culls() {
         let mut pass = rg.add_pass("copy_a_b");
         pass.read(&a, ImageRead::TransferSrc)
             .write(&mut b, ImageWrite::TransferDst);
-        pass.record(move |pc| copy_whole(pc, a, b));
+        pass.record(move |pc| common::copy_color(pc, a, b));
 
         let mut pass = rg.add_pass("copy_b_out");
         pass.read(&b, ImageRead::TransferSrc)
             .write(&mut r, ImageWrite::TransferDst);
-        pass.record(move |pc| copy_whole(pc, b, r));
+        pass.record(move |pc| common::copy_color(pc, b, r));
 
         let mut pass = rg.add_pass("extra");
         pass.write(&mut c, ImageWrite::TransferDst);
@@ -138,7 +98,7 @@ fn transfer_chain_over_frames_allocates_once_and_culls() {
         assert!(!extra_ran.get(), "culled pass was recorded");
         out_state = ImageState::TRANSFER_SRC;
 
-        let texels = ctx.read_image_rgba_f32(&out, out_state.into()).unwrap();
+        let texels = ctx.read_image_rgba_f32(&out, out_state).unwrap();
         assert_eq!(texels.len(), (N * N * 4) as usize);
         for (i, t) in texels.chunks(4).enumerate() {
             assert_eq!(t, color, "frame {frame}, texel {i}");
@@ -217,11 +177,11 @@ fn begin_rendering_clears_declared_attachments() {
     assert!(scopes[0].1 >= 0.0);
 
     let c = ctx
-        .read_image_rgba_f32(&color_img, ImageState::TRANSFER_SRC.into())
+        .read_image_rgba_f32(&color_img, ImageState::TRANSFER_SRC)
         .unwrap();
     assert!(c.chunks(4).all(|t| t == clear_color));
     let d = ctx
-        .read_image_rgba_f32(&depth_img, ImageState::TRANSFER_SRC.into())
+        .read_image_rgba_f32(&depth_img, ImageState::TRANSFER_SRC)
         .unwrap();
     // D32_SFLOAT stores the clear value exactly; depth is returned in R.
     assert!(d.chunks(4).all(|t| t[0] == clear_depth), "{:?}", &d[..4]);
@@ -358,7 +318,7 @@ fn attachment_load_after_transfer_reads() {
         pass.read(&a, ImageRead::TransferSrc)
             .write(out, ImageWrite::TransferDst);
         let (src, dst) = (a, *out);
-        pass.record(move |pc| copy_whole(pc, src, dst));
+        pass.record(move |pc| common::copy_color(pc, src, dst));
     }
     let mut pass = rg.add_pass("load_and_clear_rect");
     pass.color_attachment(&mut a, ColorLoad::Load);
@@ -384,7 +344,7 @@ fn attachment_load_after_transfer_reads() {
     pass.read(&a, ImageRead::TransferSrc)
         .write(&mut o[2], ImageWrite::TransferDst);
     let (src, dst) = (a, o[2]);
-    pass.record(move |pc| copy_whole(pc, src, dst));
+    pass.record(move |pc| common::copy_color(pc, src, dst));
     for h in &o {
         rg.export_image(*h, ImageState::TRANSFER_SRC);
     }
@@ -412,7 +372,7 @@ fn attachment_load_after_transfer_reads() {
 
     for (i, img) in outs.iter().enumerate() {
         let t = ctx
-            .read_image_rgba_f32(img, ImageState::TRANSFER_SRC.into())
+            .read_image_rgba_f32(img, ImageState::TRANSFER_SRC)
             .unwrap();
         for y in 0..N as i32 {
             for x in 0..N as i32 {

@@ -414,7 +414,7 @@ impl CopyFloor {
                 reason: "read_destination before the first run".into(),
             });
         }
-        Ok(ctx.read_image_rgba_f32(&self.dst, self.dst_state.into())?)
+        Ok(ctx.read_image_rgba_f32(&self.dst, self.dst_state)?)
     }
 
     pub fn destroy(self, ctx: &Context) {

@@ -437,15 +437,7 @@ pub fn draw_indexed(
 // ---------------------------------------------------------------------------------------------
 // Persistent images and readback
 
-/// The state a graph export to [`ImageState`]-`TRANSFER_SRC` leaves an image in (what
-/// `skin_graph::ImageState::TRANSFER_SRC` is, as a `skin_vk` state for readback).
-pub const TRANSFER_SRC: ImageState = ImageState {
-    layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-    stage: vk::PipelineStageFlags2::TRANSFER,
-    access: vk::AccessFlags2::TRANSFER_READ,
-};
-
-/// An image that outlives frames. It is moved to [`TRANSFER_SRC`] when created, so every frame's
+/// An image that outlives frames. It is moved to [`ImageState::TRANSFER_SRC`] when created, so every frame's
 /// graph imports it in the same state (and the graph cache hits from the second frame on, the
 /// first time the same structure is declared); each frame exports it back to `TRANSFER_SRC`.
 pub struct TrackedImage {
@@ -455,7 +447,8 @@ pub struct TrackedImage {
 
 impl TrackedImage {
     /// Create the image (`desc.usage` must include `TRANSFER_SRC`) and move it from
-    /// `UNDEFINED` to [`TRANSFER_SRC`] (contents stay undefined until a frame writes them).
+    /// `UNDEFINED` to [`ImageState::TRANSFER_SRC`] (contents stay undefined until a frame writes
+    /// them).
     pub fn new(ctx: &Context, desc: &ImageDesc) -> Result<Self, HarnessError> {
         if !desc.usage.contains(vk::ImageUsageFlags::TRANSFER_SRC) {
             return Err(HarnessError::InvalidParameter {
@@ -467,10 +460,10 @@ impl TrackedImage {
         let barrier = vk::ImageMemoryBarrier2::default()
             .src_stage_mask(vk::PipelineStageFlags2::NONE)
             .src_access_mask(vk::AccessFlags2::NONE)
-            .dst_stage_mask(TRANSFER_SRC.stage)
-            .dst_access_mask(TRANSFER_SRC.access)
+            .dst_stage_mask(ImageState::TRANSFER_SRC.stage)
+            .dst_access_mask(ImageState::TRANSFER_SRC.access)
             .old_layout(vk::ImageLayout::UNDEFINED)
-            .new_layout(TRANSFER_SRC.layout)
+            .new_layout(ImageState::TRANSFER_SRC.layout)
             .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
             .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
             .image(image.raw)
@@ -484,7 +477,7 @@ impl TrackedImage {
         match moved {
             Ok(()) => Ok(TrackedImage {
                 image,
-                state: Cell::new(TRANSFER_SRC),
+                state: Cell::new(ImageState::TRANSFER_SRC),
             }),
             Err(e) => {
                 ctx.destroy_image(image);
@@ -503,8 +496,8 @@ impl TrackedImage {
     /// Export `handle` (this image's latest version) to `TRANSFER_SRC` and remember that state
     /// for the next import and for [`TrackedImage::read`]. Execute the graph before reading.
     pub fn export(&self, rg: &mut RenderGraph<'_>, handle: Handle<GImage>) {
-        rg.export_image(handle, skin_graph::ImageState::TRANSFER_SRC);
-        self.state.set(TRANSFER_SRC);
+        rg.export_image(handle, ImageState::TRANSFER_SRC);
+        self.state.set(ImageState::TRANSFER_SRC);
     }
     /// Read mip 0 back as RGBA f32 (allocates a staging buffer for the copy).
     pub fn read(&self, ctx: &Context) -> Result<Vec<f32>, HarnessError> {
@@ -574,7 +567,7 @@ impl Captures {
         pass.record(move |pc| {
             let (si, di) = (pc.image(s), pc.image(d));
             let layers = vk::ImageSubresourceLayers {
-                aspect_mask: skin_vk::format_aspect(si.desc.format),
+                aspect_mask: skin_vk::view_aspect(si.desc.format),
                 mip_level: 0,
                 base_array_layer: 0,
                 layer_count: 1,

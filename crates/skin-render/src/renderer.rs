@@ -239,7 +239,7 @@ impl Renderer {
         let mut read_error = None;
         for (name, image) in dump_targets {
             if outcome.is_ok() && read_error.is_none() {
-                match ctx.read_image_rgba_f32(&image, ImageState::TRANSFER_SRC.into()) {
+                match ctx.read_image_rgba_f32(&image, ImageState::TRANSFER_SRC) {
                     Ok(data) => out
                         .dumps
                         .push((name, image.desc.width, image.desc.height, data)),

@@ -17,6 +17,7 @@ mod error;
 mod format;
 mod pipeline;
 mod resources;
+mod state;
 pub mod testing;
 mod timer;
 mod transfer;
@@ -26,11 +27,12 @@ pub use context::{
     Validation, ValidationMessage,
 };
 pub use error::VkError;
-pub use format::{format_aspect, format_texel_bytes, is_depth_format};
+pub use format::{format_texel_bytes, has_stencil, image_aspects, is_depth_format, view_aspect};
 pub use pipeline::{
     ComputePipelineDesc, DescriptorBinding, DescriptorKind, GraphicsPipelineDesc, Pipeline,
 };
-pub use resources::{Buffer, BufferDesc, Image, ImageDesc, ImageState, Sampler, SamplerDesc};
+pub use resources::{Buffer, BufferDesc, Image, ImageDesc, Sampler, SamplerDesc};
+pub use state::ImageState;
 pub use timer::GpuTimer;
 
 #[cfg(test)]

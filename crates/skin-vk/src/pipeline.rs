@@ -6,7 +6,7 @@ use ash::vk;
 
 use crate::context::{Context, ObjectKind};
 use crate::error::{VkError, VkResultExt};
-use crate::resources::depth_has_stencil;
+use crate::format::has_stencil;
 
 /// One binding of descriptor set 0; `count` > 1 for arrays (`sampler2D tsm[4]`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -358,7 +358,7 @@ impl Context {
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
         let depth_format = d.depth_format.unwrap_or(vk::Format::UNDEFINED);
         let stencil_format = match d.depth_format {
-            Some(f) if depth_has_stencil(f) => f,
+            Some(f) if has_stencil(f) => f,
             _ => vk::Format::UNDEFINED,
         };
         let mut rendering = vk::PipelineRenderingCreateInfo::default()

@@ -6,54 +6,7 @@ use gpu_allocator::MemoryLocation;
 
 use crate::context::{Context, ObjectKind};
 use crate::error::{VkError, VkResultExt};
-use crate::format::{format_aspect, has_stencil};
-
-/// Where an image is in the pipeline: its layout and the last stage/access that touched it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct ImageState {
-    pub layout: vk::ImageLayout,
-    pub stage: vk::PipelineStageFlags2,
-    pub access: vk::AccessFlags2,
-}
-
-impl ImageState {
-    /// Freshly created (contents undefined).
-    pub const UNDEFINED: ImageState = ImageState {
-        layout: vk::ImageLayout::UNDEFINED,
-        stage: vk::PipelineStageFlags2::NONE,
-        access: vk::AccessFlags2::NONE,
-    };
-    /// The state [`Context::upload_image`] leaves an image in.
-    pub const SHADER_READ: ImageState = ImageState {
-        layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-        stage: vk::PipelineStageFlags2::from_raw(
-            vk::PipelineStageFlags2::FRAGMENT_SHADER.as_raw()
-                | vk::PipelineStageFlags2::COMPUTE_SHADER.as_raw(),
-        ),
-        access: vk::AccessFlags2::SHADER_READ,
-    };
-    /// Written as a colour attachment.
-    pub const COLOR_ATTACHMENT: ImageState = ImageState {
-        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-        access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-    };
-    /// Written as a depth attachment.
-    pub const DEPTH_ATTACHMENT: ImageState = ImageState {
-        layout: vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-        stage: vk::PipelineStageFlags2::from_raw(
-            vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw()
-                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw(),
-        ),
-        access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
-    };
-    /// Written as a storage image by a compute shader.
-    pub const COMPUTE_STORAGE_WRITE: ImageState = ImageState {
-        layout: vk::ImageLayout::GENERAL,
-        stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
-        access: vk::AccessFlags2::SHADER_STORAGE_WRITE,
-    };
-}
+use crate::format::{image_aspects, view_aspect};
 
 /// A 2D image (one layer, one sample).
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
@@ -86,7 +39,8 @@ impl ImageDesc {
     }
 }
 
-/// An image, its full view (all mips; depth aspect for depth formats) and its memory.
+/// An image, its full view (all mips; [`view_aspect`]: depth for depth/stencil formats) and
+/// its memory.
 /// `view` is null for images whose usage allows no view (transfer-only).
 #[derive(Debug)]
 pub struct Image {
@@ -97,10 +51,18 @@ pub struct Image {
 }
 
 impl Image {
-    /// The subresource range of the whole image (aspect as for the view).
+    /// The subresource range of the whole image, every aspect ([`image_aspects`]: depth and
+    /// stencil for a depth/stencil format): what a barrier on the whole image names.
     pub fn full_range(&self) -> vk::ImageSubresourceRange {
         vk::ImageSubresourceRange {
-            aspect_mask: format_aspect(self.desc.format),
+            aspect_mask: image_aspects(self.desc.format),
+            ..self.view_range()
+        }
+    }
+    /// The subresource range of [`Image::view`]: all mips, the one [`view_aspect`].
+    pub fn view_range(&self) -> vk::ImageSubresourceRange {
+        vk::ImageSubresourceRange {
+            aspect_mask: view_aspect(self.desc.format),
             base_mip_level: 0,
             level_count: self.desc.mip_levels,
             base_array_layer: 0,
@@ -312,7 +274,7 @@ impl Context {
                 .image(raw)
                 .view_type(vk::ImageViewType::TYPE_2D)
                 .format(desc.format)
-                .subresource_range(image.full_range());
+                .subresource_range(image.view_range());
             // SAFETY: `raw` is bound; the range is within the image.
             unsafe { self.device.create_image_view(&view_info, None) }.call("vkCreateImageView")
         });
@@ -438,9 +400,4 @@ impl Context {
         // SAFETY: caller guarantees no pending GPU use.
         unsafe { self.device.destroy_sampler(s.raw, None) };
     }
-}
-
-/// Whether the depth format also carries stencil (its attachments then need a stencil format).
-pub(crate) fn depth_has_stencil(format: vk::Format) -> bool {
-    has_stencil(format)
 }

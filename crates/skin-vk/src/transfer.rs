@@ -9,8 +9,11 @@ use gpu_allocator::MemoryLocation;
 
 use crate::context::Context;
 use crate::error::{VkError, VkResultExt};
-use crate::format::{decode_rgba_f32, format_aspect, format_texel_bytes, layout};
-use crate::resources::{Buffer, BufferDesc, Image, ImageDesc, ImageState};
+use crate::format::{
+    copy_texel_bytes, decode_rgba_f32, format_texel_bytes, image_aspects, view_aspect,
+};
+use crate::resources::{Buffer, BufferDesc, Image, ImageDesc};
+use crate::state::ImageState;
 
 /// The stages and accesses that may read a buffer with this usage (used after uploads).
 fn buffer_read_scope(usage: vk::BufferUsageFlags) -> (vk::PipelineStageFlags2, vk::AccessFlags2) {
@@ -374,9 +377,10 @@ impl Context {
                 return Err(e);
             }
         };
-        let aspect = format_aspect(desc.format);
+        // Barriers name every aspect; the copy and the blits the viewed one.
+        let aspect = view_aspect(desc.format);
         let mip = |level: u32| vk::ImageSubresourceRange {
-            aspect_mask: aspect,
+            aspect_mask: image_aspects(desc.format),
             base_mip_level: level,
             level_count: 1,
             base_array_layer: 0,
@@ -496,7 +500,8 @@ impl Context {
 
     /// Read mip 0 of a colour or depth image back as RGBA f32, row-major, top row first.
     /// Supported: R8/RG8/RGBA8 UNORM, RGBA8/BGRA8 SRGB (decoded to linear), R16/RG16/RGBA16
-    /// UNORM and SFLOAT, R32/RG32/RGBA32 SFLOAT, D16_UNORM, D32_SFLOAT (depth in R). Missing
+    /// UNORM and SFLOAT, R32/RG32/RGBA32 SFLOAT, D16_UNORM, X8_D24_UNORM_PACK32, D32_SFLOAT
+    /// and the depth aspect of D24_UNORM_S8_UINT / D32_SFLOAT_S8_UINT (depth in R). Missing
     /// channels read as G = B = 0, A = 1. The image needs `TRANSFER_SRC` usage. `state` is what
     /// the image is in now; it is returned to that state (layout, and visible to `state`'s
     /// stage/access again).
@@ -506,14 +511,12 @@ impl Context {
         state: ImageState,
     ) -> Result<Vec<f32>, VkError> {
         let desc = &image.desc;
-        let texel = format_texel_bytes(desc.format)
-            .filter(|_| layout(desc.format).is_some())
-            .ok_or_else(|| VkError::UnsupportedFormat {
-                what: "read_image_rgba_f32",
-                name: desc.name.clone(),
-                format: desc.format,
-                reason: "no CPU decoder for this format".into(),
-            })?;
+        let texel = copy_texel_bytes(desc.format).ok_or_else(|| VkError::UnsupportedFormat {
+            what: "read_image_rgba_f32",
+            name: desc.name.clone(),
+            format: desc.format,
+            reason: "no CPU decoder for this format".into(),
+        })?;
         if !desc.usage.contains(vk::ImageUsageFlags::TRANSFER_SRC) {
             return Err(VkError::InvalidParameter {
                 param: "image.desc.usage",
@@ -533,9 +536,11 @@ impl Context {
             usage: vk::BufferUsageFlags::TRANSFER_DST,
             location: MemoryLocation::GpuToCpu,
         })?;
-        let aspect = format_aspect(desc.format);
+        // The barriers name every aspect (a depth/stencil image changes layout as a whole);
+        // the copy reads the depth (or colour) aspect.
+        let aspect = view_aspect(desc.format);
         let range = vk::ImageSubresourceRange {
-            aspect_mask: aspect,
+            aspect_mask: image_aspects(desc.format),
             base_mip_level: 0,
             level_count: 1,
             base_array_layer: 0,

@@ -178,7 +178,7 @@ fn additive_draws_with_depth_accumulate_exactly() {
             })];
         let depth_att = vk::RenderingAttachmentInfo::default()
             .image_view(depth.view)
-            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+            .image_layout(ImageState::DEPTH_ATTACHMENT.layout)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::STORE)
             .clear_value(vk::ClearValue {

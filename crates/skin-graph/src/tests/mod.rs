@@ -430,9 +430,10 @@ fn depth_attachment_then_sampled_uses_depth_aspect() {
             DEPTH_TESTS,
             A::DEPTH_STENCIL_ATTACHMENT_READ | A::DEPTH_STENCIL_ATTACHMENT_WRITE,
             L::UNDEFINED,
-            L::DEPTH_ATTACHMENT_OPTIMAL
+            L::ATTACHMENT_OPTIMAL
         ))
     );
+    // A sampled depth image is in the read-only layout all its read-only uses share.
     assert_eq!(
         image_barrier(&plan, "light", depth),
         Some((
@@ -440,8 +441,8 @@ fn depth_attachment_then_sampled_uses_depth_aspect() {
             A::DEPTH_STENCIL_ATTACHMENT_WRITE,
             S::FRAGMENT_SHADER,
             A::SHADER_SAMPLED_READ,
-            L::DEPTH_ATTACHMENT_OPTIMAL,
-            L::SHADER_READ_ONLY_OPTIMAL
+            L::ATTACHMENT_OPTIMAL,
+            L::READ_ONLY_OPTIMAL
         ))
     );
     assert_eq!(
@@ -900,3 +901,7 @@ fn skin_frame_plan_uses_exact_flags() {
         .count();
     assert_eq!(stretch_barriers, 2); // its first-use transition + the RAW before blur0_u
 }
+
+mod depth;
+mod imported;
+mod multi_stage;

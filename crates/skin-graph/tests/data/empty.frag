@@ -1,0 +1,3 @@
+#version 450
+// Depth-only passes: no colour output.
+void main() {}
