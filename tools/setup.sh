@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # Installs everything the workspace needs on a fresh Debian 12 machine (idempotent, quiet when done).
 # System packages: lavapipe (mesa-vulkan-drivers), the Vulkan loader and headers, the Khronos validation
-# layer, glslang/SPIRV-Tools (spirv-val for the shader tests), and cmake/ninja/python3 for shaderc's
-# build-from-source. Rust comes from rustup when cargo is missing. Then glslang/shaderc is built from
+# layer, glslang/SPIRV-Tools (spirv-val for the shader tests), cmake/ninja/python3 for shaderc's
+# build-from-source, and g++ (shaderc, and nv-flip's bundled C++ FLIP for skin-compare). Rust comes from rustup when cargo is missing. Then glslang/shaderc is built from
 # source once per machine into ~/.cache/skin-shaderc (tools/shaderc-lib), which every checkout links.
 set -euo pipefail
 pkgs=(mesa-vulkan-drivers libvulkan1 libvulkan-dev vulkan-validationlayers vulkan-tools
-      cmake ninja-build python3 glslang-tools spirv-tools pkg-config git ca-certificates curl)
+      cmake ninja-build python3 g++ glslang-tools spirv-tools pkg-config git ca-certificates curl)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

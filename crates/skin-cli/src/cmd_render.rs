@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context as _};
 use skin_render::renderer::{FrameOptions, Renderer};
+use skin_render::scene::RenderMethod;
 use skin_render::Scene;
 use skin_vk::{Context, ContextDesc, DeviceSelector, Validation};
 
@@ -48,6 +49,18 @@ pub struct Args {
     /// Exposure of the PNG preview, in stops.
     #[arg(long, default_value_t = 0.0)]
     exposure: f32,
+    /// Override [render] method: texture-space diffusion on the GPU, or the brute-force CPU reference.
+    #[arg(long, value_enum)]
+    method: Option<Method>,
+    /// Reference only: every resolution length is divided by this (1 = default; 2 = ~4x the points).
+    #[arg(long, default_value_t = 1.0)]
+    reference_quality: f32,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Method {
+    Texture,
+    Reference,
 }
 
 pub fn device_selector(device: &Option<String>) -> DeviceSelector {
@@ -95,13 +108,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.frames == 0 || args.frames > 100_000 {
         bail!("--frames {} is out of range 1..=100000", args.frames);
     }
-    let scene = load_scene(
+    let mut scene = load_scene(
         &args.scene,
         &args.head_scan,
         args.width,
         args.height,
         args.irradiance_size,
     )?;
+    match args.method {
+        Some(Method::Texture) => scene.render.method = RenderMethod::Texture,
+        Some(Method::Reference) => scene.render.method = RenderMethod::Reference,
+        None => {}
+    }
+    if scene.render.method == RenderMethod::Reference {
+        if args.dump_passes.is_some() || args.print_graph {
+            bail!("--dump-passes and --print-graph need method = \"texture\": the reference has no passes");
+        }
+        let out = crate::render_reference::Output {
+            exr: &args.out,
+            png: args.png.as_deref(),
+            exposure: args.exposure,
+        };
+        return crate::render_reference::run(&scene, args.frames - 1, args.reference_quality, &out);
+    }
     let ctx = Context::new(&ContextDesc {
         app_name: "skin render".into(),
         validation: if args.validate {

@@ -4,9 +4,11 @@
 use clap::{Parser, Subcommand};
 
 mod cmd_bench;
+mod cmd_compare;
 mod cmd_profile;
 mod cmd_proof;
 mod cmd_render;
+mod render_reference;
 
 #[derive(Parser)]
 #[command(name = "skin", version, about = "Real-time skin rendering tools")]
@@ -23,6 +25,8 @@ enum Command {
     Proof(cmd_proof::Args),
     /// Render a scene (default: the embedded procedural head) to a linear EXR.
     Render(cmd_render::Args),
+    /// Compare a render with a reference: RMSE, relative, max and 99th-percentile error, FLIP.
+    Compare(cmd_compare::Args),
     /// Benchmark: fps over resolution x lighting configurations, per-pass GPU times, floors.
     Bench(cmd_bench::Args),
 }
@@ -32,6 +36,7 @@ fn main() -> std::process::ExitCode {
         Command::Profile(args) => cmd_profile::run(args),
         Command::Proof(args) => cmd_proof::run(args),
         Command::Render(args) => cmd_render::run(args),
+        Command::Compare(args) => cmd_compare::run(args),
         Command::Bench(args) => cmd_bench::run(args),
     };
     match result {

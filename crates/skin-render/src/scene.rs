@@ -17,7 +17,8 @@
 //! [material]               # preset | sigma_a + sigma_s_prime + eta | gaussians = [[v, r, g, b], ...]
 //! preset = "deon-skin"     # gaussian_count (2..=8), albedo | albedo_map | albedo_procedural,
 //!                          # normal_map, specular_map, rho_s, roughness, mix
-//! [render]                 # irradiance_size, shadow_size (16..=8192), tsm, stretch, seams, specular
+//! [render]                 # method = "texture" | "reference"; irradiance_size, shadow_size
+//!                          # (16..=8192), tsm, stretch, seams, specular
 //! [animation]              # optional: kind = "stretch" | "bend", amplitude, frames
 //! ```
 
@@ -188,10 +189,24 @@ impl MeshSource {
     }
 }
 
+/// How a frame is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RenderMethod {
+    /// Texture-space diffusion on the GPU (the paper's method).
+    #[default]
+    Texture,
+    /// The brute-force CPU reference of the `skin-reference` crate (the surface integral of the
+    /// exact profile); the GPU renderer does not render it, `skin render` dispatches to that crate.
+    Reference,
+}
+
 /// Pass switches and texture sizes.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RenderSettings {
+    /// `method = "texture"` (default) or `"reference"`.
+    pub method: RenderMethod,
     /// Irradiance (and blur chain) texture size, texels per side.
     pub irradiance_size: u32,
     /// Shadow / translucent shadow map size, texels per side.
@@ -209,6 +224,7 @@ pub struct RenderSettings {
 impl Default for RenderSettings {
     fn default() -> Self {
         Self {
+            method: RenderMethod::Texture,
             irradiance_size: 1024,
             shadow_size: 1024,
             tsm: true,

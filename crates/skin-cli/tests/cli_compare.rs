@@ -1,0 +1,171 @@
+//! `skin compare` end to end: identical files give exactly zero, a constant offset gives its known
+//! RMSE and relative error in the JSON, the difference image is written (and only on success), and
+//! bad input (size mismatch, NaN, a file that is not an EXR, a bad --mask) fails naming the cause.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn skin(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_skin"))
+        .args(args)
+        .output()
+        .expect("run skin")
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("skin-cli-compare-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn write_exr(path: &Path, w: u32, h: u32, f: impl Fn(u32, u32) -> [f32; 4]) {
+    let mut rgba = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            rgba.extend(f(x, y));
+        }
+    }
+    skin_io::write_exr_rgba(path, w, h, &rgba, skin_io::Precision::Half).unwrap();
+}
+
+fn json(out: &std::process::Output) -> serde_json::Value {
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "skin compare failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("not JSON ({e}): {stdout}"))
+}
+
+#[test]
+fn identical_files_give_zero_and_an_offset_gives_its_rmse() {
+    let dir = temp_dir("ok");
+    let (a, b, c) = (dir.join("a.exr"), dir.join("b.exr"), dir.join("c.exr"));
+    write_exr(&a, 48, 32, |x, y| {
+        [0.1 + 0.01 * x as f32, 0.05 * (y % 7) as f32, 0.2, 1.0]
+    });
+    std::fs::copy(&a, &b).unwrap();
+    let diff = dir.join("diff.png");
+    let out = skin(&[
+        "compare",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--json",
+        "--diff",
+        diff.to_str().unwrap(),
+    ]);
+    let v = json(&out);
+    for key in [
+        "rmse",
+        "mean_relative_error",
+        "max_error",
+        "p99_error",
+        "flip_mean",
+        "flip_p99",
+    ] {
+        assert_eq!(v[key].as_f64(), Some(0.0), "{key}: {v}");
+    }
+    assert_eq!(v["pixels"].as_u64(), Some(48 * 32));
+    let png = image::open(&diff).unwrap().into_rgb8();
+    assert_eq!(png.dimensions(), (48, 32));
+    assert!(
+        png.pixels().all(|p| p.0 == [0, 0, 0]),
+        "no difference is black"
+    );
+
+    // 0.25 -> 0.3125 in every channel (both exact in half floats).
+    write_exr(&a, 16, 16, |_, _| [0.25, 0.25, 0.25, 1.0]);
+    write_exr(&c, 16, 16, |_, _| [0.3125, 0.3125, 0.3125, 1.0]);
+    let v = json(&skin(&[
+        "compare",
+        a.to_str().unwrap(),
+        c.to_str().unwrap(),
+        "--json",
+        "--mask",
+        "lit",
+    ]));
+    assert_eq!(v["rmse"].as_f64(), Some(0.0625), "{v}");
+    assert_eq!(v["mean_relative_error"].as_f64(), Some(0.25));
+    assert_eq!(v["max_error"].as_f64(), Some(0.0625));
+    assert_eq!(v["mask"].as_str(), Some("lit"));
+    assert_eq!(v["flip_tonemap"].as_str(), Some("reinhard"));
+    assert!(v["flip_mean"].as_f64().unwrap() > 0.0);
+
+    // The text report names every metric.
+    let out = skin(&["compare", a.to_str().unwrap(), c.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    for needle in [
+        "RMSE",
+        "mean relative error",
+        "max error",
+        "99th percentile",
+        "FLIP mean",
+    ] {
+        assert!(text.contains(needle), "{needle} missing: {text}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_input_names_the_cause_and_writes_no_picture() {
+    let dir = temp_dir("bad");
+    let (a, small, nan, junk) = (
+        dir.join("a.exr"),
+        dir.join("small.exr"),
+        dir.join("nan.exr"),
+        dir.join("junk.exr"),
+    );
+    write_exr(&a, 8, 8, |_, _| [0.5, 0.5, 0.5, 1.0]);
+    write_exr(&small, 8, 4, |_, _| [0.5, 0.5, 0.5, 1.0]);
+    write_exr(&nan, 8, 8, |x, y| {
+        if (x, y) == (3, 5) {
+            [0.5, f32::NAN, 0.5, 1.0]
+        } else {
+            [0.5; 4]
+        }
+    });
+    std::fs::write(&junk, b"not an exr").unwrap();
+    let missing = dir.join("missing.exr");
+    let diff = dir.join("diff.png");
+    let d = diff.to_str().unwrap();
+    let cases: [(Vec<&str>, Vec<&str>); 5] = [
+        (
+            vec![a.to_str().unwrap(), small.to_str().unwrap()],
+            vec!["size mismatch", "a.exr is 8 x 8", "small.exr is 8 x 4"],
+        ),
+        (
+            vec![a.to_str().unwrap(), nan.to_str().unwrap()],
+            vec!["nan.exr", "pixel (3, 5) channel G is NaN"],
+        ),
+        (
+            vec![junk.to_str().unwrap(), a.to_str().unwrap()],
+            vec!["junk.exr"],
+        ),
+        (
+            vec![a.to_str().unwrap(), missing.to_str().unwrap()],
+            vec!["missing.exr"],
+        ),
+        (
+            vec![a.to_str().unwrap(), a.to_str().unwrap(), "--mask", "some"],
+            vec!["mask", "some"],
+        ),
+    ];
+    for (files, needles) in cases {
+        let mut args = vec!["compare"];
+        args.extend(&files);
+        args.extend(["--diff", d]);
+        let out = skin(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} should fail");
+        for needle in needles {
+            assert!(
+                stderr.contains(needle),
+                "{args:?}: the error should name {needle:?}: {stderr}"
+            );
+        }
+        assert!(!diff.exists(), "{args:?} wrote a difference image");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

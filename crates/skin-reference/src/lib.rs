@@ -1,0 +1,279 @@
+//! skin-reference: the brute-force reference for the skin renderer (`[render] method = "reference"`):
+//! the integral the real-time passes approximate, evaluated directly on the CPU.
+//!
+//! 1. The mesh surface becomes points with areas ([`points`]), each with the irradiance of the
+//!    real-time irradiance pass evaluated exactly there ([`shading`]: same lights, exact ray-cast
+//!    shadows ([`bvh`]), same environment SH, normal map, entry rho_dt, albedo^mix).
+//! 2. At the surface point each camera ray hits, the exitance is the sum of R(|x_o - x_i|) E_i A_i
+//!    over every point within the 99.9 % radius of the material's exact profile R(r) ([`profile`]),
+//!    3D distances, the whole mesh (so thin regions transmit and UV seams do not exist), refined
+//!    adaptively near x_o where the profile is sharply peaked ([`scatter`]).
+//! 3. That exitance goes through the real-time final pass's albedo^(1 - mix), exit rho_dt and
+//!    specular ([`shading::Shading::outgoing`]) to linear radiance.
+//!
+//! ```text
+//! let reference = Reference::new(&scene, frame, &ReferenceSettings::default())?;
+//! let frame = reference.render();            // width x height RGBA, alpha = coverage
+//! let (m, _) = reference.exitance_at(&reference.surface.point(triangle, b1, b2));
+//! ```
+//!
+//! All cores through rayon, with progress bars on stderr (hidden when it is not a terminal).
+
+use std::time::Instant;
+
+use glam::{Vec2, Vec3};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use skin_render::Scene;
+
+pub mod bvh;
+pub mod points;
+pub mod profile;
+pub mod scatter;
+pub mod shading;
+
+pub use points::SurfacePoints;
+pub use profile::RadialProfile;
+pub use scatter::{Resolution, SumStats};
+pub use shading::{Shading, Surface, SurfacePoint};
+
+/// Errors; messages name the file, key or parameter at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum ReferenceError {
+    #[error(transparent)]
+    Mesh(#[from] skin_render::MeshError),
+    #[error(transparent)]
+    Material(#[from] skin_render::MaterialError),
+    #[error(transparent)]
+    Io(#[from] skin_io::IoError),
+    #[error(transparent)]
+    Table(#[from] skin_render::TableError),
+    #[error("[material] {what}: {source}")]
+    Profile {
+        what: String,
+        #[source]
+        source: skin_profile::Error,
+    },
+    #[error("{scene}: the mesh has no triangles")]
+    EmptyMesh { scene: String },
+    #[error("reference quality {0} is invalid: must be finite and in 0.05..=16")]
+    BadQuality(f32),
+}
+
+/// How to run the reference.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReferenceSettings {
+    /// Scales every resolution length by 1 / quality ([`Resolution::for_profile`]).
+    pub quality: f32,
+    /// Overrides the resolution the quality implies.
+    pub resolution: Option<Resolution>,
+    /// Progress bars on stderr.
+    pub progress: bool,
+}
+
+impl Default for ReferenceSettings {
+    fn default() -> Self {
+        ReferenceSettings {
+            quality: 1.0,
+            resolution: None,
+            progress: true,
+        }
+    }
+}
+
+/// A rendered reference frame and what it cost.
+#[derive(Debug, Clone)]
+pub struct ReferenceFrame {
+    pub width: u32,
+    pub height: u32,
+    /// Linear radiance, RGBA, top row first; alpha 1 where the mesh covers the pixel centre, else 0
+    /// (radiance 0), as the real-time path writes it.
+    pub rgba: Vec<f32>,
+    /// Pixels whose centre ray hits the mesh.
+    pub covered_pixels: usize,
+    /// The sums' counts over all pixels.
+    pub stats: SumStats,
+    /// Wall-clock seconds of the per-pixel sums.
+    pub render_seconds: f64,
+}
+
+/// A scene prepared for reference renders: mesh, BVH, maps, profile and the surface points.
+pub struct Reference {
+    pub scene: Scene,
+    pub surface: Surface,
+    pub shading: Shading,
+    pub profile: RadialProfile,
+    pub resolution: Resolution,
+    pub points: SurfacePoints,
+    /// Wall-clock seconds to build the BVH and evaluate the points' irradiance.
+    pub setup_seconds: f64,
+}
+
+impl Reference {
+    /// Builds the mesh for animation frame `frame`, its BVH and the surface points.
+    pub fn new(
+        scene: &Scene,
+        frame: u32,
+        settings: &ReferenceSettings,
+    ) -> Result<Reference, ReferenceError> {
+        if !(settings.quality.is_finite() && (0.05..=16.0).contains(&settings.quality)) {
+            return Err(ReferenceError::BadQuality(settings.quality));
+        }
+        let started = Instant::now();
+        let material = scene.resolve_material()?;
+        let profile = RadialProfile::for_material(&scene.material)?;
+        let base = scene.mesh.build()?;
+        let mesh = scene.mesh_for_frame(&base, frame)?;
+        if mesh.triangle_count() == 0 {
+            return Err(ReferenceError::EmptyMesh {
+                scene: scene.label.clone(),
+            });
+        }
+        let radius = mesh.bounds().radius();
+        let shading = Shading::new(scene, &material, radius)?;
+        let surface = Surface::new(mesh);
+        let resolution = settings
+            .resolution
+            .unwrap_or_else(|| Resolution::for_profile(&profile, settings.quality));
+        let bar = progress_bar(
+            settings.progress,
+            surface.mesh.triangle_count() as u64,
+            "surface points",
+        );
+        let points = SurfacePoints::new(
+            &surface,
+            &shading,
+            resolution.spacing,
+            (profile.r_max as f32 / 2.0).max(resolution.spacing),
+            &|n| bar.inc(n),
+        );
+        bar.finish_and_clear();
+        Ok(Reference {
+            scene: scene.clone(),
+            surface,
+            shading,
+            profile,
+            resolution,
+            points,
+            setup_seconds: started.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The scattered exitance sum R E A at a surface point (W/mm^2), before the final pass.
+    pub fn exitance_at(&self, p: &SurfacePoint) -> (Vec3, SumStats) {
+        scatter::exitance(
+            &self.surface,
+            &self.shading,
+            &self.points,
+            &self.profile,
+            &self.resolution,
+            p.position,
+        )
+    }
+
+    /// Linear radiance towards the camera at a surface point.
+    pub fn radiance_at(&self, p: &SurfacePoint) -> (Vec3, SumStats) {
+        let (m, stats) = self.exitance_at(p);
+        let eye = Vec3::from(self.scene.camera.position);
+        (self.shading.outgoing(&self.surface, p, m, eye), stats)
+    }
+
+    /// The camera ray through the centre of pixel (px, py) (top row first): origin and unit
+    /// direction, matching `Camera::proj` and `Camera::view`.
+    pub fn camera_ray(&self, px: u32, py: u32) -> (Vec3, Vec3) {
+        let cam = &self.scene.camera;
+        let eye = Vec3::from(cam.position);
+        let forward = (Vec3::from(cam.target) - eye).normalize();
+        let right = forward.cross(Vec3::from(cam.up)).normalize();
+        let up = right.cross(forward);
+        let tan = (0.5 * cam.fov_y_deg.to_radians()).tan();
+        let aspect = cam.width as f32 / cam.height as f32;
+        let ndc = Vec2::new(
+            (px as f32 + 0.5) / cam.width as f32 * 2.0 - 1.0,
+            (py as f32 + 0.5) / cam.height as f32 * 2.0 - 1.0,
+        );
+        let dir = forward + right * (ndc.x * tan * aspect) - up * (ndc.y * tan);
+        (eye, dir.normalize())
+    }
+
+    /// The surface point the camera sees through pixel (px, py), if any.
+    pub fn camera_hit(&self, px: u32, py: u32) -> Option<SurfacePoint> {
+        let (o, d) = self.camera_ray(px, py);
+        let hit = self.surface.bvh.closest_hit(o, d, f32::INFINITY)?;
+        Some(self.surface.point(hit.triangle, hit.b1, hit.b2))
+    }
+
+    /// Renders the camera's image, rows in parallel.
+    pub fn render(&self, progress: bool) -> ReferenceFrame {
+        let (w, h) = (self.scene.camera.width, self.scene.camera.height);
+        let started = Instant::now();
+        let bar = progress_bar(progress, h as u64, "reference rows");
+        let rows: Vec<(Vec<f32>, usize, SumStats)> = (0..h)
+            .into_par_iter()
+            .map(|y| {
+                let mut row = vec![0.0f32; 4 * w as usize];
+                let (mut covered, mut stats) = (0, SumStats::default());
+                for x in 0..w {
+                    if let Some(p) = self.camera_hit(x, y) {
+                        let (l, s) = self.radiance_at(&p);
+                        row[4 * x as usize..4 * x as usize + 4]
+                            .copy_from_slice(&[l.x, l.y, l.z, 1.0]);
+                        covered += 1;
+                        stats += s;
+                    }
+                }
+                bar.inc(1);
+                (row, covered, stats)
+            })
+            .collect();
+        bar.finish_and_clear();
+        let mut frame = ReferenceFrame {
+            width: w,
+            height: h,
+            rgba: Vec::with_capacity(4 * (w * h) as usize),
+            covered_pixels: 0,
+            stats: SumStats::default(),
+            render_seconds: 0.0,
+        };
+        for (row, covered, stats) in rows {
+            frame.rgba.extend(row);
+            frame.covered_pixels += covered;
+            frame.stats += stats;
+        }
+        frame.render_seconds = started.elapsed().as_secs_f64();
+        frame
+    }
+
+    /// A few lines on how the reference resolves the scene, for logs.
+    pub fn describe(&self) -> String {
+        let r = &self.resolution;
+        format!(
+            "profile: {}\n  r_max {:.3} mm (99.9 % of the energy), core radius {:.4} mm\n  \
+             {} surface points, spacing {:.4} mm, over {:.1} mm^2; refinement ratio {:.3}, finest \
+             piece {:.4} mm",
+            self.profile.source,
+            self.profile.r_max,
+            self.profile.core_radius,
+            self.points.points.len(),
+            r.spacing,
+            self.points.surface_area,
+            r.ratio,
+            r.min_cell
+        )
+    }
+}
+
+/// A progress bar on stderr, or a hidden one.
+fn progress_bar(show: bool, len: u64, what: &'static str) -> ProgressBar {
+    if !show {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(len);
+    bar.set_style(
+        ProgressStyle::with_template("{msg:>16} [{bar:40}] {pos}/{len} ({elapsed}, eta {eta})")
+            .expect("the template is valid")
+            .progress_chars("=> "),
+    );
+    bar.set_message(what);
+    bar
+}

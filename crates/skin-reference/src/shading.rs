@@ -1,0 +1,371 @@
+//! The real-time passes' shading, evaluated exactly at any point of the mesh: the irradiance of
+//! `shaders/irradiance.frag` (lights, shadows, environment SH, normal map, entry rho_dt,
+//! albedo^mix) and the output of `shaders/final.frag` (albedo^(1 - mix), exit rho_dt, the
+//! Kelemen / Szirmay-Kalos specular). The differences from the GPU, each on purpose:
+//!
+//! - shadows are exact ray casts against the mesh (no shadow map, bias or PCF); a shadow ray
+//!   starts [`Shading::ray_offset`] off the triangle on the light's side of its plane;
+//! - textures are sampled bilinearly at mip 0 at the exact point (the GPU minifies with mips in the
+//!   final pass); sRGB maps are decoded per texel before filtering, as the GPU's sampler does;
+//! - the Beckmann distribution and rho_dt are the exact functions of `skin_render::tables` (rho_dt
+//!   from a 64 x 64 table, 4x finer than the GPU's, of the same quadrature);
+//! - there are no translucent shadow maps: light through thin regions comes from the surface sum.
+//!
+//! Both functions take a [`SurfacePoint`]: position, geometric and interpolated normals, tangent and
+//! texture coordinate of a point on a triangle, as the rasteriser interpolates them.
+
+use std::f32::consts::PI;
+
+use glam::{Vec2, Vec3, Vec4};
+use skin_render::environment::{self, Sh9};
+use skin_render::material::{AlbedoSource, ResolvedMaterial};
+use skin_render::scene::{EnvironmentSource, Light, Scene};
+use skin_render::tables::{self, Table2D};
+use skin_render::Mesh;
+
+use crate::bvh::Bvh;
+use crate::ReferenceError;
+
+/// A texture as linear RGBA floats, sampled like a Vulkan `LINEAR` / `CLAMP_TO_EDGE` sampler at mip 0.
+#[derive(Debug, Clone)]
+pub struct Texture {
+    width: u32,
+    height: u32,
+    texels: Vec<[f32; 4]>,
+}
+
+impl Texture {
+    /// From RGBA8 texels; sRGB-encoded ones (`tex.srgb`) are decoded to linear per texel.
+    pub fn from_rgba8(tex: &skin_io::Texture) -> Texture {
+        let decode = |c: u8| {
+            if tex.srgb {
+                skin_io::srgb8_to_linear(c)
+            } else {
+                c as f32 / 255.0
+            }
+        };
+        let texels = tex
+            .rgba8
+            .chunks_exact(4)
+            .map(|p| {
+                [
+                    decode(p[0]),
+                    decode(p[1]),
+                    decode(p[2]),
+                    p[3] as f32 / 255.0,
+                ]
+            })
+            .collect();
+        Texture {
+            width: tex.width,
+            height: tex.height,
+            texels,
+        }
+    }
+
+    /// A 1 x 1 texture.
+    pub fn constant(rgba: [f32; 4]) -> Texture {
+        Texture {
+            width: 1,
+            height: 1,
+            texels: vec![rgba],
+        }
+    }
+
+    /// Bilinear lookup at texture coordinate `tex` (top row first; texel centres at (i + 0.5) / w).
+    #[inline]
+    pub fn sample(&self, tex: Vec2) -> [f32; 4] {
+        if self.texels.len() == 1 {
+            return self.texels[0];
+        }
+        let fx = (tex.x * self.width as f32 - 0.5).clamp(0.0, (self.width - 1) as f32);
+        let fy = (tex.y * self.height as f32 - 0.5).clamp(0.0, (self.height - 1) as f32);
+        let (x0, y0) = (fx.floor() as u32, fy.floor() as u32);
+        let (x1, y1) = ((x0 + 1).min(self.width - 1), (y0 + 1).min(self.height - 1));
+        let (sx, sy) = (fx - x0 as f32, fy - y0 as f32);
+        let at = |x: u32, y: u32| self.texels[(y * self.width + x) as usize];
+        let (a, b, c, d) = (at(x0, y0), at(x1, y0), at(x0, y1), at(x1, y1));
+        std::array::from_fn(|k| {
+            let top = a[k] + sx * (b[k] - a[k]);
+            let bottom = c[k] + sx * (d[k] - c[k]);
+            top + sy * (bottom - top)
+        })
+    }
+}
+
+/// A point on a triangle with the attributes the rasteriser interpolates.
+#[derive(Debug, Clone, Copy)]
+pub struct SurfacePoint {
+    pub triangle: u32,
+    pub position: Vec3,
+    /// Unit normal of the triangle's plane (counter-clockwise winding).
+    pub geometric_normal: Vec3,
+    /// Interpolated vertex normal (not normalised, as the shader receives it).
+    pub normal: Vec3,
+    pub tangent: Vec4,
+    /// Texture coordinate (u, 1 - v): images are stored top row first.
+    pub tex: Vec2,
+}
+
+/// The mesh with its BVH and attribute interpolation.
+pub struct Surface {
+    pub mesh: Mesh,
+    pub bvh: Bvh,
+    /// Area of each triangle, mm^2.
+    pub triangle_area: Vec<f32>,
+}
+
+impl Surface {
+    pub fn new(mesh: Mesh) -> Surface {
+        let bvh = Bvh::new(&mesh.positions, &mesh.indices);
+        let triangle_area = (0..mesh.triangle_count())
+            .map(|t| {
+                let [a, b, c] = corners(&mesh, t as u32);
+                0.5 * (b - a).cross(c - a).length()
+            })
+            .collect();
+        Surface {
+            mesh,
+            bvh,
+            triangle_area,
+        }
+    }
+
+    /// The point v0 + b1 (v1 - v0) + b2 (v2 - v0) of triangle `t` with its interpolated attributes.
+    #[inline]
+    pub fn point(&self, t: u32, b1: f32, b2: f32) -> SurfacePoint {
+        let m = &self.mesh;
+        let i = &m.indices[3 * t as usize..3 * t as usize + 3];
+        let w = [1.0 - b1 - b2, b1, b2];
+        let lerp3 = |a: &[[f32; 3]]| {
+            (0..3).fold(Vec3::ZERO, |s, k| s + Vec3::from(a[i[k] as usize]) * w[k])
+        };
+        let [p0, p1, p2] = corners(m, t);
+        let uv = (0..3).fold(Vec2::ZERO, |s, k| {
+            s + Vec2::from(m.uvs[i[k] as usize]) * w[k]
+        });
+        let tangent = (0..3).fold(Vec4::ZERO, |s, k| {
+            s + Vec4::from(m.tangents[i[k] as usize]) * w[k]
+        });
+        SurfacePoint {
+            triangle: t,
+            position: p0 * w[0] + p1 * w[1] + p2 * w[2],
+            geometric_normal: (p1 - p0).cross(p2 - p0).normalize_or_zero(),
+            normal: lerp3(&m.normals),
+            tangent,
+            tex: Vec2::new(uv.x, 1.0 - uv.y),
+        }
+    }
+}
+
+/// World positions of triangle `t`'s corners.
+#[inline]
+pub fn corners(mesh: &Mesh, t: u32) -> [Vec3; 3] {
+    let i = &mesh.indices[3 * t as usize..3 * t as usize + 3];
+    [0, 1, 2].map(|k| Vec3::from(mesh.positions[i[k] as usize]))
+}
+
+/// Everything the two shading functions need besides the surface.
+pub struct Shading {
+    pub lights: Vec<Light>,
+    pub environment_sh: Sh9,
+    pub albedo: Texture,
+    pub normal_map: Texture,
+    pub specular_map: Texture,
+    pub rho_dt: Table2D,
+    pub rho_s: f32,
+    /// Beckmann roughness m.
+    pub roughness: f32,
+    pub mix: f32,
+    pub specular: bool,
+    /// How far a shadow ray starts off its triangle's plane, mm.
+    pub ray_offset: f32,
+}
+
+impl Shading {
+    /// Loads the scene's maps and environment (the files the GPU renderer loads).
+    pub fn new(
+        scene: &Scene,
+        material: &ResolvedMaterial,
+        scene_radius: f32,
+    ) -> Result<Shading, ReferenceError> {
+        let albedo = match &material.albedo {
+            AlbedoSource::Constant(c) => Texture::constant([c[0], c[1], c[2], 1.0]),
+            AlbedoSource::Map(path) => {
+                Texture::from_rgba8(&skin_io::load_texture_rgba8(path, true)?)
+            }
+            AlbedoSource::ProceduralSkin => {
+                Texture::from_rgba8(&skin_render::material::procedural_skin_albedo(1024)?)
+            }
+        };
+        let linear_map = |path: &Option<std::path::PathBuf>, default: [f32; 4]| {
+            path.as_ref().map_or(Ok(Texture::constant(default)), |p| {
+                skin_io::load_texture_rgba8(p, false).map(|t| Texture::from_rgba8(&t))
+            })
+        };
+        let k = scene.environment.intensity;
+        let environment_sh = match &scene.environment.source {
+            EnvironmentSource::Constant(c) => environment::sh9_constant(c.map(|v| v * k)),
+            EnvironmentSource::Map(path) => environment::sh9_from_exr(path, k)?,
+        };
+        Ok(Shading {
+            lights: scene.lights.clone(),
+            environment_sh,
+            albedo,
+            normal_map: linear_map(&material.normal_map, [0.5, 0.5, 1.0, 1.0])?,
+            specular_map: linear_map(&material.specular_map, [1.0; 4])?,
+            rho_dt: tables::rho_dt_table(64)?,
+            rho_s: material.rho_s,
+            roughness: material.roughness,
+            mix: material.mix,
+            specular: scene.render.specular,
+            ray_offset: (1e-5 * scene_radius).max(1e-3),
+        })
+    }
+
+    /// `shading_normal()` of lighting.glsl: the normal map's tangent-space normal (OpenGL +Y = +V)
+    /// in the frame of the interpolated normal and tangent.
+    #[inline]
+    pub fn shading_normal(&self, p: &SurfacePoint) -> Vec3 {
+        let n = p.normal.normalize_or_zero();
+        let t3 = p.tangent.truncate();
+        let t = (t3 - n * n.dot(t3)).normalize_or_zero();
+        let b = n.cross(t) * if p.tangent.w < 0.0 { -1.0 } else { 1.0 };
+        let m = Vec3::from_slice(&self.normal_map.sample(p.tex)[..3]) * 2.0 - Vec3::ONE;
+        (t * m.x + b * m.y + n * m.z).normalize_or_zero()
+    }
+
+    /// The light's unshadowed irradiance at normal incidence at `p` and the unit vector towards it,
+    /// and how far the light is (infinite for a directional light). `light_irradiance()`.
+    #[inline]
+    fn light_at(light: &Light, p: Vec3) -> (Vec3, Vec3, f32) {
+        match light {
+            Light::Directional {
+                direction,
+                irradiance,
+            } => (
+                Vec3::from(*irradiance),
+                -Vec3::from(*direction).normalize(),
+                f32::INFINITY,
+            ),
+            Light::Point {
+                position,
+                intensity,
+            } => {
+                let d = Vec3::from(*position) - p;
+                let d2 = d.length_squared();
+                (Vec3::from(*intensity) / d2, d / d2.sqrt(), d2.sqrt())
+            }
+        }
+    }
+
+    /// Whether the light at `to_light`, `distance` away, reaches `p` (exact ray cast).
+    #[inline]
+    fn visible(&self, surface: &Surface, p: &SurfacePoint, to_light: Vec3, distance: f32) -> bool {
+        let side = if p.geometric_normal.dot(to_light) >= 0.0 {
+            1.0
+        } else {
+            -1.0
+        };
+        let origin = p.position + p.geometric_normal * (side * self.ray_offset);
+        !surface.bvh.occluded(origin, to_light, distance)
+    }
+
+    /// `1 - rho_s (1 - rho_dt(cos, m))`: the energy the specular leaves for the subsurface term.
+    #[inline]
+    fn transmission(&self, rho_s: f32, cos: f32) -> f32 {
+        tables::diffuse_transmission(&self.rho_dt, cos.clamp(0.0, 1.0), self.roughness, rho_s)
+    }
+
+    /// `albedo_power()`: albedo^e, with albedo^0 = 1 even for a black texel.
+    #[inline]
+    fn albedo_power(albedo: [f32; 4], e: f32) -> Vec3 {
+        if e > 0.0 {
+            Vec3::new(albedo[0], albedo[1], albedo[2])
+                .max(Vec3::ZERO)
+                .powf(e)
+        } else {
+            Vec3::ONE
+        }
+    }
+
+    /// irradiance.frag: sum over lights of E cos(theta) (entry rho_dt) times visibility, plus the
+    /// environment's SH irradiance (entry rho_dt at cos = 2/3, unoccluded), times albedo^mix.
+    /// W/mm^2, linear RGB.
+    pub fn irradiance(&self, surface: &Surface, p: &SurfacePoint) -> Vec3 {
+        let n = self.shading_normal(p);
+        let rho_s = self.rho_s * self.specular_map.sample(p.tex)[0];
+        let mut e = Vec3::ZERO;
+        for light in &self.lights {
+            let (e0, to_light, distance) = Self::light_at(light, p.position);
+            let ndotl = n.dot(to_light);
+            if ndotl <= 0.0 || e0 == Vec3::ZERO {
+                continue;
+            }
+            let energy = if self.specular {
+                self.transmission(rho_s, ndotl)
+            } else {
+                1.0
+            };
+            if self.visible(surface, p, to_light, distance) {
+                e += e0 * (ndotl * energy);
+            }
+        }
+        let sh = environment::irradiance(&self.environment_sh, n.as_dvec3().to_array());
+        let env = Vec3::new(sh[0] as f32, sh[1] as f32, sh[2] as f32).max(Vec3::ZERO);
+        let env_energy = if self.specular {
+            self.transmission(rho_s, 2.0 / 3.0)
+        } else {
+            1.0
+        };
+        (e + env * env_energy) * Self::albedo_power(self.albedo.sample(p.tex), self.mix)
+    }
+
+    /// final.frag: the scattered exitance (sum R E A, W/mm^2) times albedo^(1 - mix) / pi and the
+    /// exit rho_dt, plus rho_s times the Kelemen / Szirmay-Kalos specular of every visible light.
+    /// Linear radiance seen from `eye`.
+    pub fn outgoing(
+        &self,
+        surface: &Surface,
+        p: &SurfacePoint,
+        scattered: Vec3,
+        eye: Vec3,
+    ) -> Vec3 {
+        let diffuse = scattered * Self::albedo_power(self.albedo.sample(p.tex), 1.0 - self.mix);
+        let mut radiance = diffuse / PI;
+        if !self.specular {
+            return radiance;
+        }
+        let n = self.shading_normal(p);
+        let v = (eye - p.position).normalize_or_zero();
+        let rho_s = self.rho_s * self.specular_map.sample(p.tex)[0];
+        radiance *= self.transmission(rho_s, n.dot(v));
+        for light in &self.lights {
+            let (e0, to_light, distance) = Self::light_at(light, p.position);
+            let s = kelemen_specular(n, to_light, v, self.roughness);
+            if s > 0.0 && self.visible(surface, p, to_light, distance) {
+                radiance += e0 * (rho_s * s);
+            }
+        }
+        radiance
+    }
+}
+
+/// `kelemen_specular()` of lighting.glsl with the exact Beckmann PH (no 1/pi, as the book's table)
+/// and Schlick's Fresnel, F0 = 0.028: N.L PH(N.H) F(H.V) / |L + V|^2, 0 where N.L <= 0.
+#[inline]
+pub fn kelemen_specular(n: Vec3, l: Vec3, v: Vec3, m: f32) -> f32 {
+    let ndotl = n.dot(l);
+    if ndotl <= 0.0 {
+        return 0.0;
+    }
+    let h = l + v;
+    let hh = h.length_squared();
+    if hh <= 0.0 {
+        return 0.0;
+    }
+    let hn = h / hh.sqrt();
+    let ph = tables::beckmann_ph(n.dot(hn).clamp(0.0, 1.0) as f64, m as f64) as f32;
+    let f = tables::schlick(hn.dot(v).clamp(0.0, 1.0) as f64, tables::SKIN_F0) as f32;
+    ndotl * (ph * f / hh).max(0.0)
+}

@@ -1,0 +1,262 @@
+//! The reference against numbers computed independently from the closed-form profiles (1D
+//! quadrature in this file, nothing from the reference's point sums):
+//!
+//! - a flat plane under uniform light shows Rd E / pi, Rd the closed-form total (dipole for skin1,
+//!   sum of weights for d'Eon's table);
+//! - an albedo edge on a plane (mix = 1) shows the edge response of the exact R(r): the energy
+//!   beyond a line at distance x, B(x) = int_x^r_max 2 r R(r) arccos(x / r) dr (the radial CDF
+//!   weighted by the share of each ring beyond the line), at several distances on both sides;
+//! - a slab lit only from behind shows, on its front face, the 3D-distance model's transmittance
+//!   T_3D(d) = int_d^r_max 2 pi rho R(rho) d rho; against the multipole slab's total transmittance
+//!   Td(d) from the profile crate it agrees where the slab is thin and weakly absorbing (marble,
+//!   1 mm) and falls far short for skin (skin1, 2 to 8 mm), which the tests print.
+//!
+//! Each sum is truncated at the profile's 99.9 % radius r_max, and so are the expected values
+//! (the flat plane's expectation is the untruncated Rd: the 0.1 % shows there on purpose).
+
+mod common;
+
+use std::f64::consts::PI;
+
+use common::{integrate, point_below, reference, scene, temp_dir, write_edge_map};
+use skin_profile::{presets, Boundary, Medium, Rgb, Slab};
+
+fn skin1() -> Medium {
+    let (_, s, a, eta) = presets::JENSEN_MEASURED[0];
+    Medium::new(a, s, eta).unwrap()
+}
+
+/// R(r) of a material by name, closed form: "skin1" (dipole) or "deon-skin" (Gaussians).
+fn exact_profile(material: &str) -> Box<dyn Fn(f64) -> Rgb> {
+    match material {
+        "skin1" => {
+            let m = skin1();
+            Box::new(move |r| skin_profile::dipole::profile(&m, r))
+        }
+        "deon-skin" => Box::new(|r| skin_profile::fit::eval_sum(&presets::deon_skin(), r)),
+        other => panic!("no closed form for {other}"),
+    }
+}
+
+/// int_a^b 2 pi r R(r) dr per channel.
+fn ring_energy(r: &dyn Fn(f64) -> Rgb, a: f64, b: f64) -> Rgb {
+    std::array::from_fn(|c| integrate(|x| 2.0 * PI * x * r(x)[c], a, b, 4000))
+}
+
+fn plane_toml(material: &str, size: f32, albedo: &str, mix: f32, e0: f32) -> String {
+    format!(
+        r#"
+        [camera]
+        position = [0.0, 0.0, 100.0]
+        target = [0.0, 0.0, 0.0]
+        width = 16
+        height = 16
+        [[light]]
+        kind = "directional"
+        direction = [0.0, 0.0, -1.0]
+        irradiance = [{e0}, {e0}, {e0}]
+        [mesh]
+        primitive = "plane"
+        size = [{size}, {size}]
+        segments = 8
+        [material]
+        preset = "{material}"
+        {albedo}
+        mix = {mix}
+        [render]
+        specular = false
+        "#
+    )
+}
+
+#[test]
+fn flat_plane_shows_rd_e_over_pi() {
+    let e0 = 2.0f32;
+    for (material, rd) in [
+        ("skin1", skin_profile::dipole::total_reflectance(&skin1())),
+        ("deon-skin", [1.0, 1.0, 1.0]),
+    ] {
+        let text = plane_toml(material, 60.0, "albedo = [1.0, 1.0, 1.0]", 0.5, e0);
+        let r = reference(&scene(&text, ".".as_ref(), material), 1.0);
+        eprintln!("{material}: {}", r.describe());
+        // What the truncated sum should give: the energy within r_max (quadrature of the closed form).
+        let within = ring_energy(&*exact_profile(material), 0.0, r.profile.r_max);
+        let (mut worst, mut worst_truncated) = (0.0f64, 0.0f64);
+        for (x, y) in [(0.0, 0.0), (3.3, -1.7), (-4.1, 2.9)] {
+            let (l, stats) = r.radiance_at(&point_below(&r, x, y, 10.0));
+            for c in 0..3 {
+                let want = rd[c] * e0 as f64 / PI;
+                let ratio = l[c] as f64 / want;
+                let truncated = l[c] as f64 / (within[c] * e0 as f64 / PI);
+                worst = worst.max((ratio - 1.0).abs());
+                worst_truncated = worst_truncated.max((truncated - 1.0).abs());
+                eprintln!(
+                    "plane {material} ({x}, {y}) channel {c}: L {:.6} vs Rd E / pi {want:.6}: ratio {ratio:.6}; vs the energy within r_max: {truncated:.6} ({} points, {} refined pieces)",
+                    l[c], stats.points, stats.refined_pieces
+                );
+            }
+        }
+        eprintln!("plane {material}: worst |L / (Rd E / pi) - 1| = {worst:.2e}, worst |L / (E C(r_max) / pi) - 1| = {worst_truncated:.2e}");
+        // Rd E / pi less the 0.1 % beyond r_max (in the channel that sets r_max), and the sum's own
+        // quadrature error on top of that (measured 8e-6 for skin1, 7.7e-5 for d'Eon's table).
+        assert!(
+            worst < 1.0e-3 + 2e-4,
+            "{material}: worst |ratio - 1| = {worst}"
+        );
+        assert!(worst_truncated < 2e-4, "{material}: {worst_truncated}");
+    }
+}
+
+/// Energy of R beyond a line at distance x >= 0, truncated at r_max:
+/// int_0^theta_max 2 theta r R(r) (x sin(theta) / cos^2(theta)) d theta with r = x / cos(theta).
+fn beyond_line(r: &dyn Fn(f64) -> Rgb, x: f64, r_max: f64) -> Rgb {
+    if x == 0.0 {
+        return ring_energy(r, 0.0, r_max).map(|e| 0.5 * e);
+    }
+    let theta_max = (x / r_max).min(1.0).acos();
+    std::array::from_fn(|c| {
+        integrate(
+            |t| {
+                let rr = x / t.cos();
+                2.0 * t * rr * r(rr)[c] * x * t.sin() / (t.cos() * t.cos())
+            },
+            0.0,
+            theta_max,
+            4000,
+        )
+    })
+}
+
+#[test]
+fn albedo_edge_follows_the_edge_response_of_the_exact_profile() {
+    let dir = temp_dir("edge");
+    write_edge_map(&dir.join("edge.png"), 4096);
+    let e0 = 1.0f32;
+    for (material, size) in [("deon-skin", 40.0f32), ("skin1", 60.0)] {
+        let text = plane_toml(material, size, "albedo_map = \"edge.png\"", 1.0, e0);
+        let r = reference(&scene(&text, &dir, material), 1.0);
+        let profile = exact_profile(material);
+        let r_max = r.profile.r_max;
+        let total = ring_energy(&*profile, 0.0, r_max);
+        let mut worst = 0.0f64;
+        for x in [
+            -2.0, -0.5, -0.2, -0.08, -0.03, 0.0, 0.03, 0.08, 0.2, 0.5, 2.0,
+        ] {
+            let (l, _) = r.radiance_at(&point_below(&r, x as f32, 0.7, 10.0));
+            let b = beyond_line(&*profile, f64::abs(x), r_max);
+            for c in 0..3 {
+                let white = if x >= 0.0 { total[c] - b[c] } else { b[c] };
+                let want = e0 as f64 * white / PI;
+                let step = e0 as f64 * total[c] / PI;
+                let err = (l[c] as f64 - want) / step;
+                worst = worst.max(err.abs());
+                if c != 1 {
+                    continue;
+                }
+                eprintln!(
+                    "edge {material} x = {x:+.2} mm G: L {:.5} vs edge response {want:.5} ({:+.3} % of the step)",
+                    l[c],
+                    100.0 * err
+                );
+            }
+        }
+        eprintln!(
+            "edge {material}: worst error {:.3} % of the step",
+            100.0 * worst
+        );
+        // Measured 0.052 % (d'Eon) and < 0.001 % (skin1) of the step.
+        assert!(worst < 1.5e-3, "{material}: worst {worst}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn slab_toml(material: &str, size: f32, d: f64, e0: f32) -> String {
+    format!(
+        r#"
+        [camera]
+        position = [0.0, 0.0, 100.0]
+        target = [0.0, 0.0, 0.0]
+        width = 16
+        height = 16
+        [[light]]
+        kind = "directional"
+        direction = [0.0, 0.0, 1.0]
+        irradiance = [{e0}, {e0}, {e0}]
+        [mesh]
+        primitive = "slab"
+        size = [{size}, {size}]
+        thickness = {d}
+        segments = 8
+        [material]
+        preset = "{material}"
+        albedo = [1.0, 1.0, 1.0]
+        [render]
+        specular = false
+        "#
+    )
+}
+
+/// The multipole slab's total transmittance Td (smooth boundaries of the medium's eta both sides).
+fn multipole_td(medium: Medium, d: f64) -> Rgb {
+    let b = Boundary::Smooth { eta: medium.eta };
+    Slab::new(medium, d, b, b).unwrap().totals().1
+}
+
+#[test]
+fn back_lit_slab_transmits_as_the_3d_distance_model_says() {
+    let e0 = 10.0f32;
+    let medium = skin1();
+    let profile = exact_profile("skin1");
+    let mut worst = 0.0f64;
+    for d in [2.0f64, 4.0, 8.0] {
+        let r = reference(
+            &scene(&slab_toml("skin1", 60.0, d, e0), ".".as_ref(), "slab"),
+            1.0,
+        );
+        let (l, _) = r.radiance_at(&point_below(&r, 0.4, -0.3, 20.0));
+        let t3d = ring_energy(&*profile, d, r.profile.r_max);
+        let td = multipole_td(medium, d);
+        for c in 0..3 {
+            let measured = l[c] as f64 * PI / e0 as f64;
+            let err = measured / t3d[c] - 1.0;
+            worst = worst.max(err.abs());
+            eprintln!(
+                "slab skin1 d = {d} mm channel {c}: front L pi / E = {measured:.4e}, T_3D(d) = {:.4e} ({:+.4} %); multipole Td = {:.4e}: T_3D / Td = {:.3}",
+                t3d[c],
+                100.0 * err,
+                td[c],
+                t3d[c] / td[c],
+            );
+        }
+    }
+    // The reference sums the 3D-distance model exactly (measured < 1e-5 relative).
+    assert!(worst < 1e-4, "worst {worst}");
+}
+
+/// Where the 3D-distance model is right: a thin, weakly absorbing slab (marble, 1 mm, sigma_tr d =
+/// 0.12 to 0.25) transmits what the multipole says within 12 % (T_3D / Td = 1.06, 0.97, 0.88).
+/// It is not right for skin: for skin1 at 2 to 8 mm the model transmits 0.49 to 0.09 of Td
+/// (previous test), the more so the larger sigma_tr d, because R(sqrt(r^2 + d^2)) of a half-space
+/// decays like e^(-sigma_tr d) / d where a slab's transmittance decays like e^(-sigma_tr d).
+#[test]
+fn thin_weakly_absorbing_slab_matches_the_multipole_transmittance() {
+    let e0 = 10.0f32;
+    let (_, s, a, eta) = presets::JENSEN_MEASURED[2];
+    assert_eq!(presets::JENSEN_MEASURED[2].0, "marble");
+    let marble = Medium::new(a, s, eta).unwrap();
+    let d = 1.0;
+    let r = reference(
+        &scene(&slab_toml("marble", 80.0, d, e0), ".".as_ref(), "marble"),
+        1.0,
+    );
+    let (l, _) = r.radiance_at(&point_below(&r, 0.4, -0.3, 20.0));
+    let td = multipole_td(marble, d);
+    let mut worst = 0.0f64;
+    for c in 0..3 {
+        let ratio = l[c] as f64 * PI / e0 as f64 / td[c];
+        let sigma_tr = marble.channel(c).sigma_tr;
+        worst = worst.max((ratio - 1.0).abs());
+        eprintln!("slab marble d = {d} mm channel {c}: sigma_tr d = {:.3}: reference / multipole Td = {ratio:.4}", sigma_tr * d);
+    }
+    assert!(worst < 0.2, "worst |reference / Td - 1| = {worst}");
+}
