@@ -19,11 +19,13 @@
 //!
 //! All cores through rayon, with progress bars on stderr (hidden when it is not a terminal).
 
+use std::collections::HashSet;
 use std::time::Instant;
 
-use glam::{Vec2, Vec3};
+use glam::{IVec3, Vec2, Vec3};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
+use skin_render::scene::Camera;
 use skin_render::Scene;
 
 pub mod bvh;
@@ -69,6 +71,10 @@ pub struct ReferenceSettings {
     pub resolution: Option<Resolution>,
     /// Progress bars on stderr.
     pub progress: bool,
+    /// Build points only on triangles within r_max of a surface point the camera sees: exact for
+    /// [`Reference::render`] (no other point can reach a pixel's sum); turn it off to query
+    /// [`Reference::exitance_at`] anywhere.
+    pub view_only: bool,
 }
 
 impl Default for ReferenceSettings {
@@ -77,6 +83,7 @@ impl Default for ReferenceSettings {
             quality: 1.0,
             resolution: None,
             progress: true,
+            view_only: true,
         }
     }
 }
@@ -135,16 +142,19 @@ impl Reference {
         let resolution = settings
             .resolution
             .unwrap_or_else(|| Resolution::for_profile(&profile, settings.quality));
-        let bar = progress_bar(
-            settings.progress,
-            surface.mesh.triangle_count() as u64,
-            "surface points",
-        );
+        let keep = settings
+            .view_only
+            .then(|| triangles_near_view(&surface, &scene.camera, profile.r_max as f32));
+        let kept = keep.as_ref().map_or(surface.mesh.triangle_count(), |k| {
+            k.iter().filter(|&&b| b).count()
+        });
+        let bar = progress_bar(settings.progress, kept as u64, "surface points");
         let points = SurfacePoints::new(
             &surface,
             &shading,
             resolution.spacing,
             (profile.r_max as f32 / 2.0).max(resolution.spacing),
+            keep.as_deref(),
             &|n| bar.inc(n),
         );
         bar.finish_and_clear();
@@ -178,27 +188,9 @@ impl Reference {
         (self.shading.outgoing(&self.surface, p, m, eye), stats)
     }
 
-    /// The camera ray through the centre of pixel (px, py) (top row first): origin and unit
-    /// direction, matching `Camera::proj` and `Camera::view`.
-    pub fn camera_ray(&self, px: u32, py: u32) -> (Vec3, Vec3) {
-        let cam = &self.scene.camera;
-        let eye = Vec3::from(cam.position);
-        let forward = (Vec3::from(cam.target) - eye).normalize();
-        let right = forward.cross(Vec3::from(cam.up)).normalize();
-        let up = right.cross(forward);
-        let tan = (0.5 * cam.fov_y_deg.to_radians()).tan();
-        let aspect = cam.width as f32 / cam.height as f32;
-        let ndc = Vec2::new(
-            (px as f32 + 0.5) / cam.width as f32 * 2.0 - 1.0,
-            (py as f32 + 0.5) / cam.height as f32 * 2.0 - 1.0,
-        );
-        let dir = forward + right * (ndc.x * tan * aspect) - up * (ndc.y * tan);
-        (eye, dir.normalize())
-    }
-
     /// The surface point the camera sees through pixel (px, py), if any.
     pub fn camera_hit(&self, px: u32, py: u32) -> Option<SurfacePoint> {
-        let (o, d) = self.camera_ray(px, py);
+        let (o, d) = camera_ray(&self.scene.camera, px, py);
         let hit = self.surface.bvh.closest_hit(o, d, f32::INFINITY)?;
         Some(self.surface.point(hit.triangle, hit.b1, hit.b2))
     }
@@ -261,6 +253,54 @@ impl Reference {
             r.min_cell
         )
     }
+}
+
+/// The camera ray through the centre of pixel (px, py) (top row first): origin and unit direction,
+/// matching `Camera::proj` and `Camera::view`.
+pub fn camera_ray(cam: &Camera, px: u32, py: u32) -> (Vec3, Vec3) {
+    let eye = Vec3::from(cam.position);
+    let forward = (Vec3::from(cam.target) - eye).normalize();
+    let right = forward.cross(Vec3::from(cam.up)).normalize();
+    let up = right.cross(forward);
+    let tan = (0.5 * cam.fov_y_deg.to_radians()).tan();
+    let aspect = cam.width as f32 / cam.height as f32;
+    let ndc = Vec2::new(
+        (px as f32 + 0.5) / cam.width as f32 * 2.0 - 1.0,
+        (py as f32 + 0.5) / cam.height as f32 * 2.0 - 1.0,
+    );
+    let dir = forward + right * (ndc.x * tan * aspect) - up * (ndc.y * tan);
+    (eye, dir.normalize())
+}
+
+/// Which triangles can reach a pixel's sum: those whose bounding box, grown by `r_max`, touches a
+/// grid cell (of size r_max) holding a camera hit. A superset of the exact set.
+fn triangles_near_view(surface: &Surface, cam: &Camera, r_max: f32) -> Vec<bool> {
+    let hits: Vec<Vec3> = (0..cam.height)
+        .into_par_iter()
+        .flat_map_iter(|y| {
+            (0..cam.width).filter_map(move |x| {
+                let (o, d) = camera_ray(cam, x, y);
+                surface
+                    .bvh
+                    .closest_hit(o, d, f32::INFINITY)
+                    .map(|h| o + d * h.t)
+            })
+        })
+        .collect();
+    let cell = |p: Vec3| (p / r_max).floor().as_ivec3();
+    let occupied: HashSet<IVec3> = hits.iter().map(|&p| cell(p)).collect();
+    (0..surface.mesh.triangle_count() as u32)
+        .into_par_iter()
+        .map(|t| {
+            let c = shading::corners(&surface.mesh, t);
+            let lo = cell(c[0].min(c[1]).min(c[2]) - Vec3::splat(r_max));
+            let hi = cell(c[0].max(c[1]).max(c[2]) + Vec3::splat(r_max));
+            (lo.z..=hi.z).any(|z| {
+                (lo.y..=hi.y)
+                    .any(|y| (lo.x..=hi.x).any(|x| occupied.contains(&IVec3::new(x, y, z))))
+            })
+        })
+        .collect()
 }
 
 /// A progress bar on stderr, or a hidden one.

@@ -15,9 +15,9 @@ use crate::shading::{corners, Shading, Surface};
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Cell {
     pub triangle: u32,
-    pub n: u32,
-    pub i: u32,
-    pub j: u32,
+    pub n: u16,
+    pub i: u16,
+    pub j: u16,
     pub up: bool,
 }
 
@@ -42,7 +42,7 @@ impl Cell {
     }
 
     /// Every cell of triangle `t` split `n` ways.
-    fn all(t: u32, n: u32) -> impl Iterator<Item = Cell> {
+    fn all(t: u32, n: u16) -> impl Iterator<Item = Cell> {
         (0..n).flat_map(move |j| {
             (0..n - j).flat_map(move |i| {
                 let up = Cell {
@@ -75,6 +75,9 @@ pub struct Point {
     pub cell: Cell,
 }
 
+// 68 bytes a point (the memory figure in the README).
+const _: () = assert!(std::mem::size_of::<Point>() == 68);
+
 /// The point set and its grid.
 pub struct SurfacePoints {
     /// Each sub-triangle's area is at most spacing^2 / 2, mm.
@@ -88,27 +91,30 @@ pub struct SurfacePoints {
 }
 
 impl SurfacePoints {
-    /// Splits every triangle and evaluates the irradiance at each centroid, in parallel over
-    /// triangles; `tick(triangles_done)` reports progress.
+    /// Splits every triangle (or those `keep` marks) and evaluates the irradiance at each centroid,
+    /// in parallel over triangles; `tick(triangles_done)` reports progress.
     pub fn new(
         surface: &Surface,
         shading: &Shading,
         spacing: f32,
         grid_cell: f32,
+        keep: Option<&[bool]>,
         tick: &(dyn Fn(u64) + Sync),
     ) -> SurfacePoints {
         let mesh = &surface.mesh;
-        let triangles = mesh.triangle_count() as u32;
-        let points: Vec<Point> = (0..triangles)
+        let triangles: Vec<u32> = (0..mesh.triangle_count() as u32)
+            .filter(|&t| keep.is_none_or(|k| k[t as usize]))
+            .collect();
+        let points: Vec<Point> = triangles
             .into_par_iter()
             .with_min_len(64)
             .flat_map_iter(|t| {
                 let [a, b, c] = corners(mesh, t);
                 let longest = (b - a).length().max((c - b).length()).max((a - c).length());
                 let n = (((2.0 * surface.triangle_area[t as usize]).sqrt() / spacing).ceil()
-                    as u32)
+                    as u16)
                     .clamp(1, 1 << 14);
-                let area = surface.triangle_area[t as usize] / (n * n) as f32;
+                let area = surface.triangle_area[t as usize] / (n as f32 * n as f32);
                 tick(1);
                 Cell::all(t, n).map(move |cell| {
                     let bc = cell.barycentric_corners();
@@ -247,14 +253,14 @@ mod tests {
     /// The cells of a triangle tile it: n^2 of them, equal areas, centroids inside.
     #[test]
     fn cells_tile_the_triangle() {
-        for n in [1u32, 2, 5] {
+        for n in [1u16, 2, 5] {
             let cells: Vec<Cell> = Cell::all(0, n).collect();
-            assert_eq!(cells.len() as u32, n * n);
+            assert_eq!(cells.len(), n as usize * n as usize);
             for c in &cells {
                 let [p, q, r] = c.barycentric_corners();
                 let area =
                     0.5 * ((q[0] - p[0]) * (r[1] - p[1]) - (r[0] - p[0]) * (q[1] - p[1])).abs();
-                assert!((area - 0.5 / (n * n) as f32).abs() < 1e-6);
+                assert!((area - 0.5 / (n as f32 * n as f32)).abs() < 1e-6);
                 let (u, v) = ((p[0] + q[0] + r[0]) / 3.0, (p[1] + q[1] + r[1]) / 3.0);
                 assert!(u > 0.0 && v > 0.0 && u + v < 1.0);
             }

@@ -21,6 +21,7 @@ pub fn reference(scene: &Scene, quality: f32) -> Reference {
         &ReferenceSettings {
             quality,
             progress: false,
+            view_only: false,
             ..Default::default()
         },
     )
