@@ -56,8 +56,6 @@ pub enum ReferenceError {
         #[source]
         source: skin_profile::Error,
     },
-    #[error("{scene}: the mesh has no triangles")]
-    EmptyMesh { scene: String },
     #[error("reference quality {0} is invalid: must be finite and in 0.05..=16")]
     BadQuality(f32),
 }
@@ -131,11 +129,8 @@ impl Reference {
         let profile = RadialProfile::for_material(&scene.material)?;
         let base = scene.mesh.build()?;
         let mesh = scene.mesh_for_frame(&base, frame)?;
-        if mesh.triangle_count() == 0 {
-            return Err(ReferenceError::EmptyMesh {
-                scene: scene.label.clone(),
-            });
-        }
+        // Attribute counts, index range, finiteness, at least one triangle.
+        mesh.validate(std::path::Path::new(&scene.label))?;
         let radius = mesh.bounds().radius();
         let shading = Shading::new(scene, &material, radius)?;
         let surface = Surface::new(mesh);

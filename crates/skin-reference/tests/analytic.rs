@@ -72,37 +72,48 @@ fn plane_toml(material: &str, size: f32, albedo: &str, mix: f32, e0: f32) -> Str
 #[test]
 fn flat_plane_shows_rd_e_over_pi() {
     let e0 = 2.0f32;
-    for (material, rd) in [
-        ("skin1", skin_profile::dipole::total_reflectance(&skin1())),
-        ("deon-skin", [1.0, 1.0, 1.0]),
+    // (material, closed-form Rd, tolerance on |L / (Rd E / pi) - 1|, whether R(r) has a closed form
+    // to integrate over [0, r_max] independently).
+    let skin3_rd = skin_profile::combine(&presets::skin3_layers()).unwrap().rd;
+    for (material, rd, tolerance, closed_form) in [
+        (
+            "skin1",
+            skin_profile::dipole::total_reflectance(&skin1()),
+            1.2e-3,
+            true,
+        ),
+        ("deon-skin", [1.0, 1.0, 1.0], 1.2e-3, true),
+        // The layer stack's exact total (k = 0 of the frequency-domain combination); its spatial
+        // profile integrates to it within 2e-3 (skin-profile's own bound), plus the 0.1 % truncation.
+        ("skin3", skin3_rd, 3e-3, false),
     ] {
         let text = plane_toml(material, 60.0, "albedo = [1.0, 1.0, 1.0]", 0.5, e0);
         let r = reference(&scene(&text, ".".as_ref(), material), 1.0);
         eprintln!("{material}: {}", r.describe());
         // What the truncated sum should give: the energy within r_max (quadrature of the closed form).
-        let within = ring_energy(&*exact_profile(material), 0.0, r.profile.r_max);
+        let within =
+            closed_form.then(|| ring_energy(&*exact_profile(material), 0.0, r.profile.r_max));
         let (mut worst, mut worst_truncated) = (0.0f64, 0.0f64);
         for (x, y) in [(0.0, 0.0), (3.3, -1.7), (-4.1, 2.9)] {
             let (l, stats) = r.radiance_at(&point_below(&r, x, y, 10.0));
             for c in 0..3 {
                 let want = rd[c] * e0 as f64 / PI;
                 let ratio = l[c] as f64 / want;
-                let truncated = l[c] as f64 / (within[c] * e0 as f64 / PI);
                 worst = worst.max((ratio - 1.0).abs());
-                worst_truncated = worst_truncated.max((truncated - 1.0).abs());
+                let truncated = within.map(|w| l[c] as f64 / (w[c] * e0 as f64 / PI));
+                if let Some(t) = truncated {
+                    worst_truncated = worst_truncated.max((t - 1.0).abs());
+                }
                 eprintln!(
-                    "plane {material} ({x}, {y}) channel {c}: L {:.6} vs Rd E / pi {want:.6}: ratio {ratio:.6}; vs the energy within r_max: {truncated:.6} ({} points, {} refined pieces)",
+                    "plane {material} ({x}, {y}) channel {c}: L {:.6} vs Rd E / pi {want:.6}: ratio {ratio:.6}; vs the energy within r_max: {truncated:.6?} ({} points, {} refined pieces)",
                     l[c], stats.points, stats.refined_pieces
                 );
             }
         }
         eprintln!("plane {material}: worst |L / (Rd E / pi) - 1| = {worst:.2e}, worst |L / (E C(r_max) / pi) - 1| = {worst_truncated:.2e}");
-        // Rd E / pi less the 0.1 % beyond r_max (in the channel that sets r_max), and the sum's own
-        // quadrature error on top of that (measured 8e-6 for skin1, 7.7e-5 for d'Eon's table).
-        assert!(
-            worst < 1.0e-3 + 2e-4,
-            "{material}: worst |ratio - 1| = {worst}"
-        );
+        // Rd E / pi less the 0.1 % beyond r_max (in the channel that sets r_max); after the
+        // truncation, the sum's own quadrature error (measured 2.3e-5 for skin1, 8.6e-5 for d'Eon).
+        assert!(worst < tolerance, "{material}: worst |ratio - 1| = {worst}");
         assert!(worst_truncated < 2e-4, "{material}: {worst_truncated}");
     }
 }
@@ -164,8 +175,8 @@ fn albedo_edge_follows_the_edge_response_of_the_exact_profile() {
             "edge {material}: worst error {:.3} % of the step",
             100.0 * worst
         );
-        // Measured 0.052 % (d'Eon) and < 0.001 % (skin1) of the step.
-        assert!(worst < 1.5e-3, "{material}: worst {worst}");
+        // Measured 0.022 % (d'Eon) and 0.001 % (skin1) of the step.
+        assert!(worst < 6e-4, "{material}: worst {worst}");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
