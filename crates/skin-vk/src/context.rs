@@ -90,6 +90,9 @@ pub struct DeviceInfo {
     pub max_sampler_anisotropy: f32,
     /// `VK_EXT_conservative_rasterization` is enabled (pipelines may ask for it).
     pub conservative_raster: bool,
+    /// The Vulkan 1.2 `hostQueryReset` feature is enabled (queries may be reset from the host).
+    /// Unknown for engine devices, so reported off there.
+    pub host_query_reset: bool,
 }
 
 impl DeviceInfo {
@@ -141,6 +144,8 @@ pub(crate) enum ObjectKind {
     Buffer,
     Sampler,
     QueryPool,
+    CommandPool,
+    Fence,
 }
 
 type MessageSink = Mutex<Vec<ValidationMessage>>;
@@ -164,6 +169,7 @@ pub struct Context {
     messages: Arc<MessageSink>,
     pub(crate) allocator: ManuallyDrop<Mutex<Allocator>>,
     pub(crate) allocations: AtomicU64,
+    pub(crate) wait_counters: crate::counters::WaitCounters,
     live: Mutex<HashMap<(ObjectKind, u64), String>>,
     /// Serialises `vkQueueSubmit2` (the queue must be externally synchronised).
     pub(crate) queue_lock: Mutex<()>,
@@ -315,6 +321,7 @@ fn query_info(
     pd: vk::PhysicalDevice,
     family: u32,
     conservative_raster: bool,
+    host_query_reset: bool,
 ) -> DeviceInfo {
     // SAFETY: `pd` belongs to `instance`; the chained out-structs live on the stack.
     unsafe {
@@ -347,6 +354,7 @@ fn query_info(
             max_compute_work_group_size: limits.max_compute_work_group_size,
             max_sampler_anisotropy: limits.max_sampler_anisotropy,
             conservative_raster,
+            host_query_reset,
         }
     }
 }
@@ -572,7 +580,13 @@ impl Context {
             .map_err(fail)?;
         // SAFETY: family/index 0 were requested above.
         let queue = unsafe { device.get_device_queue(chosen.family, 0) };
-        let info = query_info(&instance, chosen.pd, chosen.family, chosen.conservative);
+        let info = query_info(
+            &instance,
+            chosen.pd,
+            chosen.family,
+            chosen.conservative,
+            s12.host_query_reset == vk::TRUE,
+        );
         let handles = ExternalHandles {
             entry,
             instance,
@@ -644,6 +658,7 @@ impl Context {
             messages,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             allocations: AtomicU64::new(0),
+            wait_counters: Default::default(),
             live: Mutex::new(HashMap::new()),
             queue_lock: Mutex::new(()),
             torn_down: false,
@@ -659,7 +674,13 @@ impl Context {
     /// have Vulkan 1.3 `synchronization2` + `dynamicRendering` and `VK_KHR_push_descriptor`.
     pub unsafe fn from_external(ext: ExternalHandles) -> Result<Context, VkError> {
         // Whether the engine enabled VK_EXT_conservative_rasterization is unknown: report it off.
-        let info = query_info(&ext.instance, ext.physical_device, ext.queue_family, false);
+        let info = query_info(
+            &ext.instance,
+            ext.physical_device,
+            ext.queue_family,
+            false,
+            false,
+        );
         let allocator = Allocator::new(&AllocatorCreateDesc {
             instance: ext.instance.clone(),
             device: ext.device.clone(),
@@ -801,6 +822,7 @@ impl Context {
         self.torn_down = true;
         // SAFETY: the device is valid until destroyed below; waiting has no preconditions.
         let _ = unsafe { self.device.device_wait_idle() };
+        self.count_wait(crate::counters::BlockingWait::DeviceWaitIdle);
         let mut leaked: Vec<((ObjectKind, u64), String)> = self.live_lock().drain().collect();
         leaked.sort_by_key(|l| l.0);
         let d = &self.device;
@@ -828,6 +850,10 @@ impl Context {
                     ObjectKind::QueryPool => {
                         d.destroy_query_pool(vk::QueryPool::from_raw(*raw), None)
                     }
+                    ObjectKind::CommandPool => {
+                        d.destroy_command_pool(vk::CommandPool::from_raw(*raw), None)
+                    }
+                    ObjectKind::Fence => d.destroy_fence(vk::Fence::from_raw(*raw), None),
                 }
             }
         }

@@ -13,8 +13,10 @@ pub use ash::vk;
 pub use gpu_allocator::MemoryLocation;
 
 mod context;
+mod counters;
 mod error;
 mod format;
+mod frames;
 mod pipeline;
 mod resources;
 mod state;
@@ -26,8 +28,10 @@ pub use context::{
     Context, ContextDesc, DeviceInfo, DeviceSelector, ExternalHandles, Ownership, Severity,
     Validation, ValidationMessage,
 };
+pub use counters::{BlockingWait, Counters};
 pub use error::VkError;
 pub use format::{format_texel_bytes, has_stencil, image_aspects, is_depth_format, view_aspect};
+pub use frames::FrameRing;
 pub use pipeline::{
     ComputePipelineDesc, DescriptorBinding, DescriptorKind, GraphicsPipelineDesc, Pipeline,
 };

@@ -48,9 +48,30 @@ pub struct Image {
     pub view: vk::ImageView,
     pub desc: ImageDesc,
     pub(crate) allocation: Option<Allocation>,
+    /// Made by [`Image::borrowed`]: owned by the caller, never destroyed here.
+    pub(crate) borrowed: bool,
 }
 
 impl Image {
+    /// An image the caller owns (an engine's render target or swapchain image), wrapped so that
+    /// it can be imported into a render graph. It has no memory of ours, is not tracked, and
+    /// [`Context::destroy_image`] only forgets it: the caller keeps and destroys the image and
+    /// its view.
+    pub fn borrowed(raw: vk::Image, view: vk::ImageView, desc: ImageDesc) -> Image {
+        Image {
+            raw,
+            view,
+            desc,
+            allocation: None,
+            borrowed: true,
+        }
+    }
+
+    /// Whether this wraps a caller's image ([`Image::borrowed`]).
+    pub fn is_borrowed(&self) -> bool {
+        self.borrowed
+    }
+
     /// The subresource range of the whole image, every aspect ([`image_aspects`]: depth and
     /// stencil for a depth/stencil format): what a barrier on the whole image names.
     pub fn full_range(&self) -> vk::ImageSubresourceRange {
@@ -249,6 +270,7 @@ impl Context {
             view: vk::ImageView::null(),
             desc: desc.clone(),
             allocation: Some(allocation),
+            borrowed: false,
         };
         let bind = {
             let a = image.allocation.as_ref().expect("just allocated");
@@ -300,6 +322,9 @@ impl Context {
 
     /// Destroy an image and its view and free its memory. The GPU must be done with it.
     pub fn destroy_image(&self, mut image: Image) {
+        if image.borrowed {
+            return;
+        }
         self.untrack(ObjectKind::ImageView, image.view);
         self.untrack(ObjectKind::Image, image.raw);
         // SAFETY: caller guarantees no pending GPU use; handles came from `create_image`

@@ -3,10 +3,16 @@
 use ash::vk;
 
 use crate::context::{Context, ObjectKind};
+use crate::counters::BlockingWait;
 use crate::error::{VkError, VkResultExt};
 
 /// GPU scope timer. Per frame: `reset` (outside any render pass), then `begin`/`end` pairs
 /// (nesting allowed), submit, wait for the fence, then `resolve`.
+///
+/// Without waiting (frames in flight): [`GpuTimer::try_resolve`] reads the scopes only once all of
+/// them are available, so it also tells whether the frame that wrote them has finished; with
+/// `hostQueryReset`, [`GpuTimer::reset_on_host`] replaces the recorded `reset`, so that queries of
+/// a frame not executed yet read as unavailable (not as the previous frame's results).
 pub struct GpuTimer {
     pool: vk::QueryPool,
     max_scopes: u32,
@@ -55,6 +61,25 @@ impl GpuTimer {
         self.next_query = 0;
     }
 
+    /// Reset all queries from the host (`vkResetQueryPool`) and forget the scopes, instead of
+    /// [`GpuTimer::reset`] in the command buffer. Returns false (and does nothing) when the
+    /// device's `hostQueryReset` feature is not enabled. The GPU must not be using the queries:
+    /// call it once [`GpuTimer::try_resolve`] found them available, or before their first use.
+    pub fn reset_on_host(&mut self, ctx: &Context) -> bool {
+        if !ctx.device_info().host_query_reset {
+            return false;
+        }
+        // SAFETY: hostQueryReset is enabled; no pending GPU work uses the pool (caller's contract).
+        unsafe {
+            ctx.device()
+                .reset_query_pool(self.pool, 0, self.max_scopes * 2)
+        };
+        self.scopes.clear();
+        self.open.clear();
+        self.next_query = 0;
+        true
+    }
+
     /// Open a scope: timestamp at TOP_OF_PIPE. Scopes beyond `max_scopes` are silently not
     /// timed (they do not appear in `resolve`).
     pub fn begin(&mut self, ctx: &Context, cmd: vk::CommandBuffer, name: &str) {
@@ -97,11 +122,34 @@ impl GpuTimer {
     }
 
     /// Durations in milliseconds of the closed scopes, in begin order. Call after the frame's
-    /// fence was waited on.
+    /// fence was waited on (the read waits for the results: a [`BlockingWait::QueryResults`]).
     pub fn resolve(&mut self, ctx: &Context) -> Result<Vec<(String, f64)>, VkError> {
         if self.next_query == 0 {
             return Ok(Vec::new());
         }
+        ctx.count_wait(BlockingWait::QueryResults);
+        self.read(ctx, vk::QueryResultFlags::WAIT)?
+            .ok_or(VkError::Vk {
+                call: "vkGetQueryPoolResults",
+                result: vk::Result::NOT_READY,
+            })
+    }
+
+    /// Like [`GpuTimer::resolve`] but never blocks: `None` while any scope's queries are not
+    /// available yet (the frame has not finished on the GPU, or was never submitted).
+    pub fn try_resolve(&self, ctx: &Context) -> Result<Option<Vec<(String, f64)>>, VkError> {
+        if self.next_query == 0 {
+            return Ok(Some(Vec::new()));
+        }
+        self.read(ctx, vk::QueryResultFlags::empty())
+    }
+
+    /// Read every closed scope with `flags` (plus 64-bit results); `None` on `VK_NOT_READY`.
+    fn read(
+        &self,
+        ctx: &Context,
+        flags: vk::QueryResultFlags,
+    ) -> Result<Option<Vec<(String, f64)>>, VkError> {
         let mut ticks = vec![0u64; self.next_query as usize];
         // Only closed scopes are read (an open scope's end query was never written, and waiting
         // on it would block forever). Ticks wrap at timestampValidBits.
@@ -116,20 +164,30 @@ impl GpuTimer {
         for (name, begin, end) in &self.scopes {
             let Some(end) = end else { continue };
             let pair = &mut ticks[*begin as usize..=*end as usize];
-            // SAFETY: both queries of a closed scope were written; WAIT blocks until available.
-            unsafe {
+            // SAFETY: both queries of a closed scope were reset and recorded; with WAIT the call
+            // blocks until they are available, without it unavailable ones return NOT_READY.
+            let got = unsafe {
                 ctx.device().get_query_pool_results(
                     self.pool,
                     *begin,
                     pair,
-                    vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+                    vk::QueryResultFlags::TYPE_64 | flags,
                 )
+            };
+            match got {
+                Ok(()) => {}
+                Err(vk::Result::NOT_READY) => return Ok(None),
+                Err(result) => {
+                    return Err(VkError::Vk {
+                        call: "vkGetQueryPoolResults",
+                        result,
+                    })
+                }
             }
-            .call("vkGetQueryPoolResults")?;
             let dt = (pair[1] & mask).wrapping_sub(pair[0] & mask) & mask;
             out.push((name.clone(), dt as f64 * period_ns * 1e-6));
         }
-        Ok(out)
+        Ok(Some(out))
     }
 
     pub fn destroy(self, ctx: &Context) {

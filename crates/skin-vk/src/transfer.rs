@@ -8,6 +8,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use crate::context::Context;
+use crate::counters::BlockingWait;
 use crate::error::{VkError, VkResultExt};
 use crate::format::{
     copy_texel_bytes, decode_rgba_f32, format_texel_bytes, image_aspects, view_aspect,
@@ -134,6 +135,7 @@ impl Context {
                 // executable; `fence` is unsignalled.
                 unsafe { d.queue_submit2(self.queue, &submit, fence) }.call("vkQueueSubmit2")?;
             }
+            self.count_wait(BlockingWait::OneShotFence);
             wait(d, fence).call("vkWaitForFences")?;
             Ok(value)
         })();
@@ -146,6 +148,7 @@ impl Context {
             // SAFETY: the queue is ours to wait on while we hold its lock. Its own failure
             // (device lost) leaves nothing to wait for.
             let _ = unsafe { d.queue_wait_idle(self.queue) };
+            self.count_wait(BlockingWait::QueueWaitIdle);
         }
         // SAFETY: the work finished (fence waited or queue idle), or was never submitted.
         unsafe {

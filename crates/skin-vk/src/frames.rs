@@ -1,0 +1,232 @@
+//! Frames in flight submitted on the context's queue: one command pool, command buffer and fence
+//! per slot. Slot `i` is reused only after the fence of its previous submission signalled
+//! ([`BlockingWait::SlotReuseFence`] when the CPU had to wait for it), so with `n` slots the CPU
+//! records frame `f` while the GPU may still run frames `f - n + 1 ..= f - 1`.
+
+use ash::vk;
+
+use crate::context::{Context, ObjectKind};
+use crate::counters::BlockingWait;
+use crate::error::{VkError, VkResultExt};
+
+struct Slot {
+    pool: vk::CommandPool,
+    cmd: vk::CommandBuffer,
+    /// Signalled by the slot's last submission; created signalled.
+    fence: vk::Fence,
+    /// Between `begin` and `submit`.
+    recording: bool,
+}
+
+/// Command buffers and fences for `len()` frames in flight.
+pub struct FrameRing {
+    slots: Vec<Slot>,
+}
+
+impl FrameRing {
+    /// `count` slots (at least 1), named `{name} slot {i}`.
+    pub fn new(ctx: &Context, count: usize, name: &str) -> Result<FrameRing, VkError> {
+        if count == 0 {
+            return Err(VkError::InvalidParameter {
+                param: "count",
+                reason: "a frame ring needs at least one slot".into(),
+            });
+        }
+        let mut ring = FrameRing { slots: Vec::new() };
+        for i in 0..count {
+            match Self::make_slot(ctx, &format!("{name} slot {i}")) {
+                Ok(slot) => ring.slots.push(slot),
+                Err(e) => {
+                    ring.destroy(ctx);
+                    return Err(e);
+                }
+            }
+        }
+        Ok(ring)
+    }
+
+    fn make_slot(ctx: &Context, name: &str) -> Result<Slot, VkError> {
+        let d = ctx.device();
+        let info = vk::CommandPoolCreateInfo::default()
+            .flags(vk::CommandPoolCreateFlags::TRANSIENT)
+            .queue_family_index(ctx.queue_family());
+        // SAFETY: valid create info for the context's queue family.
+        let pool = unsafe { d.create_command_pool(&info, None) }.call("vkCreateCommandPool")?;
+        ctx.track(ObjectKind::CommandPool, pool, &format!("{name} pool"));
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        let fence_info = vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED);
+        // SAFETY: `pool` is live; the fence create info is valid.
+        let made = unsafe { d.allocate_command_buffers(&alloc) }
+            .call("vkAllocateCommandBuffers")
+            .and_then(|cmds| {
+                let fence = unsafe { d.create_fence(&fence_info, None) }.call("vkCreateFence")?;
+                Ok((cmds[0], fence))
+            });
+        match made {
+            Ok((cmd, fence)) => {
+                ctx.set_name(cmd, &format!("{name} cmd"));
+                ctx.track(ObjectKind::Fence, fence, &format!("{name} fence"));
+                Ok(Slot {
+                    pool,
+                    cmd,
+                    fence,
+                    recording: false,
+                })
+            }
+            Err(e) => {
+                ctx.untrack(ObjectKind::CommandPool, pool);
+                // SAFETY: the pool and its command buffer were never used.
+                unsafe { d.destroy_command_pool(pool, None) };
+                Err(e)
+            }
+        }
+    }
+
+    /// Number of slots (frames in flight).
+    pub fn len(&self) -> usize {
+        self.slots.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.slots.is_empty()
+    }
+
+    fn slot(&self, slot: usize) -> Result<&Slot, VkError> {
+        self.slots
+            .get(slot)
+            .ok_or_else(|| VkError::InvalidParameter {
+                param: "slot",
+                reason: format!("slot {slot} of a ring of {}", self.slots.len()),
+            })
+    }
+
+    /// Whether the slot's last submission has finished (never blocks).
+    pub fn is_idle(&self, ctx: &Context, slot: usize) -> Result<bool, VkError> {
+        let s = self.slot(slot)?;
+        // SAFETY: the fence is a live fence of this device.
+        unsafe { ctx.device().get_fence_status(s.fence) }.call("vkGetFenceStatus")
+    }
+
+    /// Wait for the slot's previous submission if it is still running (counted as
+    /// [`BlockingWait::SlotReuseFence`] only when it was), then reset the slot's command pool and
+    /// begin its command buffer (one-time submit).
+    pub fn begin(&mut self, ctx: &Context, slot: usize) -> Result<vk::CommandBuffer, VkError> {
+        if self.slot(slot)?.recording {
+            return Err(VkError::InvalidParameter {
+                param: "slot",
+                reason: format!("slot {slot} is already recording (submit it first)"),
+            });
+        }
+        self.wait_slot(ctx, slot, BlockingWait::SlotReuseFence)?;
+        let s = &mut self.slots[slot];
+        let d = ctx.device();
+        // SAFETY: the fence is signalled, so the pool's command buffer is not pending; the pool
+        // is used by this ring only.
+        unsafe {
+            d.reset_command_pool(s.pool, vk::CommandPoolResetFlags::empty())
+                .call("vkResetCommandPool")?;
+            let begin = vk::CommandBufferBeginInfo::default()
+                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+            d.begin_command_buffer(s.cmd, &begin)
+                .call("vkBeginCommandBuffer")?;
+        }
+        s.recording = true;
+        Ok(s.cmd)
+    }
+
+    /// End the slot's command buffer and submit it on the context's queue, waiting on `waits` and
+    /// signalling `signals` and the slot's fence. On failure the slot is idle again.
+    pub fn submit(
+        &mut self,
+        ctx: &Context,
+        slot: usize,
+        waits: &[vk::SemaphoreSubmitInfo<'_>],
+        signals: &[vk::SemaphoreSubmitInfo<'_>],
+    ) -> Result<(), VkError> {
+        let s = self.slot(slot)?;
+        if !s.recording {
+            return Err(VkError::InvalidParameter {
+                param: "slot",
+                reason: format!("slot {slot} is not recording (begin it first)"),
+            });
+        }
+        let (cmd, fence) = (s.cmd, s.fence);
+        self.slots[slot].recording = false;
+        let d = ctx.device();
+        let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
+        let submit = [vk::SubmitInfo2::default()
+            .wait_semaphore_infos(waits)
+            .command_buffer_infos(&cmds)
+            .signal_semaphore_infos(signals)];
+        // SAFETY: `cmd` is recording; the fence is signalled (waited for in `begin`) and no
+        // submission is pending on it, so it may be reset.
+        unsafe { d.end_command_buffer(cmd) }.call("vkEndCommandBuffer")?;
+        unsafe { d.reset_fences(&[fence]) }.call("vkResetFences")?;
+        let submitted = {
+            let _queue = ctx.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
+            // SAFETY: the queue is externally synchronised by the context's queue lock; `cmd` is
+            // executable; the fence is unsignalled.
+            unsafe { d.queue_submit2(ctx.queue(), &submit, fence) }.call("vkQueueSubmit2")
+        };
+        if submitted.is_err() {
+            // Nothing will signal the fence: signal it with an empty submission so that the next
+            // `begin` does not wait forever.
+            let _queue = ctx.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
+            // SAFETY: an empty submission that only signals the unsignalled fence.
+            let _ = unsafe { d.queue_submit2(ctx.queue(), &[], fence) };
+        }
+        submitted
+    }
+
+    /// Give up a slot begun but not to be submitted (its recording failed): end its command
+    /// buffer and make the slot idle (its fence is still signalled).
+    pub fn abandon(&mut self, ctx: &Context, slot: usize) {
+        let Some(s) = self.slots.get_mut(slot) else {
+            return;
+        };
+        if s.recording {
+            // SAFETY: `cmd` is recording; ending it (even with errors) leaves it unsubmitted.
+            let _ = unsafe { ctx.device().end_command_buffer(s.cmd) };
+            s.recording = false;
+        }
+    }
+
+    /// Block until the slot's last submission finished (a [`BlockingWait::FrameFence`] if it had
+    /// not yet).
+    pub fn wait(&self, ctx: &Context, slot: usize) -> Result<(), VkError> {
+        self.wait_slot(ctx, slot, BlockingWait::FrameFence)
+    }
+
+    fn wait_slot(&self, ctx: &Context, slot: usize, kind: BlockingWait) -> Result<(), VkError> {
+        if self.is_idle(ctx, slot)? {
+            return Ok(());
+        }
+        ctx.count_wait(kind);
+        let fence = self.slots[slot].fence;
+        // SAFETY: waiting on a live fence of this device that a submission will signal.
+        unsafe { ctx.device().wait_for_fences(&[fence], true, u64::MAX) }.call("vkWaitForFences")
+    }
+
+    /// Wait for every slot, then destroy the command pools and fences.
+    pub fn destroy(self, ctx: &Context) {
+        let d = ctx.device();
+        for (i, s) in self.slots.iter().enumerate() {
+            if !s.recording {
+                let _ = self.wait(ctx, i);
+            }
+        }
+        for s in self.slots {
+            ctx.untrack(ObjectKind::Fence, s.fence);
+            ctx.untrack(ObjectKind::CommandPool, s.pool);
+            // SAFETY: every submission of the ring finished (waited above); a slot still
+            // recording was never submitted.
+            unsafe {
+                d.destroy_fence(s.fence, None);
+                d.destroy_command_pool(s.pool, None);
+            }
+        }
+    }
+}
