@@ -7,6 +7,8 @@
 pub mod bench;
 pub mod cpu_reference;
 pub mod environment;
+mod frame_slots;
+mod frame_state;
 pub mod harness;
 pub mod material;
 mod material_textures;
@@ -16,6 +18,7 @@ pub mod proof;
 pub mod renderer;
 pub mod scene;
 pub mod tables;
+mod target;
 
 pub use material::{MaterialError, ResolvedMaterial};
 pub use mesh::{Bounds, Deformation, Mesh, MeshError, Vertex, VertexAttribute};

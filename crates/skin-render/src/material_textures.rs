@@ -3,6 +3,8 @@
 //! and a black texture for unused slots. Files are read into [`TextureTexels`] first, so that a
 //! bad file is reported before any device object exists.
 
+use std::path::PathBuf;
+
 use skin_vk::{vk, Context, Image, ImageDesc, VkError};
 
 use crate::harness;
@@ -37,27 +39,43 @@ pub(crate) struct TextureTexels {
 impl TextureTexels {
     /// Reads the material's maps (errors name the file) and computes the tables.
     pub fn load(material: &ResolvedMaterial) -> Result<TextureTexels, RenderError> {
-        let albedo = match &material.albedo {
-            AlbedoSource::Constant(c) => MapTexels::Constant([c[0], c[1], c[2], 1.0]),
-            AlbedoSource::Map(path) => MapTexels::Image(skin_io::load_texture_rgba8(path, true)?),
-            AlbedoSource::ProceduralSkin => MapTexels::Image(
-                crate::material::procedural_skin_albedo(PROCEDURAL_ALBEDO_SIZE)?,
-            ),
-        };
-        let linear_map = |path: &Option<std::path::PathBuf>, default: [f32; 4]| {
-            Ok::<_, RenderError>(match path {
-                Some(p) => MapTexels::Image(skin_io::load_texture_rgba8(p, false)?),
-                None => MapTexels::Constant(default),
-            })
-        };
         Ok(TextureTexels {
-            albedo,
-            normal: linear_map(&material.normal_map, [0.5, 0.5, 1.0, 1.0])?,
-            specular: linear_map(&material.specular_map, [1.0; 4])?,
+            albedo: albedo_texels(&material.albedo)?,
+            normal: normal_texels(&material.normal_map)?,
+            specular: specular_texels(&material.specular_map)?,
             beckmann: tables::beckmann_table(BECKMANN_SIZE)?,
             rho_dt: tables::rho_dt_table(RHO_DT_SIZE)?,
         })
     }
+}
+
+/// The albedo: an sRGB colour map, the procedural skin, or a constant.
+pub(crate) fn albedo_texels(albedo: &AlbedoSource) -> Result<MapTexels, RenderError> {
+    Ok(match albedo {
+        AlbedoSource::Constant(c) => MapTexels::Constant([c[0], c[1], c[2], 1.0]),
+        AlbedoSource::Map(path) => MapTexels::Image(skin_io::load_texture_rgba8(path, true)?),
+        AlbedoSource::ProceduralSkin => MapTexels::Image(crate::material::procedural_skin_albedo(
+            PROCEDURAL_ALBEDO_SIZE,
+        )?),
+    })
+}
+
+/// A linear (UNORM) map, or `default` without one.
+fn linear_texels(path: &Option<PathBuf>, default: [f32; 4]) -> Result<MapTexels, RenderError> {
+    Ok(match path {
+        Some(p) => MapTexels::Image(skin_io::load_texture_rgba8(p, false)?),
+        None => MapTexels::Constant(default),
+    })
+}
+
+/// The tangent-space normal map; without one the flat normal (0, 0, 1).
+pub(crate) fn normal_texels(path: &Option<PathBuf>) -> Result<MapTexels, RenderError> {
+    linear_texels(path, [0.5, 0.5, 1.0, 1.0])
+}
+
+/// The specular intensity map; without one 1 (rho_s as given).
+pub(crate) fn specular_texels(path: &Option<PathBuf>) -> Result<MapTexels, RenderError> {
+    linear_texels(path, [1.0; 4])
 }
 
 /// The material's textures and lookup tables (sampled by the irradiance and final passes).

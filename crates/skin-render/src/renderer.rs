@@ -1,41 +1,46 @@
 //! The texture-space diffusion renderer (d'Eon, Luebke & Enderton 2007; GPU Gems 3 ch. 14), one frame
 //! as a render graph. Each pass of the paper has its own file in [`crate::passes`]; a frame is:
 //!
-//! 1. [`shadow`]: `tsm{i}`, a shadow / translucent shadow map per light;
-//! 2. [`stretch`]: texels per mm along U and V (every frame, so it follows a deforming mesh);
-//! 3. [`irradiance`]: lights with shadows, environment, normal map, rho_dt, albedo^mix; the TSM term;
-//! 4. [`seams`] (seams on): `dilate` the irradiance into the empty texels around the UV islands;
-//! 5. [`blur_chain`]: `stretch_blur_u/v`, then per Gaussian after the first `blur{i}_u/v`;
-//! 6. [`final_pass`]: weighted sum, TSM transmission, albedo^(1-mix), specular; linear radiance.
+//! 1. `shadow`: `tsm{i}`, a shadow / translucent shadow map per light;
+//! 2. `stretch`: texels per mm along U and V (every frame, so it follows a deforming mesh);
+//! 3. `irradiance`: lights with shadows, environment, normal map, rho_dt, albedo^mix; the TSM term;
+//! 4. `seams` (seams on): `dilate` the irradiance into the empty texels around the UV islands;
+//! 5. `blur_chain`: `stretch_blur_u/v`, then per Gaussian after the first `blur{i}_u/v`;
+//! 6. `final_pass`: weighted sum, TSM transmission, albedo^(1-mix), specular; linear radiance,
+//!    into the frame's [`FrameTarget`].
 //!
-//! Every barrier comes from `skin_graph`; images are transients pooled across frames, except the
-//! output (owned here) and, when asked, copies of each intermediate for `--dump-passes` ([`dump`]).
+//! Every barrier comes from `skin_graph`, the target's included. Per-frame state (camera, lights,
+//! environment, material, toggles, vertices) is set between frames; frames are recorded into a
+//! caller's command buffer ([`Renderer::record`]), submitted on the library's queue
+//! ([`Renderer::submit`]) or rendered and read back ([`Renderer::render`], for tools and tests).
+//! With `frames_in_flight` slots of per-frame resources, no frame waits on the previous one;
+//! see `README.md` for the contract.
 
 use std::time::Instant;
 
-use glam::{Mat4, Vec3};
-use skin_graph::{
-    execute, GraphCache, Handle, Image as GraphImage, ImageState, RenderGraph, TransientPool,
-};
-use skin_shaders::interface::{FrameUniforms, LightUniform, Pod, MAX_GAUSSIANS, MAX_LIGHTS};
-use skin_vk::{
-    vk, Buffer, BufferDesc, Context, GpuTimer, Image, ImageDesc, MemoryLocation, Sampler,
-    SamplerDesc,
-};
+use skin_graph::{execute, GraphCache, Handle, Image as GraphImage, RenderGraph};
+use skin_shaders::interface::MAX_GAUSSIANS;
+use skin_vk::{vk, Buffer, Context, FrameRing, Image, ImageDesc, Sampler, SamplerDesc};
 
-use crate::environment::{sh9_constant, sh9_from_exr, Sh9};
+pub use crate::frame_slots::FrameTimings;
+pub use crate::frame_state::{MaterialScalars, RenderToggles};
+pub use crate::target::FrameTarget;
+pub use skin_graph::ImageState;
+
+use crate::frame_slots::{FrameSlots, FRAME_SCOPE};
+use crate::frame_state::{check_camera, check_lights, check_scalars, check_vertices, FrameState};
 use crate::harness::TrackedImage;
-use crate::material::ResolvedMaterial;
-use crate::material_textures::{TextureTexels, Textures};
-use crate::mesh::{Mesh, Vertex};
+use crate::material::{MaterialDesc, ProfileSource, ResolvedMaterial};
+use crate::material_textures::{self, MapTexels, TextureTexels, Textures};
+use crate::mesh::Mesh;
 use crate::passes::{
     blur_chain, dump, final_pass, irradiance, seams, shadow, stretch, FrameInputs, Pipelines,
     RGBA16F,
 };
-use crate::scene::{EnvironmentSource, Light, Scene};
+use crate::scene::{Camera, Light, Scene};
 
-/// Fresnel reflectance at normal incidence for skin, eta = 1.4 (REFERENCE.md s. 3).
-const SKIN_F0: f32 = 0.028;
+/// The most frames in flight a renderer keeps resources for.
+pub const MAX_FRAMES_IN_FLIGHT: usize = 3;
 
 /// Everything that can go wrong building or rendering a frame; messages name the cause.
 #[derive(Debug, thiserror::Error)]
@@ -58,6 +63,51 @@ pub enum RenderError {
     Harness(#[from] crate::harness::HarnessError),
     #[error("{0}")]
     Unsupported(String),
+    #[error("{count} lights; at most {max} are supported")]
+    TooManyLights { count: usize, max: usize },
+    #[error("{count} Gaussians; the blur chain supports at most {max}")]
+    TooManyGaussians { count: usize, max: usize },
+    #[error("{what} is not finite")]
+    NotFinite { what: String },
+    #[error("{what} = {value} is out of range {range}")]
+    OutOfRange {
+        what: &'static str,
+        value: f32,
+        range: String,
+    },
+    #[error("camera: {0}")]
+    InvalidCamera(String),
+    #[error("lights[{index}]: {reason}")]
+    InvalidLight { index: usize, reason: String },
+    #[error(
+        "{positions} positions and {normals} normals for a mesh of {expected} vertices \
+         (vertex updates keep the topology: one position and one normal per vertex)"
+    )]
+    VertexCount {
+        positions: usize,
+        normals: usize,
+        expected: usize,
+    },
+    #[error("the material's profile is a fixed table ({0}); its Gaussian count cannot change")]
+    FixedProfile(&'static str),
+    #[error("frame target {format:?}: {reason}")]
+    UnsupportedTarget { format: vk::Format, reason: String },
+    #[error("frame {frame} after frame {last}: frame indices must increase")]
+    FrameOrder { frame: u64, last: u64 },
+    #[error(
+        "frame {frame} uses slot {slot}, but frame {pending} recorded into that slot has not \
+         finished on the GPU: wait for it (its fence) before recording frame {frame} \
+         (frames_in_flight = {frames_in_flight}), or call discard_frame({pending}) if it was \
+         never submitted"
+    )]
+    FrameInFlight {
+        frame: u64,
+        slot: usize,
+        pending: u64,
+        frames_in_flight: usize,
+    },
+    #[error("frames_in_flight = {0}: must be 1..={MAX_FRAMES_IN_FLIGHT}")]
+    FramesInFlight(usize),
 }
 
 /// What one frame produced.
@@ -79,7 +129,7 @@ pub struct FrameOutput {
     pub graph_cache_hit: bool,
 }
 
-/// Per-frame options.
+/// Per-frame options of [`Renderer::render`].
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FrameOptions {
     /// Read the final image back into [`FrameOutput::image`].
@@ -88,76 +138,197 @@ pub struct FrameOptions {
     pub dump_passes: bool,
 }
 
+/// How a renderer is built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RendererOptions {
+    /// Slots of per-frame resources (uniforms, vertex buffer, transient images, timestamp
+    /// queries), 1..=[`MAX_FRAMES_IN_FLIGHT`]: frame `f` uses slot `f % frames_in_flight`.
+    pub frames_in_flight: usize,
+}
+
+impl Default for RendererOptions {
+    fn default() -> Self {
+        RendererOptions {
+            frames_in_flight: 2,
+        }
+    }
+}
+
+/// What recording a frame did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RecordedFrame {
+    pub frame: u64,
+    /// The slot of per-frame resources it used (`frame % frames_in_flight`).
+    pub slot: usize,
+    /// CPU time to check, update the slot, build, compile (cached) and record the graph, ms.
+    pub cpu_record_ms: f64,
+    /// Whether the compiled graph came from the cache.
+    pub graph_cache_hit: bool,
+}
+
+/// Device objects shared by every frame (the graph's closures borrow them).
+struct Resources {
+    pipelines: Pipelines,
+    linear: Sampler,
+    nearest: Sampler,
+    textures: Textures,
+    indices: Buffer,
+    index_count: u32,
+}
+
+impl Resources {
+    fn destroy(self, ctx: &Context) {
+        self.pipelines.destroy(ctx);
+        ctx.destroy_sampler(self.linear);
+        ctx.destroy_sampler(self.nearest);
+        self.textures.destroy(ctx);
+        ctx.destroy_buffer(self.indices);
+    }
+}
+
+/// `expr?`, but on error first destroys the parts already built (each has `destroy(self, ctx)`).
+macro_rules! or_destroy {
+    ($ctx:expr, $e:expr, $($built:expr),*) => {
+        match $e {
+            Ok(v) => v,
+            Err(err) => {
+                $( $built.destroy($ctx); )*
+                return Err(err.into());
+            }
+        }
+    };
+}
+
 /// The skin renderer for one scene.
 pub struct Renderer {
-    scene: Scene,
-    material: ResolvedMaterial,
+    state: FrameState,
     base_mesh: Mesh,
     res: Resources,
-    pool: TransientPool,
+    slots: FrameSlots,
+    /// Command buffers and fences for frames this renderer submits itself.
+    ring: FrameRing,
+    /// The image [`Renderer::render`] draws into and reads back (the camera's size).
+    output: TrackedImage,
     cache: GraphCache,
-    timer: GpuTimer,
     last_graph: String,
-    mean_texels_per_mm: f32,
-    /// The environment radiance as order-2 SH (constant or projected from the equirect map).
-    environment_sh: Sh9,
 }
 
 impl Renderer {
-    /// Loads the scene's mesh, material and textures and builds the pipelines.
+    /// Loads the scene's mesh, material and textures and builds the pipelines, with 2 frames in
+    /// flight.
     pub fn new(ctx: &Context, scene: &Scene) -> Result<Renderer, RenderError> {
-        if scene.lights.len() > MAX_LIGHTS {
-            return Err(RenderError::Unsupported(format!(
-                "{}: {} lights; at most {MAX_LIGHTS} are supported",
-                scene.label,
-                scene.lights.len()
-            )));
+        Self::with_options(ctx, scene, RendererOptions::default())
+    }
+
+    /// As [`Renderer::new`], with `options`. On any error every device object made so far is
+    /// destroyed.
+    pub fn with_options(
+        ctx: &Context,
+        scene: &Scene,
+        options: RendererOptions,
+    ) -> Result<Renderer, RenderError> {
+        let n = options.frames_in_flight;
+        if !(1..=MAX_FRAMES_IN_FLIGHT).contains(&n) {
+            return Err(RenderError::FramesInFlight(n));
         }
+        check_lights(&scene.lights)?;
+        check_camera(&scene.camera)?;
         let material = scene.resolve_material()?;
-        if material.gaussians.len() > MAX_GAUSSIANS {
-            return Err(RenderError::Unsupported(format!(
-                "{}: {} Gaussians; the blur chain supports at most {MAX_GAUSSIANS}",
-                scene.label,
-                material.gaussians.len()
-            )));
-        }
-        let k = scene.environment.intensity;
-        let environment_sh = match &scene.environment.source {
-            EnvironmentSource::Constant(c) => sh9_constant(c.map(|v| v * k)),
-            EnvironmentSource::Map(path) => sh9_from_exr(path, k)?,
-        };
+        check_gaussians(&material)?;
         let base_mesh = scene.mesh.build()?;
         let mesh = scene.mesh_for_frame(&base_mesh, 0)?;
         // Everything that reads user files runs before any device object exists, so a bad file
         // returns its error without leaking pipelines or images.
         let texels = TextureTexels::load(&material)?;
-        let res = Resources::new(ctx, scene, &texels, &mesh)?;
-        let mean_texels_per_mm = mean_texels_per_mm(&mesh, scene.render.irradiance_size);
+        let state = FrameState::new(scene, material, mesh)?;
+
+        let pipelines = Pipelines::new(ctx, scene.render.seams)?;
+        let sampler = |name: &str, filter| SamplerDesc {
+            name: name.into(),
+            filter,
+            address_mode: vk::SamplerAddressMode::CLAMP_TO_EDGE,
+            compare: None,
+        };
+        let linear = or_destroy!(
+            ctx,
+            ctx.create_sampler(&sampler("linear-clamp", vk::Filter::LINEAR)),
+            pipelines
+        );
+        let nearest = or_destroy!(
+            ctx,
+            ctx.create_sampler(&sampler("nearest-clamp", vk::Filter::NEAREST)),
+            pipelines,
+            Sampled(linear)
+        );
+        let textures = or_destroy!(
+            ctx,
+            Textures::new(ctx, &texels),
+            pipelines,
+            Sampled(linear),
+            Sampled(nearest)
+        );
+        let index_bytes: Vec<u8> = state
+            .mesh
+            .indices
+            .iter()
+            .flat_map(|i| i.to_le_bytes())
+            .collect();
+        let indices = or_destroy!(
+            ctx,
+            ctx.upload_buffer("indices", vk::BufferUsageFlags::INDEX_BUFFER, &index_bytes),
+            pipelines,
+            Sampled(linear),
+            Sampled(nearest),
+            textures
+        );
+        let res = Resources {
+            pipelines,
+            linear,
+            nearest,
+            textures,
+            indices,
+            index_count: state.mesh.indices.len() as u32,
+        };
+        let slots = or_destroy!(
+            ctx,
+            FrameSlots::new(ctx, n, state.mesh.positions.len()),
+            res
+        );
+        let ring = or_destroy!(ctx, FrameRing::new(ctx, n, "renderer"), slots, res);
+        let output = or_destroy!(ctx, output_image(ctx, &scene.camera), ring, slots, res);
         Ok(Renderer {
-            scene: scene.clone(),
-            material,
+            state,
             base_mesh,
             res,
-            pool: TransientPool::new(),
+            slots,
+            ring,
+            output,
             cache: GraphCache::new(),
-            timer: GpuTimer::new(ctx, 64)?,
             last_graph: String::new(),
-            mean_texels_per_mm,
-            environment_sh,
         })
     }
 
+    /// The scene as currently set (camera, lights, environment, material, render settings).
     pub fn scene(&self) -> &Scene {
-        &self.scene
+        &self.state.scene
     }
 
     pub fn material(&self) -> &ResolvedMaterial {
-        &self.material
+        &self.state.material
+    }
+
+    /// The mesh with its current vertices.
+    pub fn mesh(&self) -> &Mesh {
+        &self.state.mesh
+    }
+
+    pub fn frames_in_flight(&self) -> usize {
+        self.slots.len()
     }
 
     /// Texel density of the irradiance texture averaged over the mesh (used when stretch is off).
     pub fn mean_texels_per_mm(&self) -> f32 {
-        self.mean_texels_per_mm
+        self.state.mean_texels_per_mm()
     }
 
     /// Text dump of the last compiled frame graph (passes, resources, barriers).
@@ -165,80 +336,242 @@ impl Renderer {
         &self.last_graph
     }
 
-    /// Renders animation frame `frame` and waits for it.
+    /// The render toggles as currently set.
+    pub fn toggles(&self) -> RenderToggles {
+        let r = &self.state.scene.render;
+        RenderToggles {
+            tsm: r.tsm,
+            stretch: r.stretch,
+            seams: r.seams,
+            specular: r.specular,
+        }
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // Per-frame state. Each setter checks its input and changes nothing on error; what it
+    // changes reaches the GPU with the next recorded frame.
+
+    /// The camera (position, target, up, field of view; width and height size the image of
+    /// [`Renderer::render`], while a recorded frame takes its aspect from its target).
+    pub fn set_camera(&mut self, camera: &Camera) -> Result<(), RenderError> {
+        check_camera(camera)?;
+        self.state.scene.camera = camera.clone();
+        Ok(())
+    }
+
+    /// The lights, at most [`skin_shaders::interface::MAX_LIGHTS`]. A different count changes the frame's passes (one
+    /// shadow map per light): the first frame with a new count takes its transients from the
+    /// slot's pool, or creates them.
+    pub fn set_lights(&mut self, lights: &[Light]) -> Result<(), RenderError> {
+        check_lights(lights)?;
+        self.state.scene.lights = lights.to_vec();
+        Ok(())
+    }
+
+    /// Scale of the environment's radiance (the scene's `[environment] intensity`), >= 0.
+    pub fn set_environment_intensity(&mut self, intensity: f32) -> Result<(), RenderError> {
+        if !intensity.is_finite() {
+            return Err(RenderError::NotFinite {
+                what: format!("environment intensity = {intensity}"),
+            });
+        }
+        if intensity < 0.0 {
+            return Err(RenderError::OutOfRange {
+                what: "environment intensity",
+                value: intensity,
+                range: ">= 0".into(),
+            });
+        }
+        self.state.set_environment_intensity(intensity);
+        Ok(())
+    }
+
+    /// rho_s, roughness and mix (uniforms only).
+    pub fn set_material_scalars(&mut self, s: MaterialScalars) -> Result<(), RenderError> {
+        check_scalars(&s)?;
+        let (m, d) = (&mut self.state.material, &mut self.state.scene.material);
+        (m.rho_s, m.roughness, m.mix) = (s.rho_s, s.roughness, s.mix);
+        (d.rho_s, d.roughness, d.mix) = (s.rho_s, s.roughness, s.mix);
+        Ok(())
+    }
+
+    /// The material's current scalars.
+    pub fn material_scalars(&self) -> MaterialScalars {
+        let m = &self.state.material;
+        MaterialScalars {
+            rho_s: m.rho_s,
+            roughness: m.roughness,
+            mix: m.mix,
+        }
+    }
+
+    /// Which parts of the technique run. Seams change the texture-space pipelines (built once per
+    /// setting and kept); stretch and seams change the frame's passes.
+    pub fn set_toggles(&mut self, t: RenderToggles) -> Result<(), RenderError> {
+        let r = &mut self.state.scene.render;
+        (r.tsm, r.stretch, r.seams, r.specular) = (t.tsm, t.stretch, t.seams, t.specular);
+        Ok(())
+    }
+
+    /// A new material: the profile is resolved (refitted) again, and only the maps whose source
+    /// changed are loaded and uploaded; the textures they replace are destroyed once no frame in
+    /// flight can use them. On error nothing changes.
+    pub fn set_material(&mut self, ctx: &Context, desc: &MaterialDesc) -> Result<(), RenderError> {
+        let material = crate::material::resolve(desc)?;
+        check_gaussians(&material)?;
+        let old = &self.state.material;
+        // Files first (no device object yet), then uploads (undone on failure), then the swap.
+        let albedo = (material.albedo != old.albedo)
+            .then(|| material_textures::albedo_texels(&material.albedo))
+            .transpose()?;
+        let normal = (material.normal_map != old.normal_map)
+            .then(|| material_textures::normal_texels(&material.normal_map))
+            .transpose()?;
+        let specular = (material.specular_map != old.specular_map)
+            .then(|| material_textures::specular_texels(&material.specular_map))
+            .transpose()?;
+        let mut uploaded: Vec<(usize, Image)> = Vec::new();
+        let maps: [(&str, &Option<MapTexels>); 3] = [
+            ("albedo", &albedo),
+            ("normal-map", &normal),
+            ("specular-map", &specular),
+        ];
+        for (i, (name, texels)) in maps.into_iter().enumerate() {
+            let Some(texels) = texels else { continue };
+            match material_textures::upload_map(ctx, name, texels) {
+                Ok(image) => uploaded.push((i, image)),
+                Err(e) => {
+                    for (_, image) in uploaded {
+                        ctx.destroy_image(image);
+                    }
+                    return Err(e.into());
+                }
+            }
+        }
+        for (i, image) in uploaded {
+            let t = &mut self.res.textures;
+            let slot = match i {
+                0 => &mut t.albedo,
+                1 => &mut t.normal,
+                _ => &mut t.specular,
+            };
+            let old = std::mem::replace(slot, image);
+            self.slots.retire(ctx, old);
+        }
+        self.state.material = material;
+        self.state.scene.material = desc.clone();
+        Ok(())
+    }
+
+    /// Refit the material's profile with `count` Gaussians (2..=[`MAX_GAUSSIANS`]); only for
+    /// presets and physical parameters (a published or given table is fixed).
+    pub fn set_gaussian_count(&mut self, ctx: &Context, count: usize) -> Result<(), RenderError> {
+        if !(2..=MAX_GAUSSIANS).contains(&count) {
+            return Err(RenderError::OutOfRange {
+                what: "Gaussian count",
+                value: count as f32,
+                range: format!("2..={MAX_GAUSSIANS}"),
+            });
+        }
+        let mut desc = self.state.scene.material.clone();
+        match &mut desc.profile {
+            ProfileSource::Preset { gaussian_count, .. }
+            | ProfileSource::Physical { gaussian_count, .. } => *gaussian_count = count,
+            ProfileSource::DeonSkin => return Err(RenderError::FixedProfile("deon-skin")),
+            ProfileSource::Table(_) => return Err(RenderError::FixedProfile("gaussians = [...]")),
+        }
+        self.set_material(ctx, &desc)
+    }
+
+    /// New positions and normals for the mesh's vertices (same count and order; tangents are
+    /// recomputed from the UVs). Each slot rewrites its vertex buffer when it is next used.
+    pub fn update_vertices(
+        &mut self,
+        positions: &[[f32; 3]],
+        normals: &[[f32; 3]],
+    ) -> Result<(), RenderError> {
+        check_vertices(positions, normals, self.state.mesh.positions.len())?;
+        self.state.set_vertices(positions, normals);
+        Ok(())
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // Frames
+
+    /// Records frame `frame` into `cmd` (a primary command buffer in the recording state,
+    /// outside a render pass), rendering into `target`.
+    ///
+    /// Contract: frame indices increase; frame `f` uses slot `f % frames_in_flight`, so before
+    /// recording it the GPU must have finished the frame last recorded into that slot (frame
+    /// `f - frames_in_flight` with consecutive indices: wait for its fence). That is checked
+    /// without waiting ([`RenderError::FrameInFlight`]): exactly where the device has
+    /// `hostQueryReset`, else only once the old frame has started. Every recorded frame must be
+    /// submitted (or [`Renderer::discard_frame`]ed), in order, on one queue; the target must stay
+    /// alive until the frame finished. On error the command buffer's contents are undefined:
+    /// reset it.
+    pub fn record(
+        &mut self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        target: &FrameTarget,
+        frame: u64,
+    ) -> Result<RecordedFrame, RenderError> {
+        self.record_frame(ctx, cmd, target, frame, &[])
+    }
+
+    /// Records frame `frame` into the renderer's own command buffer for its slot and submits it
+    /// on the context's queue, waiting on `waits` and signalling `signals` (for example a
+    /// swapchain's acquire and render-finished semaphores). Before reusing the slot it waits for
+    /// the slot's previous submission if that is still running (counted as
+    /// [`skin_vk::BlockingWait::SlotReuseFence`]); it never waits for the frame it submits.
+    pub fn submit(
+        &mut self,
+        ctx: &Context,
+        target: &FrameTarget,
+        frame: u64,
+        waits: &[vk::SemaphoreSubmitInfo<'_>],
+        signals: &[vk::SemaphoreSubmitInfo<'_>],
+    ) -> Result<RecordedFrame, RenderError> {
+        self.submit_frame(ctx, target, frame, waits, signals, &[])
+    }
+
+    /// Renders animation frame `frame` of the scene into the renderer's own RGBA16F image (the
+    /// camera's size), submits it, waits for it and returns its GPU times, and the image and
+    /// intermediates when asked. Built on [`Renderer::submit`]; for tools and tests.
     pub fn render(
         &mut self,
         ctx: &Context,
         frame: u32,
         options: FrameOptions,
     ) -> Result<FrameOutput, RenderError> {
-        if self.scene.animation.is_some() {
-            let mesh = self.scene.mesh_for_frame(&self.base_mesh, frame)?;
-            write_vertices(&mut self.res.vertices, &mesh);
+        if self.state.scene.animation.is_some() {
+            let mesh = self.state.scene.mesh_for_frame(&self.base_mesh, frame)?;
+            self.state.set_mesh(mesh);
         }
-        let uniforms = self.uniforms();
-        self.res
-            .uniforms
-            .mapped_slice_mut()
-            .expect("uniform buffer is host-visible")
-            .copy_from_slice(uniforms.as_bytes());
-
+        self.ensure_output_size(ctx)?;
         let dump_targets = if options.dump_passes {
+            let scene = &self.state.scene;
             let layout = dump::Layout {
-                lights: self.scene.lights.len(),
-                shadow_size: self.scene.render.shadow_size,
-                irradiance_size: self.scene.render.irradiance_size,
-                gaussians: self.material.gaussians.len(),
+                lights: scene.lights.len(),
+                shadow_size: scene.render.shadow_size,
+                irradiance_size: scene.render.irradiance_size,
+                gaussians: self.state.material.gaussians.len(),
             };
             dump::create_targets(ctx, &layout)?
         } else {
             Vec::new()
         };
-
-        let started = Instant::now();
-        let mut rg = RenderGraph::new();
-        self.res.declare_frame(
-            &mut rg,
-            &self.scene,
-            &self.material,
-            self.mean_texels_per_mm,
-            &dump_targets,
-        );
-        // A compile error is a bug in declare_frame, not bad input; the context's finish() then also
-        // reports the dump copies as leaked.
-        let compiled = rg.compile_cached(&mut self.cache)?;
-        let graph_cache_hit = self.cache.last_was_hit();
-        if !graph_cache_hit || self.last_graph.is_empty() {
-            self.last_graph = compiled.to_string();
-        }
-        let (pool, timer) = (&mut self.pool, &mut self.timer);
-        let mut cpu_record_ms = 0.0;
-        let mut submitted = Instant::now();
-        let result = ctx.submit_and_wait(|cmd| {
-            timer.reset(ctx, cmd);
-            let r = execute(compiled, ctx, cmd, pool, Some(timer));
-            cpu_record_ms = started.elapsed().as_secs_f64() * 1e3;
-            submitted = Instant::now();
-            r
-        });
-        let submit_wait_ms = submitted.elapsed().as_secs_f64() * 1e3;
-        let outcome: Result<(), RenderError> = match result {
-            Ok(Ok(())) => Ok(()),
-            Ok(Err(e)) => Err(e.into()),
-            Err(e) => Err(e.into()),
-        };
+        let result = self.render_into_output(ctx, &dump_targets);
+        // Read the dump copies back if the frame ran, and destroy them either way (the frame
+        // finished, or failed before or at submission).
         let mut out = FrameOutput {
-            width: self.res.output.width(),
-            height: self.res.output.height(),
-            cpu_record_ms,
-            submit_wait_ms,
-            graph_cache_hit,
+            width: self.output.width(),
+            height: self.output.height(),
             ..Default::default()
         };
-        // Read the dump copies back if the frame ran, and destroy them either way.
         let mut read_error = None;
         for (name, image) in dump_targets {
-            if outcome.is_ok() && read_error.is_none() {
+            if result.is_ok() && read_error.is_none() {
                 match ctx.read_image_rgba_f32(&image, ImageState::TRANSFER_SRC) {
                     Ok(data) => out
                         .dumps
@@ -248,13 +581,16 @@ impl Renderer {
             }
             ctx.destroy_image(image);
         }
-        outcome?;
+        let (recorded, submit_wait_ms, timings) = result?;
         if let Some(e) = read_error {
             return Err(e.into());
         }
-        out.pass_ms = self.timer.resolve(ctx)?;
+        out.cpu_record_ms = recorded.cpu_record_ms;
+        out.graph_cache_hit = recorded.graph_cache_hit;
+        out.submit_wait_ms = submit_wait_ms;
+        out.pass_ms = timings.passes;
         if options.readback || options.dump_passes {
-            out.image = self.res.output.read(ctx)?;
+            out.image = self.output.read(ctx)?;
             if options.dump_passes {
                 out.dumps
                     .push(("final".into(), out.width, out.height, out.image.clone()));
@@ -263,292 +599,280 @@ impl Renderer {
         Ok(out)
     }
 
-    /// Destroys every device object the renderer made.
+    /// GPU times of the newest frame known to have finished (read without waiting, when a slot
+    /// is reused or by [`Renderer::poll`]).
+    pub fn last_completed_timings(&self) -> Option<&FrameTimings> {
+        self.slots.last_timings()
+    }
+
+    /// Collect the GPU times of every finished frame without waiting; returns the newest frame
+    /// index known to have finished.
+    pub fn poll(&mut self, ctx: &Context) -> Result<Option<u64>, RenderError> {
+        self.slots.poll(ctx)
+    }
+
+    /// Forget frame `frame`, recorded but never submitted (so its slot can be reused). Returns
+    /// whether it was the slot's pending frame.
+    pub fn discard_frame(&mut self, frame: u64) -> bool {
+        self.slots.discard(frame)
+    }
+
+    /// The index after the last recorded frame (0 before the first).
+    pub fn next_frame_index(&self) -> u64 {
+        self.slots.next_frame()
+    }
+
+    /// Wait for every frame this renderer submitted itself ([`Renderer::submit`]) and collect
+    /// their timings. Frames recorded into a caller's command buffers are the caller's to wait for.
+    pub fn wait_submitted(&mut self, ctx: &Context) -> Result<(), RenderError> {
+        for slot in 0..self.ring.len() {
+            self.ring.wait(ctx, slot)?;
+        }
+        self.slots.poll(ctx)?;
+        Ok(())
+    }
+
+    /// Destroys every device object the renderer made. Frames it submitted are waited for;
+    /// frames recorded into a caller's command buffers must have finished.
     pub fn destroy(self, ctx: &Context) {
-        self.pool.destroy(ctx);
-        self.timer.destroy(ctx);
+        self.ring.destroy(ctx);
+        self.slots.destroy(ctx);
+        self.output.destroy(ctx);
         self.res.destroy(ctx);
     }
 
-    /// The frame's uniform block (frame.glsl).
-    fn uniforms(&self) -> FrameUniforms {
-        let scene = &self.scene;
-        let bounds = self.base_mesh.bounds();
-        let centre = Vec3::from(bounds.center());
-        let radius = bounds.radius().max(1e-3);
-        let cam = &scene.camera;
-        let dist = (Vec3::from(cam.position) - centre).length();
-        let near = (dist - radius * 1.05).max(dist * 1e-3).max(0.1);
-        let far = dist + radius * 1.05;
-        let view_proj = cam.proj(near, far) * cam.view();
+    // -----------------------------------------------------------------------------------------
+    // Internals
 
-        let mut u = FrameUniforms {
-            view_proj: view_proj.to_cols_array_2d(),
-            camera_pos: [cam.position[0], cam.position[1], cam.position[2], 1.0],
-            ..Default::default()
-        };
-        let mean = self.environment_sh[0].map(|c| c * 0.282_094_8); // L_00 Y_00
-        u.environment = [mean[0], mean[1], mean[2], 0.0];
-        for (slot, c) in u.environment_sh.iter_mut().zip(&self.environment_sh) {
-            *slot = [c[0], c[1], c[2], 0.0];
-        }
-        let m = &self.material;
-        u.material = [m.rho_s, m.roughness, m.mix, SKIN_F0];
-        let r = &scene.render;
-        let on = |b: bool| if b { 1.0 } else { 0.0 };
-        u.flags = [on(r.tsm), on(r.stretch), on(r.specular), on(r.seams)];
-        u.counts = [
-            scene.lights.len() as f32,
-            m.gaussians.len() as f32,
-            r.irradiance_size as f32,
-            self.mean_texels_per_mm,
-        ];
-        for (slot, (v, w)) in u.gaussians.iter_mut().zip(&m.gaussians) {
-            *slot = [*v, w[0], w[1], w[2]];
-        }
-        for (slot, light) in u.lights.iter_mut().zip(&scene.lights) {
-            *slot = light_uniform(light, centre, radius, r.shadow_size);
-        }
-        u
-    }
-}
-
-/// A light's uniforms and its shadow camera, framing the mesh's bounding sphere.
-fn light_uniform(light: &Light, centre: Vec3, radius: f32, shadow_size: u32) -> LightUniform {
-    let pick_up = |dir: Vec3| {
-        if dir.normalize().y.abs() > 0.99 {
-            Vec3::Z
-        } else {
-            Vec3::Y
-        }
-    };
-    let (position_kind, radiance, view_proj, texel_mm) = match light {
-        Light::Point {
-            position,
-            intensity,
-        } => {
-            let p = Vec3::from(*position);
-            let d = (p - centre).length().max(radius * 1.01);
-            let half_angle = (radius / d).clamp(1e-3, 0.99).asin() * 1.05;
-            let view = Mat4::look_at_rh(p, centre, pick_up(centre - p));
-            let proj = Mat4::perspective_rh(
-                2.0 * half_angle,
-                1.0,
-                (d - radius * 1.05).max(d * 1e-3),
-                d + radius * 1.05,
-            );
-            let texel_mm = 2.0 * d * half_angle.tan() / shadow_size as f32;
-            ([p.x, p.y, p.z, 0.0], *intensity, proj * view, texel_mm)
-        }
-        Light::Directional {
-            direction,
-            irradiance,
-        } => {
-            let travel = Vec3::from(*direction).normalize();
-            let to_light = -travel;
-            let eye = centre + to_light * (2.0 * radius);
-            let view = Mat4::look_at_rh(eye, centre, pick_up(travel));
-            let r = radius * 1.05;
-            let proj = Mat4::orthographic_rh(-r, r, -r, r, 0.0, 4.0 * radius);
-            (
-                [to_light.x, to_light.y, to_light.z, 1.0],
-                *irradiance,
-                proj * view,
-                2.0 * r / shadow_size as f32,
-            )
-        }
-    };
-    LightUniform {
-        position_kind,
-        radiance: [radiance[0], radiance[1], radiance[2], 0.0],
-        view_proj: view_proj.to_cols_array_2d(),
-        // Bias: a couple of shadow-map texels plus a fixed 0.25 mm against acne on curved skin; the
-        // shader also offsets the lookup along the normal by 1.5 texels (w).
-        shadow: [
-            2.0 * texel_mm + 0.25,
-            1.0,
-            1.0 / shadow_size as f32,
-            texel_mm,
-        ],
-    }
-}
-
-/// Irradiance texels per mm of surface, averaged: size * sqrt(UV area / surface area).
-fn mean_texels_per_mm(mesh: &Mesh, size: u32) -> f32 {
-    let uv_area: f64 = mesh
-        .indices
-        .chunks_exact(3)
-        .map(|t| {
-            let [a, b, c] =
-                [0, 1, 2].map(|k| glam::DVec2::from(mesh.uvs[t[k] as usize].map(f64::from)));
-            0.5 * (b - a).perp_dot(c - a).abs()
-        })
-        .sum();
-    let area = mesh.surface_area().max(1e-12);
-    (size as f64 * (uv_area / area).sqrt()) as f32
-}
-
-fn write_vertices(buffer: &mut Buffer, mesh: &Mesh) {
-    let bytes = Vertex::slice_as_bytes(&mesh.vertices());
-    let mapped = buffer
-        .mapped_slice_mut()
-        .expect("vertex buffer is host-visible");
-    mapped[..bytes.len()].copy_from_slice(&bytes);
-}
-
-/// Device objects that stay fixed while a frame is recorded (the graph's closures borrow them).
-struct Resources {
-    pipelines: Pipelines,
-    linear: Sampler,
-    nearest: Sampler,
-    textures: Textures,
-    vertices: Buffer,
-    indices: Buffer,
-    index_count: u32,
-    uniforms: Buffer,
-    output: TrackedImage,
-}
-
-impl Resources {
-    fn new(
+    /// Render into the own output image with the next frame index; wait; return the timings.
+    fn render_into_output(
+        &mut self,
         ctx: &Context,
-        scene: &Scene,
-        texels: &TextureTexels,
-        mesh: &Mesh,
-    ) -> Result<Resources, RenderError> {
-        let pipelines = Pipelines::new(ctx, scene.render.seams)?;
-        let sampler = |name: &str, filter| SamplerDesc {
-            name: name.into(),
-            filter,
-            address_mode: vk::SamplerAddressMode::CLAMP_TO_EDGE,
-            compare: None,
-        };
-        let linear = ctx.create_sampler(&sampler("linear-clamp", vk::Filter::LINEAR))?;
-        let nearest = ctx.create_sampler(&sampler("nearest-clamp", vk::Filter::NEAREST))?;
-        let textures = Textures::new(ctx, texels)?;
+        dumps: &[(String, Image)],
+    ) -> Result<(RecordedFrame, f64, FrameTimings), RenderError> {
+        let frame = self.slots.next_frame();
+        let target = FrameTarget::new(
+            self.output.image.raw,
+            self.output.image.view,
+            RGBA16F,
+            self.output.image.extent(),
+            self.output.image.desc.usage,
+            ImageState::TRANSFER_SRC,
+            ImageState::TRANSFER_SRC,
+        );
+        let recorded = self.submit_frame(ctx, &target, frame, &[], &[], dumps)?;
+        let submitted = Instant::now();
+        self.ring.wait(ctx, recorded.slot)?;
+        let submit_wait_ms = submitted.elapsed().as_secs_f64() * 1e3;
+        if !self.slots.collect(ctx, recorded.slot)? {
+            return Err(RenderError::Unsupported(format!(
+                "frame {frame}: its fence signalled but its timestamp queries are not available"
+            )));
+        }
+        let timings = self
+            .slots
+            .last_timings()
+            .filter(|t| t.frame == frame)
+            .cloned()
+            .unwrap_or_default();
+        Ok((recorded, submit_wait_ms, timings))
+    }
 
-        let mut vertices = ctx.create_buffer(&BufferDesc {
-            name: "vertices".into(),
-            size: (mesh.positions.len() * std::mem::size_of::<Vertex>()) as u64,
-            usage: vk::BufferUsageFlags::VERTEX_BUFFER,
-            location: MemoryLocation::CpuToGpu,
-        })?;
-        write_vertices(&mut vertices, mesh);
-        let index_bytes: Vec<u8> = mesh.indices.iter().flat_map(|i| i.to_le_bytes()).collect();
-        let indices =
-            ctx.upload_buffer("indices", vk::BufferUsageFlags::INDEX_BUFFER, &index_bytes)?;
-        let uniforms = ctx.create_buffer(&BufferDesc {
-            name: "frame-uniforms".into(),
-            size: std::mem::size_of::<FrameUniforms>() as u64,
-            usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
-            location: MemoryLocation::CpuToGpu,
-        })?;
-        // Tracked: created in TRANSFER_SRC, the state every frame leaves it in, so even the second
-        // frame's graph matches the first and comes from the cache.
-        let output = TrackedImage::new(
-            ctx,
-            &ImageDesc::new(
-                "final",
-                scene.camera.width,
-                scene.camera.height,
-                RGBA16F,
-                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
-            ),
-        )?;
-        Ok(Resources {
-            pipelines,
-            linear,
-            nearest,
-            textures,
-            vertices,
-            indices,
-            index_count: mesh.indices.len() as u32,
-            uniforms,
-            output,
+    fn submit_frame(
+        &mut self,
+        ctx: &Context,
+        target: &FrameTarget,
+        frame: u64,
+        waits: &[vk::SemaphoreSubmitInfo<'_>],
+        signals: &[vk::SemaphoreSubmitInfo<'_>],
+        dumps: &[(String, Image)],
+    ) -> Result<RecordedFrame, RenderError> {
+        // Checked before the ring slot is touched (and maybe waited for).
+        if let Some(last) = self.slots.last_recorded() {
+            if frame <= last {
+                return Err(RenderError::FrameOrder { frame, last });
+            }
+        }
+        let slot = self.slots.slot_of(frame);
+        let cmd = self.ring.begin(ctx, slot)?;
+        let recorded = match self.record_frame(ctx, cmd, target, frame, dumps) {
+            Ok(r) => r,
+            Err(e) => {
+                self.ring.abandon(ctx, slot);
+                return Err(e);
+            }
+        };
+        if let Err(e) = self.ring.submit(ctx, slot, waits, signals) {
+            self.slots.discard(frame);
+            return Err(e.into());
+        }
+        Ok(recorded)
+    }
+
+    /// Replace the readback image when the camera's size changed.
+    fn ensure_output_size(&mut self, ctx: &Context) -> Result<(), RenderError> {
+        let cam = &self.state.scene.camera;
+        if (self.output.width(), self.output.height()) == (cam.width, cam.height) {
+            return Ok(());
+        }
+        let new = output_image(ctx, cam)?;
+        let old = std::mem::replace(&mut self.output, new);
+        self.slots.retire(ctx, old.image);
+        Ok(())
+    }
+
+    fn record_frame(
+        &mut self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        target: &FrameTarget,
+        frame: u64,
+        dumps: &[(String, Image)],
+    ) -> Result<RecordedFrame, RenderError> {
+        let started = Instant::now();
+        target.check(ctx)?;
+        let seams = self.state.scene.render.seams;
+        let pipelines = &mut self.res.pipelines;
+        if pipelines.for_frame(seams, target.format).is_none() {
+            target.check_device_support(ctx)?;
+            pipelines.ensure_uv(ctx, seams)?;
+            pipelines.ensure_final(ctx, target.format)?;
+        }
+        let slot_index = self.slots.claim(ctx, frame)?;
+
+        let state = &self.state;
+        let slot = self.slots.get_mut(slot_index);
+        slot.write(
+            &state.uniforms(target.extent),
+            &state.mesh,
+            state.mesh_generation,
+        );
+        slot.begin_timer(ctx, cmd);
+        let res = &self.res;
+        let inputs = FrameInputs {
+            pipelines: res
+                .pipelines
+                .for_frame(seams, target.format)
+                .expect("ensured above"),
+            textures: &res.textures,
+            linear: res.linear.raw,
+            nearest: res.nearest.raw,
+            uniforms: &slot.uniforms,
+            vertices: &slot.vertices,
+            indices: &res.indices,
+            index_count: res.index_count,
+        };
+        let target_image = target.as_image();
+        let mut rg = RenderGraph::new();
+        declare_frame(&mut rg, inputs, state, &target_image, target, dumps);
+        // A compile error is a bug in declare_frame, not bad input.
+        let compiled = rg.compile_cached(&mut self.cache)?;
+        let graph_cache_hit = self.cache.last_was_hit();
+        if !graph_cache_hit || self.last_graph.is_empty() {
+            self.last_graph = compiled.to_string();
+        }
+        slot.timer.begin(ctx, cmd, FRAME_SCOPE);
+        execute(compiled, ctx, cmd, &mut slot.pool, Some(&mut slot.timer))?;
+        slot.timer.end(ctx, cmd);
+        self.slots.recorded(slot_index, frame);
+        Ok(RecordedFrame {
+            frame,
+            slot: slot_index,
+            cpu_record_ms: started.elapsed().as_secs_f64() * 1e3,
+            graph_cache_hit,
         })
     }
+}
 
+/// A sampler to destroy through [`or_destroy!`].
+struct Sampled(Sampler);
+
+impl Sampled {
     fn destroy(self, ctx: &Context) {
-        self.pipelines.destroy(ctx);
-        ctx.destroy_sampler(self.linear);
-        ctx.destroy_sampler(self.nearest);
-        self.textures.destroy(ctx);
-        self.output.destroy(ctx);
-        for buffer in [self.vertices, self.indices, self.uniforms] {
-            ctx.destroy_buffer(buffer);
-        }
+        ctx.destroy_sampler(self.0);
     }
+}
 
-    /// What the passes read besides graph resources.
-    fn inputs(&self) -> FrameInputs<'_> {
-        FrameInputs {
-            pipelines: &self.pipelines,
-            textures: &self.textures,
-            linear: self.linear.raw,
-            nearest: self.nearest.raw,
-            uniforms: &self.uniforms,
-            vertices: &self.vertices,
-            indices: &self.indices,
-            index_count: self.index_count,
-        }
+fn check_gaussians(material: &ResolvedMaterial) -> Result<(), RenderError> {
+    if material.gaussians.len() > MAX_GAUSSIANS {
+        return Err(RenderError::TooManyGaussians {
+            count: material.gaussians.len(),
+            max: MAX_GAUSSIANS,
+        });
     }
+    Ok(())
+}
 
-    /// Declares one frame: the passes of the paper in order (see the module docs), then the
-    /// copies for `--dump-passes`.
-    fn declare_frame<'r>(
-        &'r self,
-        rg: &mut RenderGraph<'r>,
-        scene: &Scene,
-        material: &ResolvedMaterial,
-        mean_texels_per_mm: f32,
-        dumps: &'r [(String, Image)],
-    ) {
-        let f = self.inputs();
-        let r = &scene.render;
-        let n = r.irradiance_size;
+/// The readback image: RGBA16F at the camera's size, created in `TRANSFER_SRC` (the state every
+/// readback frame leaves it in, so even the second frame's graph comes from the cache).
+fn output_image(ctx: &Context, camera: &Camera) -> Result<TrackedImage, RenderError> {
+    Ok(TrackedImage::new(
+        ctx,
+        &ImageDesc::new(
+            "final",
+            camera.width,
+            camera.height,
+            RGBA16F,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+        ),
+    )?)
+}
 
-        let tsm = shadow::declare(rg, f, scene.lights.len(), r.shadow_size);
-        let stretch_map = stretch::declare(rg, f, n);
-        let lit = irradiance::declare(rg, f, n, &tsm);
-        let irradiance = if r.seams {
-            seams::declare(rg, f, n, lit.irradiance)
-        } else {
-            lit.irradiance
-        };
-        let chain_settings = blur_chain::Settings {
-            n,
-            gaussians: &material.gaussians,
-            stretch: r.stretch,
-            seams: r.seams,
-            mean_texels_per_mm,
-        };
-        let chain = blur_chain::declare(rg, f, &chain_settings, irradiance, stretch_map);
-        let mut target = self.output.import(rg);
-        let final_inputs = final_pass::Inputs {
-            chain: &chain.textures,
-            tsm: &tsm,
-            tsm_term: lit.tsm_term,
-            stretch: chain.stretch,
-        };
-        let size = (self.output.width(), self.output.height());
-        let pipeline = &self.pipelines.final_;
-        final_pass::declare(rg, f, pipeline, &final_inputs, &mut target, size);
-        self.output.export(rg, target);
+/// Declares one frame: the passes of the paper in order (see the module docs), the target
+/// imported in its initial state and exported in its final one, then the copies for
+/// `--dump-passes`.
+fn declare_frame<'r>(
+    rg: &mut RenderGraph<'r>,
+    f: FrameInputs<'r>,
+    state: &FrameState,
+    target_image: &'r Image,
+    target: &FrameTarget,
+    dumps: &'r [(String, Image)],
+) {
+    let scene = &state.scene;
+    let r = &scene.render;
+    let n = r.irradiance_size;
 
-        // The intermediates by the names `--dump-passes` writes them under.
-        let mut named: Vec<(String, Handle<GraphImage>)> = Vec::new();
-        named.extend(tsm.iter().enumerate().map(|(i, h)| (format!("tsm{i}"), *h)));
-        named.push(("stretch".into(), stretch_map));
-        named.push(("irradiance".into(), irradiance));
-        named.push(("tsm_term".into(), lit.tsm_term));
-        named.extend(
-            chain
-                .textures
-                .iter()
-                .enumerate()
-                .skip(1)
-                .map(|(i, h)| (format!("blur{i}"), *h)),
-        );
-        dump::declare(rg, dumps, &named);
-    }
+    let tsm = shadow::declare(rg, f, scene.lights.len(), r.shadow_size);
+    let stretch_map = stretch::declare(rg, f, n);
+    let lit = irradiance::declare(rg, f, n, &tsm);
+    let irradiance = if r.seams {
+        seams::declare(rg, f, n, lit.irradiance)
+    } else {
+        lit.irradiance
+    };
+    let chain_settings = blur_chain::Settings {
+        n,
+        gaussians: &state.material.gaussians,
+        stretch: r.stretch,
+        seams: r.seams,
+        mean_texels_per_mm: state.mean_texels_per_mm(),
+    };
+    let chain = blur_chain::declare(rg, f, &chain_settings, irradiance, stretch_map);
+    let mut out = rg.import_image(target_image, target.initial);
+    let final_inputs = final_pass::Inputs {
+        chain: &chain.textures,
+        tsm: &tsm,
+        tsm_term: lit.tsm_term,
+        stretch: chain.stretch,
+    };
+    let size = (target.extent.width, target.extent.height);
+    final_pass::declare(rg, f, &final_inputs, &mut out, size, target.clear);
+    rg.export_image(out, target.final_state);
+
+    // The intermediates by the names `--dump-passes` writes them under.
+    let mut named: Vec<(String, Handle<GraphImage>)> = Vec::new();
+    named.extend(tsm.iter().enumerate().map(|(i, h)| (format!("tsm{i}"), *h)));
+    named.push(("stretch".into(), stretch_map));
+    named.push(("irradiance".into(), irradiance));
+    named.push(("tsm_term".into(), lit.tsm_term));
+    named.extend(
+        chain
+            .textures
+            .iter()
+            .enumerate()
+            .skip(1)
+            .map(|(i, h)| (format!("blur{i}"), *h)),
+    );
+    dump::declare(rg, dumps, &named);
 }

@@ -69,7 +69,7 @@ fn blur_pass<'r>(
     pass.write(dst, ImageWrite::StorageCompute);
     let dst = *dst;
     pass.record(move |pc| {
-        let pipeline = &f.pipelines.blur;
+        let pipeline = f.pipelines.blur;
         let st_view = stretch.map_or(f.textures.black.view, |h| pc.image(h).view);
         harness::bind(pc.ctx, pc.cmd, pipeline);
         harness::push_descriptors(

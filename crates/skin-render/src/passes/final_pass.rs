@@ -11,17 +11,12 @@ use skin_graph::{
 use skin_shaders::interface::{self as si, MAX_GAUSSIANS, MAX_LIGHTS};
 use skin_vk::{vk, Context, Pipeline};
 
-use super::{camera_targets, FrameInputs, DEPTH, RGBA16F};
+use super::{camera_targets, FrameInputs, DEPTH};
 use crate::harness::{self, Descriptor, HarnessError};
 
 /// The final pass's pipeline for a colour target of `format`.
-pub(crate) fn pipeline_for(ctx: &Context, format: vk::Format) -> Result<Pipeline, HarnessError> {
+pub(crate) fn pipeline(ctx: &Context, format: vk::Format) -> Result<Pipeline, HarnessError> {
     harness::graphics_pipeline(ctx, &si::FINAL, &camera_targets(&[format]))
-}
-
-/// The final pass's pipeline for the renderer's own RGBA16F image.
-pub(crate) fn pipeline(ctx: &Context) -> Result<Pipeline, HarnessError> {
-    pipeline_for(ctx, RGBA16F)
 }
 
 /// The graph images the final pass samples.
@@ -36,15 +31,15 @@ pub(crate) struct Inputs<'a> {
     pub stretch: Handle<GraphImage>,
 }
 
-/// The `final` pass into `target` (`width` x `height`), rendered with `pipeline` (whose colour
-/// format is the target's).
+/// The `final` pass into `target` (`width` x `height`; its colour format is the one
+/// `f.pipelines.final_` was built for), cleared to `clear` first or drawn over its contents.
 pub(crate) fn declare<'r>(
     rg: &mut RenderGraph<'r>,
     f: FrameInputs<'r>,
-    pipeline: &'r Pipeline,
     inputs: &Inputs<'_>,
     target: &mut Handle<GraphImage>,
     (width, height): (u32, u32),
+    clear: Option<[f32; 4]>,
 ) {
     let mut depth = rg.create_image(ImageInfo::new("final_depth", width, height, DEPTH));
     let mut pass = rg.add_pass("final");
@@ -53,12 +48,13 @@ pub(crate) fn declare<'r>(
     }
     pass.read(&inputs.tsm_term, ImageRead::SampledFragment)
         .read(&inputs.stretch, ImageRead::SampledFragment);
-    pass.color_attachment(target, ColorLoad::Clear([0.0; 4]))
+    let load = clear.map_or(ColorLoad::Load, ColorLoad::Clear);
+    pass.color_attachment(target, load)
         .depth_attachment(&mut depth, DepthLoad::Clear(1.0));
     let (chain, tsm) = (inputs.chain.to_vec(), inputs.tsm.to_vec());
     let (tsm_term, stretch) = (inputs.tsm_term, inputs.stretch);
     pass.record(move |pc| {
-        let t = f.textures;
+        let (t, pipeline) = (f.textures, f.pipelines.final_);
         pc.begin_rendering();
         let views = |hs: &[Handle<GraphImage>]| -> Vec<_> {
             hs.iter().map(|h| pc.image(*h).view).collect()

@@ -44,7 +44,7 @@ pub(crate) fn declare<'r>(
         .color_attachment(&mut tsm_term, ColorLoad::Clear([0.0; 4]));
     let tsm = tsm.to_vec();
     pass.record(move |pc| {
-        let pipeline = &f.pipelines.irradiance;
+        let pipeline = f.pipelines.irradiance;
         let t = f.textures;
         pc.begin_rendering();
         let tsm_views: Vec<_> = tsm.iter().map(|h| pc.image(*h).view).collect();

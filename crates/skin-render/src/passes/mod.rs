@@ -48,48 +48,114 @@ pub(crate) fn camera_targets(formats: &[vk::Format]) -> GraphicsTargets {
     GraphicsTargets::color(formats).with_depth(DEPTH)
 }
 
-/// Every pipeline of the frame.
-pub(crate) struct Pipelines {
-    pub shadow: Pipeline,
+/// The stretch and irradiance pipelines for one conservative-raster setting.
+pub(crate) struct UvPipelines {
     pub stretch: Pipeline,
     pub irradiance: Pipeline,
-    pub blur: Pipeline,
-    pub dilate: Pipeline,
-    pub final_: Pipeline,
+}
+
+/// Every pipeline the frame may use. The texture-space raster passes exist once per
+/// conservative-raster setting (seams on / off) and the final pass once per target colour format;
+/// each variant is built when first needed and kept, so toggling back costs nothing.
+pub(crate) struct Pipelines {
+    shadow: Pipeline,
+    blur: Pipeline,
+    dilate: Pipeline,
+    /// Index 0: seams off; 1: seams on (conservative raster).
+    uv: [Option<UvPipelines>; 2],
+    final_: Vec<(vk::Format, Pipeline)>,
+}
+
+/// The pipelines of one frame (seams setting and target format chosen).
+#[derive(Clone, Copy)]
+pub(crate) struct FramePipelines<'r> {
+    pub shadow: &'r Pipeline,
+    pub stretch: &'r Pipeline,
+    pub irradiance: &'r Pipeline,
+    pub blur: &'r Pipeline,
+    pub dilate: &'r Pipeline,
+    pub final_: &'r Pipeline,
 }
 
 impl Pipelines {
-    /// Builds them in frame order; on failure destroys those already built.
+    /// The pipelines for `seams` and an RGBA16F target; on failure destroys those already built.
     pub fn new(ctx: &Context, seams: bool) -> Result<Pipelines, HarnessError> {
-        let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 6] = [
+        let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 3] = [
             &|| shadow::pipeline(ctx),
-            &|| stretch::pipeline(ctx, seams),
-            &|| irradiance::pipeline(ctx, seams),
             &|| blur_chain::pipeline(ctx),
             &|| seams::pipeline(ctx),
-            &|| final_pass::pipeline(ctx),
         ];
-        let [shadow, stretch, irradiance, blur, dilate, final_] =
-            harness::create_all(ctx, makers, Context::destroy_pipeline)?;
-        Ok(Pipelines {
+        let [shadow, blur, dilate] = harness::create_all(ctx, makers, Context::destroy_pipeline)?;
+        let mut p = Pipelines {
             shadow,
-            stretch,
-            irradiance,
             blur,
             dilate,
-            final_,
+            uv: [None, None],
+            final_: Vec::new(),
+        };
+        let more = p
+            .ensure_uv(ctx, seams)
+            .and_then(|()| p.ensure_final(ctx, RGBA16F));
+        match more {
+            Ok(()) => Ok(p),
+            Err(e) => {
+                p.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    /// Build the stretch and irradiance pipelines for `seams` unless they exist.
+    pub fn ensure_uv(&mut self, ctx: &Context, seams: bool) -> Result<(), HarnessError> {
+        let slot = &mut self.uv[usize::from(seams)];
+        if slot.is_none() {
+            let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 2] =
+                [&|| stretch::pipeline(ctx, seams), &|| {
+                    irradiance::pipeline(ctx, seams)
+                }];
+            let [stretch, irradiance] =
+                harness::create_all(ctx, makers, Context::destroy_pipeline)?;
+            *slot = Some(UvPipelines {
+                stretch,
+                irradiance,
+            });
+        }
+        Ok(())
+    }
+
+    /// Build the final pass's pipeline for a `format` target unless it exists.
+    pub fn ensure_final(&mut self, ctx: &Context, format: vk::Format) -> Result<(), HarnessError> {
+        if !self.final_.iter().any(|(f, _)| *f == format) {
+            let pipeline = final_pass::pipeline(ctx, format)?;
+            self.final_.push((format, pipeline));
+        }
+        Ok(())
+    }
+
+    /// The pipelines of a frame, `None` unless [`Pipelines::ensure_uv`] and
+    /// [`Pipelines::ensure_final`] made them.
+    pub fn for_frame(&self, seams: bool, format: vk::Format) -> Option<FramePipelines<'_>> {
+        let uv = self.uv[usize::from(seams)].as_ref()?;
+        let final_ = self.final_.iter().find(|(f, _)| *f == format)?;
+        Some(FramePipelines {
+            shadow: &self.shadow,
+            stretch: &uv.stretch,
+            irradiance: &uv.irradiance,
+            blur: &self.blur,
+            dilate: &self.dilate,
+            final_: &final_.1,
         })
     }
 
     pub fn destroy(self, ctx: &Context) {
-        for p in [
-            self.shadow,
-            self.stretch,
-            self.irradiance,
-            self.blur,
-            self.dilate,
-            self.final_,
-        ] {
+        for p in [self.shadow, self.blur, self.dilate] {
+            ctx.destroy_pipeline(p);
+        }
+        for uv in self.uv.into_iter().flatten() {
+            ctx.destroy_pipeline(uv.stretch);
+            ctx.destroy_pipeline(uv.irradiance);
+        }
+        for (_, p) in self.final_ {
             ctx.destroy_pipeline(p);
         }
     }
@@ -99,7 +165,7 @@ impl Pipelines {
 /// closure can take its own.
 #[derive(Clone, Copy)]
 pub(crate) struct FrameInputs<'r> {
-    pub pipelines: &'r Pipelines,
+    pub pipelines: FramePipelines<'r>,
     pub textures: &'r Textures,
     /// Bilinear, clamp to edge.
     pub linear: vk::Sampler,

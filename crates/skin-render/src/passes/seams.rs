@@ -26,7 +26,7 @@ pub(crate) fn declare<'r>(
     pass.read(&irradiance, ImageRead::SampledCompute)
         .write(&mut dilated, ImageWrite::StorageCompute);
     pass.record(move |pc| {
-        let pipeline = &f.pipelines.dilate;
+        let pipeline = f.pipelines.dilate;
         let (src, dst) = (pc.image(irradiance).view, pc.image(dilated).view);
         harness::bind(pc.ctx, pc.cmd, pipeline);
         harness::push_descriptors(

@@ -29,7 +29,7 @@ pub(crate) fn declare<'r>(
         pass.color_attachment(&mut map, ColorLoad::Clear([0.0; 4]))
             .depth_attachment(&mut depth, DepthLoad::Clear(1.0));
         pass.record(move |pc| {
-            let pipeline = &f.pipelines.shadow;
+            let pipeline = f.pipelines.shadow;
             pc.begin_rendering();
             harness::bind(pc.ctx, pc.cmd, pipeline);
             harness::push_descriptors(pc.ctx, pc.cmd, pipeline, &[Descriptor::Uniform(f.uniforms)]);

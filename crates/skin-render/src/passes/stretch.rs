@@ -26,7 +26,7 @@ pub(crate) fn declare<'r>(
     pass.color_attachment(&mut stretch, ColorLoad::Clear([0.0; 4]));
     pass.record(move |pc| {
         pc.begin_rendering();
-        harness::bind(pc.ctx, pc.cmd, &f.pipelines.stretch);
+        harness::bind(pc.ctx, pc.cmd, f.pipelines.stretch);
         f.draw_mesh(pc.ctx, pc.cmd);
         pc.end_rendering();
     });
