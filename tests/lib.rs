@@ -7,9 +7,10 @@ use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3, Vec4};
 use skin_render::cpu_reference::{gaussian_kernel, RgbaImage};
-use skin_render::renderer::{FrameOptions, FrameOutput, Renderer};
+use skin_render::renderer::{FrameOptions, FrameOutput, FrameTarget, ImageState, Renderer};
 use skin_render::scene::Camera;
 use skin_render::{ResolvedMaterial, Scene};
+use skin_vk::{vk, Context};
 
 /// What [`render`] returns: the resolved material and one output per requested frame.
 pub struct Rendered {
@@ -241,4 +242,162 @@ pub fn lpshead_dir() -> Option<PathBuf> {
     .flatten()
     .map(|d| d.join("assets/lpshead"))
     .find(|d| d.join("head.obj").is_file())
+}
+
+/// What an engine owns for frames in flight, made with raw Vulkan calls on the context's device:
+/// per slot a command buffer, a fence (the engine's own: waiting on it is the engine's business,
+/// not a call the renderer makes) and a target image, which the renderer records into through
+/// [`Renderer::record`] as a [`FrameTarget`] in the state the slot's previous frame left it in.
+pub struct EngineFrames {
+    pool: vk::CommandPool,
+    cmds: Vec<vk::CommandBuffer>,
+    fences: Vec<vk::Fence>,
+    pub targets: Vec<skin_vk::Image>,
+    states: Vec<ImageState>,
+}
+
+impl EngineFrames {
+    /// `slots` targets of `width` x `height` in `format` (colour attachment + transfer source).
+    pub fn new(ctx: &Context, slots: usize, width: u32, height: u32, format: vk::Format) -> Self {
+        let d = ctx.device();
+        let info = vk::CommandPoolCreateInfo::default()
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER)
+            .queue_family_index(ctx.queue_family());
+        // SAFETY: valid create infos on the context's live device.
+        let (pool, cmds, fences) = unsafe {
+            let pool = d.create_command_pool(&info, None).expect("command pool");
+            let alloc = vk::CommandBufferAllocateInfo::default()
+                .command_pool(pool)
+                .level(vk::CommandBufferLevel::PRIMARY)
+                .command_buffer_count(slots as u32);
+            let cmds = d.allocate_command_buffers(&alloc).expect("command buffers");
+            let signalled = vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED);
+            let fences = (0..slots)
+                .map(|_| d.create_fence(&signalled, None).expect("fence"))
+                .collect();
+            (pool, cmds, fences)
+        };
+        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+        let targets = (0..slots)
+            .map(|i| {
+                let desc = skin_vk::ImageDesc::new(
+                    format!("engine target {i}"),
+                    width,
+                    height,
+                    format,
+                    usage,
+                );
+                ctx.create_image(&desc).expect("engine target")
+            })
+            .collect();
+        EngineFrames {
+            pool,
+            cmds,
+            fences,
+            targets,
+            states: vec![ImageState::UNDEFINED; slots],
+        }
+    }
+
+    /// The engine's wait for the slot's previous frame, then a fresh command buffer for it.
+    pub fn begin(&mut self, ctx: &Context, slot: usize) -> vk::CommandBuffer {
+        let d = ctx.device();
+        let cmd = self.cmds[slot];
+        // SAFETY: the fence and command buffer are this object's; after the wait the command
+        // buffer is not pending.
+        unsafe {
+            d.wait_for_fences(&[self.fences[slot]], true, u64::MAX)
+                .expect("wait");
+            d.reset_fences(&[self.fences[slot]]).expect("reset fence");
+            d.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
+                .expect("reset cmd");
+            let begin = vk::CommandBufferBeginInfo::default()
+                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+            d.begin_command_buffer(cmd, &begin).expect("begin");
+        }
+        cmd
+    }
+
+    /// The slot's image as a frame target, left in `TRANSFER_SRC` for readback.
+    pub fn target(&self, slot: usize) -> FrameTarget {
+        let t = &self.targets[slot];
+        FrameTarget::new(
+            t.raw,
+            t.view,
+            t.desc.format,
+            t.extent(),
+            t.desc.usage,
+            self.states[slot],
+            ImageState::TRANSFER_SRC,
+        )
+    }
+
+    /// End and submit the slot's command buffer, signalling its fence.
+    pub fn submit(&mut self, ctx: &Context, slot: usize) {
+        let d = ctx.device();
+        let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(self.cmds[slot])];
+        let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
+        // SAFETY: the command buffer is recording; the fence was reset in `begin`; the queue is
+        // used by this thread only.
+        unsafe {
+            d.end_command_buffer(self.cmds[slot]).expect("end");
+            d.queue_submit2(ctx.queue(), &submit, self.fences[slot])
+                .expect("submit");
+        }
+        self.states[slot] = ImageState::TRANSFER_SRC;
+    }
+
+    /// End the slot's command buffer without submitting it (a frame the engine drops).
+    pub fn end_unsubmitted(&mut self, ctx: &Context, slot: usize) {
+        // SAFETY: the command buffer is recording; it is reset before its next use.
+        unsafe {
+            ctx.device()
+                .end_command_buffer(self.cmds[slot])
+                .expect("end")
+        };
+        // Nothing will signal the fence: signal it with an empty submission.
+        // SAFETY: the fence is unsignalled and not in use.
+        unsafe {
+            ctx.device()
+                .queue_submit2(ctx.queue(), &[], self.fences[slot])
+                .expect("empty submit")
+        };
+    }
+
+    /// Wait for every slot's last frame.
+    pub fn wait_all(&self, ctx: &Context) {
+        // SAFETY: the fences are this object's and live.
+        unsafe { ctx.device().wait_for_fences(&self.fences, true, u64::MAX) }.expect("wait");
+    }
+
+    /// The slot's image as RGBA f32 (after `wait_all`).
+    pub fn read(&self, ctx: &Context, slot: usize) -> Vec<f32> {
+        ctx.read_image_rgba_f32(&self.targets[slot], self.states[slot].into())
+            .expect("read engine target")
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        self.wait_all(ctx);
+        let d = ctx.device();
+        // SAFETY: every submission finished (waited above).
+        unsafe {
+            for f in &self.fences {
+                d.destroy_fence(*f, None);
+            }
+            d.destroy_command_pool(self.pool, None);
+        }
+        for t in self.targets {
+            ctx.destroy_image(t);
+        }
+    }
+}
+
+/// Largest absolute difference of two equally long RGBA buffers, and where (pixel index).
+pub fn max_abs_diff(a: &[f32], b: &[f32]) -> (f64, usize) {
+    assert_eq!(a.len(), b.len(), "image sizes differ");
+    a.iter()
+        .zip(b)
+        .enumerate()
+        .map(|(i, (x, y))| ((*x as f64 - *y as f64).abs(), i / 4))
+        .fold((0.0, 0), |m, d| if d.0 > m.0 { d } else { m })
 }

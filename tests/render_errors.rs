@@ -92,3 +92,112 @@ fn renderer_new_names_the_cause_and_leaks_nothing() {
         .expect("failed Renderer::new calls leaked objects or raised validation messages");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 13 item 3: creation that fails after device objects exist (a map one pixel wider than the
+/// device's largest image, a bad option) destroys everything it made; so does a failed material
+/// change on a live renderer, which keeps rendering what it rendered before.
+#[test]
+fn failed_creation_frees_every_object_it_made() {
+    let dir = temp_dir("errors-leaks");
+    let ctx = skin_vk::testing::test_context("render_errors_leaks");
+    let max = ctx.device_info().max_image_dimension_2d;
+    let wide = dir.join("wide.png");
+    skin_tests::write_png(&wide, max + 1, 1, |_, _| [128, 128, 255]);
+    let map = |key: &str| format!("{BASE}{}[material]\n{key} = \"wide.png\"\n", light(0));
+    let live_before = ctx.live_object_count();
+    let too_wide = format!("{}x1 exceeds the maximum", max + 1);
+    let cases = [
+        (
+            "normal map one pixel too wide",
+            map("normal_map"),
+            too_wide.as_str(),
+        ),
+        (
+            "specular map one pixel too wide",
+            map("specular_map"),
+            too_wide.as_str(),
+        ),
+        (
+            "albedo map one pixel too wide",
+            map("albedo_map"),
+            too_wide.as_str(),
+        ),
+    ];
+    for (what, text, needle) in &cases {
+        let s = scene(text, &dir, "leaks.toml");
+        for attempt in 0..3 {
+            match Renderer::new(&ctx, &s) {
+                Ok(r) => {
+                    r.destroy(&ctx);
+                    panic!("{what}: accepted");
+                }
+                Err(e) => {
+                    let msg = e.to_string();
+                    if attempt == 0 {
+                        eprintln!("{what}: {msg}");
+                    }
+                    assert!(msg.contains(needle), "{what}: {msg:?} lacks {needle:?}");
+                }
+            }
+            assert_eq!(
+                ctx.live_object_count(),
+                live_before,
+                "{what}: attempt {attempt} left objects alive"
+            );
+        }
+    }
+    // Too many Gaussians (a table longer than the chain) and bad options fail before any object.
+    let mut nine = scene(&format!("{BASE}{}", light(0)), &dir, "nine.toml");
+    nine.material.profile = skin_render::material::ProfileSource::Table(
+        (1..=9).map(|i| (0.1 * i as f32, [0.1; 3])).collect(),
+    );
+    let e = Renderer::new(&ctx, &nine)
+        .err()
+        .expect("nine Gaussians")
+        .to_string();
+    eprintln!("nine Gaussians: {e}");
+    assert!(e.contains("9 Gaussians"), "{e}");
+    let good = scene(&format!("{BASE}{}", light(0)), &dir, "good.toml");
+    for n in [0, 4] {
+        let options = skin_render::renderer::RendererOptions {
+            frames_in_flight: n,
+        };
+        let e = Renderer::with_options(&ctx, &good, options)
+            .err()
+            .expect("frames in flight")
+            .to_string();
+        assert!(
+            e.contains(&format!("frames_in_flight = {n}: must be 1..=3")),
+            "{e}"
+        );
+    }
+    assert_eq!(ctx.live_object_count(), live_before);
+
+    // A live renderer refuses a material whose map is too wide, keeps its own, and leaks nothing.
+    let mut r = Renderer::new(&ctx, &good).expect("good scene");
+    let options = skin_render::renderer::FrameOptions {
+        readback: true,
+        dump_passes: false,
+    };
+    let before = r.render(&ctx, 0, options).expect("frame").image;
+    let live = ctx.live_object_count();
+    let mut bad = good.material.clone();
+    bad.normal_map = Some(wide.clone());
+    let e = r
+        .set_material(&ctx, &bad)
+        .expect_err("too wide")
+        .to_string();
+    eprintln!("set_material with a too-wide normal map: {e}");
+    assert!(e.contains(&too_wide));
+    assert_eq!(ctx.live_object_count(), live, "set_material leaked");
+    r.render(&ctx, 1, options).expect("frame");
+    let after = r.render(&ctx, 2, options).expect("frame").image;
+    assert_eq!(
+        before, after,
+        "the renderer changed after a refused material"
+    );
+    r.destroy(&ctx);
+    ctx.finish()
+        .expect("failed creations leaked objects or raised validation messages");
+    let _ = std::fs::remove_dir_all(&dir);
+}

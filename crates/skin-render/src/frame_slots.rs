@@ -1,15 +1,15 @@
 //! Frames in flight: what each of the renderer's `frames_in_flight` slots owns (uniforms, vertex
-//! buffer, transient images, timestamp queries), which slot a frame uses (`frame %
-//! frames_in_flight`) and the check that the slot's previous frame has finished on the GPU before
-//! it is reused. That check reads the slot's timestamp queries without waiting: they become
-//! available when the frame's last command ran, and with `hostQueryReset` they are reset from the
-//! host once read, so a frame that has not run yet reads as unavailable too. The same reads give
-//! the per-pass GPU times of the last completed frame. Device objects replaced while frames may
-//! still use them (textures, the readback image) are destroyed once those frames are known done.
+//! buffer, transient images, timestamp queries and the [`FrameEnd`] marker), which slot a frame
+//! uses (`frame % frames_in_flight`) and the check that the slot's previous frame has finished on
+//! the GPU before it is reused. A frame's last commands copy its timestamps to host memory and set
+//! an event; the check reads that event (`vkGetEventStatus`, never blocking), and the copied
+//! timestamps are the per-pass GPU times of the last completed frame. Device objects replaced
+//! while frames may still use them (textures, the readback image) are destroyed once those frames
+//! are known to have finished.
 
 use skin_graph::TransientPool;
 use skin_shaders::interface::{FrameUniforms, Pod};
-use skin_vk::{vk, Buffer, BufferDesc, Context, GpuTimer, Image, MemoryLocation};
+use skin_vk::{vk, Buffer, BufferDesc, Context, FrameEnd, GpuTimer, Image, MemoryLocation};
 
 use crate::mesh::{Mesh, Vertex};
 use crate::renderer::RenderError;
@@ -39,6 +39,8 @@ pub(crate) struct FrameSlot {
     mesh_generation: u64,
     pub pool: TransientPool,
     pub timer: GpuTimer,
+    /// Set by the GPU when the slot's last frame finished; holds its timestamps.
+    end: FrameEnd,
     /// The frame recorded into this slot whose completion has not been seen yet.
     pending: Option<u64>,
 }
@@ -68,19 +70,25 @@ impl FrameSlot {
                 return Err(e.into());
             }
         };
-        match GpuTimer::new(ctx, TIMER_SCOPES) {
-            Ok(mut timer) => {
-                // Queries start unreset; a host reset makes them "not available".
-                timer.reset_on_host(ctx);
-                Ok(FrameSlot {
-                    uniforms,
-                    vertices,
-                    mesh_generation: 0,
-                    pool: TransientPool::new(),
-                    timer,
-                    pending: None,
-                })
+        let timer = GpuTimer::new(ctx, TIMER_SCOPES).and_then(|timer| {
+            match FrameEnd::new(ctx, &format!("frame slot {index}"), timer.query_capacity()) {
+                Ok(end) => Ok((timer, end)),
+                Err(e) => {
+                    timer.destroy(ctx);
+                    Err(e)
+                }
             }
+        });
+        match timer {
+            Ok((timer, end)) => Ok(FrameSlot {
+                uniforms,
+                vertices,
+                mesh_generation: 0,
+                pool: TransientPool::new(),
+                timer,
+                end,
+                pending: None,
+            }),
             Err(e) => {
                 ctx.destroy_buffer(uniforms);
                 ctx.destroy_buffer(vertices);
@@ -100,12 +108,23 @@ impl FrameSlot {
         }
     }
 
-    /// Prepare the timer for a frame recorded into `cmd`: a host reset where the device allows
-    /// it (the previous frame's results were read), else a reset recorded into `cmd`.
-    pub fn begin_timer(&mut self, ctx: &Context, cmd: vk::CommandBuffer) {
-        if !self.timer.reset_on_host(ctx) {
-            self.timer.reset(ctx, cmd);
-        }
+    /// The frame's first commands: unset the end marker (from the host: the slot's previous
+    /// frame has finished or was discarded), reset the timer and open the frame's scope.
+    pub fn begin_frame(
+        &mut self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+    ) -> Result<(), RenderError> {
+        self.end.reset(ctx)?;
+        self.timer.reset(ctx, cmd);
+        self.timer.begin(ctx, cmd, FRAME_SCOPE);
+        Ok(())
+    }
+
+    /// The frame's last commands: close its scope, copy the timestamps out, set the marker.
+    pub fn end_frame(&mut self, ctx: &Context, cmd: vk::CommandBuffer) {
+        self.timer.end(ctx, cmd);
+        self.end.record(ctx, cmd, &self.timer);
     }
 
     fn destroy(self, ctx: &Context) {
@@ -113,6 +132,7 @@ impl FrameSlot {
         ctx.destroy_buffer(self.vertices);
         self.pool.destroy(ctx);
         self.timer.destroy(ctx);
+        self.end.destroy(ctx);
     }
 }
 
@@ -217,9 +237,10 @@ impl FrameSlots {
         let Some(frame) = s.pending else {
             return Ok(true);
         };
-        let Some(scopes) = s.timer.try_resolve(ctx)? else {
+        if !s.end.is_done(ctx)? {
             return Ok(false);
-        };
+        }
+        let scopes = s.end.timings(ctx, &s.timer);
         s.pending = None;
         let gpu_ms = scopes
             .iter()

@@ -27,7 +27,7 @@ pub use crate::frame_state::{MaterialScalars, RenderToggles};
 pub use crate::target::FrameTarget;
 pub use skin_graph::ImageState;
 
-use crate::frame_slots::{FrameSlots, FRAME_SCOPE};
+use crate::frame_slots::FrameSlots;
 use crate::frame_state::{check_camera, check_lights, check_scalars, check_vertices, FrameState};
 use crate::harness::TrackedImage;
 use crate::material::{MaterialDesc, ProfileSource, ResolvedMaterial};
@@ -747,7 +747,7 @@ impl Renderer {
             &state.mesh,
             state.mesh_generation,
         );
-        slot.begin_timer(ctx, cmd);
+        slot.begin_frame(ctx, cmd)?;
         let res = &self.res;
         let inputs = FrameInputs {
             pipelines: res
@@ -771,9 +771,8 @@ impl Renderer {
         if !graph_cache_hit || self.last_graph.is_empty() {
             self.last_graph = compiled.to_string();
         }
-        slot.timer.begin(ctx, cmd, FRAME_SCOPE);
         execute(compiled, ctx, cmd, &mut slot.pool, Some(&mut slot.timer))?;
-        slot.timer.end(ctx, cmd);
+        slot.end_frame(ctx, cmd);
         self.slots.recorded(slot_index, frame);
         Ok(RecordedFrame {
             frame,

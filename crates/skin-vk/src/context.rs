@@ -90,9 +90,6 @@ pub struct DeviceInfo {
     pub max_sampler_anisotropy: f32,
     /// `VK_EXT_conservative_rasterization` is enabled (pipelines may ask for it).
     pub conservative_raster: bool,
-    /// The Vulkan 1.2 `hostQueryReset` feature is enabled (queries may be reset from the host).
-    /// Unknown for engine devices, so reported off there.
-    pub host_query_reset: bool,
 }
 
 impl DeviceInfo {
@@ -146,6 +143,7 @@ pub(crate) enum ObjectKind {
     QueryPool,
     CommandPool,
     Fence,
+    Event,
 }
 
 type MessageSink = Mutex<Vec<ValidationMessage>>;
@@ -321,7 +319,6 @@ fn query_info(
     pd: vk::PhysicalDevice,
     family: u32,
     conservative_raster: bool,
-    host_query_reset: bool,
 ) -> DeviceInfo {
     // SAFETY: `pd` belongs to `instance`; the chained out-structs live on the stack.
     unsafe {
@@ -354,7 +351,6 @@ fn query_info(
             max_compute_work_group_size: limits.max_compute_work_group_size,
             max_sampler_anisotropy: limits.max_sampler_anisotropy,
             conservative_raster,
-            host_query_reset,
         }
     }
 }
@@ -580,13 +576,7 @@ impl Context {
             .map_err(fail)?;
         // SAFETY: family/index 0 were requested above.
         let queue = unsafe { device.get_device_queue(chosen.family, 0) };
-        let info = query_info(
-            &instance,
-            chosen.pd,
-            chosen.family,
-            chosen.conservative,
-            s12.host_query_reset == vk::TRUE,
-        );
+        let info = query_info(&instance, chosen.pd, chosen.family, chosen.conservative);
         let handles = ExternalHandles {
             entry,
             instance,
@@ -674,13 +664,7 @@ impl Context {
     /// have Vulkan 1.3 `synchronization2` + `dynamicRendering` and `VK_KHR_push_descriptor`.
     pub unsafe fn from_external(ext: ExternalHandles) -> Result<Context, VkError> {
         // Whether the engine enabled VK_EXT_conservative_rasterization is unknown: report it off.
-        let info = query_info(
-            &ext.instance,
-            ext.physical_device,
-            ext.queue_family,
-            false,
-            false,
-        );
+        let info = query_info(&ext.instance, ext.physical_device, ext.queue_family, false);
         let allocator = Allocator::new(&AllocatorCreateDesc {
             instance: ext.instance.clone(),
             device: ext.device.clone(),
@@ -854,6 +838,7 @@ impl Context {
                         d.destroy_command_pool(vk::CommandPool::from_raw(*raw), None)
                     }
                     ObjectKind::Fence => d.destroy_fence(vk::Fence::from_raw(*raw), None),
+                    ObjectKind::Event => d.destroy_event(vk::Event::from_raw(*raw), None),
                 }
             }
         }

@@ -1,13 +1,131 @@
-//! Frames in flight submitted on the context's queue: one command pool, command buffer and fence
-//! per slot. Slot `i` is reused only after the fence of its previous submission signalled
-//! ([`BlockingWait::SlotReuseFence`] when the CPU had to wait for it), so with `n` slots the CPU
-//! records frame `f` while the GPU may still run frames `f - n + 1 ..= f - 1`.
+//! Frames in flight.
+//!
+//! - [`FrameRing`]: frames submitted on the context's queue, one command pool, command buffer
+//!   and fence per slot. Slot `i` is reused only after the fence of its previous submission
+//!   signalled ([`BlockingWait::SlotReuseFence`] when the CPU had to wait for it), so with `n`
+//!   slots the CPU records frame `f` while the GPU may still run frames `f - n + 1 ..= f - 1`.
+//! - [`FrameEnd`]: the last commands of a frame recorded into any command buffer (an engine's
+//!   included): its timestamps copied to host memory, then an event set, so the CPU can tell
+//!   without waiting whether the frame has finished and read its GPU times.
 
 use ash::vk;
+use gpu_allocator::MemoryLocation;
 
 use crate::context::{Context, ObjectKind};
 use crate::counters::BlockingWait;
 use crate::error::{VkError, VkResultExt};
+use crate::resources::{Buffer, BufferDesc};
+use crate::timer::GpuTimer;
+
+/// The end of a frame: where its [`GpuTimer`]'s results land and the event that says it finished.
+/// Per frame: [`FrameEnd::reset`] before recording (the previous frame it marked has finished or
+/// was never submitted), the frame's commands, [`FrameEnd::record`] last; later
+/// [`FrameEnd::is_done`] (never blocks) and, once done, [`FrameEnd::timings`].
+pub struct FrameEnd {
+    event: vk::Event,
+    /// 64-bit ticks, one per query of the timer (host-visible, persistently mapped).
+    results: Buffer,
+}
+
+impl FrameEnd {
+    /// For frames timed by a timer of `query_capacity` queries ([`GpuTimer::query_capacity`]).
+    pub fn new(ctx: &Context, name: &str, query_capacity: u32) -> Result<FrameEnd, VkError> {
+        let results = ctx.create_buffer(&BufferDesc {
+            name: format!("{name} timestamps"),
+            size: u64::from(query_capacity.max(1)) * 8,
+            usage: vk::BufferUsageFlags::TRANSFER_DST,
+            location: MemoryLocation::GpuToCpu,
+        })?;
+        // SAFETY: a default (unsignalled, host-visible state) event on the live device.
+        let event = unsafe {
+            ctx.device()
+                .create_event(&vk::EventCreateInfo::default(), None)
+        }
+        .call("vkCreateEvent");
+        match event {
+            Ok(event) => {
+                ctx.track(ObjectKind::Event, event, &format!("{name} done"));
+                Ok(FrameEnd { event, results })
+            }
+            Err(e) => {
+                ctx.destroy_buffer(results);
+                Err(e)
+            }
+        }
+    }
+
+    /// Unset the event from the host. The GPU must not have a pending set of it: the frame it
+    /// marked finished ([`FrameEnd::is_done`]) or was never submitted.
+    pub fn reset(&self, ctx: &Context) -> Result<(), VkError> {
+        // SAFETY: no pending command uses the event (caller's contract).
+        unsafe { ctx.device().reset_event(self.event) }.call("vkResetEvent")
+    }
+
+    /// The frame's last commands (outside a render pass, after the timer's last scope closed):
+    /// copy the timer's results here, make them visible to the host, then set the event once
+    /// every earlier command of the frame has completed.
+    pub fn record(&self, ctx: &Context, cmd: vk::CommandBuffer, timer: &GpuTimer) {
+        timer.copy_results(ctx, cmd, &self.results);
+        let to_host = [vk::BufferMemoryBarrier2::default()
+            .src_stage_mask(vk::PipelineStageFlags2::COPY)
+            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+            .dst_stage_mask(vk::PipelineStageFlags2::HOST)
+            .dst_access_mask(vk::AccessFlags2::HOST_READ)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .buffer(self.results.raw)
+            .size(vk::WHOLE_SIZE)];
+        let done = [vk::MemoryBarrier2::default()
+            .src_stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
+            .dst_stage_mask(vk::PipelineStageFlags2::HOST)];
+        let d = ctx.device();
+        // SAFETY: `cmd` is recording outside a render pass; the buffer and event are live; the
+        // event was reset from the host before this frame was recorded.
+        unsafe {
+            d.cmd_pipeline_barrier2(
+                cmd,
+                &vk::DependencyInfo::default().buffer_memory_barriers(&to_host),
+            );
+            d.cmd_set_event2(
+                cmd,
+                self.event,
+                &vk::DependencyInfo::default().memory_barriers(&done),
+            );
+        }
+    }
+
+    /// Whether the marked frame has finished (`vkGetEventStatus`: never blocks).
+    pub fn is_done(&self, ctx: &Context) -> Result<bool, VkError> {
+        // SAFETY: a status query of a live event.
+        match unsafe { ctx.device().get_event_status(self.event) } {
+            Ok(set) => Ok(set),
+            Err(result) => Err(VkError::Vk {
+                call: "vkGetEventStatus",
+                result,
+            }),
+        }
+    }
+
+    /// The marked frame's GPU times (after [`FrameEnd::is_done`] said so), from `timer`, which
+    /// still holds that frame's scopes.
+    pub fn timings(&self, ctx: &Context, timer: &GpuTimer) -> Vec<(String, f64)> {
+        let ticks: Vec<u64> = self
+            .results
+            .mapped_slice()
+            .unwrap_or_default()
+            .chunks_exact(8)
+            .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")))
+            .collect();
+        timer.timings_from(ctx, &ticks)
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        ctx.untrack(ObjectKind::Event, self.event);
+        // SAFETY: no pending GPU use (caller's contract).
+        unsafe { ctx.device().destroy_event(self.event, None) };
+        ctx.destroy_buffer(self.results);
+    }
+}
 
 struct Slot {
     pool: vk::CommandPool,

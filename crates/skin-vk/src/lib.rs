@@ -31,7 +31,7 @@ pub use context::{
 pub use counters::{BlockingWait, Counters};
 pub use error::VkError;
 pub use format::{format_texel_bytes, has_stencil, image_aspects, is_depth_format, view_aspect};
-pub use frames::FrameRing;
+pub use frames::{FrameEnd, FrameRing};
 pub use pipeline::{
     ComputePipelineDesc, DescriptorBinding, DescriptorKind, GraphicsPipelineDesc, Pipeline,
 };

@@ -7,12 +7,10 @@ use crate::counters::BlockingWait;
 use crate::error::{VkError, VkResultExt};
 
 /// GPU scope timer. Per frame: `reset` (outside any render pass), then `begin`/`end` pairs
-/// (nesting allowed), submit, wait for the fence, then `resolve`.
-///
-/// Without waiting (frames in flight): [`GpuTimer::try_resolve`] reads the scopes only once all of
-/// them are available, so it also tells whether the frame that wrote them has finished; with
-/// `hostQueryReset`, [`GpuTimer::reset_on_host`] replaces the recorded `reset`, so that queries of
-/// a frame not executed yet read as unavailable (not as the previous frame's results).
+/// (nesting allowed), submit, wait for the fence, then `resolve`. Without a wait (frames in
+/// flight): [`GpuTimer::copy_results`] at the end of the frame's commands, then
+/// [`GpuTimer::timings_from`] on the copied ticks once the frame is known to have finished
+/// (see [`crate::FrameEnd`]).
 pub struct GpuTimer {
     pool: vk::QueryPool,
     max_scopes: u32,
@@ -61,25 +59,6 @@ impl GpuTimer {
         self.next_query = 0;
     }
 
-    /// Reset all queries from the host (`vkResetQueryPool`) and forget the scopes, instead of
-    /// [`GpuTimer::reset`] in the command buffer. Returns false (and does nothing) when the
-    /// device's `hostQueryReset` feature is not enabled. The GPU must not be using the queries:
-    /// call it once [`GpuTimer::try_resolve`] found them available, or before their first use.
-    pub fn reset_on_host(&mut self, ctx: &Context) -> bool {
-        if !ctx.device_info().host_query_reset {
-            return false;
-        }
-        // SAFETY: hostQueryReset is enabled; no pending GPU work uses the pool (caller's contract).
-        unsafe {
-            ctx.device()
-                .reset_query_pool(self.pool, 0, self.max_scopes * 2)
-        };
-        self.scopes.clear();
-        self.open.clear();
-        self.next_query = 0;
-        true
-    }
-
     /// Open a scope: timestamp at TOP_OF_PIPE. Scopes beyond `max_scopes` are silently not
     /// timed (they do not appear in `resolve`).
     pub fn begin(&mut self, ctx: &Context, cmd: vk::CommandBuffer, name: &str) {
@@ -121,6 +100,56 @@ impl GpuTimer {
         self.scopes[i].2 = Some(q);
     }
 
+    /// Queries the pool holds (two per scope).
+    pub fn query_capacity(&self) -> u32 {
+        self.max_scopes * 2
+    }
+
+    /// Record, after the frame's last scope closed, a copy of this frame's query results (64-bit
+    /// ticks, query `i` at byte `8 i`) into `dst`, which must hold [`GpuTimer::query_capacity`]
+    /// of them and have `TRANSFER_DST` usage. The copy waits on the GPU for the queries
+    /// (`VK_QUERY_RESULT_WAIT_BIT`), never on the CPU; the caller makes it visible to the host.
+    pub fn copy_results(&self, ctx: &Context, cmd: vk::CommandBuffer, dst: &crate::Buffer) {
+        if self.next_query == 0 {
+            return;
+        }
+        // SAFETY: `cmd` is recording outside a render pass; queries 0..next_query were reset
+        // and written (or closed) in this command buffer; `dst` is large enough (caller).
+        unsafe {
+            ctx.device().cmd_copy_query_pool_results(
+                cmd,
+                self.pool,
+                0,
+                self.next_query,
+                dst.raw,
+                0,
+                8,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+            )
+        };
+    }
+
+    /// Durations in ms of this frame's closed scopes, in begin order, from its ticks (as
+    /// [`GpuTimer::copy_results`] wrote them: query `i` at index `i`).
+    pub fn timings_from(&self, ctx: &Context, ticks: &[u64]) -> Vec<(String, f64)> {
+        // Ticks wrap at timestampValidBits.
+        let bits = ctx.device_info().timestamp_valid_bits;
+        let mask = if bits >= 64 {
+            u64::MAX
+        } else {
+            (1u64 << bits) - 1
+        };
+        let period_ns = ctx.device_info().timestamp_period_ns;
+        self.scopes
+            .iter()
+            .filter_map(|(name, begin, end)| {
+                let (b, e) = (*ticks.get(*begin as usize)?, *ticks.get((*end)? as usize)?);
+                let dt = (e & mask).wrapping_sub(b & mask) & mask;
+                Some((name.clone(), dt as f64 * period_ns * 1e-6))
+            })
+            .collect()
+    }
+
     /// Durations in milliseconds of the closed scopes, in begin order. Call after the frame's
     /// fence was waited on (the read waits for the results: a [`BlockingWait::QueryResults`]).
     pub fn resolve(&mut self, ctx: &Context) -> Result<Vec<(String, f64)>, VkError> {
@@ -128,28 +157,6 @@ impl GpuTimer {
             return Ok(Vec::new());
         }
         ctx.count_wait(BlockingWait::QueryResults);
-        self.read(ctx, vk::QueryResultFlags::WAIT)?
-            .ok_or(VkError::Vk {
-                call: "vkGetQueryPoolResults",
-                result: vk::Result::NOT_READY,
-            })
-    }
-
-    /// Like [`GpuTimer::resolve`] but never blocks: `None` while any scope's queries are not
-    /// available yet (the frame has not finished on the GPU, or was never submitted).
-    pub fn try_resolve(&self, ctx: &Context) -> Result<Option<Vec<(String, f64)>>, VkError> {
-        if self.next_query == 0 {
-            return Ok(Some(Vec::new()));
-        }
-        self.read(ctx, vk::QueryResultFlags::empty())
-    }
-
-    /// Read every closed scope with `flags` (plus 64-bit results); `None` on `VK_NOT_READY`.
-    fn read(
-        &self,
-        ctx: &Context,
-        flags: vk::QueryResultFlags,
-    ) -> Result<Option<Vec<(String, f64)>>, VkError> {
         let mut ticks = vec![0u64; self.next_query as usize];
         // Only closed scopes are read (an open scope's end query was never written, and waiting
         // on it would block forever). Ticks wrap at timestampValidBits.
@@ -164,30 +171,20 @@ impl GpuTimer {
         for (name, begin, end) in &self.scopes {
             let Some(end) = end else { continue };
             let pair = &mut ticks[*begin as usize..=*end as usize];
-            // SAFETY: both queries of a closed scope were reset and recorded; with WAIT the call
-            // blocks until they are available, without it unavailable ones return NOT_READY.
-            let got = unsafe {
+            // SAFETY: both queries of a closed scope were written; WAIT blocks until available.
+            unsafe {
                 ctx.device().get_query_pool_results(
                     self.pool,
                     *begin,
                     pair,
-                    vk::QueryResultFlags::TYPE_64 | flags,
+                    vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
                 )
-            };
-            match got {
-                Ok(()) => {}
-                Err(vk::Result::NOT_READY) => return Ok(None),
-                Err(result) => {
-                    return Err(VkError::Vk {
-                        call: "vkGetQueryPoolResults",
-                        result,
-                    })
-                }
             }
+            .call("vkGetQueryPoolResults")?;
             let dt = (pair[1] & mask).wrapping_sub(pair[0] & mask) & mask;
             out.push((name.clone(), dt as f64 * period_ns * 1e-6));
         }
-        Ok(Some(out))
+        Ok(out)
     }
 
     pub fn destroy(self, ctx: &Context) {
