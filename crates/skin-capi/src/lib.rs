@@ -17,7 +17,7 @@ use std::ptr::NonNull;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use ash::vk::{self, Handle};
-use skin_render::renderer::{FrameOptions, RenderError, Renderer};
+use skin_render::renderer::{FrameOptions, RenderError, Renderer, RendererOptions};
 use skin_render::{Scene, SceneError};
 use skin_vk::{Context, ContextDesc, DeviceSelector, ExternalHandles, Validation, VkError};
 
@@ -555,8 +555,12 @@ fn make_renderer(
 ) -> Result<(), CapiError> {
     // SAFETY: `ctx` was checked non-null and is live by the caller's contract.
     let sctx = unsafe { ctx.as_ref() };
-    let renderer =
-        Renderer::new(&sctx.ctx, &scene).map_err(|source| CapiError::Render { func, source })?;
+    // skin_renderer_render waits for every frame, so one slot of per-frame resources is enough.
+    let options = RendererOptions {
+        frames_in_flight: 1,
+    };
+    let renderer = Renderer::with_options(&sctx.ctx, &scene, options)
+        .map_err(|source| CapiError::Render { func, source })?;
     sctx.live_renderers.fetch_add(1, Ordering::AcqRel);
     *out = Box::into_raw(Box::new(SkinRenderer {
         renderer,

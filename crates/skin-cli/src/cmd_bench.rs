@@ -5,6 +5,12 @@
 //! fps is from the wall time of `Renderer::render` (build, record, submit, wait, timestamp
 //! readback: what a user sees); the GPU time is the sum of the frame's timestamp scopes. Both are
 //! medians over the counted frames, after the warm-up frames (which allocate the transients).
+//!
+//! Then each cell runs the engine path: frames submitted with `Renderer::submit` and 2 frames in
+//! flight into the bench's own images, never waiting for the frame just submitted. It reports the
+//! CPU cost of recording a frame (median ms), the interval between submissions (pipelined fps),
+//! and per steady-state frame the device memory allocations and blocking calls (both must be 0;
+//! the waits for frame N - 2 before reusing its slot are the contract, counted apart).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -15,9 +21,9 @@ use skin_render::bench::{
     self, configure, power_law_fit, CopyFloor, LightConfig, PowerFit, Resolution,
 };
 use skin_render::harness::median_timings;
-use skin_render::renderer::{FrameOptions, Renderer};
+use skin_render::renderer::{FrameOptions, FrameTarget, ImageState, Renderer};
 use skin_render::Scene;
-use skin_vk::{Context, ContextDesc, Validation};
+use skin_vk::{vk, BlockingWait, Context, ContextDesc, ImageDesc, Validation};
 
 use crate::cmd_render::{device_selector, load_scene};
 
@@ -57,6 +63,8 @@ pub struct Args {
     #[arg(long)]
     validate: bool,
 }
+
+const RGBA16F: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 
 const FPS_SOURCE: &str = "fps = 1000 / median wall ms of Renderer::render (graph build + record + \
     submit + fence wait + timestamp readback); GPU ms = median of the sum of the frame's \
@@ -154,6 +162,29 @@ struct Cell {
     graph_cache_hits: usize,
     wall_ms_samples: Vec<f64>,
     gpu_ms_samples: Vec<f64>,
+    /// The engine path: frames in flight through `Renderer::submit`.
+    pipelined: Pipelined,
+}
+
+#[derive(Serialize, Clone)]
+struct Pipelined {
+    frames_in_flight: usize,
+    /// Counted frames (after one warm-up frame per slot).
+    frames: usize,
+    /// CPU time to record a frame (`RecordedFrame::cpu_record_ms`: checks, slot update, graph
+    /// build, cached compile, recording; not the wait for the slot), median ms.
+    record_cpu_ms: f64,
+    record_cpu_ms_samples: Vec<f64>,
+    /// Wall time between consecutive submissions, median ms (the frame rate a loop that never
+    /// waits for its own frame gets), and its fps.
+    interval_ms: f64,
+    fps: f64,
+    allocations_per_frame: f64,
+    blocking_calls_per_frame: f64,
+    /// Waits for frame N - frames_in_flight before reusing its slot (when the CPU ran ahead).
+    slot_reuse_waits_per_frame: f64,
+    /// `Counters` of the counted frames, as text.
+    counters: String,
 }
 
 #[derive(Serialize, Clone)]
@@ -351,6 +382,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let finished = ctx.finish().context("Vulkan teardown");
     let report = result?;
     finished?;
+    let stalls: Vec<String> = report
+        .scenes
+        .iter()
+        .flat_map(|s| s.cells.iter().map(move |c| (s, c)))
+        .filter(|(_, c)| {
+            c.pipelined.allocations_per_frame != 0.0 || c.pipelined.blocking_calls_per_frame != 0.0
+        })
+        .map(|(s, c)| {
+            format!(
+                "{}/{}/{}: {}",
+                s.name, c.row, c.config, c.pipelined.counters
+            )
+        })
+        .collect();
+    if !stalls.is_empty() {
+        bail!(
+            "steady-state pipelined frames allocated or blocked: {}",
+            stalls.join("; ")
+        );
+    }
     if report.allocation_growth_total != 0 {
         bail!(
             "steady-state frames allocated GPU memory: {} allocation(s) during counted frames \
@@ -596,6 +647,7 @@ fn bench_cell(
             passes.push(out.pass_ms);
         }
         let allocations_after = ctx.allocation_count();
+        let pipelined = pipelined_frames(ctx, &mut renderer, &configured, plan)?;
         let median = |v: &[f64]| bench::median(v).unwrap_or(f64::NAN);
         let floor = floors
             .copy
@@ -644,10 +696,19 @@ fn bench_cell(
             graph_cache_hits: hits,
             wall_ms_samples: wall,
             gpu_ms_samples: gpu,
+            pipelined,
         })
     })();
     renderer.destroy(ctx);
     let cell = result?;
+    let p = &cell.pipelined;
+    if p.allocations_per_frame != 0.0 || p.blocking_calls_per_frame != 0.0 {
+        eprintln!(
+            "!!!!!!!! FAIL: {} / {}: steady-state pipelined frames made {} allocation(s) and {} \
+             blocking call(s) per frame ({})",
+            row.name, cell.config, p.allocations_per_frame, p.blocking_calls_per_frame, p.counters
+        );
+    }
     if cell.allocation_growth != 0 {
         eprintln!(
             "!!!!!!!! FAIL: {} / {}: allocation_count grew {} -> {} during counted frames",
@@ -655,6 +716,87 @@ fn bench_cell(
         );
     }
     Ok(cell)
+}
+
+/// The engine path: one warm-up frame per slot, then `plan.frames` frames submitted with frames
+/// in flight into two images of the bench's, never waiting for the frame just submitted.
+fn pipelined_frames(
+    ctx: &Context,
+    renderer: &mut Renderer,
+    scene: &Scene,
+    plan: &Plan,
+) -> anyhow::Result<Pipelined> {
+    let n = renderer.frames_in_flight();
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+    let mut images = Vec::new();
+    for i in 0..n {
+        let desc = ImageDesc::new(format!("bench target {i}"), w, h, RGBA16F, usage);
+        match ctx.create_image(&desc) {
+            Ok(img) => images.push(img),
+            Err(e) => {
+                images.into_iter().for_each(|i| ctx.destroy_image(i));
+                return Err(e.into());
+            }
+        }
+    }
+    let mut targets: Vec<FrameTarget> = images
+        .iter()
+        .map(|img| {
+            FrameTarget::new(
+                img.raw,
+                img.view,
+                RGBA16F,
+                img.extent(),
+                usage,
+                ImageState::UNDEFINED,
+                ImageState::TRANSFER_SRC,
+            )
+        })
+        .collect();
+    let result = (|| -> anyhow::Result<Pipelined> {
+        let (mut record, mut interval) = (Vec::new(), Vec::new());
+        let mut before = ctx.counters();
+        let mut last_submit = Instant::now();
+        let frames = n + plan.frames as usize;
+        for i in 0..frames {
+            if i == n {
+                before = ctx.counters();
+            }
+            let frame = renderer.next_frame_index();
+            let slot = renderer.frames_in_flight();
+            let target = &mut targets[(frame % slot as u64) as usize];
+            let rec = renderer.submit(ctx, target, frame, &[], &[])?;
+            let now = Instant::now();
+            target.initial = ImageState::TRANSFER_SRC;
+            if i >= n {
+                record.push(rec.cpu_record_ms);
+                interval.push((now - last_submit).as_secs_f64() * 1e3);
+            }
+            last_submit = now;
+        }
+        let d = ctx.counters().since(&before);
+        let counted = plan.frames as f64;
+        let median = |v: &[f64]| bench::median(v).unwrap_or(f64::NAN);
+        let interval_ms = median(&interval);
+        Ok(Pipelined {
+            frames_in_flight: n,
+            frames: plan.frames as usize,
+            record_cpu_ms: median(&record),
+            record_cpu_ms_samples: record,
+            interval_ms,
+            fps: 1e3 / interval_ms,
+            allocations_per_frame: d.allocations as f64 / counted,
+            blocking_calls_per_frame: d.blocking_calls() as f64 / counted,
+            slot_reuse_waits_per_frame: d.waits(BlockingWait::SlotReuseFence) as f64 / counted,
+            counters: d.to_string(),
+        })
+    })();
+    let drained = renderer.wait_submitted(ctx);
+    images.into_iter().for_each(|i| ctx.destroy_image(i));
+    let p = result?;
+    drained?;
+    Ok(p)
 }
 
 fn scaling(
@@ -773,6 +915,12 @@ fn print_header(device: &DeviceJson, machine: &Machine, plan: &Plan, args: &Args
         "frames: {} counted after {} warm-up per cell; {FPS_SOURCE}",
         plan.frames, plan.warmup
     );
+    println!(
+        "pipelined: then per cell 2 warm-up + {} counted frames through Renderer::submit with 2 \
+         frames in flight (no wait for the frame just submitted); record CPU ms = median CPU time \
+         to record a frame; allocations and blocking calls per steady-state frame must be 0",
+        plan.frames
+    );
 }
 
 fn print_scene(s: &SceneReport, plan: &Plan, floors: &Floors) {
@@ -788,13 +936,30 @@ fn print_scene(s: &SceneReport, plan: &Plan, floors: &Floors) {
     }
     println!("{head}");
     type Metric = (&'static str, fn(&Cell) -> f64, usize);
-    let metrics: [Metric; 6] = [
+    let metrics: [Metric; 11] = [
         ("fps (wall, primary)", |c| c.fps_wall, 2),
         ("wall ms / frame", |c| c.wall_ms, 1),
         ("GPU ms / frame (timestamps)", |c| c.gpu_ms, 1),
         ("fps (GPU)", |c| c.fps_gpu, 2),
         ("CPU build+record ms", |c| c.cpu_record_ms, 3),
         ("submit+wait ms", |c| c.submit_wait_ms, 1),
+        ("pipelined fps (2 in flight)", |c| c.pipelined.fps, 2),
+        ("pipelined record CPU ms", |c| c.pipelined.record_cpu_ms, 3),
+        (
+            "allocations / steady frame",
+            |c| c.pipelined.allocations_per_frame,
+            1,
+        ),
+        (
+            "blocking calls / steady frame",
+            |c| c.pipelined.blocking_calls_per_frame,
+            1,
+        ),
+        (
+            "slot-reuse waits / frame",
+            |c| c.pipelined.slot_reuse_waits_per_frame,
+            2,
+        ),
     ];
     for row in &plan.rows {
         println!(
@@ -1000,6 +1165,29 @@ fn print_allocations(report: &Report) {
             bad.join(", ")
         );
     }
+    let pipelined: Vec<&Pipelined> = cells.iter().map(|c| &c.pipelined).collect();
+    let (allocs, blocks, reuse): (f64, f64, f64) =
+        pipelined.iter().fold((0.0, 0.0, 0.0), |a, p| {
+            (
+                a.0 + p.allocations_per_frame * p.frames as f64,
+                a.1 + p.blocking_calls_per_frame * p.frames as f64,
+                a.2 + p.slot_reuse_waits_per_frame * p.frames as f64,
+            )
+        });
+    let frames_total: usize = pipelined.iter().map(|p| p.frames).sum();
+    println!(
+        "pipelined frames ({} in flight, Renderer::submit): {frames_total} counted over {} cells: \
+         {allocs} allocation(s), {blocks} blocking call(s){}; {reuse} wait(s) for frame N - {} \
+         before reusing its slot (the CPU ran ahead of the GPU)",
+        pipelined.first().map_or(0, |p| p.frames_in_flight),
+        pipelined.len(),
+        if allocs == 0.0 && blocks == 0.0 {
+            ""
+        } else {
+            " !!!!!!!! FAIL"
+        },
+        pipelined.first().map_or(0, |p| p.frames_in_flight),
+    );
     let hits: usize = cells.iter().map(|c| c.graph_cache_hits).sum();
     let frames: usize = cells.iter().map(|c| c.frames).sum();
     println!("graph cache: {hits} of {frames} counted table frames reused the compiled plan");

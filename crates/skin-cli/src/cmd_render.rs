@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context as _};
-use skin_render::renderer::{FrameOptions, Renderer};
+use skin_render::renderer::{FrameOptions, Renderer, RendererOptions};
 use skin_render::scene::RenderMethod;
 use skin_render::Scene;
 use skin_vk::{Context, ContextDesc, DeviceSelector, Validation};
@@ -151,7 +151,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 fn render(ctx: &Context, scene: &Scene, args: &Args) -> anyhow::Result<()> {
-    let mut renderer = Renderer::new(ctx, scene)?;
+    // Every frame is waited for and read back, so one slot of per-frame resources is enough
+    // (frames in flight would only double the transient images).
+    let options = RendererOptions {
+        frames_in_flight: 1,
+    };
+    let mut renderer = Renderer::with_options(ctx, scene, options)?;
     let mut result = Ok(());
     for frame in 0..args.frames {
         let last = frame + 1 == args.frames;

@@ -68,6 +68,8 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
         "GPU ms per pass",
         "x floor",
         "fitted exponent",
+        "pipelined record CPU ms",
+        "blocking calls / steady frame",
     ] {
         assert!(
             stdout.contains(needle),
@@ -115,6 +117,20 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
             (Some(128), Some(128), Some(128))
         );
         assert_eq!(cell["allocation_growth"], 0, "{cell}");
+        // The engine path: frames in flight, no allocation and no blocking call per frame.
+        let p = &cell["pipelined"];
+        assert_eq!(p["frames_in_flight"], 2, "{cell}");
+        assert_eq!(p["frames"], 1, "{cell}");
+        assert_eq!(f(p, "allocations_per_frame"), 0.0, "{cell}");
+        assert_eq!(f(p, "blocking_calls_per_frame"), 0.0, "{cell}");
+        assert!(
+            f(p, "record_cpu_ms") > 0.0 && f(p, "interval_ms") > 0.0,
+            "{cell}"
+        );
+        assert!(
+            (f(p, "fps") * f(p, "interval_ms") - 1e3).abs() < 1e-6,
+            "{cell}"
+        );
         assert_eq!(cell["allocations_before"], cell["allocations_after"]);
         // With two warm-up frames the counted frame reuses the compiled graph.
         assert_eq!(cell["graph_cache_hits"], 1, "{cell}");

@@ -514,6 +514,40 @@ impl TrackedImage {
     }
 }
 
+/// Record a copy of mip 0 of `src` (in `TRANSFER_SRC_OPTIMAL`) into `dst` (in
+/// `TRANSFER_DST_OPTIMAL`, same format), over the size both have.
+pub fn copy_image(ctx: &Context, cmd: vk::CommandBuffer, src: &Image, dst: &Image) {
+    let layers = vk::ImageSubresourceLayers {
+        aspect_mask: skin_vk::view_aspect(src.desc.format),
+        mip_level: 0,
+        base_array_layer: 0,
+        layer_count: 1,
+    };
+    let region = vk::ImageCopy {
+        src_subresource: layers,
+        src_offset: vk::Offset3D::default(),
+        dst_subresource: layers,
+        dst_offset: vk::Offset3D::default(),
+        extent: vk::Extent3D {
+            width: dst.desc.width.min(src.desc.width),
+            height: dst.desc.height.min(src.desc.height),
+            depth: 1,
+        },
+    };
+    // SAFETY: `cmd` is recording outside a render pass; both images are live, of the same
+    // format, and in the layouts named (the caller's graph barriers put them there).
+    unsafe {
+        ctx.device().cmd_copy_image(
+            cmd,
+            src.raw,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            dst.raw,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            &[region],
+        )
+    };
+}
+
 /// Copies of graph images (transient or imported) taken mid-frame, for readback after it:
 /// `--dump-passes`, tests of intermediate passes. Per frame: [`Captures::prepare`] each name
 /// before building the graph (creates the copy target once per size/format), then
@@ -564,38 +598,7 @@ impl Captures {
         pass.read(src, ImageRead::TransferSrc)
             .write(&mut dst, ImageWrite::TransferDst);
         let (s, d) = (*src, dst);
-        pass.record(move |pc| {
-            let (si, di) = (pc.image(s), pc.image(d));
-            let layers = vk::ImageSubresourceLayers {
-                aspect_mask: skin_vk::view_aspect(si.desc.format),
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            };
-            let region = vk::ImageCopy {
-                src_subresource: layers,
-                src_offset: vk::Offset3D::default(),
-                dst_subresource: layers,
-                dst_offset: vk::Offset3D::default(),
-                extent: vk::Extent3D {
-                    width: di.desc.width.min(si.desc.width),
-                    height: di.desc.height.min(si.desc.height),
-                    depth: 1,
-                },
-            };
-            // SAFETY: the pass's barriers put `s` in TRANSFER_SRC_OPTIMAL and `d` in
-            // TRANSFER_DST_OPTIMAL; both are live images of the same format.
-            unsafe {
-                pc.ctx.device().cmd_copy_image(
-                    pc.cmd,
-                    si.raw,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    di.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &[region],
-                )
-            };
-        });
+        pass.record(move |pc| copy_image(pc.ctx, pc.cmd, pc.image(s), pc.image(d)));
         target.export(rg, dst);
         Ok(())
     }

@@ -15,6 +15,46 @@
 //! ([`Renderer::submit`]) or rendered and read back ([`Renderer::render`], for tools and tests).
 //! With `frames_in_flight` slots of per-frame resources, no frame waits on the previous one;
 //! see `README.md` for the contract.
+//!
+//! One frame of an engine (2 frames in flight; the engine waited for its fence of frame `n - 2`,
+//! acquired a swapchain image and began `cmd`):
+//!
+//! ```no_run
+//! use skin_render::renderer::{FrameTarget, RenderError, Renderer};
+//! use skin_render::scene::Camera;
+//! use skin_vk::{vk, Context};
+//!
+//! #[allow(clippy::too_many_arguments)]
+//! fn frame(
+//!     ctx: &Context,
+//!     renderer: &mut Renderer,
+//!     cmd: vk::CommandBuffer,
+//!     (image, view, extent): (vk::Image, vk::ImageView, vk::Extent2D),
+//!     n: u64,
+//!     camera: &Camera,
+//!     positions: &[[f32; 3]],
+//!     normals: &[[f32; 3]],
+//! ) -> Result<(), RenderError> {
+//!     renderer.set_camera(camera)?;
+//!     renderer.update_vertices(positions, normals)?;
+//!     let target = FrameTarget::new(
+//!         image,
+//!         view,
+//!         vk::Format::B8G8R8A8_SRGB,
+//!         extent,
+//!         vk::ImageUsageFlags::COLOR_ATTACHMENT,
+//!         FrameTarget::ACQUIRED, // waits for the acquire semaphore's stage
+//!         FrameTarget::PRESENT,
+//!     );
+//!     renderer.record(ctx, cmd, &target, n)?;
+//!     // The engine ends `cmd` and submits it: wait on the acquire semaphore at
+//!     // COLOR_ATTACHMENT_OUTPUT, signal its fence for slot n % 2 and the present semaphore.
+//!     if let Some(t) = renderer.last_completed_timings() {
+//!         println!("frame {}: {:.2} ms on the GPU", t.frame, t.gpu_ms);
+//!     }
+//!     Ok(())
+//! }
+//! ```
 
 use std::time::Instant;
 

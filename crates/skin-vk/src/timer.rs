@@ -158,17 +158,9 @@ impl GpuTimer {
         }
         ctx.count_wait(BlockingWait::QueryResults);
         let mut ticks = vec![0u64; self.next_query as usize];
-        // Only closed scopes are read (an open scope's end query was never written, and waiting
-        // on it would block forever). Ticks wrap at timestampValidBits.
-        let bits = ctx.device_info().timestamp_valid_bits;
-        let mask = if bits >= 64 {
-            u64::MAX
-        } else {
-            (1u64 << bits) - 1
-        };
-        let period_ns = ctx.device_info().timestamp_period_ns;
-        let mut out = Vec::new();
-        for (name, begin, end) in &self.scopes {
+        // Only closed scopes are read: an open scope's end query was never written, and waiting
+        // on it would block forever.
+        for (_, begin, end) in &self.scopes {
             let Some(end) = end else { continue };
             let pair = &mut ticks[*begin as usize..=*end as usize];
             // SAFETY: both queries of a closed scope were written; WAIT blocks until available.
@@ -181,10 +173,8 @@ impl GpuTimer {
                 )
             }
             .call("vkGetQueryPoolResults")?;
-            let dt = (pair[1] & mask).wrapping_sub(pair[0] & mask) & mask;
-            out.push((name.clone(), dt as f64 * period_ns * 1e-6));
         }
-        Ok(out)
+        Ok(self.timings_from(ctx, &ticks))
     }
 
     pub fn destroy(self, ctx: &Context) {

@@ -6,6 +6,7 @@ use skin_graph::{Handle, Image as GraphImage, ImageRead, ImageState, ImageWrite,
 use skin_vk::{vk, Context, Image, ImageDesc, VkError};
 
 use super::{RGBA16F, RGBA32F};
+use crate::harness;
 
 /// Sizes of what a frame can dump.
 pub(crate) struct Layout {
@@ -61,37 +62,8 @@ pub(crate) fn declare<'r>(
         let mut pass = rg.add_pass(format!("dump {name}"));
         pass.read(&src, ImageRead::TransferSrc)
             .write(&mut dst, ImageWrite::TransferDst);
-        pass.record(move |pc| {
-            let (from, to) = (pc.image(src), pc.image(dst));
-            let layers = vk::ImageSubresourceLayers {
-                aspect_mask: vk::ImageAspectFlags::COLOR,
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            };
-            let region = vk::ImageCopy {
-                src_subresource: layers,
-                dst_subresource: layers,
-                extent: vk::Extent3D {
-                    width: from.desc.width,
-                    height: from.desc.height,
-                    depth: 1,
-                },
-                ..Default::default()
-            };
-            // SAFETY: both images are live, of the same size and format, and in the layouts the
-            // graph's barrier batch just put them in (TRANSFER_SRC / TRANSFER_DST).
-            unsafe {
-                pc.ctx.device().cmd_copy_image(
-                    pc.cmd,
-                    from.raw,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    to.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &[region],
-                );
-            }
-        });
+        // The pass's barriers put `src` in TRANSFER_SRC and the target in TRANSFER_DST.
+        pass.record(move |pc| harness::copy_image(pc.ctx, pc.cmd, pc.image(src), pc.image(dst)));
         rg.export_image(dst, ImageState::TRANSFER_SRC);
     }
 }
