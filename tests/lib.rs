@@ -372,7 +372,7 @@ impl EngineFrames {
 
     /// The slot's image as RGBA f32 (after `wait_all`).
     pub fn read(&self, ctx: &Context, slot: usize) -> Vec<f32> {
-        ctx.read_image_rgba_f32(&self.targets[slot], self.states[slot].into())
+        ctx.read_image_rgba_f32(&self.targets[slot], self.states[slot])
             .expect("read engine target")
     }
 

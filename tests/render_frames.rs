@@ -263,7 +263,7 @@ fn library_queue_submission_waits_only_to_reuse_a_slot() {
     // `engine`'s states were not updated by `submit`; read in the state the frames left.
     let last_slot = (FRAMES - 1) as usize % IN_FLIGHT;
     let last = ctx
-        .read_image_rgba_f32(&engine.targets[last_slot], ImageState::TRANSFER_SRC.into())
+        .read_image_rgba_f32(&engine.targets[last_slot], ImageState::TRANSFER_SRC)
         .expect("read");
     let fresh = fresh_render(&ctx, &scene, last_input.as_ref().expect("frames ran"));
     let (max, _) = max_abs_diff(&last, &fresh);

@@ -706,7 +706,7 @@ impl Renderer {
         let submit_wait_ms = submitted.elapsed().as_secs_f64() * 1e3;
         if !self.slots.collect(ctx, recorded.slot)? {
             return Err(RenderError::Unsupported(format!(
-                "frame {frame}: its fence signalled but its timestamp queries are not available"
+                "frame {frame}: its fence signalled but its end-of-frame event is not set"
             )));
         }
         let timings = self
@@ -787,13 +787,19 @@ impl Renderer {
             &state.mesh,
             state.mesh_generation,
         );
-        slot.begin_frame(ctx, cmd)?;
         let res = &self.res;
+        let pipelines = res
+            .pipelines
+            .for_frame(seams, target.format)
+            .ok_or_else(|| {
+                RenderError::Unsupported(format!(
+                    "no pipelines for seams = {seams} and a {:?} target",
+                    target.format
+                ))
+            })?;
+        slot.begin_frame(ctx, cmd)?;
         let inputs = FrameInputs {
-            pipelines: res
-                .pipelines
-                .for_frame(seams, target.format)
-                .expect("ensured above"),
+            pipelines,
             textures: &res.textures,
             linear: res.linear.raw,
             nearest: res.nearest.raw,
