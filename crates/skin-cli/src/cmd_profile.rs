@@ -2,7 +2,7 @@
 //! print a table or JSON, optionally plot r^2 R(r) against log r as SVG.
 
 use anyhow::{bail, Context, Result};
-use skin_profile::layers::load_layers_toml;
+use skin_profile::layers::parse_layers_toml;
 use skin_profile::{
     combine, fit_gaussians, material, GaussianFit, Layer, Material, Medium, Profile,
 };
@@ -69,7 +69,12 @@ fn source(args: &Args) -> Result<(String, Material)> {
     if let Some(path) = &args.layers {
         return Ok((
             path.display().to_string(),
-            Material::Physical(load_layers_toml(path)?),
+            // skin_io reads it (a folder, a FIFO or /dev/zero is refused by name), the profile
+            // crate parses it.
+            Material::Physical(parse_layers_toml(
+                &String::from_utf8_lossy(&skin_io::read_input_file(path, 1 << 20)?),
+                &path.display().to_string(),
+            )?),
         ));
     }
     if let Some(sa) = &args.sigma_a {
@@ -116,8 +121,8 @@ pub fn run(args: Args) -> Result<()> {
     let t_fit = t1.elapsed().as_secs_f64();
 
     if let Some(path) = &args.plot {
-        std::fs::write(path, svg_plot(&name, &profile, &fit))
-            .with_context(|| format!("writing plot {}", path.display()))?;
+        skin_io::write_atomic(path, svg_plot(&name, &profile, &fit).as_bytes())
+            .context("--plot")?;
         eprintln!("skin profile: wrote {}", path.display());
     }
     if args.json {

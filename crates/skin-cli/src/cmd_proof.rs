@@ -103,8 +103,7 @@ fn render(ctx: &Context, args: &Args) -> Result<()> {
             println!("wrote {}", png.display());
         }
         if let Some(dot) = &args.dot {
-            std::fs::write(dot, &out.dot)
-                .with_context(|| format!("writing --dot {}", dot.display()))?;
+            skin_io::write_atomic(dot, out.dot.as_bytes()).context("--dot")?;
             println!("wrote {}", dot.display());
         }
         Ok(())

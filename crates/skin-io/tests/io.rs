@@ -190,3 +190,163 @@ fn missing_exr_names_the_file() {
     let err = read_exr_rgba("/definitely/not/here.exr").unwrap_err();
     assert!(err.to_string().contains("here.exr"), "{err}");
 }
+
+const OLD: &[u8] = b"the previous output, which a failed write must not touch";
+
+#[test]
+fn a_failed_write_leaves_the_existing_file_untouched_and_no_temporary() {
+    let dir = scratch_dir("atomic-fail");
+    let path = dir.join("out.json");
+    std::fs::write(&path, OLD).unwrap();
+    // The writer gets half way, then fails (a full disk, an encoder error).
+    let err = write_atomic_with(&path, |tmp| {
+        std::fs::write(tmp, b"{\"half\": ").unwrap();
+        Err(IoError::Write {
+            path: path.clone(),
+            source: std::io::Error::other("injected failure"),
+        })
+    })
+    .unwrap_err();
+    assert!(err.to_string().contains("injected failure"), "{err}");
+    assert_eq!(std::fs::read(&path).unwrap(), OLD);
+    assert_eq!(files_in(&dir), vec!["out.json".to_owned()]);
+    // And a write that succeeds replaces it whole.
+    write_atomic(&path, b"{}").unwrap();
+    assert_eq!(std::fs::read(&path).unwrap(), b"{}");
+    assert_eq!(files_in(&dir), vec!["out.json".to_owned()]);
+}
+
+#[test]
+fn staged_writes_are_all_or_nothing() {
+    let dir = scratch_dir("staged");
+    let (exr, png) = (dir.join("frame.exr"), dir.join("frame.png"));
+    std::fs::write(&exr, OLD).unwrap();
+    let rgba = pattern(4, 3);
+    // The EXR is staged, then the PNG fails (its folder is missing): neither file changes.
+    let mut files = StagedWrites::new();
+    files.exr(&exr, 4, 3, &rgba, Precision::Half).unwrap();
+    let err = files
+        .png_preview(
+            dir.join("missing/frame.png"),
+            4,
+            3,
+            &rgba,
+            0.0,
+            Tonemap::Reinhard,
+        )
+        .unwrap_err();
+    assert!(err.to_string().contains("frame.png"), "{err}");
+    drop(files);
+    assert_eq!(std::fs::read(&exr).unwrap(), OLD);
+    assert_eq!(files_in(&dir), vec!["frame.exr".to_owned()]);
+
+    // Both staged, then committed: both appear, no temporary remains.
+    let mut files = StagedWrites::new();
+    files.exr(&exr, 4, 3, &rgba, Precision::Half).unwrap();
+    files
+        .png_preview(&png, 4, 3, &rgba, 0.0, Tonemap::Reinhard)
+        .unwrap();
+    assert_eq!(
+        std::fs::read(&exr).unwrap(),
+        OLD,
+        "nothing changes before commit"
+    );
+    files.commit().unwrap();
+    assert_eq!(read_exr_rgba(&exr).unwrap().0, 4);
+    assert_eq!(load_texture_rgba8(&png, true).unwrap().width, 4);
+    assert_eq!(
+        files_in(&dir),
+        vec!["frame.exr".to_owned(), "frame.png".to_owned()]
+    );
+}
+
+#[test]
+fn a_failed_rename_removes_every_temporary() {
+    let dir = scratch_dir("rename-fail");
+    // The first target is a folder with a file in it: rename cannot replace it.
+    std::fs::create_dir_all(dir.join("taken.exr")).unwrap();
+    std::fs::write(dir.join("taken.exr/inside"), b"x").unwrap();
+    let mut files = StagedWrites::new();
+    files.bytes(dir.join("taken.exr"), b"new").unwrap();
+    files.bytes(dir.join("second.bin"), b"new").unwrap();
+    let err = files.commit().unwrap_err();
+    assert!(err.to_string().contains("taken.exr"), "{err}");
+    assert_eq!(files_in(&dir), vec!["taken.exr".to_owned()]);
+}
+
+#[test]
+fn input_files_that_are_not_regular_files_are_refused_by_name() {
+    let dir = scratch_dir("inputs");
+    let msg = |p: &std::path::Path, limit| read_input_file(p, limit).unwrap_err().to_string();
+    let e = msg(&dir, 1 << 20);
+    assert!(e.contains("is a folder, not a file"), "{e}");
+    let e = msg(std::path::Path::new("/dev/zero"), 1 << 20);
+    assert!(e.contains("/dev/zero is a device, not a file"), "{e}");
+    let fifo = dir.join("pipe");
+    assert!(std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let e = msg(&fifo, 1 << 20);
+    assert!(e.contains("pipe is a FIFO, not a file"), "{e}");
+    let link = dir.join("link");
+    std::os::unix::fs::symlink(dir.join("nowhere"), &link).unwrap();
+    let e = msg(&link, 1 << 20);
+    assert!(e.contains("link is a broken symbolic link"), "{e}");
+    let e = msg(&dir.join("absent"), 1 << 20);
+    assert!(e.contains("absent does not exist"), "{e}");
+    std::fs::write(dir.join("big"), vec![b'x'; 2000]).unwrap();
+    let e = msg(&dir.join("big"), 1000);
+    assert!(e.contains("big is 2000 bytes; at most 1000"), "{e}");
+    assert_eq!(read_input_file(dir.join("big"), 2000).unwrap().len(), 2000);
+}
+
+/// Header bombs from the corpus (tests/corpus/images, written by skin-fuzz's
+/// write_corpus_images): refused from the header with the claimed size, before any decoding.
+#[test]
+fn decoders_refuse_header_bombs_before_decoding() {
+    let corpus = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/corpus/images");
+    for (file, claimed) in [
+        ("bomb-100000.png", "100000x100000"),
+        ("bomb-65535.jpg", "65535x65535"),
+    ] {
+        let started = std::time::Instant::now();
+        let err = load_texture_rgba8(corpus.join(file), true).unwrap_err();
+        assert!(
+            matches!(err, IoError::ImageTooLarge { .. }),
+            "{file}: {err}"
+        );
+        assert!(err.to_string().contains(claimed), "{err}");
+        assert!(
+            started.elapsed().as_secs_f64() < 1.0,
+            "{file} took {:?}",
+            started.elapsed()
+        );
+    }
+    let err = read_exr_rgba(corpus.join("bomb-100000.exr")).unwrap_err();
+    assert!(matches!(err, IoError::ImageTooLarge { .. }), "{err}");
+    assert!(err.to_string().contains("100000x100000"), "{err}");
+}
+
+#[test]
+fn radiance_check_names_the_first_bad_texel() {
+    let mut rgba = vec![0.25f32; 3 * 2 * 4];
+    check_radiance("env.exr", 3, 2, &rgba).unwrap();
+    rgba[(3 + 2) * 4 + 1] = f32::NAN; // texel (2, 1), G
+    let e = check_radiance("env.exr", 3, 2, &rgba)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("env.exr: texel (2, 1) channel G = NaN"), "{e}");
+    rgba[(3 + 2) * 4 + 1] = 0.25;
+    rgba[3] = f32::NAN; // alpha is not radiance
+    check_radiance("env.exr", 3, 2, &rgba).unwrap();
+    rgba[4] = -1.0; // texel (1, 0), R
+    let e = check_radiance("env.exr", 3, 2, &rgba)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("texel (1, 0) channel R = -1") && e.contains("negative"),
+        "{e}"
+    );
+}

@@ -684,10 +684,13 @@ pub fn write_exr_png(
     height: u32,
     rgba: &[f32],
 ) -> Result<(), HarnessError> {
-    skin_io::write_exr_rgba(exr, width, height, rgba, Precision::Float)?;
+    // Both files or neither (skin_io::StagedWrites).
+    let mut files = skin_io::StagedWrites::new();
+    files.exr(exr, width, height, rgba, Precision::Float)?;
     if let Some(png) = png {
-        skin_io::write_png_preview(png, width, height, rgba, 0.0)?;
+        files.png_preview(png, width, height, rgba, 0.0, skin_io::Tonemap::Reinhard)?;
     }
+    files.commit()?;
     Ok(())
 }
 
