@@ -22,11 +22,25 @@ use std::path::{Path, PathBuf};
 
 use glam::{Mat3, Vec2, Vec3};
 
+/// Largest coordinate magnitude a mesh may have, mm (1 km; OBJ positions after `scale`).
+pub const MAX_COORDINATE_MM: f32 = 1.0e6;
+/// Largest OBJ file [`Mesh::load_obj`] reads (1 GiB).
+pub const MAX_OBJ_FILE_BYTES: u64 = 1 << 30;
+
 /// Errors from loading, generating or deforming a mesh. Messages name the file or parameter.
 #[derive(Debug, thiserror::Error)]
 pub enum MeshError {
     #[error("{}: cannot load OBJ: {message}", path.display())]
     Obj { path: PathBuf, message: String },
+    #[error("{}:{line}: {message}", path.display())]
+    ObjLine {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
+    /// The OBJ file cannot be read (boxed: image errors make `IoError` large).
+    #[error(transparent)]
+    File(Box<skin_io::IoError>),
     #[error("{}: {message}", path.display())]
     Invalid { path: PathBuf, message: String },
     #[error("mesh {generator}: parameter {parameter} = {value} is invalid ({message})")]
@@ -225,7 +239,16 @@ impl Mesh {
         let finite = |s: &[f32]| s.iter().all(|f| f.is_finite());
         for (i, p) in self.positions.iter().enumerate() {
             if !finite(p) || !finite(&self.uvs[i]) {
-                return Err(bad(format!("vertex {i} has a non-finite position or uv")));
+                return Err(bad(format!(
+                    "vertex {i} has a non-finite position {p:?} or uv {:?}",
+                    self.uvs[i]
+                )));
+            }
+            if p.iter().any(|c| c.abs() > MAX_COORDINATE_MM) {
+                return Err(bad(format!(
+                    "vertex {i} at {p:?} mm is out of range: coordinates are at most \
+                     {MAX_COORDINATE_MM:e} mm (1 km)"
+                )));
             }
         }
         Ok(())
@@ -307,8 +330,19 @@ impl Mesh {
     /// Loads an OBJ with tobj (`GPU_LOAD_OPTIONS`: single index, triangulated), merges all its
     /// objects, scales positions by `scale` (file units to mm), computes normals if the file has
     /// none, and tangents from the UVs. UVs are kept as in the file (v up). A file without UVs is
-    /// an error: texture-space diffusion needs them.
+    /// an error: texture-space diffusion needs them. Materials (`mtllib`) are ignored: the scene's
+    /// `[material]` says which maps to use.
     pub fn load_obj(path: &Path, scale: f32) -> Result<Mesh, MeshError> {
+        let bytes = skin_io::read_input_file(path, MAX_OBJ_FILE_BYTES)
+            .map_err(|e| MeshError::File(Box::new(e)))?;
+        Mesh::from_obj_bytes(&bytes, path, scale)
+    }
+
+    /// [`Mesh::load_obj`] from the bytes of an OBJ file; `label` names it in errors. Every line is
+    /// checked first (UTF-8 text, numbers, finite coordinates within [`MAX_COORDINATE_MM`] after
+    /// `scale`, face indices that refer to an element defined before them), so an error names the
+    /// line, and tobj only ever sees well-formed input.
+    pub fn from_obj_bytes(bytes: &[u8], label: &Path, scale: f32) -> Result<Mesh, MeshError> {
         if !(scale.is_finite() && scale > 0.0) {
             return Err(MeshError::Parameter {
                 generator: "obj",
@@ -317,18 +351,20 @@ impl Mesh {
                 message: "must be finite and > 0",
             });
         }
+        check_obj_lines(bytes, label, scale)?;
         let err = |message: String| MeshError::Obj {
-            path: path.to_path_buf(),
+            path: label.to_path_buf(),
             message,
         };
-        let (models, _materials) =
-            tobj::load_obj(path, &tobj::GPU_LOAD_OPTIONS).map_err(|e| err(e.to_string()))?;
-        if models.is_empty() {
-            return Err(err("the file has no objects with faces".into()));
-        }
+        let (models, _materials) = tobj::load_obj_buf(
+            &mut std::io::Cursor::new(bytes),
+            &tobj::GPU_LOAD_OPTIONS,
+            |_| Ok(Default::default()),
+        )
+        .map_err(|e| err(e.to_string()))?;
         let mut mesh = Mesh::default();
         let mut has_normals = true;
-        for model in &models {
+        for model in models.iter().filter(|m| !m.mesh.indices.is_empty()) {
             let m = &model.mesh;
             let base = mesh.positions.len() as u32;
             let count = m.positions.len() / 3;
@@ -357,11 +393,16 @@ impl Mesh {
             }
             mesh.indices.extend(m.indices.iter().map(|&i| i + base));
         }
+        if mesh.indices.is_empty() {
+            return Err(err(
+                "the file has no triangles (no face with 3 or more vertices)".into(),
+            ));
+        }
         mesh.tangents = vec![[1.0, 0.0, 0.0, 1.0]; mesh.positions.len()];
         if !has_normals {
             mesh.normals = vec![[0.0, 0.0, 1.0]; mesh.positions.len()];
         }
-        mesh.validate(path)?;
+        mesh.validate(label)?;
         if !has_normals {
             mesh.compute_normals();
         }
@@ -602,6 +643,152 @@ impl Mesh {
 
 /// Direction on the unit sphere for grid parameters s (longitude, s = 0.5 faces +z) and t (t = 0
 /// at +y): d = (sin th sin ph, cos th, sin th cos ph), ph = 2 pi (s - 0.5), th = pi t.
+/// The line-by-line check of an OBJ before tobj assembles it (see [`Mesh::from_obj_bytes`]):
+/// text, numbers, finite coordinates in range after `scale`, and face indices (1-based, or negative
+/// = relative to the end) that refer to an element defined before them, as the OBJ format says.
+fn check_obj_lines(bytes: &[u8], label: &Path, scale: f32) -> Result<(), MeshError> {
+    let at = |line: usize, message: String| MeshError::ObjLine {
+        path: label.to_path_buf(),
+        line,
+        message,
+    };
+    let text = std::str::from_utf8(bytes).map_err(|e| {
+        let line = 1 + bytes[..e.valid_up_to()]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count();
+        at(
+            line,
+            "is not UTF-8 text (an OBJ file is text; is this a binary file?)".into(),
+        )
+    })?;
+    let number = |word: &str, what: &str| -> Result<f32, String> {
+        word.parse::<f32>()
+            .map_err(|_| format!("{what} '{word}' is not a number"))
+    };
+    // Elements defined so far: positions, texture coordinates, normals.
+    let mut counts = [0usize; 3];
+    for (i, line) in text.lines().enumerate() {
+        let n = i + 1;
+        let mut words = line.split_whitespace();
+        let Some(key) = words.next() else { continue };
+        let values: Vec<&str> = words.collect();
+        let result = match key {
+            "v" => check_obj_position(&values, scale, &number).map(|()| counts[0] += 1),
+            "vt" => check_obj_numbers(&values, 2, "texture coordinate", &number)
+                .map(|()| counts[1] += 1),
+            "vn" => check_obj_numbers(&values, 3, "normal", &number).map(|()| counts[2] += 1),
+            "f" | "l" => values
+                .iter()
+                .try_for_each(|corner| check_obj_corner(corner, counts)),
+            _ => Ok(()),
+        };
+        result.map_err(|message| at(n, message))?;
+    }
+    Ok(())
+}
+
+/// `v x y z [w | r g b]`: finite, and within [`MAX_COORDINATE_MM`] after `/ w` and `* scale`.
+fn check_obj_position(
+    values: &[&str],
+    scale: f32,
+    number: &dyn Fn(&str, &str) -> Result<f32, String>,
+) -> Result<(), String> {
+    if !matches!(values.len(), 3 | 4 | 6) {
+        return Err(format!(
+            "a position has 3 numbers (4 with w, 6 with a colour), found {}",
+            values.len()
+        ));
+    }
+    let mut p = [0.0f32; 3];
+    for (c, word) in p.iter_mut().zip(values) {
+        *c = number(word, "coordinate")?;
+    }
+    if values.len() == 4 {
+        let w = number(values[3], "w")?;
+        if !(w.is_finite() && w != 0.0) {
+            return Err(format!("position w = {w} must be finite and non-zero"));
+        }
+        p = p.map(|c| c / w);
+    }
+    if !p.iter().all(|c| c.is_finite()) {
+        return Err(format!("position {p:?} is not finite (NaN or infinite)"));
+    }
+    let mm = p.map(|c| c as f64 * scale as f64);
+    if mm.iter().any(|c| c.abs() > MAX_COORDINATE_MM as f64) {
+        return Err(format!(
+            "position {p:?} (times scale {scale}: {mm:?} mm) is out of range: coordinates are at \
+             most {MAX_COORDINATE_MM:e} mm (1 km)"
+        ));
+    }
+    Ok(())
+}
+
+/// `vt u v [w]` (`count` = 2) or `vn x y z` (`count` = 3): that many finite numbers first.
+fn check_obj_numbers(
+    values: &[&str],
+    count: usize,
+    what: &str,
+    number: &dyn Fn(&str, &str) -> Result<f32, String>,
+) -> Result<(), String> {
+    if values.len() < count {
+        return Err(format!(
+            "a {what} has {count} numbers, found {}",
+            values.len()
+        ));
+    }
+    for word in &values[..count] {
+        let v = number(word, what)?;
+        if !v.is_finite() {
+            return Err(format!("{what} value {v} is not finite"));
+        }
+    }
+    Ok(())
+}
+
+/// One face corner `v`, `v/vt`, `v//vn` or `v/vt/vn`: each index refers to an element defined
+/// before this line (`counts` = positions, texture coordinates, normals so far).
+fn check_obj_corner(corner: &str, counts: [usize; 3]) -> Result<(), String> {
+    const WHAT: [&str; 3] = ["vertex", "texture coordinate", "normal"];
+    const PLURAL: [&str; 3] = ["vertices", "texture coordinates", "normals"];
+    let parts: Vec<&str> = corner.split('/').collect();
+    if parts.len() > 3 {
+        return Err(format!(
+            "face corner '{corner}' has more than 3 indices (v/vt/vn)"
+        ));
+    }
+    if parts[0].is_empty() {
+        return Err(format!("face corner '{corner}' has no vertex index"));
+    }
+    for (k, part) in parts.iter().enumerate().filter(|(_, p)| !p.is_empty()) {
+        let (what, count) = (WHAT[k], counts[k]);
+        let index: i64 = part.parse().map_err(|_| {
+            format!("face corner '{corner}': {what} index '{part}' is not an integer in range")
+        })?;
+        let ok = match index {
+            0 => {
+                return Err(format!(
+                    "face corner '{corner}': {what} index 0 (OBJ indices start at 1)"
+                ))
+            }
+            i if i > 0 => i as u64 <= count as u64,
+            i => i.unsigned_abs() <= count as u64,
+        };
+        if !ok {
+            let defined = if count == 1 {
+                format!("1 {what} is")
+            } else {
+                format!("{count} {} are", PLURAL[k])
+            };
+            return Err(format!(
+                "face corner '{corner}': {what} index {index} is out of range: {defined} defined \
+                 before this line"
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn sphere_dir(s: f32, t: f32) -> Vec3 {
     let (sp, cp) = (std::f32::consts::TAU * (s - 0.5)).sin_cos();
     // Exact poles, so every pole vertex has bit-identical coordinates (normal welding, culling).
