@@ -229,21 +229,6 @@ pub fn all_finite(img: &RgbaImage) -> bool {
         .all(|c| c[..3].iter().all(|v| v.is_finite()))
 }
 
-/// The head-scan folder: `$SKIN_SHARED_DIR/assets/lpshead`, else `shared/assets/lpshead` next to
-/// or above the workspace. `None` when it is missing.
-pub fn lpshead_dir() -> Option<PathBuf> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    [
-        std::env::var_os("SKIN_SHARED_DIR").map(PathBuf::from),
-        Some(root.join("shared")),
-        Some(root.join("../shared")),
-    ]
-    .into_iter()
-    .flatten()
-    .map(|d| d.join("assets/lpshead"))
-    .find(|d| d.join("head.obj").is_file())
-}
-
 /// What an engine owns for frames in flight, made with raw Vulkan calls on the context's device:
 /// per slot a command buffer, a fence (the engine's own: waiting on it is the engine's business,
 /// not a call the renderer makes) and a target image, which the renderer records into through

@@ -49,6 +49,8 @@ fn run(label: &str, uv_scale: [f32; 2], stretch: bool) -> Case {
         kind = "directional"
         direction = [0.0, 0.0, -1.0]
         irradiance = [1.0, 1.0, 1.0]
+        [environment]
+        constant = [0.0, 0.0, 0.0]
         [mesh]
         primitive = "plane"
         size = [{SIZE_MM}, {SIZE_MM}]

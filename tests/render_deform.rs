@@ -38,6 +38,8 @@ fn stretch_map_follows_a_stretching_plane() {
         kind = "directional"
         direction = [0.0, 0.0, -1.0]
         irradiance = [1.0, 1.0, 1.0]
+        [environment]
+        constant = [0.0, 0.0, 0.0]
         [mesh]
         primitive = "plane"
         size = [{SIZE_MM}, {SIZE_MM}]

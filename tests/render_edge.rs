@@ -42,6 +42,8 @@ fn albedo_edge_follows_the_sum_of_gaussians_step_response() {
         kind = "directional"
         direction = [0.0, 0.0, -1.0]
         irradiance = [{e0}, {e0}, {e0}]
+        [environment]
+        constant = [0.0, 0.0, 0.0]
         [mesh]
         primitive = "plane"
         size = [{SIZE_MM}, {SIZE_MM}]

@@ -19,16 +19,24 @@ fn closed_form_rd() -> [f64; 3] {
     dipole::total_reflectance(&Medium::new(SIGMA_A, SIGMA_S_PRIME, ETA).expect("skin1 is valid"))
 }
 
+/// A plane scene lit only by `light` (`[[light]]`, or `light = []` plus an `[environment]`): every
+/// section is given, so nothing comes from the default scene.
 fn plane_toml(light: &str, material: &str) -> String {
+    let environment = if light.contains("[environment]") {
+        ""
+    } else {
+        "[environment]\nconstant = [0.0, 0.0, 0.0]"
+    };
     format!(
         r#"
+        {light}
+        {environment}
         [camera]
         position = [0.0, 0.0, 150.0]
         target = [0.0, 0.0, 0.0]
         fov_y_deg = 30.0
         width = 128
         height = 128
-        {light}
         [mesh]
         primitive = "plane"
         size = [100.0, 100.0]
@@ -141,7 +149,7 @@ fn environment_map_lights_the_plane_with_its_analytic_irradiance() {
     let dir = skin_tests::temp_dir("env-map");
     skin_io::write_exr_rgba(dir.join("env.exr"), w, h, &rgba, skin_io::Precision::Float).unwrap();
     let text = plane_toml(
-        "[environment]\nmap = \"env.exr\"\nintensity = 1.0",
+        "light = []\n[environment]\nmap = \"env.exr\"\nintensity = 1.0",
         "sigma_a = [0.032, 0.17, 0.48]\nsigma_s_prime = [0.74, 0.88, 1.01]\neta = 1.3",
     );
     let s = scene(&text, &dir, "energy-environment");

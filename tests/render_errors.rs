@@ -33,12 +33,13 @@ fn renderer_new_names_the_cause_and_leaks_nothing() {
     let dir = temp_dir("errors");
     std::fs::write(dir.join("not-an-image.png"), b"this is not a PNG").unwrap();
     std::fs::write(dir.join("not-an-exr.exr"), b"this is not an EXR").unwrap();
-    let cases: Vec<(String, String, Vec<&str>)> = vec![
-        (
-            "five lights".into(),
-            format!("{BASE}{}", (0..5).map(light).collect::<String>()),
-            vec!["5 lights", "at most 4"],
-        ),
+    // A scene file with five lights is refused by the parser; a scene built in code reaches
+    // Renderer::new, which checks again.
+    let mut five = scene(&format!("{BASE}{}", light(0)), &dir, "bad.toml");
+    five.lights = vec![five.lights[0].clone(); 5];
+    let mut cases: Vec<(String, skin_render::Scene, Vec<&str>)> =
+        vec![("five lights".into(), five, vec!["5 lights", "at most 4"])];
+    let texts: Vec<(String, String, Vec<&str>)> = vec![
         (
             "albedo map that is not an image".into(),
             format!(
@@ -64,10 +65,12 @@ fn renderer_new_names_the_cause_and_leaks_nothing() {
             vec!["not-an-exr.exr"],
         ),
     ];
+    for (what, text, needles) in texts {
+        cases.push((what, scene(&text, &dir, "bad.toml"), needles));
+    }
     let ctx = skin_vk::testing::test_context("render_errors");
-    for (what, text, needles) in &cases {
-        let s = scene(text, &dir, "bad.toml");
-        match Renderer::new(&ctx, &s) {
+    for (what, s, needles) in &cases {
+        match Renderer::new(&ctx, s) {
             Ok(r) => {
                 r.destroy(&ctx);
                 panic!("{what}: Renderer::new accepted it");

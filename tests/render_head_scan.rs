@@ -1,21 +1,19 @@
-//! The Lee Perry-Smith head scan (shared/assets/lpshead, CC BY 3.0; see its SOURCE.md) renders with
-//! its colour, normal and specular maps, and its main UV seam, which runs down the back midline of
-//! the head, does not show as a dark line. Measured from behind: the mean luminance of the pixels
+//! The Lee Perry-Smith head scan (assets/lpshead, CC BY 3.0; see its SOURCE.md), the default scene,
+//! renders with its colour, normal and specular maps, and its main UV seam, which runs down the back
+//! midline of the head, does not show as a dark line. Measured from behind: the mean luminance of the pixels
 //! on the seam over that of the pixels 4 px to either side, with seams on (coverage-aware blurs and
 //! dilation) and off. On a smooth, evenly lit back of the head the ratio is ~1 unless the seam bleeds
 //! empty texture space into the blurs.
-//!
-//! Without the asset folder the test says so on stderr ("SKIPPED: ...") and passes as skipped.
 
 use std::collections::BTreeSet;
 
 use glam::Vec3;
 use skin_render::scene::{Camera, Light};
 use skin_render::Scene;
-use skin_tests::{all_finite, final_image, lpshead_dir, luminance, project, render};
+use skin_tests::{all_finite, final_image, luminance, project, render};
 
-fn back_view(dir: &std::path::Path, seams: bool) -> Scene {
-    let mut s = Scene::head_scan(dir).expect("head-scan scene");
+fn back_view(seams: bool) -> Scene {
+    let mut s = Scene::default_scene().expect("the default scene (the head scan)");
     s.camera = Camera {
         position: [0.0, 20.0, -650.0],
         target: [0.0, -20.0, -80.0],
@@ -93,14 +91,7 @@ fn seam_ratio(img: &skin_render::cpu_reference::RgbaImage, pixels: &[[usize; 2]]
 
 #[test]
 fn head_scan_renders_with_its_maps_and_no_dark_seam() {
-    let Some(dir) = lpshead_dir() else {
-        eprintln!(
-            "SKIPPED: head-scan test: shared/assets/lpshead/head.obj not found \
-             (set SKIN_SHARED_DIR to the folder that holds assets/lpshead)"
-        );
-        return;
-    };
-    let on = back_view(&dir, true);
+    let on = back_view(true);
     assert!(
         on.material.normal_map.is_some() && on.material.specular_map.is_some(),
         "the head-scan scene uses the normal and specular maps"
@@ -113,7 +104,7 @@ fn head_scan_renders_with_its_maps_and_no_dark_seam() {
     );
 
     let r_on = render("head_scan_seams_on", &on, &[0]);
-    let r_off = render("head_scan_seams_off", &back_view(&dir, false), &[0]);
+    let r_off = render("head_scan_seams_off", &back_view(false), &[0]);
     let (img_on, img_off) = (final_image(&r_on.frames[0]), final_image(&r_off.frames[0]));
     assert!(
         all_finite(&img_on) && all_finite(&img_off),

@@ -26,6 +26,8 @@ fn front_radiance(thickness: f32, tsm: bool) -> ([f64; 3], Vec<(f32, [f32; 3])>)
         kind = "directional"
         direction = [0.0, 0.0, 1.0]
         irradiance = [{E0}, {E0}, {E0}]
+        [environment]
+        constant = [0.0, 0.0, 0.0]
         [mesh]
         primitive = "slab"
         size = [40.0, 40.0]

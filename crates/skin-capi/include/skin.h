@@ -114,7 +114,8 @@ skin_status skin_context_device_name(const skin_context *ctx, char *buf, size_t 
 skin_status skin_context_destroy(skin_context *ctx);
 
 /* A renderer for the scene file at scene_toml_path (relative paths inside resolve against the file's
- * folder); scene_toml_path may be NULL: the embedded default scene (a procedural head, 512 x 512). */
+ * folder; sections it leaves out come from the default scene); scene_toml_path may be NULL: the default
+ * scene (the Lee Perry-Smith head scan, 512 x 512, read from assets/ of the library's source tree). */
 skin_status skin_renderer_create(skin_context *ctx, const char *scene_toml_path, skin_renderer **out);
 
 /* A renderer for scene TOML text. base_dir may be NULL (the current directory): relative paths in

@@ -592,7 +592,9 @@ pub unsafe extern "C" fn skin_renderer_create(
         })?;
         // SAFETY: the caller guarantees NULL or a NUL-terminated string.
         let scene = match unsafe { optional_str(F, "scene_toml_path", scene_toml_path) }? {
-            None => Scene::default_scene(),
+            None => {
+                Scene::default_scene().map_err(|source| CapiError::Scene { func: F, source })?
+            }
             Some("") => {
                 return Err(CapiError::Invalid {
                     func: F,

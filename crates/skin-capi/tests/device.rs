@@ -325,7 +325,7 @@ fn a_null_scene_path_renders_the_default_scene() {
         "default scene {w} x {h}: {:.1} s",
         started.elapsed().as_secs_f64()
     );
-    // assets/default-scene.toml: a 512 x 512 camera on the procedural head.
+    // assets/default-scene.toml: a 512 x 512 camera on the head scan.
     assert_eq!((w, h), (512, 512));
     assert_eq!((info.width, info.height), (512, 512));
     assert!(

@@ -12,7 +12,7 @@
 //! and per steady-state frame the device memory allocations and blocking calls (both must be 0;
 //! the waits for frame N - 2 before reusing its slot are the contract, counted apart).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{bail, Context as _};
@@ -29,13 +29,10 @@ use crate::cmd_render::{device_selector, load_scene};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Scene file (TOML). Without --scene or --head-scan: the embedded default scene, and the
-    /// head scan too if ../shared/assets/lpshead exists.
-    #[arg(long, conflicts_with = "head_scan")]
-    scene: Option<PathBuf>,
-    /// Bench the Lee Perry-Smith head scan in this folder (e.g. ../shared/assets/lpshead).
+    /// Scene file (TOML, read on top of the default scene). Without it: the default scene (the
+    /// Lee Perry-Smith head scan in assets/lpshead).
     #[arg(long)]
-    head_scan: Option<PathBuf>,
+    scene: Option<PathBuf>,
     /// Lighting configuration (repeatable): env, 1light, 1light-tsm, 2light-tsm. Default: all four.
     #[arg(long = "config", value_name = "NAME")]
     configs: Vec<String>,
@@ -285,33 +282,14 @@ impl Plan {
         if configs.is_empty() {
             configs = LightConfig::ALL.to_vec();
         }
-        let mut scenes = Vec::new();
-        let mut skipped = Vec::new();
-        if args.scene.is_some() || args.head_scan.is_some() {
-            let name = match (&args.scene, &args.head_scan) {
-                (Some(p), _) => p.display().to_string(),
-                (None, Some(_)) => "head-scan".to_string(),
-                (None, None) => unreachable!(),
-            };
-            let scene = load_scene(&args.scene, &args.head_scan, None, None, None)?;
-            scenes.push((name, scene));
-        } else {
-            scenes.push(("default".to_string(), Scene::default_scene()));
-            if args.quick {
-                skipped.push("head scan: skipped by --quick (pass --head-scan DIR)".to_string());
-            } else {
-                match find_head_scan() {
-                    Ok(dir) => {
-                        let scene = Scene::head_scan(&dir)
-                            .with_context(|| format!("head scan in {}", dir.display()))?;
-                        scenes.push(("head-scan".to_string(), scene));
-                    }
-                    Err(tried) => skipped.push(format!(
-                        "head scan: SKIPPED, no head.obj in {tried} (pass --head-scan DIR)"
-                    )),
-                }
-            }
-        }
+        let skipped = Vec::new();
+        let scenes = match &args.scene {
+            Some(path) => vec![(
+                path.display().to_string(),
+                load_scene(&args.scene, None, None, None)?,
+            )],
+            None => vec![("default".to_string(), Scene::default_scene()?)],
+        };
         let (rows, scaling) = if args.quick {
             (vec![bench::QUICK], vec![64, 128, 256])
         } else {
@@ -341,24 +319,6 @@ impl Plan {
             .count();
         self.scenes.len() * (self.rows.len() * self.configs.len() + extra)
     }
-}
-
-/// `../shared/assets/lpshead` relative to the current folder, else relative to this repository.
-fn find_head_scan() -> Result<PathBuf, String> {
-    let candidates = [
-        PathBuf::from("../shared/assets/lpshead"),
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/lpshead"),
-    ];
-    for c in &candidates {
-        if c.join("head.obj").is_file() {
-            return Ok(c.clone());
-        }
-    }
-    Err(candidates
-        .iter()
-        .map(|c| c.display().to_string())
-        .collect::<Vec<_>>()
-        .join(" or "))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -572,12 +532,11 @@ fn bench_all(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<Report> 
     println!("bench took {:.0} s", report.elapsed_s);
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&report)?;
-        std::fs::write(path, text).with_context(|| format!("writing --json {}", path.display()))?;
+        skin_io::write_atomic(path, text.as_bytes()).context("--json")?;
         println!("wrote {}", path.display());
     }
     if let Some(path) = &args.chart {
-        std::fs::write(path, chart_svg(&report))
-            .with_context(|| format!("writing --chart {}", path.display()))?;
+        skin_io::write_atomic(path, chart_svg(&report).as_bytes()).context("--chart")?;
         println!("wrote {}", path.display());
     }
     Ok(report)

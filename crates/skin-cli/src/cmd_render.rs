@@ -1,4 +1,4 @@
-//! `skin render`: renders a scene (the embedded default, a scene file, or the head scan) to EXR.
+//! `skin render`: renders a scene (the embedded default, or a scene file read on top of it) to EXR.
 
 use std::path::PathBuf;
 
@@ -10,12 +10,10 @@ use skin_vk::{Context, ContextDesc, DeviceSelector, Validation};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Scene file (TOML); without it, the embedded default scene (no external files).
-    #[arg(long, conflicts_with = "head_scan")]
-    scene: Option<PathBuf>,
-    /// Render the Lee Perry-Smith head scan from this folder (e.g. ../shared/assets/lpshead).
+    /// Scene file (TOML), read on top of the default scene: the sections it leaves out are the
+    /// default's. Without it, the default scene (the head scan in assets/lpshead).
     #[arg(long)]
-    head_scan: Option<PathBuf>,
+    scene: Option<PathBuf>,
     /// Output EXR (linear radiance, half float RGBA).
     #[arg(long, default_value = "frame.exr")]
     out: PathBuf,
@@ -34,6 +32,9 @@ pub struct Args {
     /// Override [render] irradiance_size (texels per side).
     #[arg(long)]
     irradiance_size: Option<u32>,
+    /// Override [render] shadow_size (texels per side of each light's shadow / translucent map).
+    #[arg(long)]
+    shadow_size: Option<u32>,
     /// Frames to render (an animated scene deforms over them); the last one is written.
     #[arg(long, default_value_t = 1)]
     frames: u32,
@@ -76,15 +77,13 @@ pub fn device_selector(device: &Option<String>) -> DeviceSelector {
 /// The scene the common flags describe, with size overrides applied and checked.
 pub fn load_scene(
     scene: &Option<PathBuf>,
-    head_scan: &Option<PathBuf>,
     width: Option<u32>,
     height: Option<u32>,
     irradiance_size: Option<u32>,
 ) -> anyhow::Result<Scene> {
-    let mut scene = match (scene, head_scan) {
-        (Some(path), _) => Scene::load(path)?,
-        (None, Some(dir)) => Scene::head_scan(dir)?,
-        (None, None) => Scene::default_scene(),
+    let mut scene = match scene {
+        Some(path) => Scene::load(path)?,
+        None => Scene::default_scene()?,
     };
     let check = |name: &str, v: u32, max: u32| -> anyhow::Result<u32> {
         if !(16..=max).contains(&v) {
@@ -104,17 +103,33 @@ pub fn load_scene(
     Ok(scene)
 }
 
+/// Prints each warning on stderr as `warning: ...`.
+pub fn print_warnings(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     if args.frames == 0 || args.frames > 100_000 {
         bail!("--frames {} is out of range 1..=100000", args.frames);
     }
-    let mut scene = load_scene(
-        &args.scene,
-        &args.head_scan,
-        args.width,
-        args.height,
-        args.irradiance_size,
-    )?;
+    if !(args.exposure.is_finite() && args.exposure.abs() <= 64.0) {
+        bail!(
+            "--exposure {} is out of range -64..=64 (stops)",
+            args.exposure
+        );
+    }
+    check_output_paths(&args)?;
+    let mut scene = load_scene(&args.scene, args.width, args.height, args.irradiance_size)?;
+    if let Some(n) = args.shadow_size {
+        if !(16..=8192).contains(&n) {
+            bail!("--shadow-size {n} is out of range 16..=8192");
+        }
+        scene.render.shadow_size = n;
+    }
+    print_warnings(&scene.warnings);
+    print_warnings(&scene.geometry_warnings(&scene.mesh.build()?));
     match args.method {
         Some(Method::Texture) => scene.render.method = RenderMethod::Texture,
         Some(Method::Reference) => scene.render.method = RenderMethod::Reference,
@@ -191,35 +206,77 @@ fn render(ctx: &Context, scene: &Scene, args: &Args) -> anyhow::Result<()> {
     result
 }
 
+/// Output paths that cannot work are refused before any rendering: a folder, or a path whose
+/// folder does not exist (clap already refuses an empty one).
+fn check_output_paths(args: &Args) -> anyhow::Result<()> {
+    let outputs = [("--out", Some(&args.out)), ("--png", args.png.as_ref())];
+    for (flag, path) in outputs {
+        let Some(path) = path else { continue };
+        if path.is_dir() {
+            bail!("{flag} {} is a folder: give a file path", path.display());
+        }
+        let parent = path.parent().filter(|p| !p.as_os_str().is_empty());
+        if let Some(parent) = parent {
+            if !parent.is_dir() {
+                bail!(
+                    "{flag} {}: folder {} does not exist",
+                    path.display(),
+                    parent.display()
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Writes the EXR, the PNG and the dumps all or nothing: every file is staged to a temporary
+/// sibling first and renamed only when all were written (`skin_io::StagedWrites`).
 fn write_frame(out: &skin_render::renderer::FrameOutput, args: &Args) -> anyhow::Result<()> {
-    skin_io::write_exr_rgba(
+    print_warnings(&skin_render::scene_check::frame_warnings(
+        &args.out.display().to_string(),
+        &out.image,
+    ));
+    let mut files = skin_io::StagedWrites::new();
+    let mut written = vec![args.out.display().to_string()];
+    files.exr(
         &args.out,
         out.width,
         out.height,
         &out.image,
         skin_io::Precision::Half,
     )?;
-    println!("wrote {}", args.out.display());
     if let Some(png) = &args.png {
-        skin_io::write_png_preview(png, out.width, out.height, &out.image, args.exposure)?;
-        println!("wrote {}", png.display());
+        files.png_preview(
+            png,
+            out.width,
+            out.height,
+            &out.image,
+            args.exposure,
+            skin_io::Tonemap::Reinhard,
+        )?;
+        written.push(png.display().to_string());
     }
     if let Some(dir) = &args.dump_passes {
         std::fs::create_dir_all(dir).with_context(|| format!("--dump-passes {}", dir.display()))?;
         for (name, w, h, rgba) in &out.dumps {
             let path = dir.join(format!("{name}.exr"));
-            skin_io::write_exr_rgba(&path, *w, *h, rgba, skin_io::Precision::Float)?;
+            files.exr(&path, *w, *h, rgba, skin_io::Precision::Float)?;
             if args.png.is_some() {
-                skin_io::write_png_preview(
+                files.png_preview(
                     path.with_extension("png"),
                     *w,
                     *h,
                     rgba,
                     args.exposure,
+                    skin_io::Tonemap::Reinhard,
                 )?;
             }
         }
-        println!("wrote {} passes to {}", out.dumps.len(), dir.display());
+        written.push(format!("{} passes to {}", out.dumps.len(), dir.display()));
+    }
+    files.commit()?;
+    for w in written {
+        println!("wrote {w}");
     }
     Ok(())
 }

@@ -23,7 +23,7 @@ enum Command {
     Profile(cmd_profile::Args),
     /// Proof frame: textured sphere, separable blur, composite through the render graph; GPU times.
     Proof(cmd_proof::Args),
-    /// Render a scene (default: the embedded procedural head) to a linear EXR.
+    /// Render a scene (default: the Lee Perry-Smith head scan in assets/) to a linear EXR.
     Render(cmd_render::Args),
     /// Compare a render with a reference: RMSE, relative, max and 99th-percentile error, FLIP.
     Compare(cmd_compare::Args),
@@ -42,8 +42,21 @@ fn main() -> std::process::ExitCode {
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_chain(&e));
             std::process::ExitCode::FAILURE
         }
     }
+}
+
+/// The error and its causes, `a: b: c`, leaving out a cause whose text the message already holds
+/// (most error types here print their source in their own message).
+fn error_chain(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let cause = cause.to_string();
+        if !text.contains(&cause) {
+            text = format!("{text}: {cause}");
+        }
+    }
+    text
 }

@@ -34,10 +34,16 @@ fn default_scene_renders_and_dumps_every_pass() {
         "64",
         "--irradiance-size",
         "128",
+        "--shadow-size",
+        "256",
         "--validate",
     ]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "skin render failed: {stderr}");
+    assert!(
+        !stderr.contains("warning:"),
+        "the default scene warns: {stderr}"
+    );
 
     let (w, h, rgba) = skin_io::read_exr_rgba(&exr).unwrap();
     assert_eq!((w, h), (96, 64));
@@ -60,7 +66,7 @@ fn default_scene_renders_and_dumps_every_pass() {
             skin_io::read_exr_rgba(&path).unwrap_or_else(|e| panic!("{name}.exr: {e}"));
         let expected = match name {
             "final" => (96, 64),
-            "tsm0" | "tsm1" => (1024, 1024),
+            "tsm0" | "tsm1" => (256, 256),
             _ => (128, 128),
         };
         assert_eq!((pw, ph), expected, "{name}.exr size");

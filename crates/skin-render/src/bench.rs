@@ -491,7 +491,7 @@ mod tests {
 
     #[test]
     fn configure_truncates_and_duplicates_lights_and_sets_sizes() {
-        let scene = Scene::default_scene();
+        let scene = Scene::default_scene().unwrap();
         assert_eq!(
             scene.lights.len(),
             2,
@@ -586,7 +586,7 @@ mod tests {
     fn configure_rejects_out_of_range_sizes_naming_them() {
         let mut r = QUICK;
         r.irradiance_size = 8;
-        let e = configure(&Scene::default_scene(), &r, LightConfig::Env)
+        let e = configure(&Scene::default_scene().unwrap(), &r, LightConfig::Env)
             .unwrap_err()
             .to_string();
         assert!(e.contains("irradiance_size") && e.contains('8'), "{e}");

@@ -73,9 +73,12 @@ pub fn sh9_from_equirect(width: u32, height: u32, rgba: &[f32], scale: f32) -> S
     acc.map(|a| a.map(|v| (v * scale as f64) as f32))
 }
 
-/// Loads an equirectangular EXR and projects it (see [`sh9_from_equirect`]).
+/// Loads an equirectangular EXR and projects it (see [`sh9_from_equirect`]). Every RGB texel must
+/// be finite and non-negative radiance (`skin_io::check_radiance`): a NaN would turn every pixel
+/// of the frame into NaN.
 pub fn sh9_from_exr(path: &Path, scale: f32) -> Result<Sh9, skin_io::IoError> {
     let (w, h, rgba) = skin_io::read_exr_rgba(path)?;
+    skin_io::check_radiance(path, w, h, &rgba)?;
     Ok(sh9_from_equirect(w, h, &rgba, scale))
 }
 

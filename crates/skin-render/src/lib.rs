@@ -17,6 +17,7 @@ mod passes;
 pub mod proof;
 pub mod renderer;
 pub mod scene;
+pub mod scene_check;
 pub mod tables;
 mod target;
 

@@ -1,6 +1,6 @@
 //! Scene files (TOML). Lengths in mm; every key is checked, and errors name the file, the section and
 //! the key, e.g. `scene.toml: [render] irradiance_size = 100000 is out of range 16..=8192`. Paths
-//! are relative to the scene file and must exist when the scene is loaded.
+//! must name existing regular files when the scene is loaded.
 //!
 //! ```toml
 //! [camera]                 # position, target, up (mm), fov_y_deg, width, height (px)
@@ -21,6 +21,35 @@
 //!                          # (16..=8192), tsm, stretch, seams, specular
 //! [animation]              # optional: kind = "stretch" | "bend", amplitude, frames
 //! ```
+//!
+//! # Partial scene files
+//!
+//! A scene file is read on top of the embedded default scene (`assets/default-scene.toml`, the Lee
+//! Perry-Smith head scan). The unit of inheritance is the *section*:
+//!
+//! * A section the file gives (`[camera]`, `[environment]`, `[mesh]`, `[material]`, `[render]`,
+//!   `[animation]`) replaces the default's section as a whole. Keys it leaves out take their
+//!   documented per-key defaults (`up = [0, 1, 0]`, `rho_s = 0.18`, ...), not the default scene's
+//!   values: `[material] albedo = [0.8, 0.6, 0.5]` is a white-profile constant-albedo material, not
+//!   the head's maps plus an albedo.
+//! * A section the file leaves out is the default scene's, unchanged.
+//! * The lights are one section: any `[[light]]` in the file replaces all the default lights.
+//!   `light = []` (before the first table of the file) gives a scene with no lights.
+//! * The default scene has no `[animation]`, so leaving it out means no animation.
+//! * Relative paths resolve against the folder of the file that gave their section: the user's
+//!   file for its own sections, the default scene's folder (`assets/` of this source tree, see
+//!   [`default_scene_dir`]) for inherited ones.
+//! * Unknown sections and keys are errors, in the file and in every section.
+//!
+//! So a file with only `[material]` renders the default head in that material, and a file with only
+//! a `[[light]]` relights it. A file that gives its own `[mesh]` but no `[material]` gets the head
+//! scan's texture maps on its mesh: that is legal, and [`Scene::warnings`] says so.
+//!
+//! # Limits
+//!
+//! Lengths (positions, radii, sizes, thicknesses, OBJ coordinates after `scale`) must be within
+//! [`MAX_LENGTH_MM`] (1 km), and sizes at least [`MIN_SIZE_MM`]: a sphere of radius 1e30 is an
+//! error, not a black frame. Scene files larger than [`MAX_SCENE_FILE_BYTES`] are refused.
 
 use std::f32::consts::TAU;
 use std::path::{Path, PathBuf};
@@ -28,22 +57,47 @@ use std::path::{Path, PathBuf};
 use glam::{Mat4, Vec3};
 use serde::Deserialize;
 
+use skin_shaders::interface::MAX_LIGHTS;
+
 use crate::material::{self, AlbedoSource, MaterialDesc, ProfileSource};
 use crate::mesh::{Deformation, Mesh, MeshError};
 
-/// The default scene, embedded: the procedural head, procedural albedo, two lights. Needs no files.
+/// The default scene, embedded: the Lee Perry-Smith head scan with its colour, normal and specular
+/// maps, a key light and a back light. Its paths resolve against [`default_scene_dir`].
 pub const DEFAULT_SCENE_TOML: &str = include_str!("../../../assets/default-scene.toml");
+
+/// The name of the default scene in messages (and [`Scene::label`] of [`Scene::default_scene`]).
+pub const DEFAULT_SCENE_LABEL: &str = "default-scene.toml";
+
+/// Largest length accepted anywhere in a scene, mm (1 km): positions, radii, sizes, OBJ coordinates.
+pub const MAX_LENGTH_MM: f32 = 1.0e6;
+/// Smallest size (radius, plane or slab size, thickness) accepted, mm (1 micrometre).
+pub const MIN_SIZE_MM: f32 = 1.0e-3;
+/// Largest Gaussian variance accepted in `[material] gaussians`, mm^2 (a 100 mm standard deviation).
+pub const MAX_VARIANCE_MM2: f32 = 1.0e4;
+/// Largest scene file [`Scene::load`] reads.
+pub const MAX_SCENE_FILE_BYTES: u64 = 16 << 20;
+
+/// The folder the default scene's relative paths resolve against: `assets/` of the source tree
+/// this crate was built from (the head scan is in `assets/lpshead/`). A binary moved away from its
+/// source tree reports the missing files by name when it loads the default scene.
+pub fn default_scene_dir() -> PathBuf {
+    // CARGO_MANIFEST_DIR is <repo>/crates/skin-render.
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
+    manifest
+        .parent()
+        .and_then(Path::parent)
+        .unwrap_or(manifest)
+        .join("assets")
+}
 
 /// Errors while reading or validating a scene. Every message names the file and, where one is at
 /// fault, the section and key.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
-    #[error("{}: cannot read the scene file: {source}", path.display())]
-    Read {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    /// The scene file itself cannot be read (the error names it).
+    #[error("cannot read the scene file: {0}")]
+    Read(Box<skin_io::IoError>),
     #[error("{file}: {message}")]
     Parse { file: String, message: String },
     #[error("{file}: [{section}] {key} {message}")]
@@ -53,13 +107,15 @@ pub enum SceneError {
         key: String,
         message: String,
     },
-    #[error("{file}: [{section}] {key} = \"{value}\": file {} does not exist", path.display())]
-    MissingFile {
+    /// A path key whose file is missing, or is a folder, a device, a FIFO...
+    #[error("{file}: [{section}] {key} = \"{value}\": {problem}")]
+    File {
         file: String,
         section: &'static str,
         key: &'static str,
         value: String,
-        path: PathBuf,
+        /// What is wrong with the resolved path, naming it.
+        problem: String,
     },
     #[error("{file}: [mesh]: {source}")]
     Mesh {
@@ -113,8 +169,7 @@ impl Camera {
 
 /// A light. Point: `intensity` in W/sr (linear RGB) at `position` mm, so E = I cos / d^2 with d in mm.
 /// Directional: travels along `direction`; `irradiance` is E at normal incidence.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Light {
     Point {
         position: [f32; 3],
@@ -263,22 +318,34 @@ pub struct Scene {
     pub animation: Option<Animation>,
     /// The name used in error messages (the file name as given).
     pub label: String,
+    /// What is legal but probably not meant, found while reading the file (each names the file and
+    /// the section); tools print them. Checks that need the mesh: [`Scene::geometry_warnings`].
+    pub warnings: Vec<String>,
 }
 
+/// A scene file as written: every section optional (a missing one comes from the default scene).
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawScene {
-    camera: Camera,
-    #[serde(default)]
-    light: Vec<Light>,
-    #[serde(default)]
-    environment: RawEnvironment,
-    mesh: RawMesh,
-    #[serde(default)]
-    material: RawMaterial,
-    #[serde(default)]
-    render: RenderSettings,
+    camera: Option<Camera>,
+    light: Option<Vec<RawLight>>,
+    environment: Option<RawEnvironment>,
+    mesh: Option<RawMesh>,
+    material: Option<RawMaterial>,
+    render: Option<RenderSettings>,
     animation: Option<RawAnimation>,
+}
+
+/// A `[[light]]` as written. Not a serde-tagged enum: serde buffers those, and the parser's error
+/// for a bad value would then point at `[[light]]` instead of naming the key.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLight {
+    kind: String,
+    position: Option<[f32; 3]>,
+    intensity: Option<[f32; 3]>,
+    direction: Option<[f32; 3]>,
+    irradiance: Option<[f32; 3]>,
 }
 
 #[derive(Deserialize, Default)]
@@ -329,6 +396,14 @@ struct RawAnimation {
     frames: Option<u32>,
 }
 
+/// A value as written: a scalar bare, an array in brackets.
+fn show(v: &[f32]) -> String {
+    match v {
+        [x] => format!("{x}"),
+        _ => format!("{v:?}"),
+    }
+}
+
 /// Validation context: the file label and the folder paths are relative to.
 struct Check<'a> {
     file: &'a str,
@@ -349,7 +424,7 @@ impl Check<'_> {
         if v.iter().all(|x| x.is_finite()) {
             Ok(())
         } else {
-            Err(self.invalid(section, key, format!("= {v:?} must be finite")))
+            Err(self.invalid(section, key, format!("= {} must be finite", show(v))))
         }
     }
 
@@ -358,7 +433,7 @@ impl Check<'_> {
         if v.iter().all(|x| *x >= 0.0) {
             Ok(())
         } else {
-            Err(self.invalid(section, key, format!("= {v:?} must be >= 0")))
+            Err(self.invalid(section, key, format!("= {} must be >= 0", show(v))))
         }
     }
 
@@ -367,7 +442,7 @@ impl Check<'_> {
         if v.iter().all(|x| *x > 0.0) {
             Ok(())
         } else {
-            Err(self.invalid(section, key, format!("= {v:?} must be > 0")))
+            Err(self.invalid(section, key, format!("= {} must be > 0", show(v))))
         }
     }
 
@@ -401,16 +476,58 @@ impl Check<'_> {
         }
     }
 
-    fn nonzero(&self, section: &'static str, key: &str, v: [f32; 3]) -> Result<(), SceneError> {
+    /// A direction: finite, not the zero vector; returned normalised (in f64, so components
+    /// near f32's range cannot overflow the length).
+    fn direction(
+        &self,
+        section: &'static str,
+        key: &str,
+        v: [f32; 3],
+    ) -> Result<[f32; 3], SceneError> {
         self.finite(section, key, &v)?;
-        if Vec3::from(v).length() > 1e-12 {
-            Ok(())
+        let d = glam::DVec3::from(v.map(f64::from));
+        if d.length() > 1e-12 {
+            Ok(d.normalize().as_vec3().into())
         } else {
             Err(self.invalid(section, key, format!("= {v:?} must not be the zero vector")))
         }
     }
 
-    /// Joins `value` to the scene folder and checks that the file exists.
+    /// Lengths: finite and within [`MAX_LENGTH_MM`].
+    fn length(&self, section: &'static str, key: &str, v: &[f32]) -> Result<(), SceneError> {
+        self.finite(section, key, v)?;
+        if v.iter().all(|x| x.abs() <= MAX_LENGTH_MM) {
+            Ok(())
+        } else {
+            Err(self.invalid(
+                section,
+                key,
+                format!(
+                    "= {} is out of range: lengths are at most {MAX_LENGTH_MM:e} mm (1 km)",
+                    show(v)
+                ),
+            ))
+        }
+    }
+
+    /// Sizes: within [`MIN_SIZE_MM`]..=[`MAX_LENGTH_MM`].
+    fn size(&self, section: &'static str, key: &str, v: &[f32]) -> Result<(), SceneError> {
+        self.positive(section, key, v)?;
+        if v.iter().all(|x| (MIN_SIZE_MM..=MAX_LENGTH_MM).contains(x)) {
+            Ok(())
+        } else {
+            Err(self.invalid(
+                section,
+                key,
+                format!(
+                    "= {} is out of range {MIN_SIZE_MM}..={MAX_LENGTH_MM:e} mm",
+                    show(v)
+                ),
+            ))
+        }
+    }
+
+    /// Joins `value` to the scene folder and checks that it names an existing regular file.
     fn file(
         &self,
         section: &'static str,
@@ -418,17 +535,22 @@ impl Check<'_> {
         value: &str,
     ) -> Result<PathBuf, SceneError> {
         let path = self.base.join(value);
-        if path.is_file() {
-            Ok(path)
-        } else {
-            Err(SceneError::MissingFile {
-                file: self.file.to_string(),
-                section,
-                key,
-                value: value.to_string(),
-                path,
-            })
-        }
+        let problem = match std::fs::metadata(&path) {
+            Ok(meta) if meta.is_file() => return Ok(path),
+            Ok(meta) => format!(
+                "{} is {}, not a file",
+                path.display(),
+                skin_io::file_kind(&meta.file_type())
+            ),
+            Err(_) => format!("file {} does not exist", path.display()),
+        };
+        Err(SceneError::File {
+            file: self.file.to_string(),
+            section,
+            key,
+            value: value.to_string(),
+            problem,
+        })
     }
 
     /// Rejects keys that the chosen variant does not use.
@@ -446,98 +568,129 @@ impl Check<'_> {
 }
 
 impl Scene {
-    /// Reads and validates a scene file; relative paths inside are relative to its folder.
+    /// Reads and validates a scene file (on top of the default scene: see the module docs);
+    /// relative paths inside are relative to its folder.
     pub fn load(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
-            path: path.to_path_buf(),
-            source,
+        let label = path.display().to_string();
+        let bytes = skin_io::read_input_file(path, MAX_SCENE_FILE_BYTES)
+            .map_err(|e| SceneError::Read(Box::new(e)))?;
+        let text = String::from_utf8(bytes).map_err(|e| SceneError::Parse {
+            file: label.clone(),
+            message: format!(
+                "is not UTF-8 text (invalid byte at offset {}): a scene file is TOML",
+                e.utf8_error().valid_up_to()
+            ),
         })?;
         let base = path.parent().unwrap_or(Path::new("."));
-        Scene::from_toml_str(&text, base, &path.display().to_string())
+        Scene::from_toml_str(&text, base, &label)
     }
 
-    /// Parses and validates scene TOML. `base_dir` resolves relative paths; `file_label` names the
-    /// scene in error messages.
+    /// Parses and validates scene TOML on top of the default scene (see the module docs).
+    /// `base_dir` resolves the text's relative paths; `file_label` names it in error messages.
     pub fn from_toml_str(
         text: &str,
         base_dir: &Path,
         file_label: &str,
     ) -> Result<Scene, SceneError> {
-        let raw: RawScene = toml::from_str(text).map_err(|e| SceneError::Parse {
-            file: file_label.to_string(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
-        let ck = Check {
+        let user = parse_raw(text, file_label)?;
+        let default = parse_raw(DEFAULT_SCENE_TOML, DEFAULT_SCENE_LABEL)?;
+        let default_dir = default_scene_dir();
+        let user_ck = Check {
             file: file_label,
             base: base_dir,
         };
-        let scene = Scene {
-            camera: validate_camera(&ck, raw.camera)?,
-            lights: validate_lights(&ck, raw.light)?,
-            environment: validate_environment(&ck, raw.environment)?,
-            mesh: validate_mesh(&ck, raw.mesh)?,
-            material: validate_material(&ck, raw.material)?,
-            render: validate_render(&ck, raw.render)?,
-            animation: raw
-                .animation
-                .map(|a| validate_animation(&ck, a))
+        let default_ck = Check {
+            file: DEFAULT_SCENE_LABEL,
+            base: &default_dir,
+        };
+        // Each section from the user's file if it gives it, else from the default scene, and
+        // checked (paths resolved) against the file it came from.
+        fn pick<'a, T>(
+            user: Option<T>,
+            default: Option<T>,
+            user_ck: &'a Check<'a>,
+            default_ck: &'a Check<'a>,
+        ) -> (Option<T>, &'a Check<'a>) {
+            match user {
+                Some(v) => (Some(v), user_ck),
+                None => (default, default_ck),
+            }
+        }
+        let own_mesh = user.mesh.is_some();
+        let own_material = user.material.is_some();
+        let (camera, camera_ck) = pick(user.camera, default.camera, &user_ck, &default_ck);
+        let (lights, lights_ck) = pick(user.light, default.light, &user_ck, &default_ck);
+        let (environment, env_ck) =
+            pick(user.environment, default.environment, &user_ck, &default_ck);
+        let (mesh, mesh_ck) = pick(user.mesh, default.mesh, &user_ck, &default_ck);
+        let (material, material_ck) = pick(user.material, default.material, &user_ck, &default_ck);
+        let (render, render_ck) = pick(user.render, default.render, &user_ck, &default_ck);
+        let (animation, animation_ck) =
+            pick(user.animation, default.animation, &user_ck, &default_ck);
+
+        // The default scene has both, so these are errors only if it lost them.
+        let required = |section: &str| SceneError::Parse {
+            file: DEFAULT_SCENE_LABEL.to_string(),
+            message: format!("[{section}] is required"),
+        };
+        let camera = camera.ok_or_else(|| required("camera"))?;
+        let mesh = mesh.ok_or_else(|| required("mesh"))?;
+        let material = validate_material(material_ck, material.unwrap_or_default())?;
+        let mut warnings = Vec::new();
+        let inherited_maps = [
+            (
+                "albedo_map",
+                matches!(material.albedo, AlbedoSource::Map(_)),
+            ),
+            ("normal_map", material.normal_map.is_some()),
+            ("specular_map", material.specular_map.is_some()),
+        ];
+        if own_mesh && !own_material && inherited_maps.iter().any(|(_, on)| *on) {
+            let maps: Vec<&str> = inherited_maps
+                .iter()
+                .filter(|(_, on)| *on)
+                .map(|(k, _)| *k)
+                .collect();
+            warnings.push(format!(
+                "{file_label}: [mesh] is this file's but [material] is the default scene's, whose \
+                 {} are laid out for the head scan's UVs; give a [material] section to replace them",
+                maps.join(", ")
+            ));
+        }
+        Ok(Scene {
+            camera: validate_camera(camera_ck, camera)?,
+            lights: validate_lights(lights_ck, lights.unwrap_or_default())?,
+            environment: validate_environment(env_ck, environment.unwrap_or_default())?,
+            mesh: validate_mesh(mesh_ck, mesh)?,
+            material,
+            render: validate_render(render_ck, render.unwrap_or_default())?,
+            animation: animation
+                .map(|a| validate_animation(animation_ck, a))
                 .transpose()?,
             label: file_label.to_string(),
-        };
-        Ok(scene)
+            warnings,
+        })
     }
 
-    /// The embedded default scene (`assets/default-scene.toml`): the procedural head with a thin
-    /// ear flap, procedural skin albedo, a key light and a back light behind the ear, so the blurs,
-    /// stretch correction, translucent shadow maps and specular all visibly matter.
-    pub fn default_scene() -> Scene {
-        Scene::from_toml_str(DEFAULT_SCENE_TOML, Path::new("."), "default-scene.toml")
-            .expect("the embedded default scene is valid (checked by the tests)")
+    /// The embedded default scene (`assets/default-scene.toml`): the Lee Perry-Smith head scan
+    /// (`assets/lpshead`, CC BY 3.0) with its colour, normal and specular maps, d'Eon's six
+    /// Gaussians, a key light whose terminator crosses the face and a back light behind the ear,
+    /// so the blurs, stretch correction, translucent shadow maps and specular all visibly matter.
+    /// An error only when the asset files are missing (the binary was moved from its source tree):
+    /// the message names the file.
+    pub fn default_scene() -> Result<Scene, SceneError> {
+        Scene::from_toml_str(
+            DEFAULT_SCENE_TOML,
+            &default_scene_dir(),
+            DEFAULT_SCENE_LABEL,
+        )
     }
 
-    /// The Lee Perry-Smith head scan in `dir` (e.g. `shared/assets/lpshead`): `head.obj` scaled by
-    /// 1000 to mm, `Map-COL.jpg` albedo (sRGB), `Infinite-Level_02_Tangent_SmoothUV.jpg` normal map
-    /// (linear, OpenGL +Y), `Map-SPEC.jpg` specular; d'Eon's skin Gaussians; the camera frames the
-    /// face (which looks toward +z, +y up); key light front-left, back light behind the right ear.
-    pub fn head_scan(dir: impl AsRef<Path>) -> Result<Scene, SceneError> {
-        let dir = dir.as_ref();
-        let text = r#"
-            [camera]
-            position = [160.0, 10.0, 560.0]
-            target = [0.0, -10.0, 0.0]
-            fov_y_deg = 30.0
-            width = 512
-            height = 512
-
-            [[light]]
-            kind = "point"
-            position = [-350.0, 250.0, 450.0]
-            intensity = [300000.0, 290000.0, 280000.0]
-
-            [[light]]
-            kind = "point"
-            position = [250.0, 60.0, -450.0]
-            intensity = [250000.0, 250000.0, 250000.0]
-
-            [environment]
-            constant = [0.02, 0.02, 0.025]
-
-            [mesh]
-            obj = "head.obj"
-            scale = 1000.0
-
-            [material]
-            preset = "deon-skin"
-            albedo_map = "Map-COL.jpg"
-            normal_map = "Infinite-Level_02_Tangent_SmoothUV.jpg"
-            specular_map = "Map-SPEC.jpg"
-            rho_s = 0.18
-            roughness = 0.3
-            mix = 0.5
-        "#;
-        let label = dir.join("(head_scan)").display().to_string();
-        Scene::from_toml_str(text, dir, &label)
+    /// Warnings that need the mesh (see [`crate::scene_check`]): UVs outside [0, 1], degenerate
+    /// triangles, a camera or point light inside a closed mesh, a mesh outside the view.
+    pub fn geometry_warnings(&self, mesh: &Mesh) -> Vec<String> {
+        crate::scene_check::geometry_warnings(self, mesh)
     }
 
     /// The mesh for an animation frame: the base mesh deformed by `[animation]`, or the base mesh
@@ -555,11 +708,20 @@ impl Scene {
     }
 }
 
-fn validate_camera(ck: &Check, c: Camera) -> Result<Camera, SceneError> {
+/// Parses scene TOML into its sections (no validation yet); errors carry the parser's line and
+/// column.
+fn parse_raw(text: &str, file_label: &str) -> Result<RawScene, SceneError> {
+    toml::from_str(text).map_err(|e| SceneError::Parse {
+        file: file_label.to_string(),
+        message: e.to_string().trim_end().to_string(),
+    })
+}
+
+fn validate_camera(ck: &Check, mut c: Camera) -> Result<Camera, SceneError> {
     const S: &str = "camera";
-    ck.finite(S, "position", &c.position)?;
-    ck.finite(S, "target", &c.target)?;
-    ck.nonzero(S, "up", c.up)?;
+    ck.length(S, "position", &c.position)?;
+    ck.length(S, "target", &c.target)?;
+    c.up = ck.direction(S, "up", c.up)?;
     let dir = Vec3::from(c.target) - Vec3::from(c.position);
     if dir.length() < 1e-6 {
         return Err(ck.invalid(S, "target", "must differ from position".into()));
@@ -577,27 +739,78 @@ fn validate_camera(ck: &Check, c: Camera) -> Result<Camera, SceneError> {
     Ok(c)
 }
 
-fn validate_lights(ck: &Check, lights: Vec<Light>) -> Result<Vec<Light>, SceneError> {
+fn validate_lights(ck: &Check, lights: Vec<RawLight>) -> Result<Vec<Light>, SceneError> {
     const S: &str = "light";
-    for (i, l) in lights.iter().enumerate() {
-        match l {
-            Light::Point {
-                position,
-                intensity,
-            } => {
-                ck.finite(S, &format!("#{} position", i + 1), position)?;
-                ck.non_negative(S, &format!("#{} intensity", i + 1), intensity)?;
+    if lights.len() > MAX_LIGHTS {
+        return Err(ck.invalid(
+            S,
+            "count",
+            format!(
+                "= {}: at most {MAX_LIGHTS} lights are supported",
+                lights.len()
+            ),
+        ));
+    }
+    let mut out = Vec::with_capacity(lights.len());
+    for (i, l) in lights.into_iter().enumerate() {
+        let key = |k: &str| format!("#{} {k}", i + 1);
+        let required = |k: &str, v: Option<[f32; 3]>| {
+            v.ok_or_else(|| {
+                ck.invalid(
+                    S,
+                    &key(k),
+                    format!("is required with kind = \"{}\"", l.kind),
+                )
+            })
+        };
+        let what = format!("kind = \"{}\"", l.kind);
+        match l.kind.as_str() {
+            "point" => {
+                ck.unused(
+                    S,
+                    &what,
+                    &[
+                        (key("direction").as_str(), l.direction.is_some()),
+                        (key("irradiance").as_str(), l.irradiance.is_some()),
+                    ],
+                )?;
+                let position = required("position", l.position)?;
+                let intensity = required("intensity", l.intensity)?;
+                ck.length(S, &key("position"), &position)?;
+                ck.non_negative(S, &key("intensity"), &intensity)?;
+                out.push(Light::Point {
+                    position,
+                    intensity,
+                });
             }
-            Light::Directional {
-                direction,
-                irradiance,
-            } => {
-                ck.nonzero(S, &format!("#{} direction", i + 1), *direction)?;
-                ck.non_negative(S, &format!("#{} irradiance", i + 1), irradiance)?;
+            "directional" => {
+                ck.unused(
+                    S,
+                    &what,
+                    &[
+                        (key("position").as_str(), l.position.is_some()),
+                        (key("intensity").as_str(), l.intensity.is_some()),
+                    ],
+                )?;
+                let direction = required("direction", l.direction)?;
+                let irradiance = required("irradiance", l.irradiance)?;
+                let direction = ck.direction(S, &key("direction"), direction)?;
+                ck.non_negative(S, &key("irradiance"), &irradiance)?;
+                out.push(Light::Directional {
+                    direction,
+                    irradiance,
+                });
+            }
+            other => {
+                return Err(ck.invalid(
+                    S,
+                    &key("kind"),
+                    format!("= \"{other}\" is not one of \"point\", \"directional\""),
+                ))
             }
         }
     }
-    Ok(lights)
+    Ok(out)
 }
 
 fn validate_environment(ck: &Check, e: RawEnvironment) -> Result<Environment, SceneError> {
@@ -639,7 +852,7 @@ fn validate_mesh(ck: &Check, m: RawMesh) -> Result<MeshSource, SceneError> {
                 ],
             )?;
             let scale = m.scale.unwrap_or(1.0);
-            ck.positive(S, "scale", &[scale])?;
+            ck.range_f(S, "scale", scale, 1e-6, 1e6)?;
             Ok(MeshSource::Obj {
                 path: ck.file(S, "obj", obj)?,
                 scale,
@@ -660,7 +873,7 @@ fn validate_mesh(ck: &Check, m: RawMesh) -> Result<MeshSource, SceneError> {
                         ],
                     )?;
                     let radius = m.radius.unwrap_or(50.0);
-                    ck.positive(S, "radius", &[radius])?;
+                    ck.size(S, "radius", &[radius])?;
                     Ok(MeshSource::Sphere {
                         radius,
                         segments: m.segments.unwrap_or(96).max(3),
@@ -677,8 +890,10 @@ fn validate_mesh(ck: &Check, m: RawMesh) -> Result<MeshSource, SceneError> {
                     )?;
                     let size = m.size.unwrap_or([100.0, 100.0]);
                     let uv_scale = m.uv_scale.unwrap_or([1.0, 1.0]);
-                    ck.positive(S, "size", &size)?;
-                    ck.positive(S, "uv_scale", &uv_scale)?;
+                    ck.size(S, "size", &size)?;
+                    for (i, c) in uv_scale.iter().enumerate() {
+                        ck.range_f(S, &format!("uv_scale[{i}]"), *c, 1e-3, 1e3)?;
+                    }
                     Ok(MeshSource::Plane {
                         size,
                         uv_scale,
@@ -696,8 +911,8 @@ fn validate_mesh(ck: &Check, m: RawMesh) -> Result<MeshSource, SceneError> {
                     )?;
                     let size = m.size.unwrap_or([100.0, 100.0]);
                     let thickness = m.thickness.unwrap_or(3.0);
-                    ck.positive(S, "size", &size)?;
-                    ck.positive(S, "thickness", &[thickness])?;
+                    ck.size(S, "size", &size)?;
+                    ck.size(S, "thickness", &[thickness])?;
                     Ok(MeshSource::Slab {
                         size,
                         thickness,
@@ -805,8 +1020,12 @@ fn validate_material(ck: &Check, m: RawMaterial) -> Result<MaterialDesc, SceneEr
         for (i, row) in table.iter().enumerate() {
             let key = format!("gaussians[{i}]");
             ck.non_negative(S, &key, row)?;
-            if row[0] <= 0.0 {
-                return Err(ck.invalid(S, &key, format!("= {row:?}: variance must be > 0 mm^2")));
+            if row[0] <= 0.0 || row[0] > MAX_VARIANCE_MM2 {
+                return Err(ck.invalid(
+                    S,
+                    &key,
+                    format!("= {row:?}: variance must be in (0, {MAX_VARIANCE_MM2:e}] mm^2"),
+                ));
             }
             g.push((row[0], [row[1], row[2], row[3]]));
         }
@@ -828,9 +1047,9 @@ fn validate_material(ck: &Check, m: RawMaterial) -> Result<MaterialDesc, SceneEr
         ));
     }
     let albedo = if let Some(a) = m.albedo {
-        ck.range_f(S, "albedo", a[0], 0.0, 1.0)?;
-        ck.range_f(S, "albedo", a[1], 0.0, 1.0)?;
-        ck.range_f(S, "albedo", a[2], 0.0, 1.0)?;
+        for (i, c) in a.iter().enumerate() {
+            ck.range_f(S, &format!("albedo[{i}]"), *c, 0.0, 1.0)?;
+        }
         AlbedoSource::Constant(a)
     } else if let Some(p) = m.albedo_map {
         AlbedoSource::Map(ck.file(S, "albedo_map", &p)?)

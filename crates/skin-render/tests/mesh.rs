@@ -6,7 +6,7 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 mod common;
-use common::{ray_hits, shared_dir};
+use common::{lpshead_dir, ray_hits};
 
 fn tri_uv_area(m: &Mesh, t: &[u32]) -> f64 {
     let [a, b, c] = [0, 1, 2].map(|k| Vec2::from(m.uvs[t[k] as usize]));
@@ -294,10 +294,7 @@ fn obj_loading_scale_normals_tangents_and_errors() {
 
 #[test]
 fn lps_head_scan_loads_with_the_documented_counts() {
-    let Some(shared) = shared_dir("lps_head_scan_loads_with_the_documented_counts") else {
-        return;
-    };
-    let path = shared.join("assets/lpshead/head.obj");
+    let path = lpshead_dir().join("head.obj");
     let m = Mesh::load_obj(&path, 1000.0).unwrap();
     // SOURCE.md: tobj GPU_LOAD_OPTIONS gives 9223 vertices and 17684 triangles; the bounding box
     // in file units is x -0.2212 .. 0.2321, y -0.3050 .. 0.1160, z -0.2211 .. 0.0535.

@@ -3,28 +3,11 @@
 
 use glam::Vec3;
 use skin_render::Mesh;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-/// The shared asset folder: `$SKIN_SHARED_DIR`, `<repo>/shared` or `<repo>/../shared`; `None` (with a
-/// loud SKIPPED line naming the test) when the head scan is in none of them.
-pub fn shared_dir(test: &str) -> Option<PathBuf> {
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let candidates = [
-        std::env::var_os("SKIN_SHARED_DIR").map(PathBuf::from),
-        Some(repo.join("shared")),
-        Some(repo.join("../shared")),
-    ];
-    candidates
-        .into_iter()
-        .flatten()
-        .find(|d| d.join("assets/lpshead/head.obj").is_file())
-        .or_else(|| {
-            eprintln!(
-                "SKIPPED: {test}: shared/assets/lpshead/head.obj not found next to the repo \
-                 (set SKIN_SHARED_DIR to the folder holding assets/lpshead)"
-            );
-            None
-        })
+/// The head-scan folder in this repository: `assets/lpshead` (always present).
+pub fn lpshead_dir() -> PathBuf {
+    skin_render::scene::default_scene_dir().join("lpshead")
 }
 
 /// Distances along the ray o + s d to every triangle it hits (Moller-Trumbore), sorted.
