@@ -1,6 +1,7 @@
 //! `skin render` end to end on the default device (lavapipe here), with sync validation on: the
-//! embedded default scene renders, `--dump-passes` writes every documented intermediate, and bad input
-//! fails with a message naming the cause and leaves no output file behind.
+//! embedded default scene renders, `--dump-passes` writes every documented intermediate, bad input
+//! fails with a message naming the cause and leaves no output file behind, and the same input gives
+//! the same bytes. (The bad-input corpus is `corpus.rs`.)
 
 use std::path::Path;
 use std::process::Command;
@@ -128,5 +129,56 @@ fn bad_input_names_the_cause_and_writes_nothing() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("frame.exr"));
     assert!(!Path::new(&nowhere).exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Identical input gives identical output: two runs of `skin render` on the default scene (the head
+/// scan at a small size, every pass on) write byte-identical EXR and PNG files, and the frame is
+/// not trivially constant.
+#[test]
+fn identical_input_gives_identical_bytes() {
+    let dir = temp_dir("determinism");
+    let run = |name: &str| {
+        let (exr, png) = (
+            dir.join(format!("{name}.exr")),
+            dir.join(format!("{name}.png")),
+        );
+        let out = skin(&[
+            "render",
+            "--out",
+            exr.to_str().unwrap(),
+            "--png",
+            png.to_str().unwrap(),
+            "--width",
+            "64",
+            "--height",
+            "64",
+            "--irradiance-size",
+            "128",
+            "--shadow-size",
+            "128",
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        (std::fs::read(&exr).unwrap(), std::fs::read(&png).unwrap())
+    };
+    let (exr_a, png_a) = run("a");
+    let (exr_b, png_b) = run("b");
+    assert!(exr_a == exr_b, "the two EXR files differ");
+    assert!(png_a == png_b, "the two PNG files differ");
+    let (_, _, rgba) = skin_io::read_exr_rgba(dir.join("a.exr")).unwrap();
+    let lit = rgba.chunks_exact(4).filter(|p| p[0] > 0.0).count();
+    let distinct: std::collections::BTreeSet<u32> = rgba.iter().map(|v| v.to_bits()).collect();
+    eprintln!(
+        "determinism: {} EXR bytes and {} PNG bytes identical over two runs; {lit} of 4096 pixels lit, \
+         {} distinct sample values",
+        exr_a.len(),
+        png_a.len(),
+        distinct.len()
+    );
+    assert!(lit > 1000 && distinct.len() > 500);
     std::fs::remove_dir_all(&dir).ok();
 }
