@@ -24,7 +24,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let mut scene = match &path {
         Some(p) => Scene::load(p)?,
-        None => Scene::default_scene(),
+        // The procedural head of the README's table (a complete scene file in assets/).
+        None => Scene::load(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../assets/procedural-head.toml"
+        ))?,
     };
     scene.camera.width = size;
     scene.camera.height = size;
