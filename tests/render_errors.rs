@@ -108,7 +108,10 @@ fn failed_creation_frees_every_object_it_made() {
     skin_tests::write_png(&wide, max + 1, 1, |_, _| [128, 128, 255]);
     let map = |key: &str| format!("{BASE}{}[material]\n{key} = \"wide.png\"\n", light(0));
     let live_before = ctx.live_object_count();
-    let too_wide = format!("{}x1 exceeds the maximum", max + 1);
+    // The loader now refuses a map over 16384 px per side from its header (skin-io), before any
+    // device object exists, so on a device whose limit is 16384 this case no longer reaches the
+    // device; failures after device objects exist are covered by allocation-failure injection.
+    let too_wide = format!("{}x1", max + 1);
     let cases = [
         (
             "normal map one pixel too wide",

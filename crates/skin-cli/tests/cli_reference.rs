@@ -35,6 +35,8 @@ fn plane_scene(method: &str) -> String {
         kind = "directional"
         direction = [0.0, 0.0, -1.0]
         irradiance = [2.0, 2.0, 2.0]
+        [environment]   # black: nothing inherited from the default scene's ambient
+        constant = [0.0, 0.0, 0.0]
         [mesh]
         primitive = "plane"
         size = [80.0, 80.0]

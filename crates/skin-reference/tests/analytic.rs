@@ -55,6 +55,8 @@ fn plane_toml(material: &str, size: f32, albedo: &str, mix: f32, e0: f32) -> Str
         kind = "directional"
         direction = [0.0, 0.0, -1.0]
         irradiance = [{e0}, {e0}, {e0}]
+        [environment]   # black: nothing inherited from the default scene's ambient
+        constant = [0.0, 0.0, 0.0]
         [mesh]
         primitive = "plane"
         size = [{size}, {size}]
@@ -193,6 +195,8 @@ fn slab_toml(material: &str, size: f32, d: f64, e0: f32) -> String {
         kind = "directional"
         direction = [0.0, 0.0, 1.0]
         irradiance = [{e0}, {e0}, {e0}]
+        [environment]   # black: nothing inherited from the default scene's ambient
+        constant = [0.0, 0.0, 0.0]
         [mesh]
         primitive = "slab"
         size = [{size}, {size}]

@@ -26,6 +26,8 @@ const EDGE_PLANE: &str = r#"
     kind = "directional"
     direction = [0.0, 0.0, -1.0]
     irradiance = [1.0, 1.0, 1.0]
+    [environment]   # black: nothing inherited from the default scene's ambient
+    constant = [0.0, 0.0, 0.0]
     [mesh]
     primitive = "plane"
     size = [24.0, 24.0]
@@ -231,6 +233,8 @@ fn view_culling_is_exact() {
         kind = "point"
         position = [200.0, 100.0, 100.0]
         intensity = [60000.0, 60000.0, 60000.0]
+        [environment]   # black: nothing inherited from the default scene's ambient
+        constant = [0.0, 0.0, 0.0]
         [mesh]
         primitive = "sphere"
         radius = 15.0
