@@ -17,11 +17,13 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod boundary;
+pub mod chandrasekhar;
 pub mod dipole;
 pub mod fit;
 pub mod gauss_layers;
 pub mod hankel;
 pub mod layers;
+pub mod mc;
 pub mod multipole;
 pub mod presets;
 
@@ -55,8 +57,9 @@ pub enum Error {
     #[error("thickness = {0} mm is invalid: must be finite and > 0")]
     BadThickness(f64),
     #[error(
-        "thickness = {thickness} mm is thinner than one transport mean free path 1/sigma_t' = \
-         {mfp:.4} mm in channel {channel}: outside the multipole model"
+        "thickness = {thickness} mm is not thicker than one transport mean free path 1/sigma_t' = \
+         {mfp:.4} mm in channel {channel}: outside the multipole model (the real source would lie \
+         on or below the bottom face); use the Monte Carlo solver (mc) for thinner layers"
     )]
     ThinSlab {
         thickness: f64,

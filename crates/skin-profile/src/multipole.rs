@@ -58,8 +58,9 @@ struct SlabChannel {
 }
 
 impl Slab {
-    /// Validates the medium and boundaries; `thickness` must be > 0 and at least one transport
-    /// mean free path 1/sigma_t' in every channel ([`Error::ThinSlab`] otherwise).
+    /// Validates the medium and boundaries; `thickness` must be > 0 and more than one transport
+    /// mean free path 1/sigma_t' in every channel ([`Error::ThinSlab`] otherwise: at exactly one,
+    /// the real source sits on the bottom face and the image series does not converge).
     pub fn new(medium: Medium, thickness: f64, top: Boundary, bottom: Boundary) -> Result<Slab> {
         medium.validate()?;
         top.validate()?;
@@ -69,7 +70,7 @@ impl Slab {
         }
         let mfp = medium.mean_free_path();
         for c in 0..3 {
-            if thickness < mfp[c] {
+            if thickness <= mfp[c] {
                 return Err(Error::ThinSlab {
                     thickness,
                     mfp: mfp[c],

@@ -1,5 +1,8 @@
 //! Sum-of-Gaussians fits.
 
+// Per-channel loops read best with an explicit channel index c (as in the library).
+#![allow(clippy::needless_range_loop)]
+
 use skin_profile::presets::{deon_skin, DEON_SKIN};
 use skin_profile::{
     combine, fit_gaussians, fit_weights_with_variances, material, Error, Material, Profile,

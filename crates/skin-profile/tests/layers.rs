@@ -1,5 +1,8 @@
 //! Layer combination in the frequency domain, and the Gaussian-domain "Hack 1".
 
+// Per-channel loops read best with an explicit channel index c (as in the library).
+#![allow(clippy::needless_range_loop)]
+
 use skin_profile::gauss_layers::combine_gaussian;
 use skin_profile::hankel::{inverse, Quadrature};
 use skin_profile::presets::skin3_layers;
@@ -53,7 +56,7 @@ fn hankel_quadrature_inverts_the_closed_form_transform() {
     }
     let radii: Vec<f64> = radius_grid()
         .into_iter()
-        .filter(|&r| r >= 0.01 && r <= 30.0)
+        .filter(|&r| (0.01..=30.0).contains(&r))
         .collect();
     let out = inverse(&q, &vals, &radii);
     let peak = [slab.reflectance(0.0)[0], slab.transmittance(0.0)[0]];

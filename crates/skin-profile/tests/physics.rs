@@ -1,5 +1,8 @@
 //! Dipole, multipole, boundaries: analytic integrals, published values, limits.
 
+// Per-channel loops read best with an explicit channel index c (as in the library).
+#![allow(clippy::needless_range_loop)]
+
 use rand::{Rng, SeedableRng};
 use skin_profile::boundary::fresnel;
 use skin_profile::presets::JENSEN_MEASURED;
@@ -214,6 +217,20 @@ fn thin_slab_is_a_typed_error() {
     let err = Slab::new(m, 1.0, Boundary::Smooth { eta: 1.3 }, Boundary::MATCHED).unwrap_err();
     assert!(matches!(err, Error::ThinSlab { channel: "r", .. }), "{err}");
     assert!(err.to_string().contains("thickness"));
+}
+
+#[test]
+fn slab_exactly_one_mean_free_path_thick_is_rejected() {
+    // Issue 13 item 12: at d = 1/sigma_t' the real source sits on the bottom face; the image series
+    // then never converges (100 000 pairs) and the profile is NaN. It must be an error instead.
+    let m = Medium::new([0.25; 3], [0.75; 3], 1.0).unwrap(); // 1/sigma_t' = 1 mm exactly
+    let err = Slab::new(m, 1.0, Boundary::MATCHED, Boundary::MATCHED).unwrap_err();
+    assert!(matches!(err, Error::ThinSlab { channel: "r", .. }), "{err}");
+    assert!(err.to_string().contains("not thicker than"), "{err}");
+    // one ulp thicker is accepted and finite
+    let d = 1.0f64.next_up();
+    let s = Slab::new(m, d, Boundary::MATCHED, Boundary::MATCHED).unwrap();
+    assert!(s.reflectance(0.5).iter().all(|v| v.is_finite()));
 }
 
 #[test]
