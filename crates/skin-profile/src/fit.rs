@@ -8,7 +8,18 @@
 //! Nelder-Mead over ln v (deterministic: fixed geometric starting points, fixed iteration
 //! budget), minimising the sum over channels of the squared relative errors.
 //!
-//! Relative error per channel: sqrt(int r (R - fit)^2 dr / int r R^2 dr).
+//! **Energy.** A profile's fit is constrained to conserve energy: each channel's weights sum to the
+//! profile's exact total (`Profile::rd`), sum_i w_i = Rd, since the renderer's flat-surface
+//! radiance is (sum w) E / pi. The constraint is Lawson & Hanson's weighting method (1974, ch. 22):
+//! one extra least-squares row lambda (sum_i w_i - Rd) with lambda = 10^3 ||R|| / Rd, inside the
+//! variance search as well as for the final weights, which are then rescaled by the remaining
+//! ~1e-6 so that the sum is exact. (Scaling an unconstrained fit to Rd afterwards, as the
+//! renderer once did, moves the tail's missing energy into every Gaussian: skin3 red went from
+//! 0.24 % to 1.88 % error with 6 Gaussians. The constrained fit measures 0.3x % there; see the
+//! crate README.)
+//!
+//! Relative error per channel: sqrt(int r (R - fit)^2 dr / int r R^2 dr), always of the weights
+//! returned (after the rescaling).
 
 use crate::{r_weights, Error, Profile, Result, Rgb};
 
@@ -44,13 +55,67 @@ pub fn eval_sum(gaussians: &[Gaussian], r: f64) -> Rgb {
     out
 }
 
-/// Fits k Gaussians (1..=16) to the reflectance profile R(r) of `profile`.
-pub fn fit_gaussians(profile: &Profile, k: usize) -> Result<GaussianFit> {
-    fit_curves(&profile.r_mm, &profile.r, k)
+/// What a fit minimises and conserves.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FitSpec {
+    /// Each channel's weights sum to this (None: unconstrained).
+    pub totals: Option<Rgb>,
+    /// The error integral starts here (mm); 0 = the whole grid. Transport solutions (Monte Carlo,
+    /// photon beam diffusion) have a single-scattering core growing like 1/r, on which the
+    /// r-weighted error would otherwise spend every Gaussian (each decade of r weighs the same);
+    /// no texture resolves it, and with `totals` its energy still goes into the sum.
+    pub r_min_mm: f64,
 }
 
-/// Best non-negative weights for the given variances (mm^2, each finite and > 0).
+/// The radius from which transport profiles are fitted ([`FitSpec::r_min_mm`]): 0.05 mm, below
+/// the smallest blur of d'Eon's table (sigma 0.08 mm) and of a 4096^2 face texture (~0.1 mm/texel).
+pub const TRANSPORT_FIT_R_MIN_MM: f64 = 0.05;
+
+/// Fits k Gaussians (1..=16) to the reflectance profile R(r) of `profile`, with each channel's
+/// weights summing to `profile.rd` (module docs).
+pub fn fit_gaussians(profile: &Profile, k: usize) -> Result<GaussianFit> {
+    fit_curves_with(
+        &profile.r_mm,
+        &profile.r,
+        k,
+        FitSpec {
+            totals: Some(profile.rd),
+            r_min_mm: 0.0,
+        },
+    )
+}
+
+/// [`fit_gaussians`] with the error integral from `r_min_mm` ([`FitSpec::r_min_mm`]).
+pub fn fit_gaussians_from(profile: &Profile, k: usize, r_min_mm: f64) -> Result<GaussianFit> {
+    fit_curves_with(
+        &profile.r_mm,
+        &profile.r,
+        k,
+        FitSpec {
+            totals: Some(profile.rd),
+            r_min_mm,
+        },
+    )
+}
+
+/// Best non-negative weights for the given variances (mm^2, each finite and > 0), summing to
+/// `profile.rd` per channel.
 pub fn fit_weights_with_variances(profile: &Profile, variances: &[f64]) -> Result<GaussianFit> {
+    let spec = FitSpec {
+        totals: Some(profile.rd),
+        r_min_mm: 0.0,
+    };
+    fit_curve_weights(&profile.r_mm, &profile.r, variances, spec)
+}
+
+/// Best non-negative weights of Gaussians with the given variances for three sampled curves, with
+/// each channel's weights summing to `totals` where given (module docs).
+pub fn fit_curve_weights(
+    r_mm: &[f64],
+    curves: &[Vec<f64>; 3],
+    variances: &[f64],
+    spec: FitSpec,
+) -> Result<GaussianFit> {
     if variances.is_empty() || variances.len() > 16 {
         return Err(Error::BadGaussianCount(variances.len()));
     }
@@ -59,16 +124,27 @@ pub fn fit_weights_with_variances(profile: &Profile, variances: &[f64]) -> Resul
             "variance {v} mm^2 must be finite and > 0"
         )));
     }
-    let problem = Problem::new(&profile.r_mm, &profile.r)?;
-    Ok(problem.solve(variances).0)
+    let problem = Problem::new(r_mm, curves, spec)?;
+    Ok(problem.solve(variances))
 }
 
-/// Fits k Gaussians to three sampled curves on the radius grid `r_mm`.
+/// Fits k Gaussians to three sampled curves on the radius grid `r_mm` (no energy constraint; see
+/// [`fit_curves_with`]).
 pub fn fit_curves(r_mm: &[f64], curves: &[Vec<f64>; 3], k: usize) -> Result<GaussianFit> {
+    fit_curves_with(r_mm, curves, k, FitSpec::default())
+}
+
+/// Fits k Gaussians to three sampled curves as `spec` says.
+pub fn fit_curves_with(
+    r_mm: &[f64],
+    curves: &[Vec<f64>; 3],
+    k: usize,
+    spec: FitSpec,
+) -> Result<GaussianFit> {
     if !(1..=16).contains(&k) {
         return Err(Error::BadGaussianCount(k));
     }
-    let problem = Problem::new(r_mm, curves)?;
+    let problem = Problem::new(r_mm, curves, spec)?;
     let (lo, hi) = problem.variance_range();
     let mut best: Option<(f64, Vec<f64>)> = None;
     // A few geometric starting spacings, each refined by Nelder-Mead.
@@ -94,8 +170,46 @@ pub fn fit_curves(r_mm: &[f64], curves: &[Vec<f64>; 3], k: usize) -> Result<Gaus
     }
     let (_, y) = best.expect("at least one start");
     let v: Vec<f64> = y.iter().map(|y| y.exp()).collect();
-    Ok(problem.solve(&v).0)
+    Ok(problem.solve(&v))
 }
+
+/// Relative error per channel of the given Gaussians against sampled curves (module docs), over
+/// r >= `r_min_mm`.
+pub fn rel_error(
+    r_mm: &[f64],
+    curves: &[Vec<f64>; 3],
+    gaussians: &[Gaussian],
+    r_min_mm: f64,
+) -> Rgb {
+    let q = fit_weights(r_mm, r_min_mm);
+    std::array::from_fn(|c| {
+        let (mut num, mut den) = (0.0, 0.0);
+        for (j, &r) in r_mm.iter().enumerate() {
+            let f = eval_sum(gaussians, r)[c];
+            num += q[j] * (curves[c][j] - f).powi(2);
+            den += q[j] * curves[c][j].powi(2);
+        }
+        if den > 0.0 {
+            (num / den).sqrt()
+        } else {
+            0.0
+        }
+    })
+}
+
+/// Quadrature weights of the error integral: [`r_weights`], zero below `r_min_mm`.
+fn fit_weights(r_mm: &[f64], r_min_mm: f64) -> Vec<f64> {
+    let mut q = r_weights(r_mm);
+    for (q, r) in q.iter_mut().zip(r_mm) {
+        if *r < r_min_mm {
+            *q = 0.0;
+        }
+    }
+    q
+}
+
+/// Weight of the energy row relative to the profile's norm (module docs).
+const LAMBDA_REL: f64 = 1e3;
 
 /// Bounds of ln v during the search (v from ~4.5e-9 to ~2.4e4 mm^2).
 const LN_V_MIN: f64 = -19.0;
@@ -108,30 +222,56 @@ struct Problem<'a> {
     b: [Vec<f64>; 3],
     /// sum_j q_j R_c(r_j)^2
     norm2: Rgb,
+    /// per channel: the total the weights must sum to, and the weight lambda of its row
+    totals: Option<Rgb>,
+    lambda: Rgb,
 }
 
 impl<'a> Problem<'a> {
-    fn new(r_mm: &'a [f64], curves: &[Vec<f64>; 3]) -> Result<Problem<'a>> {
+    fn new(r_mm: &'a [f64], curves: &[Vec<f64>; 3], spec: FitSpec) -> Result<Problem<'a>> {
+        let totals = spec.totals;
+        if !(spec.r_min_mm.is_finite() && spec.r_min_mm >= 0.0) {
+            return Err(Error::BadVariances(format!(
+                "r_min = {} mm must be finite and >= 0",
+                spec.r_min_mm
+            )));
+        }
+        if let Some(t) = totals {
+            if let Some(bad) = t.iter().find(|t| !(t.is_finite() && **t >= 0.0)) {
+                return Err(Error::BadVariances(format!(
+                    "total {bad} must be finite and >= 0"
+                )));
+            }
+        }
         if curves.iter().any(|c| c.len() != r_mm.len()) || r_mm.len() < 2 {
             return Err(Error::BadVariances(
                 "profile arrays must match the radius grid".into(),
             ));
         }
-        let sqrt_q: Vec<f64> = r_weights(r_mm).iter().map(|q| q.sqrt()).collect();
+        let sqrt_q: Vec<f64> = fit_weights(r_mm, spec.r_min_mm)
+            .iter()
+            .map(|q| q.sqrt())
+            .collect();
         let b: [Vec<f64>; 3] =
             std::array::from_fn(|c| curves[c].iter().zip(&sqrt_q).map(|(x, s)| x * s).collect());
-        let norm2 = std::array::from_fn(|c| b[c].iter().map(|x| x * x).sum::<f64>());
+        let norm2: Rgb = std::array::from_fn(|c| b[c].iter().map(|x| x * x).sum::<f64>());
+        let lambda = std::array::from_fn(|c| match totals {
+            Some(t) if t[c] > 0.0 => LAMBDA_REL * norm2[c].sqrt() / t[c],
+            _ => 0.0,
+        });
         Ok(Problem {
             r_mm,
             sqrt_q,
             b,
             norm2,
+            totals,
+            lambda,
         })
     }
 
     /// Starting variance range from the radii enclosing 2 % and 98 % of the (r-weighted) mass.
     fn variance_range(&self) -> (f64, f64) {
-        let q = r_weights(self.r_mm);
+        let q: Vec<f64> = self.sqrt_q.iter().map(|s| s * s).collect();
         let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
         for c in 0..3 {
             let w: Vec<f64> = self.b[c]
@@ -173,15 +313,16 @@ impl<'a> Problem<'a> {
             return f64::INFINITY;
         }
         let v: Vec<f64> = y.iter().map(|y| y.exp()).collect();
-        let (cols, _) = self.design(&v);
+        let (cols, scale) = self.design(&v);
         let n = v.len();
-        // Normal equations: G = A^T A, c = A^T b; ||b - Ax||^2 = b.b - 2 x.c + x.G x.
-        let mut g = vec![0.0; n * n];
+        // Normal equations: G = A^T A, c = A^T b; ||b - Ax||^2 = b.b - 2 x.c + x.G x. The energy row
+        // lambda (s.x - Rd), s_i = 1/scale_i, adds lambda^2 s s^T to G and lambda^2 Rd s to c.
+        let mut g0 = vec![0.0; n * n];
         for i in 0..n {
             for j in 0..=i {
                 let d = dot(&cols[i], &cols[j]);
-                g[i * n + j] = d;
-                g[j * n + i] = d;
+                g0[i * n + j] = d;
+                g0[j * n + i] = d;
             }
         }
         let mut total = 0.0;
@@ -189,10 +330,22 @@ impl<'a> Problem<'a> {
             if self.norm2[c] <= 0.0 {
                 continue;
             }
-            let rhs: Vec<f64> = cols.iter().map(|col| dot(col, &self.b[c])).collect();
+            let mut g = g0.clone();
+            let mut rhs: Vec<f64> = cols.iter().map(|col| dot(col, &self.b[c])).collect();
+            let mut norm2 = self.norm2[c];
+            if let (Some(t), l) = (self.totals, self.lambda[c]) {
+                let l2 = l * l;
+                for i in 0..n {
+                    for j in 0..n {
+                        g[i * n + j] += l2 / (scale[i] * scale[j]);
+                    }
+                    rhs[i] += l2 * t[c] / scale[i];
+                }
+                norm2 += l2 * t[c] * t[c];
+            }
             let x = nnls_gram(&g, &rhs);
             let gx: Vec<f64> = (0..n).map(|i| dot(&g[i * n..(i + 1) * n], &x)).collect();
-            let resid = (self.norm2[c] - 2.0 * dot(&x, &rhs) + dot(&x, &gx)).max(0.0);
+            let resid = (norm2 - 2.0 * dot(&x, &rhs) + dot(&x, &gx)).max(0.0);
             total += resid / self.norm2[c];
         }
         total
@@ -222,24 +375,41 @@ impl<'a> Problem<'a> {
         (cols, scale)
     }
 
-    /// NNLS weights per channel for fixed variances (QR-based Lawson-Hanson); returns the fit
-    /// and the squared residuals computed from the residual vector.
-    fn solve(&self, v: &[f64]) -> (GaussianFit, Rgb) {
+    /// NNLS weights per channel for fixed variances (QR-based Lawson-Hanson, with the energy row
+    /// where there are totals, then rescaled to the exact total); the error is of these weights.
+    fn solve(&self, v: &[f64]) -> GaussianFit {
         let m = self.r_mm.len();
         let (cols, scale) = self.design(v);
         let mut weights = vec![[0.0; 3]; v.len()];
-        let mut resid = [0.0; 3];
         for c in 0..3 {
-            let x = nnls(&cols, &self.b[c], m);
+            let x = match self.totals {
+                Some(t) if t[c] > 0.0 => {
+                    let l = self.lambda[c];
+                    let ext: Vec<Vec<f64>> = cols
+                        .iter()
+                        .zip(&scale)
+                        .map(|(col, s)| {
+                            let mut e = col.clone();
+                            e.push(l / s);
+                            e
+                        })
+                        .collect();
+                    let mut b = self.b[c].clone();
+                    b.push(l * t[c]);
+                    nnls(&ext, &b, m + 1)
+                }
+                Some(_) => vec![0.0; v.len()],
+                None => nnls(&cols, &self.b[c], m),
+            };
             for i in 0..v.len() {
                 weights[i][c] = x[i] / scale[i];
             }
-            resid[c] = (0..m)
-                .map(|j| {
-                    let fit: f64 = (0..v.len()).map(|i| cols[i][j] * x[i]).sum();
-                    (self.b[c][j] - fit).powi(2)
-                })
-                .sum();
+            if let Some(t) = self.totals {
+                let sum: f64 = weights.iter().map(|w| w[c]).sum();
+                if sum > 0.0 {
+                    weights.iter_mut().for_each(|w| w[c] *= t[c] / sum);
+                }
+            }
         }
         let mut gaussians: Vec<Gaussian> = v
             .iter()
@@ -250,20 +420,28 @@ impl<'a> Problem<'a> {
             })
             .collect();
         gaussians.sort_by(|a, b| a.variance_mm2.total_cmp(&b.variance_mm2));
+        // relative error of the returned weights, from the residual vector
         let rel_error = std::array::from_fn(|c| {
-            if self.norm2[c] > 0.0 {
-                (resid[c] / self.norm2[c]).sqrt()
-            } else {
-                0.0
+            if self.norm2[c] <= 0.0 {
+                return 0.0;
             }
+            let resid: f64 = (0..m)
+                .map(|j| {
+                    let fit: f64 = gaussians
+                        .iter()
+                        .map(|g| {
+                            self.sqrt_q[j] * g.weights[c] * gaussian(g.variance_mm2, self.r_mm[j])
+                        })
+                        .sum();
+                    (self.b[c][j] - fit).powi(2)
+                })
+                .sum();
+            (resid / self.norm2[c]).sqrt()
         });
-        (
-            GaussianFit {
-                gaussians,
-                rel_error,
-            },
-            resid,
-        )
+        GaussianFit {
+            gaussians,
+            rel_error,
+        }
     }
 }
 

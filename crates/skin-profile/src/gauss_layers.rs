@@ -1,6 +1,6 @@
 //! The seed's "Hack 1": combine layers as sums of Gaussians instead of in the frequency domain.
 //!
-//! Each slab's R+, T+, R-, T- is fitted with k Gaussians ([`crate::fit::fit_curves`]). Since
+//! Each slab's R+, T+, R-, T- is fitted with k Gaussians ([`crate::fit::fit_curves_with`], weights summing to the slab's exact totals). Since
 //! G(v1) * G(v2) = G(v1 + v2), convolutions of sums are sums over all pairs, and the Kubelka-Munk
 //! combination of [`crate::layers`] becomes, with X = R1- * R2+ and S = sum_n X^n,
 //!
@@ -15,7 +15,7 @@
 //! mean variance), and Gaussians whose weight is below 1e-12 of the sum's are dropped, so the
 //! count stays bounded.
 
-use crate::fit::{fit_curves, Gaussian};
+use crate::fit::{fit_curves_with, FitSpec, Gaussian};
 use crate::layers::{build_slabs, Layer, Profile};
 use crate::{Result, Rgb};
 
@@ -109,10 +109,18 @@ struct Fitted {
     tm: Vec<Gaussian>,
 }
 
+fn totals(t: crate::Rgb) -> FitSpec {
+    FitSpec {
+        totals: Some(t),
+        r_min_mm: 0.0,
+    }
+}
+
 fn fit_profile(p: &Profile, k: usize, with_t: bool) -> Result<(Vec<Gaussian>, Vec<Gaussian>)> {
-    let r = fit_curves(&p.r_mm, &p.r, k)?.gaussians;
+    // each fit keeps its slab's exact total, so the series conserves the slabs' energy
+    let r = fit_curves_with(&p.r_mm, &p.r, k, totals(p.rd))?.gaussians;
     let t = if with_t {
-        fit_curves(&p.r_mm, &p.t, k)?.gaussians
+        fit_curves_with(&p.r_mm, &p.t, k, totals(p.td))?.gaussians
     } else {
         Vec::new()
     };

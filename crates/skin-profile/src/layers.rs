@@ -14,6 +14,9 @@
 //! slab with its boundaries swapped.) The stack is folded from the top. The spatial result is
 //! R(r) = R1+(r) (the top slab's multipole, exact) + H^-1[R+(k) - R1+(k)](r), and
 //! T(r) = H^-1[T+(k)](r), by [`crate::hankel`] quadrature. Totals are the exact k = 0 values.
+//! Where a profile falls below ten times the rounding of the quadrature's sum, its tail is noise
+//! of either sign (about 1e-19 / mm^2): it is set to zero from there on, so profiles are
+//! non-negative and decrease monotonically.
 //!
 //! Boundaries: layer i (index eta_i) has top eta_i / eta_(i-1) and bottom eta_i / eta_(i+1), with
 //! air (1) above the first and below the last layer. A layer's optional `roughness` makes its top
@@ -74,6 +77,36 @@ impl Profile {
             rd: crate::gauss_layers::total(gaussians),
             td: [0.0; 3],
         }
+    }
+
+    /// The profile with R(r) and T(r) inside radius `r_core` (mm) replaced by their mean over that
+    /// disk (plane integral over the grid points inside it, divided by pi r_core^2), which keeps the
+    /// energy and removes structure no texture resolves (a transport solution's single-scattering
+    /// core grows like 1/r towards r = 0). Totals are unchanged.
+    pub fn core_averaged(&self, r_core: f64) -> Profile {
+        let mut out = self.clone();
+        let inside: Vec<usize> = (0..self.r_mm.len())
+            .filter(|&i| self.r_mm[i] <= r_core)
+            .collect();
+        let Some(&last) = inside.last() else {
+            return out;
+        };
+        if r_core <= 0.0 {
+            return out;
+        }
+        let area = std::f64::consts::PI * r_core * r_core;
+        let sub = &self.r_mm[..=last];
+        for c in 0..3 {
+            // energy inside r_core: grid part plus the sliver [r_last, r_core] at the last value
+            let ring = std::f64::consts::PI * (r_core * r_core - sub[last] * sub[last]);
+            for curve in [&mut out.r[c], &mut out.t[c]] {
+                let e = crate::plane_integral(sub, &curve[..=last]) + ring * curve[last];
+                for &i in &inside {
+                    curve[i] = e / area;
+                }
+            }
+        }
+        out
     }
 
     /// Samples one slab's multipole profiles directly (no transform).
@@ -245,6 +278,7 @@ pub fn combine(layers: &[Layer]) -> Result<Profile> {
     }
     let r_mm = radius_grid();
     let inv = hankel::inverse(&quad, &values, &r_mm);
+    let floor: Vec<f64> = values.iter().map(|v| rounding_floor(&quad, v)).collect();
     let mut r: [Vec<f64>; 3] = Default::default();
     let mut t: [Vec<f64>; 3] = Default::default();
     for c in 0..3 {
@@ -253,8 +287,11 @@ pub fn combine(layers: &[Layer]) -> Result<Profile> {
             .zip(&inv[c])
             .map(|(&x, d)| top.reflectance(x)[c] + d)
             .collect();
+        clamp_tail(&mut r[c], floor[c]);
         t[c] = if has_t {
-            inv[3 + c].clone()
+            let mut t = inv[3 + c].clone();
+            clamp_tail(&mut t, floor[3 + c]);
+            t
         } else {
             vec![0.0; r_mm.len()]
         };
@@ -267,6 +304,27 @@ pub fn combine(layers: &[Layer]) -> Result<Profile> {
         rd,
         td: if has_t { td } else { [0.0; 3] },
     })
+}
+
+/// Ten times the double-precision rounding of the inverse transform's sum at any radius:
+/// 10 eps (1/2pi) sum_j w_j k_j |F(k_j)| (|J0| <= 1). Below it a value is quadrature noise.
+fn rounding_floor(quad: &Quadrature, values: &[f64]) -> f64 {
+    let s: f64 = quad
+        .k
+        .iter()
+        .zip(&quad.w)
+        .zip(values)
+        .map(|((k, w), v)| k * w * v.abs())
+        .sum();
+    10.0 * f64::EPSILON * s / (2.0 * std::f64::consts::PI)
+}
+
+/// From the first radius where the profile falls below `floor`, its tail is quadrature noise
+/// (about 1e-19 per mm^2, either sign, beyond ~11 mm in skin3's blue): set it to zero.
+fn clamp_tail(curve: &mut [f64], floor: f64) {
+    if let Some(i) = curve.iter().position(|v| *v < floor) {
+        curve[i..].iter_mut().for_each(|v| *v = 0.0);
+    }
 }
 
 /// One `[[layer]]` table of a layers.toml file (format: crates/skin-profile/README.md).

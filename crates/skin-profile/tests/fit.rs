@@ -3,6 +3,7 @@
 // Per-channel loops read best with an explicit channel index c (as in the library).
 #![allow(clippy::needless_range_loop)]
 
+use skin_profile::fit::{fit_curves, rel_error};
 use skin_profile::presets::{deon_skin, DEON_SKIN};
 use skin_profile::{
     combine, fit_gaussians, fit_weights_with_variances, material, Error, Material, Profile,
@@ -31,13 +32,72 @@ fn six_gaussian_fit_of_skin1_is_within_one_percent() {
     for c in 0..3 {
         assert!(fit.rel_error[c] < 0.01, "channel {c}: {}", fit.rel_error[c]);
     }
-    // weights sum to about Rd (the fit conserves energy to within its error)
+    // the fit conserves energy: the weights sum to Rd
     for c in 0..3 {
         let sum: f64 = fit.gaussians.iter().map(|g| g.weights[c]).sum();
         assert!(
-            (sum - p.rd[c]).abs() < 0.02 * p.rd[c],
+            (sum - p.rd[c]).abs() < 1e-12 * p.rd[c],
             "c={c}: {sum} vs {}",
             p.rd[c]
+        );
+    }
+}
+
+#[test]
+fn energy_constrained_fit_beats_scaling_afterwards() {
+    // Issue 13 item 12. Scaling an unconstrained fit's weights to Rd (what the renderer did) moves
+    // the missing tail energy into every Gaussian; fitting under sum w = Rd does not. Measured
+    // (red, % error of the weights returned): skin1 6 G: scaled 0.66, constrained 0.21; skin3 6 G:
+    // 1.88 vs 0.27 (0.39 with the unconstrained fit's variances, as the issue measured);
+    // skin3 4 G: 8.89 vs 1.72.
+    for (name, k, constrained_max) in [("skin1", 6, 4e-3), ("skin3", 6, 5e-3), ("skin3", 4, 3e-2)] {
+        let Material::Physical(layers) = material(name).unwrap() else {
+            unreachable!()
+        };
+        let p = combine(&layers).unwrap();
+        let free = fit_curves(&p.r_mm, &p.r, k).unwrap();
+        let mut scaled = free.gaussians.clone();
+        for c in 0..3 {
+            let sum: f64 = scaled.iter().map(|g| g.weights[c]).sum();
+            scaled
+                .iter_mut()
+                .for_each(|g| g.weights[c] *= p.rd[c] / sum);
+        }
+        let after = rel_error(&p.r_mm, &p.r, &scaled, 0.0);
+        let fit = fit_gaussians(&p, k).unwrap();
+        let same_v: Vec<f64> = free.gaussians.iter().map(|g| g.variance_mm2).collect();
+        let same = fit_weights_with_variances(&p, &same_v).unwrap();
+        println!(
+            "{name}, {k} G (%): unconstrained {:.3?}, scaled to Rd {:.3?}, constrained {:.3?} \
+             (same variances {:.3?})",
+            free.rel_error.map(|e| 100.0 * e),
+            after.map(|e| 100.0 * e),
+            fit.rel_error.map(|e| 100.0 * e),
+            same.rel_error.map(|e| 100.0 * e)
+        );
+        // the reported error is that of the returned weights
+        let recomputed = rel_error(&p.r_mm, &p.r, &fit.gaussians, 0.0);
+        for c in 0..3 {
+            assert!(
+                (recomputed[c] - fit.rel_error[c]).abs() < 1e-12,
+                "{recomputed:?}"
+            );
+            let sum: f64 = fit.gaussians.iter().map(|g| g.weights[c]).sum();
+            assert!((sum / p.rd[c] - 1.0).abs() < 1e-12, "{name} c={c}: {sum}");
+            assert!(
+                fit.rel_error[c] < constrained_max,
+                "{name} c={c}: {:?}",
+                fit.rel_error
+            );
+        }
+        // the search minimises the sum over channels of squared errors: never worse than scaling
+        let sq = |e: [f64; 3]| e.iter().map(|e| e * e).sum::<f64>();
+        assert!(sq(fit.rel_error) <= sq(after), "{name}");
+        // red is where the tail lives: the constrained fit is several times better there
+        assert!(
+            fit.rel_error[0] < after[0] / 3.0,
+            "{name}: {:?} vs {after:?}",
+            fit.rel_error
         );
     }
 }

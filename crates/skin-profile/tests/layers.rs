@@ -127,17 +127,29 @@ fn three_layer_skin_profile_is_consistent() {
             "c={c}: {num} vs {}",
             p.rd[c]
         );
-        // physical: reflectance decreases outward (no ringing above 1e-6 of the peak)
-        let peak = p.r[c][0];
+        // physical: reflectance is non-negative and decreases outward on the whole grid. (Issue 13
+        // item 15: beyond ~11 mm in blue the Hankel quadrature left noise of either sign, ~1e-19;
+        // it is now cut at ten times the sum's rounding.)
         for i in 1..p.r_mm.len() {
-            if p.r[c][i] > 1e-6 * peak {
-                assert!(
-                    p.r[c][i] <= p.r[c][i - 1] * (1.0 + 1e-9),
-                    "c={c} r={}",
-                    p.r_mm[i]
-                );
-            }
+            assert!(p.r[c][i] >= 0.0, "c={c} r={}: {}", p.r_mm[i], p.r[c][i]);
+            assert!(
+                p.r[c][i] <= p.r[c][i - 1] * (1.0 + 1e-9),
+                "c={c} r={}: {} > {}",
+                p.r_mm[i],
+                p.r[c][i],
+                p.r[c][i - 1]
+            );
         }
+        let last = p
+            .r_mm
+            .iter()
+            .zip(&p.r[c])
+            .rfind(|(_, v)| **v > 0.0)
+            .unwrap();
+        println!(
+            "channel {c}: profile > 0 out to r = {:.1} mm ({:.2e} / mm^2)",
+            last.0, last.1
+        );
     }
     // Red light goes deeper and comes back further out than blue.
     let mean_r = |c: usize| {
@@ -181,11 +193,9 @@ fn gaussian_domain_combination_matches_frequency_domain() {
     );
     for c in 0..3 {
         let rel = (gauss.rd[c] - freq.rd[c]).abs() / freq.rd[c];
-        println!(
-            "channel {c}: total reflectance differs by {:.2} %",
-            100.0 * rel
-        );
-        assert!(rel < 0.03);
+        println!("channel {c}: total reflectance differs by {rel:.2e} (relative)");
+        // every fitted slab keeps its exact totals, so only the series' truncation (tol) remains
+        assert!(rel < 4e-7, "{rel}");
     }
     // Profiles agree in the r-weighted L2 sense of the fits.
     let g = Profile::from_gaussians(&gauss.r);
@@ -198,10 +208,10 @@ fn gaussian_domain_combination_matches_frequency_domain() {
         let sq: Vec<f64> = freq.r[c].iter().map(|a| a * a).collect();
         let rel = (plane_integral(&freq.r_mm, &diff) / plane_integral(&freq.r_mm, &sq)).sqrt();
         println!(
-            "channel {c}: relative L2 profile difference {:.2} %",
+            "channel {c}: relative L2 profile difference {:.3} %",
             100.0 * rel
         );
-        assert!(rel < 0.1);
+        assert!(rel < 1e-3, "{rel}");
     }
 }
 
