@@ -24,8 +24,12 @@ pub mod gauss_layers;
 pub mod hankel;
 pub mod layers;
 pub mod mc;
+pub mod mc_data;
+pub mod models;
 pub mod multipole;
+pub mod pbd;
 pub mod presets;
+pub mod transmission;
 
 pub use boundary::Boundary;
 pub use fit::{fit_gaussians, fit_weights_with_variances, Gaussian, GaussianFit};
@@ -78,6 +82,15 @@ pub enum Error {
     UnknownMaterial(String),
     #[error("layers file {file}: {message}")]
     LayersFile { file: String, message: String },
+    #[error("Monte Carlo data {what}: {message}")]
+    McData { what: String, message: String },
+    #[error("profile model '{name}' is unknown (known: {known})")]
+    UnknownModel { name: String, known: String },
+    #[error("profile model {model}: {message}")]
+    ModelScope {
+        model: &'static str,
+        message: String,
+    },
 }
 
 pub type Result<T> = std::result::Result<T, Error>;

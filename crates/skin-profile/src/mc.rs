@@ -67,8 +67,40 @@ pub struct McLayer {
     pub g: Rgb,
     /// Absolute index of refraction.
     pub eta: f64,
+    /// mm; `f64::INFINITY` (stored as "inf") for a half-space.
+    #[serde(with = "finite_or_inf")]
     pub thickness_mm: f64,
     pub roughness: Option<f64>,
+}
+
+/// JSON has no infinity: a thickness is a number or the string "inf".
+mod finite_or_inf {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_infinite() && *v > 0.0 {
+            s.serialize_str("inf")
+        } else {
+            s.serialize_f64(*v)
+        }
+    }
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum NumberOrInf {
+        Number(f64),
+        Text(String),
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        match NumberOrInf::deserialize(d)? {
+            NumberOrInf::Number(v) => Ok(v),
+            NumberOrInf::Text(t) if t == "inf" => Ok(f64::INFINITY),
+            NumberOrInf::Text(t) => Err(serde::de::Error::custom(format!(
+                "thickness_mm = \"{t}\": a number or \"inf\""
+            ))),
+        }
+    }
 }
 
 impl McLayer {
@@ -178,13 +210,17 @@ pub struct McProfile {
     pub seed: u64,
     /// Bin centres (= [`radius_grid`]), mm.
     pub r_mm: Vec<f64>,
-    /// Bin edges, mm (`r_mm.len() + 1` values).
+    /// Bin edges, mm (`r_mm.len() + 1` values; not stored, see [`McProfile::restore`]).
+    #[serde(skip)]
     pub edges_mm: Vec<f64>,
     /// R(r), 1/mm^2, and its standard error.
     pub r: [Vec<f64>; 3],
     pub r_err: [Vec<f64>; 3],
-    /// T(r) at the bottom (zero for a half-space), 1/mm^2, and its standard error.
+    /// T(r) at the bottom (zero for a half-space), 1/mm^2, and its standard error (not stored
+    /// when zero).
+    #[serde(default, skip_serializing_if = "all_zero")]
     pub t: [Vec<f64>; 3],
+    #[serde(default, skip_serializing_if = "all_zero")]
     pub t_err: [Vec<f64>; 3],
     pub rd: Rgb,
     pub rd_err: Rgb,
@@ -202,7 +238,24 @@ pub struct McProfile {
     pub lost: [u64; 3],
 }
 
+fn all_zero(c: &[Vec<f64>; 3]) -> bool {
+    c.iter().all(|v| v.iter().all(|x| *x == 0.0))
+}
+
 impl McProfile {
+    /// Fills in what is not stored (bin edges; zero T curves) after deserialising.
+    pub fn restore(&mut self) {
+        self.edges_mm = bin_edges(&self.r_mm);
+        let n = self.r_mm.len();
+        for curves in [&mut self.t, &mut self.t_err] {
+            for c in curves.iter_mut() {
+                if c.is_empty() {
+                    *c = vec![0.0; n];
+                }
+            }
+        }
+    }
+
     /// As a [`crate::Profile`] (for the fit and comparisons): the bin densities and the MC totals.
     pub fn to_profile(&self) -> crate::Profile {
         crate::Profile {

@@ -144,6 +144,25 @@ fn rough_interfaces_conserve_energy() {
 }
 
 #[test]
+fn a_barely_rough_interface_is_the_smooth_one() {
+    // Beckmann m = 0.01: the random walk's facets are within a degree of the normal, so the slab
+    // reflects and transmits what the smooth Fresnel interface does.
+    let smooth = slab(0.1, 1.0, 1.4, 2.0);
+    let mut rough = smooth;
+    rough.roughness = Some(0.01);
+    let a = run(&[smooth], 40_960, Incidence::Diffuse, 50);
+    let b = run(&[rough], 40_960, Incidence::Diffuse, 51);
+    for c in 0..3 {
+        let s = (a.rd_err[c].powi(2) + b.rd_err[c].powi(2)).sqrt();
+        within("rough m 0.01 vs smooth Rd", b.rd[c], s, a.rd[c], 3.0);
+        let s = (a.td_err[c].powi(2) + b.td_err[c].powi(2)).sqrt();
+        within("rough m 0.01 vs smooth Td", b.td[c], s, a.td[c], 3.0);
+        let sf = (a.specular[c] * (1.0 - a.specular[c]) * 2.0 / a.photons as f64).sqrt();
+        within("specular", b.specular[c], sf, a.specular[c], 3.0);
+    }
+}
+
+#[test]
 fn thick_slab_converges_to_the_half_space() {
     // skin-like red channel, eta 1.3: a slab 40 transport mean free paths thick reflects what the
     // half-space reflects (the light that reaches the bottom is e^(-sigma_tr d) ~ 1e-4 of it).

@@ -221,7 +221,7 @@ fn thin_slab_is_a_typed_error() {
 
 #[test]
 fn slab_exactly_one_mean_free_path_thick_is_rejected() {
-    // Issue 13 item 12: at d = 1/sigma_t' the real source sits on the bottom face; the image series
+    // Issue 13 item 13: at d = 1/sigma_t' the real source sits on the bottom face; the image series
     // then never converges (100 000 pairs) and the profile is NaN. It must be an error instead.
     let m = Medium::new([0.25; 3], [0.75; 3], 1.0).unwrap(); // 1/sigma_t' = 1 mm exactly
     let err = Slab::new(m, 1.0, Boundary::MATCHED, Boundary::MATCHED).unwrap_err();
