@@ -1,11 +1,19 @@
-//! `skin profile`: compute a diffusion profile (dipole / multipole / layers), fit Gaussians,
-//! print a table or JSON, optionally plot r^2 R(r) against log r as SVG.
+//! `skin profile`: a material's or layer stack's profile under one or more models (dipole,
+//! multipole, better-dipole, pbd, mc), its sum-of-Gaussians fit, a table or JSON, a log-log SVG of
+//! the models against each other; `--compare-presets` prints every model's error against Monte
+//! Carlo per preset and boundary (the crate README's table); `--generate-mc-data` writes the
+//! shipped Monte Carlo data.
+
+mod compare;
+mod svg;
 
 use anyhow::{bail, Context, Result};
+use skin_profile::fit::fit_gaussians_from;
 use skin_profile::layers::parse_layers_toml;
-use skin_profile::{
-    combine, fit_gaussians, material, GaussianFit, Layer, Material, Medium, Profile,
-};
+use skin_profile::mc::Incidence;
+use skin_profile::mc_data::{self, McSource};
+use skin_profile::models::{self, ModelOptions, ModelProfile, ProfileModel};
+use skin_profile::{material, GaussianFit, Layer, Material, Medium, Profile};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -37,18 +45,37 @@ pub struct Args {
     /// A layers.toml file (format: crates/skin-profile/README.md).
     #[arg(long)]
     layers: Option<PathBuf>,
+    /// Profile model(s), comma-separated: dipole, multipole, better-dipole, pbd, mc. The first is
+    /// fitted; with several they are compared (against mc when it is among them) and plotted
+    /// together. Default: the renderer's default for the material.
+    #[arg(long, value_delimiter = ',')]
+    model: Vec<String>,
+    /// Incidence of pbd and mc: diffuse (what the renderer uses) or normal.
+    #[arg(long, default_value = "diffuse")]
+    incidence: String,
+    /// Photons per channel when mc has to solve (default 2^20; results are cached).
+    #[arg(long)]
+    photons: Option<u64>,
     /// Number of Gaussians of the fit (1..=16).
     #[arg(long, default_value_t = 6)]
     gaussians: usize,
     /// Print one JSON object to stdout.
     #[arg(long)]
     json: bool,
-    /// Write an SVG plot of r^2 R(r) against log r with the fit.
+    /// Write an SVG: R(r) of every model on log-log axes, with the first model's fit (dashed).
     #[arg(long)]
     plot: Option<PathBuf>,
-    /// Print the time to compute the profile and to fit it.
+    /// Print the time to compute each profile and the fit.
     #[arg(long)]
     time: bool,
+    /// Print each model's error against Monte Carlo for every physical preset and boundary
+    /// (index-matched, smooth, rough m = 0.3) as a Markdown table.
+    #[arg(long, conflicts_with_all = ["material", "sigma_a", "layers", "generate_mc_data"])]
+    compare_presets: bool,
+    /// Solve every physical preset by Monte Carlo (diffuse incidence, --photons, default 2^22) and
+    /// write the shipped data file (crates/skin-profile/data/mc-presets.json).
+    #[arg(long, conflicts_with_all = ["material", "sigma_a", "layers"])]
+    generate_mc_data: Option<PathBuf>,
 }
 
 fn rgb(v: &[f64], name: &str) -> Result<[f64; 3]> {
@@ -100,6 +127,20 @@ fn source(args: &Args) -> Result<(String, Material)> {
     bail!("give one of --material NAME, --sigma-a .. --sigma-s-prime .. --eta .., or --layers FILE")
 }
 
+fn incidence(name: &str) -> Result<Incidence> {
+    match name {
+        "diffuse" => Ok(Incidence::Diffuse),
+        "normal" => Ok(Incidence::Normal),
+        other => bail!("incidence = \"{other}\" is not one of \"diffuse\", \"normal\""),
+    }
+}
+
+/// One computed model.
+pub(crate) struct Computed {
+    pub model: ModelProfile,
+    pub seconds: f64,
+}
+
 pub fn run(args: Args) -> Result<()> {
     if !(1..=16).contains(&args.gaussians) {
         bail!(
@@ -107,80 +148,203 @@ pub fn run(args: Args) -> Result<()> {
             args.gaussians
         );
     }
+    if args.photons == Some(0) {
+        bail!("photons = 0 is invalid: must be > 0");
+    }
+    let inc = incidence(&args.incidence)?;
+    if let Some(path) = &args.generate_mc_data {
+        return generate(path, args.photons.unwrap_or(mc_data::SHIPPED_PHOTONS));
+    }
+    if args.compare_presets {
+        let photons = args.photons.unwrap_or(mc_data::DEFAULT_PHOTONS);
+        print!("{}", compare::preset_table(photons, inc)?);
+        return Ok(());
+    }
     let (name, mat) = source(&args)?;
-    eprintln!("skin profile: computing the profile of {name}");
-    let t0 = Instant::now();
-    let profile = match &mat {
-        Material::Physical(layers) => combine(layers)?,
-        Material::Gaussians(g) => Profile::from_gaussians(g),
+    let layers = match mat {
+        Material::Gaussians(g) => {
+            if !args.model.is_empty() {
+                bail!("{name} is a table of Gaussians: --model applies to physical materials");
+            }
+            let profile = Profile::from_gaussians(&g);
+            let fit = fit_gaussians_from(&profile, args.gaussians, 0.0)?;
+            return output(&args, &name, &[], &profile, "table", 0.0, &fit, 0.0);
+        }
+        Material::Physical(layers) => layers,
     };
-    let t_profile = t0.elapsed().as_secs_f64();
+    let chosen: Vec<ProfileModel> = if args.model.is_empty() {
+        vec![models::default_model(&layers)?]
+    } else {
+        args.model
+            .iter()
+            .map(|m| ProfileModel::parse(m))
+            .collect::<std::result::Result<_, _>>()?
+    };
+    let opts = ModelOptions {
+        incidence: inc,
+        photons: args.photons.unwrap_or(mc_data::DEFAULT_PHOTONS),
+        progress: true,
+    };
+    let mut computed = Vec::new();
+    for &m in &chosen {
+        eprintln!("skin profile: {name}, model {}", m.name());
+        let t0 = Instant::now();
+        let model = models::profile_with(m, &layers, opts)?;
+        if let Some((_, source)) = &model.mc {
+            eprintln!("skin profile: Monte Carlo result {}", describe(source));
+        }
+        computed.push(Computed {
+            model,
+            seconds: t0.elapsed().as_secs_f64(),
+        });
+    }
+    let first = &computed[0];
     eprintln!("skin profile: fitting {} Gaussians", args.gaussians);
     let t1 = Instant::now();
-    let fit = fit_gaussians(&profile, args.gaussians)?;
+    let r_min = first.model.model.fit_r_min_mm();
+    let fit = fit_gaussians_from(&first.model.profile, args.gaussians, r_min)?;
     let t_fit = t1.elapsed().as_secs_f64();
+    output(
+        &args,
+        &name,
+        &computed,
+        &first.model.profile,
+        first.model.model.name(),
+        r_min,
+        &fit,
+        t_fit,
+    )
+}
 
+fn describe(source: &McSource) -> String {
+    match source {
+        McSource::Shipped => "from the shipped data".into(),
+        McSource::Cache(p) => format!("from the cache {}", p.display()),
+        McSource::Solved(Ok(p)) => format!("solved, cached at {}", p.display()),
+        McSource::Solved(Err(e)) => format!("solved (not cached: {e})"),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn output(
+    args: &Args,
+    name: &str,
+    computed: &[Computed],
+    profile: &Profile,
+    model: &str,
+    r_min: f64,
+    fit: &GaussianFit,
+    t_fit: f64,
+) -> Result<()> {
+    let comparisons = compare::against_mc(computed);
     if let Some(path) = &args.plot {
-        skin_io::write_atomic(path, svg_plot(&name, &profile, &fit).as_bytes())
-            .context("--plot")?;
+        let text = svg::plot(name, computed, profile, model, fit);
+        skin_io::write_atomic(path, text.as_bytes())
+            .with_context(|| format!("writing plot {}", path.display()))?;
         eprintln!("skin profile: wrote {}", path.display());
     }
     if args.json {
-        println!(
-            "{}",
-            json(
-                &name,
-                &profile,
-                &fit,
-                args.time.then_some((t_profile, t_fit))
-            )
-        );
-    } else {
-        print_table(&name, &profile, &fit);
-    }
-    if args.time {
-        let msg = format!(
-            "time: profile {:.1} ms, fit {:.1} ms",
-            1e3 * t_profile,
-            1e3 * t_fit
-        );
-        if args.json {
-            eprintln!("{msg}");
-        } else {
-            println!("{msg}");
+        let mut v = serde_json::json!({
+            "material": name,
+            "model": model,
+            "rd": profile.rd,
+            "td": profile.td,
+            "r_mm": profile.r_mm,
+            "R": profile.r,
+            "T": profile.t,
+            "gaussians": fit.gaussians.iter().map(|g| serde_json::json!({
+                "variance_mm2": g.variance_mm2,
+                "weights": g.weights,
+            })).collect::<Vec<_>>(),
+            "fit_error": fit.rel_error,
+            "fit_r_min_mm": r_min,
+        });
+        if let Some(mc) = computed.iter().find_map(|c| c.model.mc.as_ref()) {
+            v["mc"] = serde_json::json!({
+                "rd": mc.0.rd, "rd_err": mc.0.rd_err, "photons": mc.0.photons,
+                "incidence": mc.0.incidence.name(), "source": describe(&mc.1),
+            });
         }
+        if !comparisons.is_empty() {
+            v["errors_vs_mc"] = comparisons
+                .iter()
+                .map(|(m, c)| {
+                    (
+                        m.to_string(),
+                        serde_json::json!({"total": c.total, "shape": c.shape}),
+                    )
+                })
+                .collect::<serde_json::Map<_, _>>()
+                .into();
+        }
+        if args.time {
+            v["time_s"] = serde_json::json!({
+                "profiles": computed.iter().map(|c| (c.model.model.name().to_string(), c.seconds.into()))
+                    .collect::<serde_json::Map<_, _>>(),
+                "fit": t_fit,
+            });
+        }
+        println!("{v}");
+    } else {
+        print_table(name, model, profile, fit, r_min);
+        if !comparisons.is_empty() {
+            println!(
+                "\nerror against mc (%): total Rd/Rd_mc - 1, shape = light at the wrong radius"
+            );
+            println!(
+                "  {:<14} {:>24}   {:>22}",
+                "model", "total R G B", "shape R G B"
+            );
+            for (m, c) in &comparisons {
+                let f = |v: [f64; 3], sign: bool| {
+                    v.map(|x| {
+                        if sign {
+                            format!("{:+7.2}", 100.0 * x)
+                        } else {
+                            format!("{:7.2}", 100.0 * x)
+                        }
+                    })
+                    .join(" ")
+                };
+                println!(
+                    "  {m:<14} {:>24}   {:>22}",
+                    f(c.total, true),
+                    f(c.shape, false)
+                );
+            }
+        }
+        if args.time {
+            for c in computed {
+                println!(
+                    "time: profile {} {:.1} ms",
+                    c.model.model.name(),
+                    1e3 * c.seconds
+                );
+            }
+            println!("time: fit {:.1} ms", 1e3 * t_fit);
+        }
+    }
+    if args.time && args.json {
+        eprintln!("time: fit {:.1} ms", 1e3 * t_fit);
+    }
+    if args.time && !args.json && computed.is_empty() {
+        println!("time: profile 0.0 ms, fit {:.1} ms", 1e3 * t_fit);
     }
     Ok(())
 }
 
-fn json(name: &str, p: &Profile, fit: &GaussianFit, time: Option<(f64, f64)>) -> serde_json::Value {
-    let mut v = serde_json::json!({
-        "material": name,
-        "rd": p.rd,
-        "td": p.td,
-        "r_mm": p.r_mm,
-        "R": p.r,
-        "T": p.t,
-        "gaussians": fit.gaussians.iter().map(|g| serde_json::json!({
-            "variance_mm2": g.variance_mm2,
-            "weights": g.weights,
-        })).collect::<Vec<_>>(),
-        "fit_error": fit.rel_error,
-    });
-    if let Some((tp, tf)) = time {
-        v["time_s"] = serde_json::json!({ "profile": tp, "fit": tf });
-    }
-    v
-}
-
-fn print_table(name: &str, p: &Profile, fit: &GaussianFit) {
+fn print_table(name: &str, model: &str, p: &Profile, fit: &GaussianFit, r_min: f64) {
     println!("material: {name}");
+    println!("model: {model}");
     println!("            R         G         B");
     let row =
         |label: &str, v: [f64; 3]| println!("{label:<9} {:>9.4} {:>9.4} {:>9.4}", v[0], v[1], v[2]);
     row("Rd", p.rd);
     row("Td", p.td);
     row("fit err", fit.rel_error);
+    if r_min > 0.0 {
+        println!("(fit error over r >= {r_min} mm; the weights still sum to Rd)");
+    }
     println!(
         "\n{} Gaussians (variance mm^2: weights R G B)",
         fit.gaussians.len()
@@ -193,68 +357,22 @@ fn print_table(name: &str, p: &Profile, fit: &GaussianFit) {
     }
 }
 
-/// Hand-written SVG: r^2 R(r) (dimensionless) against log10 r for 0.01 <= r <= 64 mm; solid lines
-/// are the profile, dashed lines the Gaussian fit (cf. GPU Gems 3 fig. 14-13).
-fn svg_plot(name: &str, p: &Profile, fit: &GaussianFit) -> String {
-    let (w, h, m) = (720.0, 420.0, 60.0);
-    let (lx0, lx1) = (-2.0f64, 64f64.log10());
-    let pts: Vec<usize> = (0..p.r_mm.len()).filter(|&i| p.r_mm[i] >= 0.01).collect();
-    let fitted: Vec<[f64; 3]> = pts
-        .iter()
-        .map(|&i| skin_profile::fit::eval_sum(&fit.gaussians, p.r_mm[i]))
-        .collect();
-    let mut ymax = 0.0f64;
-    for (k, &i) in pts.iter().enumerate() {
-        let r2 = p.r_mm[i] * p.r_mm[i];
-        for (c, fit_c) in fitted[k].iter().enumerate() {
-            ymax = ymax.max(r2 * p.r[c][i]).max(r2 * fit_c);
-        }
-    }
-    let ymax = if ymax > 0.0 { ymax * 1.05 } else { 1.0 };
-    let x = |r: f64| m + (r.log10() - lx0) / (lx1 - lx0) * (w - 2.0 * m);
-    let y = |v: f64| h - m - v.max(0.0) / ymax * (h - 2.0 * m);
-    let mut s = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n\
-         <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n\
-         <text x=\"{m}\" y=\"20\">{name}: r^2 R(r) (solid) and {}-Gaussian fit (dashed); error R {:.2}% G {:.2}% B {:.2}%</text>\n",
-        fit.gaussians.len(),
-        100.0 * fit.rel_error[0],
-        100.0 * fit.rel_error[1],
-        100.0 * fit.rel_error[2]
+fn generate(path: &std::path::Path, photons: u64) -> Result<()> {
+    let t0 = Instant::now();
+    let data = mc_data::generate(photons, true)?;
+    write_atomically(path, mc_data::to_json(&data).as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
+    println!(
+        "wrote {} ({} presets, {photons} photons per channel, {:.1} s)",
+        path.display(),
+        data.presets.len(),
+        t0.elapsed().as_secs_f64()
     );
-    s += &format!(
-        "<line x1=\"{m}\" y1=\"{0}\" x2=\"{1}\" y2=\"{0}\" stroke=\"black\"/>\n<line x1=\"{m}\" y1=\"{m}\" x2=\"{m}\" y2=\"{0}\" stroke=\"black\"/>\n",
-        h - m,
-        w - m
-    );
-    for e in -2..=1 {
-        let r = 10f64.powi(e);
-        s += &format!(
-            "<line x1=\"{0:.1}\" y1=\"{1}\" x2=\"{0:.1}\" y2=\"{2}\" stroke=\"#ccc\"/><text x=\"{0:.1}\" y=\"{3}\" text-anchor=\"middle\">{r} mm</text>\n",
-            x(r), h - m, m, h - m + 18.0
+    for p in &data.presets {
+        println!(
+            "  {:<8} Rd {:.5?} +- {:.5?}",
+            p.name, p.profile.rd, p.profile.rd_err
         );
     }
-    s += &format!(
-        "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\">{:.3}</text><text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\">0</text>\n",
-        m - 4.0, m + 4.0, ymax, m - 4.0, h - m + 4.0
-    );
-    for (c, colour) in ["#d62728", "#2ca02c", "#1f77b4"].iter().enumerate() {
-        let line = |vals: &dyn Fn(usize) -> f64| -> String {
-            pts.iter()
-                .enumerate()
-                .map(|(k, &i)| format!("{:.2},{:.2}", x(p.r_mm[i]), y(vals(k))))
-                .collect::<Vec<_>>()
-                .join(" ")
-        };
-        let prof = line(&|k| p.r_mm[pts[k]].powi(2) * p.r[c][pts[k]]);
-        let fitl = line(&|k| p.r_mm[pts[k]].powi(2) * fitted[k][c]);
-        s += &format!(
-            "<polyline fill=\"none\" stroke=\"{colour}\" stroke-width=\"2\" points=\"{prof}\"/>\n"
-        );
-        s += &format!(
-            "<polyline fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.5\" stroke-dasharray=\"6,4\" points=\"{fitl}\"/>\n"
-        );
-    }
-    s += "</svg>\n";
-    s
+    Ok(())
 }

@@ -9,16 +9,46 @@ fn skin(args: &[&str]) -> std::process::Output {
         .expect("run skin")
 }
 
+fn skin_cached(args: &[&str], cache: &std::path::Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_skin"))
+        .args(args)
+        .env("SKIN_MC_CACHE", cache)
+        .output()
+        .expect("run skin")
+}
+
+fn temp_dir(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("skin-cli-profile-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
 #[test]
 fn material_json_has_the_keys_and_jensen_rd() {
-    let out = skin(&["profile", "--material", "skin1", "--json"]);
+    let out = skin(&[
+        "profile",
+        "--material",
+        "skin1",
+        "--model",
+        "dipole",
+        "--json",
+    ]);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
-    for key in ["rd", "td", "r_mm", "R", "T", "gaussians", "fit_error"] {
+    for key in [
+        "rd",
+        "td",
+        "r_mm",
+        "R",
+        "T",
+        "gaussians",
+        "fit_error",
+        "model",
+    ] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
     // Jensen et al. 2001 closed-form Rd for skin1 (REFERENCE.md)
@@ -164,5 +194,138 @@ fn layers_file_plot_and_time() {
         err.contains("layers.toml") && err.contains("thick"),
         "{err}"
     );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn default_model_is_the_shipped_monte_carlo_profile() {
+    let out = skin(&["profile", "--material", "skin1", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["model"], "mc");
+    assert_eq!(v["fit_r_min_mm"].as_f64().unwrap(), 0.05);
+    assert_eq!(v["mc"]["source"], "from the shipped data");
+    let shipped = skin_profile::mc_data::shipped().unwrap();
+    let skin1 = shipped.presets.iter().find(|p| p.name == "skin1").unwrap();
+    for c in 0..3 {
+        assert_eq!(v["rd"][c].as_f64().unwrap(), skin1.profile.rd[c]);
+        let w: f64 = v["gaussians"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|g| g["weights"][c].as_f64().unwrap())
+            .sum();
+        assert!(
+            (w / skin1.profile.rd[c] - 1.0).abs() < 1e-12,
+            "weights sum to Rd"
+        );
+    }
+}
+
+#[test]
+fn several_models_are_compared_and_plotted_on_one_chart() {
+    let dir = temp_dir("models");
+    let svg = dir.join("models.svg");
+    let out = skin_cached(
+        &[
+            "profile",
+            "--material",
+            "skin2",
+            "--model",
+            "pbd,dipole,mc",
+            "--json",
+            "--plot",
+            svg.to_str().unwrap(),
+        ],
+        &dir,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["model"], "pbd");
+    let errs = &v["errors_vs_mc"];
+    for m in ["pbd", "dipole"] {
+        for key in ["total", "shape"] {
+            assert_eq!(errs[m][key].as_array().unwrap().len(), 3, "{m} {key}");
+        }
+    }
+    // photon beam diffusion's shape is closer to the transport solution than the dipole's
+    for c in 0..3 {
+        let s = |m: &str| errs[m]["shape"][c].as_f64().unwrap();
+        assert!(
+            s("pbd") < s("dipole"),
+            "channel {c}: {} vs {}",
+            s("pbd"),
+            s("dipole")
+        );
+    }
+    let plot = std::fs::read_to_string(&svg).unwrap();
+    // 3 models x 3 channels, plus the fit's 3 channels; no temporary file left behind
+    assert!(plot.starts_with("<svg") && plot.matches("<polyline").count() == 12);
+    assert!(plot.contains("pbd") && plot.contains("dipole") && plot.contains("mc"));
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+    // bad names and scopes are errors naming the model
+    let out = skin(&["profile", "--material", "skin1", "--model", "diffusion"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("profile model 'diffusion' is unknown"));
+    let out = skin(&["profile", "--material", "skin3", "--model", "pbd"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("multipole or mc"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn compare_presets_and_generate_mc_data() {
+    let dir = temp_dir("compare");
+    let out = skin_cached(&["profile", "--compare-presets", "--photons", "4096"], &dir);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = String::from_utf8_lossy(&out.stdout);
+    for preset in ["skin1", "skin2", "marble", "apple", "potato", "skin3"] {
+        assert!(
+            table.contains(&format!("| {preset} | index-matched |")),
+            "{preset}\n{table}"
+        );
+        assert!(
+            table.contains(&format!("| {preset} | rough m = 0.3 |")),
+            "{preset}"
+        );
+    }
+    assert!(table.contains("| pbd |") && table.contains("| multipole |"));
+    let file = dir.join("mc.json");
+    let out = skin_cached(
+        &[
+            "profile",
+            "--generate-mc-data",
+            file.to_str().unwrap(),
+            "--photons",
+            "4096",
+        ],
+        &dir,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let data: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    assert_eq!(data["presets"].as_array().unwrap().len(), 6);
+    assert_eq!(data["presets"][0]["profile"]["photons"], 4096);
     std::fs::remove_dir_all(&dir).ok();
 }
