@@ -1,9 +1,8 @@
 //! Energy: a flat, uniformly lit plane of a physical material, specular off, must leave with radiance
 //! Rd E / pi (REFERENCE.md s. 1: a diffusing half-space returns the fraction Rd of the irradiance,
 //! spread as a Lambertian). Rd comes from the profile crate's closed form (Jensen et al. 2001), not
-//! from the renderer's Gaussian weights. The renderer scales the fitted weights so that their sum is
-//! exactly that Rd (material.rs); the unscaled fit's sum differs by the fit's error, and the test
-//! prints both so the size of that correction is on record.
+//! from the renderer's Gaussian weights: the scenes select the dipole model (`profile = "dipole"`),
+//! whose energy-constrained fit (material.rs) makes the weights sum to exactly that Rd.
 
 use skin_profile::{dipole, Medium};
 use skin_render::cpu_reference::{point_irradiance, RgbaImage};
@@ -80,7 +79,7 @@ fn uniformly_lit_plane_returns_rd_e_over_pi() {
         &format!(
             "[[light]]\nkind = \"directional\"\ndirection = [0.0, 0.0, -1.0]\nirradiance = [{e0}, {e0}, {e0}]"
         ),
-        "sigma_a = [0.032, 0.17, 0.48]\nsigma_s_prime = [0.74, 0.88, 1.01]\neta = 1.3",
+        "sigma_a = [0.032, 0.17, 0.48]\nsigma_s_prime = [0.74, 0.88, 1.01]\neta = 1.3\nprofile = \"dipole\"",
     );
     let s = scene(&text, Path::new("."), "energy-directional");
     let r = render("energy_directional", &s, &[0]);
@@ -106,7 +105,7 @@ fn point_light_plane_follows_cos_over_d2() {
     let (light, intensity) = ([30.0f32, -20.0, 400.0], [160000.0f32, 150000.0, 140000.0]);
     let text = plane_toml(
         &format!("[[light]]\nkind = \"point\"\nposition = {light:?}\nintensity = {intensity:?}"),
-        "preset = \"skin1\"",
+        "preset = \"skin1\"\nprofile = \"dipole\"",
     );
     let s = scene(&text, Path::new("."), "energy-point");
     let r = render("energy_point", &s, &[0]);
@@ -150,7 +149,7 @@ fn environment_map_lights_the_plane_with_its_analytic_irradiance() {
     skin_io::write_exr_rgba(dir.join("env.exr"), w, h, &rgba, skin_io::Precision::Float).unwrap();
     let text = plane_toml(
         "light = []\n[environment]\nmap = \"env.exr\"\nintensity = 1.0",
-        "sigma_a = [0.032, 0.17, 0.48]\nsigma_s_prime = [0.74, 0.88, 1.01]\neta = 1.3",
+        "sigma_a = [0.032, 0.17, 0.48]\nsigma_s_prime = [0.74, 0.88, 1.01]\neta = 1.3\nprofile = \"dipole\"",
     );
     let s = scene(&text, &dir, "energy-environment");
     let r = render("energy_environment", &s, &[0]);

@@ -4,16 +4,20 @@
 //! * `deon-skin`: the published six-Gaussian table; each channel's weights sum to 1, so the albedo
 //!   (map) sets the colour.
 //! * a profile preset (`skin1`, `skin2`, `marble`, `apple`, `potato`, `skin3`) or physical
-//!   `sigma_a`, `sigma_s_prime`, `eta`: the profile crate computes R(r) (dipole, or layers for `skin3`) and
-//!   fits `gaussian_count` Gaussians; the weights are then scaled per channel so that they sum to
-//!   the closed-form Rd (Jensen et al. 2001; the layer stack's exact total for `skin3`), keeping the
-//!   rendered flat-surface radiance equal to Rd E / pi. The fit's relative error is kept.
+//!   `sigma_a`, `sigma_s_prime`, `eta`: the profile crate computes R(r) with the model that
+//!   `[material] profile` names (`dipole`, `multipole`, `better-dipole`, `pbd`, `mc`; default:
+//!   [`skin_profile::models::default_model`], i.e. the shipped Monte Carlo result for the presets
+//!   and photon beam diffusion for other half-spaces) and fits `gaussian_count` Gaussians whose
+//!   weights sum to the profile's total Rd per channel (an energy-constrained fit, so the rendered
+//!   flat-surface radiance is Rd E / pi). `fit_rel_error` is the error of exactly the weights the
+//!   renderer gets (after their conversion to f32).
 //! * `gaussians = [[variance_mm2, r, g, b], ...]`: used as given.
 //!
 //! The Gaussians are sorted by variance, ascending, and validated.
 
 use std::path::PathBuf;
 
+use skin_profile::models::{self, ProfileModel};
 use skin_profile::{presets, Gaussian, Layer, Medium};
 
 /// Errors while resolving a material. Messages name the key or preset at fault.
@@ -72,6 +76,8 @@ pub struct MaterialDesc {
     pub roughness: f32,
     /// Albedo split: albedo^mix before the blurs, albedo^(1 - mix) after.
     pub mix: f32,
+    /// `[material] profile`: the profile model of a physical material (None: the default).
+    pub profile_model: Option<ProfileModel>,
 }
 
 /// Everything the passes need to render a material.
@@ -88,8 +94,18 @@ pub struct ResolvedMaterial {
     /// Beckmann roughness m.
     pub roughness: f32,
     pub mix: f32,
-    /// For fitted profiles: the fit's relative error per channel (REFERENCE.md section 2).
+    /// For fitted profiles: the relative error per channel (REFERENCE.md section 2) of these
+    /// weights against the profile, over r >= `fit_r_min_mm`.
     pub fit_rel_error: Option<[f32; 3]>,
+    /// For fitted profiles: the model the profile came from (`mc`, `pbd`, ...).
+    pub profile_model: Option<&'static str>,
+    /// Where the fit's error integral starts (0, or 0.05 mm for transport profiles).
+    pub fit_r_min_mm: f32,
+    /// Cosine-weighted hemispherical mean of the renderer's rho_dt for this material's rho_s and
+    /// roughness, 2 int rho_dt(mu) mu dmu: with specular on, the final pass's exit factor
+    /// rho_dt(N.V) / pi sends Rd * rho_dt_mean of the light out, not Rd (crate README of
+    /// skin-profile, "From a photon entering to radiance leaving").
+    pub rho_dt_mean: f32,
 }
 
 impl ResolvedMaterial {
@@ -113,12 +129,33 @@ pub fn is_known_preset(name: &str) -> bool {
 
 /// Resolves a validated material description: Gaussians (published, fitted or given), rd, maps.
 pub fn resolve(desc: &MaterialDesc) -> Result<ResolvedMaterial, MaterialError> {
-    let (gaussians, rd, fit_rel_error) = match &desc.profile {
-        ProfileSource::DeonSkin => {
-            let g = to_f32(&presets::deon_skin());
-            let rd = sum_weights(&g);
-            (g, rd, None)
+    let table = |g: Vec<(f32, [f32; 3])>| {
+        let rd = sum_weights(&g);
+        Fitted {
+            gaussians: g,
+            rd,
+            fit_rel_error: None,
+            model: None,
+            r_min: 0.0,
         }
+    };
+    if desc.profile_model.is_some()
+        && matches!(
+            desc.profile,
+            ProfileSource::DeonSkin | ProfileSource::Table(_)
+        )
+    {
+        return Err(MaterialError::Invalid {
+            key: "profile",
+            message:
+                "selects the model of a physical profile (a preset such as skin1, or sigma_a, \
+                      sigma_s_prime, eta), not of a table of Gaussians"
+                    .into(),
+        });
+    }
+    let model = desc.profile_model;
+    let fitted = match &desc.profile {
+        ProfileSource::DeonSkin => table(to_f32(&presets::deon_skin())),
         ProfileSource::Preset {
             name,
             gaussian_count,
@@ -130,11 +167,17 @@ pub fn resolve(desc: &MaterialDesc) -> Result<ResolvedMaterial, MaterialError> {
             })?;
             match material {
                 presets::Material::Gaussians(g) => {
-                    let g = to_f32(&g);
-                    let rd = sum_weights(&g);
-                    (g, rd, None)
+                    if model.is_some() {
+                        return Err(MaterialError::Invalid {
+                            key: "profile",
+                            message: format!("{what} is a table of Gaussians: no model to choose"),
+                        });
+                    }
+                    table(to_f32(&g))
                 }
-                presets::Material::Physical(layers) => fit_layers(&what, &layers, *gaussian_count)?,
+                presets::Material::Physical(layers) => {
+                    fit_layers(&what, &layers, *gaussian_count, model)?
+                }
             }
         }
         ProfileSource::Physical {
@@ -153,58 +196,101 @@ pub fn resolve(desc: &MaterialDesc) -> Result<ResolvedMaterial, MaterialError> {
                 what: what.clone(),
                 source,
             })?;
-            fit_layers(&what, &[Layer::new(medium, f64::INFINITY)], *gaussian_count)?
+            fit_layers(
+                &what,
+                &[Layer::new(medium, f64::INFINITY)],
+                *gaussian_count,
+                model,
+            )?
         }
         ProfileSource::Table(t) => {
             let mut g = t.clone();
             g.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let rd = sum_weights(&g);
-            (g, rd, None)
+            table(g)
         }
     };
-    validate_gaussians(&gaussians)?;
+    validate_gaussians(&fitted.gaussians)?;
     Ok(ResolvedMaterial {
-        gaussians,
-        rd,
+        gaussians: fitted.gaussians,
+        rd: fitted.rd,
         albedo: desc.albedo.clone(),
         normal_map: desc.normal_map.clone(),
         specular_map: desc.specular_map.clone(),
         rho_s: desc.rho_s,
         roughness: desc.roughness,
         mix: desc.mix,
-        fit_rel_error,
+        fit_rel_error: fitted.fit_rel_error,
+        profile_model: fitted.model,
+        fit_r_min_mm: fitted.r_min,
+        rho_dt_mean: rho_dt_mean(desc.rho_s, desc.roughness),
     })
 }
 
-type Resolved = (Vec<(f32, [f32; 3])>, [f32; 3], Option<[f32; 3]>);
+/// Gaussians and what the fit reports.
+struct Fitted {
+    gaussians: Vec<(f32, [f32; 3])>,
+    rd: [f32; 3],
+    fit_rel_error: Option<[f32; 3]>,
+    model: Option<&'static str>,
+    r_min: f32,
+}
 
-/// Profile of a layer stack, fitted with `k` Gaussians, weights scaled to the exact Rd.
-fn fit_layers(what: &str, layers: &[Layer], k: usize) -> Result<Resolved, MaterialError> {
+/// Profile of a layer stack under `model` (default: [`models::default_model`]), fitted with `k`
+/// Gaussians whose weights sum to the profile's Rd; the error is that of the f32 weights returned.
+fn fit_layers(
+    what: &str,
+    layers: &[Layer],
+    k: usize,
+    model: Option<ProfileModel>,
+) -> Result<Fitted, MaterialError> {
     let err = |source| MaterialError::Profile {
         what: what.to_string(),
         source,
     };
-    let profile = skin_profile::combine(layers).map_err(err)?;
-    // A single semi-infinite layer: Jensen et al. 2001's closed-form Rd; otherwise the stack's total.
-    let rd = match layers {
-        [only] if only.thickness_mm.is_infinite() => {
-            skin_profile::dipole::total_reflectance(&only.medium)
-        }
-        _ => profile.rd,
+    let model = match model {
+        Some(m) => m,
+        None => models::default_model(layers).map_err(err)?,
     };
-    let fit = skin_profile::fit_gaussians(&profile, k).map_err(err)?;
+    let opts = models::ModelOptions {
+        progress: true,
+        ..Default::default()
+    };
+    let profile = models::profile_with(model, layers, opts)
+        .map_err(err)?
+        .profile;
+    let r_min = model.fit_r_min_mm();
+    let fit = skin_profile::fit::fit_gaussians_from(&profile, k, r_min).map_err(err)?;
     let mut g = to_f32(&fit.gaussians);
-    let fitted = sum_weights(&g);
-    for (_, w) in &mut g {
-        for c in 0..3 {
-            if fitted[c] > 0.0 {
-                w[c] *= rd[c] as f32 / fitted[c];
-            }
-        }
-    }
     g.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let rd = sum_weights(&g);
-    Ok((g, rd, Some(fit.rel_error.map(|e| e as f32))))
+    let used: Vec<Gaussian> = g
+        .iter()
+        .map(|(v, w)| Gaussian {
+            variance_mm2: *v as f64,
+            weights: w.map(f64::from),
+        })
+        .collect();
+    let error = skin_profile::fit::rel_error(&profile.r_mm, &profile.r, &used, r_min);
+    Ok(Fitted {
+        rd: sum_weights(&g),
+        gaussians: g,
+        fit_rel_error: Some(error.map(|e| e as f32)),
+        model: Some(model.name()),
+        r_min: r_min as f32,
+    })
+}
+
+/// 2 int_0^1 rho_dt(mu) mu dmu for the renderer's specular model (Kelemen / Szirmay-Kalos, F0 =
+/// 0.028, Beckmann m, weight rho_s): 1 - rho_s 2 int (int f_r cos) mu dmu, by 16-point
+/// Gauss-Legendre in mu.
+pub fn rho_dt_mean(rho_s: f32, roughness: f32) -> f32 {
+    let (x, w) = skin_profile::hankel::gauss_legendre(16);
+    let mut mean = 0.0;
+    for (xi, wi) in x.iter().zip(&w) {
+        let mu = 0.5 * (xi + 1.0);
+        let albedo = crate::tables::specular_albedo(mu, roughness as f64, 0.028, 64, 64);
+        mean += 0.5 * wi * 2.0 * mu * albedo;
+    }
+    1.0 - rho_s * mean as f32
 }
 
 fn to_f32(g: &[Gaussian]) -> Vec<(f32, [f32; 3])> {

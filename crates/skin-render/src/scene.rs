@@ -16,7 +16,8 @@
 //! primitive = "head"       # "plane" (size, uv_scale), "slab" (size, thickness), "head"; segments
 //! [material]               # preset | sigma_a + sigma_s_prime + eta | gaussians = [[v, r, g, b], ...]
 //! preset = "deon-skin"     # gaussian_count (2..=8), albedo | albedo_map | albedo_procedural,
-//!                          # normal_map, specular_map, rho_s, roughness, mix
+//!                          # normal_map, specular_map, rho_s, roughness, mix,
+//!                          # profile = "dipole" | "multipole" | "better-dipole" | "pbd" | "mc"
 //! [render]                 # method = "texture" | "reference"; irradiance_size, shadow_size
 //!                          # (16..=8192), tsm, stretch, seams, specular
 //! [animation]              # optional: kind = "stretch" | "bend", amplitude, frames
@@ -378,6 +379,7 @@ struct RawMaterial {
     eta: Option<f32>,
     gaussians: Option<Vec<[f32; 4]>>,
     gaussian_count: Option<u32>,
+    profile: Option<String>,
     albedo: Option<[f32; 3]>,
     albedo_map: Option<String>,
     albedo_procedural: Option<bool>,
@@ -973,6 +975,25 @@ fn validate_material(ck: &Check, m: RawMaterial) -> Result<MaterialDesc, SceneEr
         }
     }
     let count = m.gaussian_count.unwrap_or(6) as usize;
+    let profile_model = match &m.profile {
+        None => None,
+        Some(name) => {
+            let fitted = physical || m.preset.as_deref().is_some_and(|p| p != "deon-skin");
+            if !fitted {
+                return Err(ck.invalid(
+                    S,
+                    "profile",
+                    "only applies to physical profiles (a profile preset or sigma_a, \
+                     sigma_s_prime, eta)"
+                        .into(),
+                ));
+            }
+            Some(
+                skin_profile::models::ProfileModel::parse(name)
+                    .map_err(|e| ck.invalid(S, "profile", format!("= \"{name}\": {e}")))?,
+            )
+        }
+    };
     let profile = if let Some(name) = m.preset {
         if name == "deon-skin" {
             ProfileSource::DeonSkin
@@ -1074,6 +1095,7 @@ fn validate_material(ck: &Check, m: RawMaterial) -> Result<MaterialDesc, SceneEr
     ck.range_f(S, "mix", mix, 0.0, 1.0)?;
     Ok(MaterialDesc {
         profile,
+        profile_model,
         albedo,
         normal_map,
         specular_map,

@@ -1,5 +1,6 @@
 //! Material resolution against published numbers (REFERENCE.md sections 1 and 2).
 
+use skin_profile::models::ProfileModel;
 use skin_render::material::*;
 use std::time::Instant;
 
@@ -12,6 +13,7 @@ fn desc(profile: ProfileSource) -> MaterialDesc {
         rho_s: 0.18,
         roughness: 0.3,
         mix: 0.5,
+        profile_model: None,
     }
 }
 
@@ -33,28 +35,41 @@ fn deon_skin_table_and_blur_chain() {
     assert_eq!(m.fit_rel_error, None);
 }
 
+fn with_model(profile: ProfileSource, model: Option<ProfileModel>) -> MaterialDesc {
+    MaterialDesc {
+        profile_model: model,
+        ..desc(profile)
+    }
+}
+
+fn preset(name: &str, gaussian_count: usize) -> ProfileSource {
+    ProfileSource::Preset {
+        name: name.into(),
+        gaussian_count,
+    }
+}
+
 #[test]
 fn jensen_presets_fit_with_closed_form_rd() {
-    // REFERENCE.md section 1, "Rd from the closed form".
-    for (name, rd) in [
-        ("skin1", [0.436, 0.227, 0.131]),
-        ("marble", [0.830, 0.791, 0.753]),
+    // REFERENCE.md section 1, "Rd from the closed form": the dipole model's weights sum to it.
+    // Measured fit errors (4 Gaussians, energy-constrained): skin1 1.7 %, 1.0 %, 1.1 %; marble
+    // 2.1 %, 1.6 %, 1.5 %.
+    for (name, rd, max_err) in [
+        ("skin1", [0.436, 0.227, 0.131], 0.035),
+        ("marble", [0.830, 0.791, 0.753], 0.045),
     ] {
         let t = Instant::now();
-        let m = resolve(&desc(ProfileSource::Preset {
-            name: name.into(),
-            gaussian_count: 4,
-        }))
-        .unwrap();
+        let m = resolve(&with_model(preset(name, 4), Some(ProfileModel::Dipole))).unwrap();
         eprintln!(
-            "{name}: 4-Gaussian fit in {:?}, rel error {:?}",
+            "{name}: 4-Gaussian dipole fit in {:?}, rel error {:?}",
             t.elapsed(),
             m.fit_rel_error
         );
         assert_eq!(m.gaussians.len(), 4);
+        assert_eq!(m.profile_model, Some("dipole"));
         for c in 0..3 {
             assert!(
-                (m.rd[c] - rd[c]).abs() < 1.5e-3,
+                (m.rd[c] - rd[c]).abs() < 6e-4,
                 "{name} rd {:?} vs {rd:?}",
                 m.rd
             );
@@ -68,34 +83,123 @@ fn jensen_presets_fit_with_closed_form_rd() {
             "not sorted"
         );
         let err = m.fit_rel_error.unwrap();
-        assert!(err.iter().all(|e| *e < 0.2), "fit error {err:?}");
+        assert!(err.iter().all(|e| *e < max_err), "fit error {err:?}");
     }
 }
 
 #[test]
-fn physical_parameters_match_the_preset() {
-    // Skin2's measured coefficients entered by hand give the preset's result.
-    let by_hand = resolve(&desc(ProfileSource::Physical {
-        sigma_a: [0.013, 0.070, 0.145],
-        sigma_s_prime: [1.09, 1.59, 1.79],
-        eta: 1.3,
-        gaussian_count: 3,
+fn fitted_weights_report_their_own_error() {
+    // Issue 13 item 12: the renderer scaled the fitted weights to Rd after the fit and reported the
+    // error from before; for skin3 (6 Gaussians) red it said 0.24 % while its weights were 1.88 %
+    // off. Now the weights come from an energy-constrained fit and the error is recomputed from
+    // the f32 weights the renderer gets.
+    let m = resolve(&with_model(
+        preset("skin3", 6),
+        Some(ProfileModel::Multipole),
+    ))
+    .unwrap();
+    let profile = skin_profile::combine(&skin_profile::presets::skin3_layers()).unwrap();
+    let used: Vec<skin_profile::Gaussian> = m
+        .gaussians
+        .iter()
+        .map(|(v, w)| skin_profile::Gaussian {
+            variance_mm2: *v as f64,
+            weights: w.map(f64::from),
+        })
+        .collect();
+    let actual = skin_profile::fit::rel_error(&profile.r_mm, &profile.r, &used, 0.0);
+    let reported = m.fit_rel_error.unwrap();
+    eprintln!("skin3, 6 Gaussians: reported {reported:?}, recomputed {actual:?}");
+    for c in 0..3 {
+        assert!(
+            (reported[c] as f64 - actual[c]).abs() < 1e-5,
+            "{reported:?} vs {actual:?}"
+        );
+        assert!(
+            (m.rd[c] as f64 / profile.rd[c] - 1.0).abs() < 1e-6,
+            "{:?}",
+            m.rd
+        );
+    }
+    // measured 0.27 % (the constrained fit); scaling afterwards gave 1.88 %
+    assert!(actual[0] < 0.006, "red error {}", actual[0]);
+}
+
+#[test]
+fn presets_default_to_the_shipped_monte_carlo_profile() {
+    let data = skin_profile::mc_data::shipped().unwrap();
+    for name in ["skin1", "skin3"] {
+        let t = Instant::now();
+        let m = resolve(&desc(preset(name, 6))).unwrap();
+        let secs = t.elapsed().as_secs_f64();
+        let shipped = data.presets.iter().find(|p| p.name == name).unwrap();
+        eprintln!(
+            "{name}: default model {:?} in {secs:.2} s, rd {:?} (shipped {:?}), fit error {:?} over r >= {} mm",
+            m.profile_model, m.rd, shipped.profile.rd, m.fit_rel_error, m.fit_r_min_mm
+        );
+        assert_eq!(m.profile_model, Some("mc"));
+        assert_eq!(m.fit_r_min_mm, 0.05);
+        for c in 0..3 {
+            assert!((m.rd[c] as f64 / shipped.profile.rd[c] - 1.0).abs() < 1e-6);
+        }
+    }
+    // a half-space without shipped data defaults to photon beam diffusion
+    let m = resolve(&desc(ProfileSource::Physical {
+        sigma_a: [0.05, 0.2, 0.5],
+        sigma_s_prime: [1.0, 1.2, 1.5],
+        eta: 1.4,
+        gaussian_count: 4,
     }))
+    .unwrap();
+    assert_eq!(m.profile_model, Some("pbd"));
+}
+
+#[test]
+fn a_model_for_a_gaussian_table_is_an_error() {
+    let e = resolve(&with_model(ProfileSource::DeonSkin, Some(ProfileModel::Mc))).unwrap_err();
+    assert!(e.to_string().contains("[material] profile"), "{e}");
+    // a half-space-only model for the layered preset names the model and the alternative
+    let e = resolve(&with_model(preset("skin3", 6), Some(ProfileModel::Pbd))).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("pbd") && msg.contains("multipole or mc"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn rho_dt_mean_of_the_specular_model() {
+    // no specular: everything goes through; the default skin specular keeps most of it
+    assert_eq!(rho_dt_mean(0.0, 0.3), 1.0);
+    let m = rho_dt_mean(0.18, 0.3);
+    eprintln!("rho_dt mean (rho_s 0.18, m 0.3) = {m}");
+    assert!(m > 0.9 && m < 1.0, "{m}");
+}
+
+#[test]
+fn physical_parameters_match_the_preset() {
+    // Skin2's measured coefficients entered by hand give the preset's result (same model).
+    let multipole = Some(ProfileModel::Multipole);
+    let by_hand = resolve(&with_model(
+        ProfileSource::Physical {
+            sigma_a: [0.013, 0.070, 0.145],
+            sigma_s_prime: [1.09, 1.59, 1.79],
+            eta: 1.3,
+            gaussian_count: 3,
+        },
+        multipole,
+    ))
     .unwrap();
     for (c, want) in [0.623f32, 0.433, 0.344].iter().enumerate() {
-        assert!((by_hand.rd[c] - want).abs() < 1.5e-3, "{:?}", by_hand.rd);
+        assert!((by_hand.rd[c] - want).abs() < 6e-4, "{:?}", by_hand.rd);
     }
-    let preset = resolve(&desc(ProfileSource::Preset {
-        name: "skin2".into(),
-        gaussian_count: 3,
-    }))
-    .unwrap();
-    // (The scene's coefficients are f32, the preset's f64: equal to 1e-5 relative.)
+    let preset = resolve(&with_model(preset("skin2", 3), multipole)).unwrap();
+    // (The scene's coefficients are f32, the preset's f64: the fits agree to 3.2e-5 relative.)
     for (a, b) in by_hand.gaussians.iter().zip(&preset.gaussians) {
-        assert!((a.0 / b.0 - 1.0).abs() < 1e-5, "{a:?} vs {b:?}");
+        assert!((a.0 / b.0 - 1.0).abs() < 1e-4, "{a:?} vs {b:?}");
         for c in 0..3 {
             assert!(
-                (a.1[c] - b.1[c]).abs() < 1e-5 * b.1[c].max(1e-3),
+                (a.1[c] - b.1[c]).abs() < 1e-4 * b.1[c].max(1e-3),
                 "{a:?} vs {b:?}"
             );
         }
@@ -107,6 +211,35 @@ fn physical_parameters_match_the_preset() {
         gaussian_count: 3,
     }));
     assert!(bad.unwrap_err().to_string().contains("sigma"));
+}
+
+#[test]
+fn scene_profile_key() {
+    let scene = |material: &str| {
+        skin_render::scene::Scene::from_toml_str(
+            &format!(
+                "[camera]\nposition = [0.0, 0.0, 500.0]\ntarget = [0.0, 0.0, 0.0]\n\
+                 [mesh]\nprimitive = \"plane\"\nsize = [100.0, 100.0]\n[material]\n{material}\n"
+            ),
+            std::path::Path::new("."),
+            "scene.toml",
+        )
+    };
+    let s = scene("preset = \"skin1\"\nprofile = \"multipole\"").unwrap();
+    assert_eq!(s.material.profile_model, Some(ProfileModel::Multipole));
+    let s = scene("preset = \"skin1\"").unwrap();
+    assert_eq!(s.material.profile_model, None);
+    let e = scene("preset = \"skin1\"\nprofile = \"diffusion\"")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("scene.toml: [material] profile") && e.contains("dipole, multipole"),
+        "{e}"
+    );
+    let e = scene("preset = \"deon-skin\"\nprofile = \"mc\"")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("only applies to physical profiles"), "{e}");
 }
 
 #[test]

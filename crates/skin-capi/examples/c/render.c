@@ -36,6 +36,7 @@ static const char *PLANE_SCENE =
     "sigma_a = [0.032, 0.17, 0.48]\n"
     "sigma_s_prime = [0.74, 0.88, 1.01]\n"
     "eta = 1.3\n"
+    "profile = \"dipole\"\n"
     "albedo = [1.0, 1.0, 1.0]\n"
     "[render]\n"
     "irradiance_size = 128\n"

@@ -37,6 +37,7 @@ size = [300.0, 300.0]
 sigma_a = [0.032, 0.17, 0.48]
 sigma_s_prime = [0.74, 0.88, 1.01]
 eta = 1.3
+profile = "dipole"
 albedo = [1.0, 1.0, 1.0]
 
 [render]
