@@ -79,36 +79,6 @@ impl Profile {
         }
     }
 
-    /// The profile with R(r) and T(r) inside radius `r_core` (mm) replaced by their mean over that
-    /// disk (plane integral over the grid points inside it, divided by pi r_core^2), which keeps the
-    /// energy and removes structure no texture resolves (a transport solution's single-scattering
-    /// core grows like 1/r towards r = 0). Totals are unchanged.
-    pub fn core_averaged(&self, r_core: f64) -> Profile {
-        let mut out = self.clone();
-        let inside: Vec<usize> = (0..self.r_mm.len())
-            .filter(|&i| self.r_mm[i] <= r_core)
-            .collect();
-        let Some(&last) = inside.last() else {
-            return out;
-        };
-        if r_core <= 0.0 {
-            return out;
-        }
-        let area = std::f64::consts::PI * r_core * r_core;
-        let sub = &self.r_mm[..=last];
-        for c in 0..3 {
-            // energy inside r_core: grid part plus the sliver [r_last, r_core] at the last value
-            let ring = std::f64::consts::PI * (r_core * r_core - sub[last] * sub[last]);
-            for curve in [&mut out.r[c], &mut out.t[c]] {
-                let e = crate::plane_integral(sub, &curve[..=last]) + ring * curve[last];
-                for &i in &inside {
-                    curve[i] = e / area;
-                }
-            }
-        }
-        out
-    }
-
     /// Samples one slab's multipole profiles directly (no transform).
     pub fn from_slab(slab: &Slab) -> Profile {
         let r_mm = radius_grid();

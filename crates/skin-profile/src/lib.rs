@@ -1,6 +1,8 @@
-//! Diffusion profiles for translucent layered materials (skin), after Jensen et al. 2001 (dipole),
-//! Donner & Jensen 2005 (multipole, layers, rough boundaries) and d'Eon, Luebke & Enderton 2007
-//! (sum-of-Gaussians fits, GPU Gems 3 ch. 14). Formulas: `shared/REFERENCE.md` sections 1 and 2.
+//! Subsurface-scattering profiles for translucent layered materials (skin): diffusion after Jensen
+//! et al. 2001 (dipole), Donner & Jensen 2005 (multipole, layers, rough boundaries), d'Eon 2012
+//! (better dipole) and Habel et al. 2013 (photon beam diffusion); a Monte Carlo transport solve they
+//! are measured against; and the sum-of-Gaussians fits of d'Eon, Luebke & Enderton 2007 (GPU Gems 3
+//! ch. 14). Formulas: `shared/REFERENCE.md` sections 1 and 2 and the module docs.
 //!
 //! Units: lengths in mm, coefficients in 1/mm, profiles R(r), T(r) in 1/mm^2 (their plane integral
 //! is the dimensionless total reflectance / transmittance).
@@ -9,7 +11,12 @@
 //! - [`dipole::profile`], [`dipole::total_reflectance`]: semi-infinite medium.
 //! - [`multipole::Slab`]: slab of finite thickness with its own top/bottom [`Boundary`].
 //! - [`layers::combine`]: any stack of [`layers::Layer`]s, combined in the frequency domain.
-//! - [`fit::fit_gaussians`]: k Gaussians with shared variances, per-channel weights.
+//! - [`mc::solve`]: Monte Carlo radiative transfer in planar stacks; [`mc_data`]: its results for
+//!   the presets (shipped) and a cache; [`chandrasekhar`]: the exact half-space it is checked on.
+//! - [`pbd::pbd_profile`]: photon beam diffusion; [`models`]: every model by name, the default,
+//!   and the error against Monte Carlo.
+//! - [`fit::fit_gaussians`]: k Gaussians with shared variances, per-channel weights summing to Rd.
+//! - [`transmission::transmission_table`]: light through thin regions, on a material's variances.
 //! - [`gauss_layers::combine_gaussian`]: the seed's "Hack 1" (layers combined as Gaussian sums).
 //! - [`presets::material`]: Jensen's measured table, a three-layer skin, d'Eon's six Gaussians.
 

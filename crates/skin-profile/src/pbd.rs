@@ -46,8 +46,9 @@
 //! core) and 2 % (diffuse) (tests/models.rs).
 //!
 //! Measured against the Monte Carlo solver (crate README, `skin profile --compare-presets`): the
-//! shape error (light placed at the wrong radius) is 2 to 6 % for the Jensen presets where the
-//! dipole's is 7 to 29 %; totals within about 4 %.
+//! shape error (light placed at the wrong radius) is 2.2 to 4.3 % for the Jensen presets where the
+//! dipole's is 7 to 29 %; totals 0.8 to 3.3 % low under their smooth boundaries and 5 to 6 % high
+//! index-matched.
 //!
 //! Scope: one homogeneous half-space with a smooth boundary (the Jensen presets); stacks and
 //! rough boundaries are not modelled here.

@@ -55,10 +55,11 @@ fn shipped_data_is_current_and_complete() {
             assert_eq!(p.profile.lost[c], 0);
         }
         println!(
-            "{name}: Rd {:.5?} +- {:.5?} (relative {:.5?})",
+            "{name}: Rd {:.5?} +- {:.5?} (relative {:.5?}); reflected at entry {:.4?}",
             p.profile.rd,
             p.profile.rd_err,
-            std::array::from_fn::<f64, 3, _>(|c| p.profile.rd_err[c] / p.profile.rd[c])
+            std::array::from_fn::<f64, 3, _>(|c| p.profile.rd_err[c] / p.profile.rd[c]),
+            p.profile.specular
         );
     }
 }

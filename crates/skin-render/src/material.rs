@@ -279,6 +279,80 @@ fn fit_layers(
     })
 }
 
+/// Photons per channel and thickness when [`transmission_table`] uses Monte Carlo.
+pub const TRANSMISSION_MC_PHOTONS: u64 = 1 << 18;
+
+/// Light through thin regions of this material ([`skin_profile::transmission`]): the slab
+/// transmittance T(r; d) over `thicknesses_mm` (ascending), fitted per thickness onto the
+/// material's own Gaussian variances (`resolved.gaussians`), with T_total(d). From Monte Carlo
+/// when the material's profile is `mc` or when a thickness is not more than one transport mean
+/// free path of some layer (outside the multipole model), else from the multipole. Needs a
+/// physical material: a table of Gaussians has no slab law.
+pub fn transmission_table(
+    desc: &MaterialDesc,
+    resolved: &ResolvedMaterial,
+    thicknesses_mm: &[f64],
+) -> Result<skin_profile::transmission::TransmissionTable, MaterialError> {
+    use skin_profile::transmission::{self, TransmissionSource};
+    let (what, layers) = match &desc.profile {
+        ProfileSource::Preset { name, .. } => match presets::material(name) {
+            Ok(presets::Material::Physical(layers)) => (format!("preset = \"{name}\""), layers),
+            _ => return Err(no_slab_law()),
+        },
+        ProfileSource::Physical {
+            sigma_a,
+            sigma_s_prime,
+            eta,
+            ..
+        } => {
+            let what = "sigma_a, sigma_s_prime, eta".to_string();
+            let m = Medium::new(
+                sigma_a.map(f64::from),
+                sigma_s_prime.map(f64::from),
+                *eta as f64,
+            )
+            .map_err(|source| MaterialError::Profile {
+                what: what.clone(),
+                source,
+            })?;
+            (what, vec![Layer::new(m, f64::INFINITY)])
+        }
+        ProfileSource::DeonSkin | ProfileSource::Table(_) => return Err(no_slab_law()),
+    };
+    let err = |source| MaterialError::Profile {
+        what: what.clone(),
+        source,
+    };
+    let variances: Vec<f64> = resolved.gaussians.iter().map(|g| g.0 as f64).collect();
+    let mc = TransmissionSource::Mc {
+        photons: TRANSMISSION_MC_PHOTONS,
+    };
+    if resolved.profile_model == Some("mc") {
+        return transmission::transmission_table(&layers, &variances, thicknesses_mm, mc)
+            .map_err(err);
+    }
+    match transmission::transmission_table(
+        &layers,
+        &variances,
+        thicknesses_mm,
+        TransmissionSource::Multipole,
+    ) {
+        Err(skin_profile::Error::ThinSlab { .. }) => {
+            transmission::transmission_table(&layers, &variances, thicknesses_mm, mc).map_err(err)
+        }
+        other => other.map_err(err),
+    }
+}
+
+fn no_slab_law() -> MaterialError {
+    MaterialError::Invalid {
+        key: "preset",
+        message: "light through thin regions needs a physical material (a profile preset such as \
+                  skin1, or sigma_a, sigma_s_prime, eta); a table of Gaussians has no slab law"
+            .into(),
+    }
+}
+
 /// 2 int_0^1 rho_dt(mu) mu dmu for the renderer's specular model (Kelemen / Szirmay-Kalos, F0 =
 /// 0.028, Beckmann m, weight rho_s): 1 - rho_s 2 int (int f_r cos) mu dmu, by 16-point
 /// Gauss-Legendre in mu.

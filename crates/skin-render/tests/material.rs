@@ -168,6 +168,44 @@ fn a_model_for_a_gaussian_table_is_an_error() {
 }
 
 #[test]
+fn thin_region_tables_use_the_materials_own_variances() {
+    // skin2 with the multipole model: the table's variances are the material's blur chain and the
+    // weights sum to the slab's totals. Its red mean free path is 1/sigma_t' = 0.905 mm: 1 mm is
+    // inside the multipole model, 0.8 mm is not and falls back to Monte Carlo.
+    let d = with_model(preset("skin2", 6), Some(ProfileModel::Multipole));
+    let m = resolve(&d).unwrap();
+    let t = transmission_table(&d, &m, &[1.0, 2.0, 4.0]).unwrap();
+    assert_eq!(t.variances_mm2.len(), m.gaussians.len());
+    for (v, g) in t.variances_mm2.iter().zip(&m.gaussians) {
+        assert_eq!(*v, g.0 as f64);
+    }
+    assert_eq!(
+        t.source,
+        skin_profile::transmission::TransmissionSource::Multipole
+    );
+    for j in 0..3 {
+        eprintln!(
+            "skin2 d = {} mm: T_total {:.4?}, fit error {:.2?} %",
+            t.thickness_mm[j],
+            t.total[j],
+            t.fit_error[j].map(|e| 100.0 * e)
+        );
+        for c in 0..3 {
+            let s: f64 = t.weights[j].iter().map(|w| w[c]).sum();
+            assert!((s / t.total[j][c] - 1.0).abs() < 1e-12);
+        }
+    }
+    let thin = transmission_table(&d, &m, &[0.8]).unwrap();
+    assert!(matches!(
+        thin.source,
+        skin_profile::transmission::TransmissionSource::Mc { .. }
+    ));
+    let deon = resolve(&desc(ProfileSource::DeonSkin)).unwrap();
+    let e = transmission_table(&desc(ProfileSource::DeonSkin), &deon, &[1.0]).unwrap_err();
+    assert!(e.to_string().contains("slab law"), "{e}");
+}
+
+#[test]
 fn rho_dt_mean_of_the_specular_model() {
     // no specular: everything goes through; the default skin specular keeps most of it
     assert_eq!(rho_dt_mean(0.0, 0.3), 1.0);
