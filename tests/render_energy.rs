@@ -89,7 +89,7 @@ fn uniformly_lit_plane_returns_rd_e_over_pi() {
     let centre = img.get(64, 64);
     eprintln!(
         "energy (directional, E = {e0}): closed-form Rd = {rd:.5?}, renderer's weight sum = {:.5?}, \
-         unscaled fit error {:?}; centre radiance {:.5?} vs Rd E / pi = {want:.5?}; max rel. error {err:.3?}",
+         fit error of these weights {:?}; centre radiance {:.5?} vs Rd E / pi = {want:.5?}; max rel. error {err:.3?}",
         r.material.rd, r.material.fit_rel_error, &centre[..3]
     );
     for (c, e) in err.iter().enumerate() {
