@@ -43,6 +43,7 @@ fn plane_scene(method: &str) -> String {
         segments = 4
         [material]
         preset = "skin1"
+        profile = "dipole"
         albedo = [1.0, 1.0, 1.0]
         [render]
         method = "{method}"
