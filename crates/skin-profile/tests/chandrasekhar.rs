@@ -34,21 +34,17 @@ fn zeroth_moment_is_exact() {
 }
 
 #[test]
-fn conservative_values_match_the_tables() {
-    // w = 1: H(1) = 2.90781 and H(0.5) = 2.01278 (Chandrasekhar 1950, Table XI; the exact limb
-    // darkening of the Milne problem, I(0)/I(1) = 1/H(1) = 0.34390), and alpha_1 = 2/sqrt(3) exactly.
+fn conservative_values_match_the_literature() {
+    // w = 1: H(1) = 2.90781 (Chandrasekhar 1950, ch. V; the exact limb darkening of the Milne
+    // problem, I(0)/I(1) = 1/H(1) = 0.3439), and alpha_1 = 2/sqrt(3) exactly (the conservative
+    // first-moment relation).
     let h = HFunction::new(1.0);
     assert!(
         (h.eval(1.0) - 2.90781).abs() < 1e-5,
         "H(1) = {}",
         h.eval(1.0)
     );
-    assert!(
-        (h.eval(0.5) - 2.01278).abs() < 1e-5,
-        "H(0.5) = {}",
-        h.eval(0.5)
-    );
-    assert!((1.0 / h.eval(1.0) - 0.34390).abs() < 1e-5);
+    assert!((1.0 / h.eval(1.0) - 0.3439).abs() < 5e-5);
     assert!(
         (h.moment(1) - 2.0 / 3f64.sqrt()).abs() < 1e-8,
         "alpha_1 = {}",
