@@ -62,6 +62,12 @@ pub(crate) fn plot(
             lx + 34.0
         );
     }
+    let lx = m + 130.0 * curves.len() as f64;
+    s += &format!(
+        "<line x1=\"{lx}\" y1=\"34\" x2=\"{}\" y2=\"34\" stroke=\"black\" stroke-width=\"1\" stroke-dasharray=\"2,5\"/><text x=\"{}\" y=\"38\">fit of {model}</text>\n",
+        lx + 30.0,
+        lx + 34.0
+    );
     s += &format!(
         "<line x1=\"{m}\" y1=\"{0}\" x2=\"{1}\" y2=\"{0}\" stroke=\"black\"/>\n<line x1=\"{m}\" y1=\"{m}\" x2=\"{m}\" y2=\"{0}\" stroke=\"black\"/>\n",
         h - m,
