@@ -360,7 +360,7 @@ fn print_table(name: &str, model: &str, p: &Profile, fit: &GaussianFit, r_min: f
 fn generate(path: &std::path::Path, photons: u64) -> Result<()> {
     let t0 = Instant::now();
     let data = mc_data::generate(photons, true)?;
-    write_atomically(path, mc_data::to_json(&data).as_bytes())
+    skin_io::write_atomic(path, mc_data::to_json(&data).as_bytes())
         .with_context(|| format!("writing {}", path.display()))?;
     println!(
         "wrote {} ({} presets, {photons} photons per channel, {:.1} s)",
