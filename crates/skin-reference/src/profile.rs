@@ -3,16 +3,20 @@
 //!
 //! - a Gaussian table (`deon-skin`, `gaussians = [...]`, a Gaussian preset): the sum of Gaussians
 //!   itself, sum_i w_i e^(-r^2 / 2 v_i) / (2 pi v_i), which is then exact;
-//! - one semi-infinite medium (`skin1` ... `potato`, or sigma_a / sigma_s_prime / eta): the dipole of
-//!   Jensen et al. 2001 in closed form (`skin_profile::dipole::profile`), whose plane integral is the
-//!   closed-form Rd the renderer scales its fit to;
-//! - a layer stack (`skin3`): the frequency-domain combination `skin_profile::combine`, sampled on
-//!   the profile crate's radius grid (to 64 mm) and interpolated linearly in (ln r, ln R).
+//! - a physical material (`skin1` ... `potato`, `skin3`, or sigma_a / sigma_s_prime / eta): the
+//!   profile of the same model the real-time renderer fits (`[material] profile`, default
+//!   [`skin_profile::models::default_model`]: the shipped Monte Carlo solve for the presets), so the
+//!   two renderers differ only by their rendering, never by their physics. The `dipole` of one smooth
+//!   half-space is evaluated in closed form (`skin_profile::dipole::profile`); every other model is
+//!   sampled on its radius grid and interpolated linearly in (ln r, ln R). Unlike the real-time fit
+//!   (which starts at the model's `fit_r_min_mm`), the reference keeps a transport solution's
+//!   single-scattering core.
 //!
 //! The sum runs out to `r_max`, the smallest radius holding 99.9 % of the energy in every channel,
 //! so the truncated profile carries 0.999 of the total (the last 0.1 % is dropped, not rescaled).
 //! For speed R is tabulated on [0, r_max] at 16 384 uniform intervals and interpolated linearly.
 
+use skin_profile::models::{self, ProfileModel};
 use skin_profile::{presets, Gaussian, Layer, Medium, Rgb};
 use skin_render::material::{MaterialDesc, ProfileSource};
 
@@ -20,6 +24,9 @@ use crate::ReferenceError;
 
 /// Fraction of each channel's energy inside `r_max`.
 pub const ENERGY_FRACTION: f64 = 0.999;
+/// The core radius holds this fraction of the energy in its channel: small enough that the near
+/// field resolves a transport profile's 1/r single-scattering core (crate README).
+pub const CORE_FRACTION: f64 = 0.1;
 /// Intervals of the lookup table on [0, r_max].
 const TABLE_INTERVALS: usize = 16_384;
 
@@ -33,7 +40,7 @@ pub struct RadialProfile {
     pub rd: Rgb,
     /// Radius holding [`ENERGY_FRACTION`] of the energy in every channel, mm.
     pub r_max: f64,
-    /// Smallest radius holding 25 % of the energy in some channel, mm: the width of the profile's
+    /// Smallest radius holding [`CORE_FRACTION`] (10 %) of the energy in some channel, mm: the width of the profile's
     /// peak, which sets the finest cells of the near field.
     pub core_radius: f64,
     /// The plane integral of R over [0, r_max] per channel (about 0.999 rd).
@@ -67,7 +74,9 @@ impl RadialProfile {
                 let what = format!("preset = \"{name}\"");
                 match presets::material(name).map_err(err(&what))? {
                     presets::Material::Gaussians(g) => Ok(Self::gaussians(&what, g)),
-                    presets::Material::Physical(layers) => Self::layers(&what, &layers),
+                    presets::Material::Physical(layers) => {
+                        Self::layers(&what, &layers, desc.profile_model)
+                    }
                 }
             }
             ProfileSource::Physical {
@@ -83,7 +92,11 @@ impl RadialProfile {
                     *eta as f64,
                 )
                 .map_err(err(what))?;
-                Self::layers(what, &[Layer::new(medium, f64::INFINITY)])
+                Self::layers(
+                    what,
+                    &[Layer::new(medium, f64::INFINITY)],
+                    desc.profile_model,
+                )
             }
         }
     }
@@ -100,9 +113,22 @@ impl RadialProfile {
         )
     }
 
-    /// A layer stack: the dipole in closed form for one semi-infinite layer, else `combine`.
-    pub fn layers(what: &str, layers: &[Layer]) -> Result<RadialProfile, ReferenceError> {
-        if let [only] = layers {
+    /// A layer stack under `model` (None: the renderer's default for the stack): the dipole in closed
+    /// form for one smooth semi-infinite layer, else the model's sampled profile.
+    pub fn layers(
+        what: &str,
+        layers: &[Layer],
+        model: Option<ProfileModel>,
+    ) -> Result<RadialProfile, ReferenceError> {
+        let err = |source| ReferenceError::Profile {
+            what: what.to_string(),
+            source,
+        };
+        let model = match model {
+            Some(m) => m,
+            None => models::default_model(layers).map_err(err)?,
+        };
+        if let (ProfileModel::Dipole, [only]) = (model, layers) {
             if only.thickness_mm.is_infinite() && only.roughness.is_none() {
                 let medium = only.medium;
                 return Ok(Self::from_fn(
@@ -113,15 +139,19 @@ impl RadialProfile {
                 ));
             }
         }
-        let profile = skin_profile::combine(layers).map_err(|source| ReferenceError::Profile {
-            what: what.to_string(),
-            source,
-        })?;
+        let opts = models::ModelOptions {
+            progress: true,
+            ..Default::default()
+        };
+        let profile = models::profile_with(model, layers, opts)
+            .map_err(err)?
+            .profile;
         let r_hi = *profile.r_mm.last().unwrap_or(&1.0);
         let rd = profile.rd;
         Ok(Self::from_fn(
             format!(
-                "{what}: {} layers combined in the frequency domain (sampled to {r_hi} mm)",
+                "{what}: {} ({} layer(s), sampled to {r_hi} mm)",
+                model.name(),
                 layers.len()
             ),
             move |r| interpolate_log(&profile.r_mm, &profile.r, r),
@@ -166,7 +196,7 @@ impl RadialProfile {
             .max(1e-6);
         let core_radius = live
             .iter()
-            .map(|&c| radius_at(c, 0.25))
+            .map(|&c| radius_at(c, CORE_FRACTION))
             .fold(f64::INFINITY, f64::min)
             .min(r_max);
         let dr = r_max / TABLE_INTERVALS as f64;
@@ -305,7 +335,12 @@ mod tests {
     fn dipole_energy_matches_closed_form() {
         let (_, s, a, eta) = presets::JENSEN_MEASURED[0];
         let m = Medium::new(a, s, eta).unwrap();
-        let p = RadialProfile::layers("skin1", &[Layer::new(m, f64::INFINITY)]).unwrap();
+        let p = RadialProfile::layers(
+            "skin1",
+            &[Layer::new(m, f64::INFINITY)],
+            Some(ProfileModel::Dipole),
+        )
+        .unwrap();
         let rd = skin_profile::dipole::total_reflectance(&m);
         let ratio: [f64; 3] = std::array::from_fn(|c| p.truncated_rd[c] / rd[c]);
         eprintln!("skin1 truncated / closed-form Rd: {ratio:?}");
@@ -319,6 +354,46 @@ mod tests {
         eprintln!(
             "skin1 dipole: r_max {:.2} mm, core radius {:.3} mm",
             p.r_max, p.core_radius
+        );
+    }
+
+    /// A preset with no `[material] profile` uses the model the real-time renderer fits (the shipped
+    /// Monte Carlo solve for skin1), not the dipole: the Rd of the two is the same to f32 rounding
+    /// (the fit's weights sum to the profile's Rd), while the dipole's differs by several percent.
+    #[test]
+    fn preset_profile_is_the_renderers_model() {
+        let desc = skin_render::material::MaterialDesc {
+            profile: ProfileSource::Preset {
+                name: "skin1".into(),
+                gaussian_count: 6,
+            },
+            albedo: skin_render::material::AlbedoSource::Constant([1.0; 3]),
+            normal_map: None,
+            specular_map: None,
+            rho_s: 0.18,
+            roughness: 0.3,
+            mix: 0.5,
+            profile_model: None,
+        };
+        let p = RadialProfile::for_material(&desc).unwrap();
+        assert!(p.source.contains("mc"), "{}", p.source);
+        let resolved = skin_render::material::resolve(&desc).unwrap();
+        assert_eq!(resolved.profile_model, Some("mc"));
+        let (_, s, a, eta) = presets::JENSEN_MEASURED[0];
+        let dipole = skin_profile::dipole::total_reflectance(&Medium::new(a, s, eta).unwrap());
+        for c in 0..3 {
+            let fit = resolved.rd[c] as f64;
+            assert!((p.rd[c] / fit - 1.0).abs() < 1e-4, "{:?} vs {:?}", p.rd, resolved.rd);
+            // The truncated table keeps the energy to 0.1 % plus the binning of the solve.
+            assert!((p.truncated_rd[c] / p.rd[c] - 1.0).abs() < 0.01, "{:?}", p.truncated_rd);
+            eprintln!(
+                "skin1 channel {c}: mc Rd {:.4}, dipole Rd {:.4}",
+                p.rd[c], dipole[c]
+            );
+        }
+        assert!(
+            (0..3).any(|c| (dipole[c] / p.rd[c] - 1.0).abs() > 0.02),
+            "the dipole should differ from the transport solve"
         );
     }
 }

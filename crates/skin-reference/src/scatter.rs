@@ -32,7 +32,7 @@ pub struct Resolution {
 }
 
 impl Resolution {
-    /// Spacing 0.25 mm / q, ratio 0.5 / q, min_cell = core radius / (4 q) (0.019 mm for d'Eon's
+    /// Spacing 0.25 mm / q, ratio 0.5 / q, min_cell = core radius / (4 q) (0.011 mm for d'Eon's
     /// table at q = 1): every length shrinks with the quality q.
     pub fn for_profile(profile: &RadialProfile, quality: f32) -> Resolution {
         let q = quality.max(1e-3);

@@ -38,12 +38,34 @@ fn exact_profile(material: &str) -> Box<dyn Fn(f64) -> Rgb> {
     }
 }
 
+/// The `[material] profile` line that makes the reference use the closed form this file integrates:
+/// the dipole for one half-space, the multipole for the stack (the renderer's default for the
+/// presets is the Monte Carlo solve, checked on its own in `flat_plane_shows_rd_e_over_pi`).
+fn closed_form_model(material: &str) -> &'static str {
+    match material {
+        "skin1" | "marble" => "profile = \"dipole\"",
+        "skin3" => "profile = \"multipole\"",
+        _ => "",
+    }
+}
+
 /// int_a^b 2 pi r R(r) dr per channel.
 fn ring_energy(r: &dyn Fn(f64) -> Rgb, a: f64, b: f64) -> Rgb {
     std::array::from_fn(|c| integrate(|x| 2.0 * PI * x * r(x)[c], a, b, 4000))
 }
 
 fn plane_toml(material: &str, size: f32, albedo: &str, mix: f32, e0: f32) -> String {
+    plane_toml_with(material, closed_form_model(material), size, albedo, mix, e0)
+}
+
+fn plane_toml_with(
+    material: &str,
+    model: &str,
+    size: f32,
+    albedo: &str,
+    mix: f32,
+    e0: f32,
+) -> String {
     format!(
         r#"
         [camera]
@@ -63,6 +85,7 @@ fn plane_toml(material: &str, size: f32, albedo: &str, mix: f32, e0: f32) -> Str
         segments = 8
         [material]
         preset = "{material}"
+        {model}
         {albedo}
         mix = {mix}
         [render]
@@ -77,6 +100,30 @@ fn flat_plane_shows_rd_e_over_pi() {
     // (material, closed-form Rd, tolerance on |L / (Rd E / pi) - 1|, whether R(r) has a closed form
     // to integrate over [0, r_max] independently).
     let skin3_rd = skin_profile::combine(&presets::skin3_layers()).unwrap().rd;
+    // The renderer's default model for skin1 (the shipped Monte Carlo solve). The sum gives the
+    // energy of its sampled table to quadrature accuracy (measured within 5.6e-4; 6.8e-3 in blue
+    // when the near field stopped at a quarter of the 25 % radius); the table holds the solve's Rd
+    // less the 0.1 % truncation and what linear interpolation between bin centres loses in the
+    // 1/r core (measured 0.2 to 0.3 %).
+    let mc = skin_profile::models::profile(
+        skin_profile::models::ProfileModel::Mc,
+        &[skin_profile::Layer::new(skin1(), f64::INFINITY)],
+    )
+    .unwrap();
+    let text = plane_toml_with("skin1", "", 60.0, "albedo = [1.0, 1.0, 1.0]", 0.5, e0);
+    let r = reference(&scene(&text, ".".as_ref(), "skin1-mc"), 1.0);
+    eprintln!("skin1 (mc): {}", r.describe());
+    assert!(r.profile.source.contains("mc"), "{}", r.profile.source);
+    let (l, _) = r.radiance_at(&point_below(&r, 0.0, 0.0, 10.0));
+    for c in 0..3 {
+        let ratio = l[c] as f64 / (mc.profile.rd[c] * e0 as f64 / PI);
+        let table = l[c] as f64 / (r.profile.truncated_rd[c] * e0 as f64 / PI);
+        eprintln!(
+            "plane skin1 (mc) channel {c}: L / (Rd_mc E / pi) = {ratio:.5}, L / (table E / pi) = {table:.6}"
+        );
+        assert!((table - 1.0).abs() < 1e-3, "skin1 mc channel {c}: {table}");
+        assert!(ratio > 0.995 && ratio < 1.0, "skin1 mc channel {c}: {ratio}");
+    }
     for (material, rd, tolerance, closed_form) in [
         (
             "skin1",
@@ -184,6 +231,7 @@ fn albedo_edge_follows_the_edge_response_of_the_exact_profile() {
 }
 
 fn slab_toml(material: &str, size: f32, d: f64, e0: f32) -> String {
+    let model = closed_form_model(material);
     format!(
         r#"
         [camera]
@@ -204,6 +252,7 @@ fn slab_toml(material: &str, size: f32, d: f64, e0: f32) -> String {
         segments = 8
         [material]
         preset = "{material}"
+        {model}
         albedo = [1.0, 1.0, 1.0]
         [render]
         specular = false
