@@ -4,8 +4,12 @@
 use std::path::PathBuf;
 
 use anyhow::bail;
+use skin_compare::flip::display_rgb8;
 use skin_compare::flip::{parse_tonemap, tonemap_name};
-use skin_compare::{compare, write_rgb8_png, CompareOptions, FlipSettings, LinearImage, Mask};
+use skin_compare::{
+    compare, side_by_side, write_rgb8_png, CompareOptions, Crop, FlipSettings, LinearImage, Mask,
+    RgbImage,
+};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -23,6 +27,16 @@ pub struct Args {
     /// Write FLIP's error map here (PNG, magma colour map).
     #[arg(long)]
     flip_map: Option<PathBuf>,
+    /// Write reference | test | difference side by side here (PNG; the images through the same
+    /// exposure and tone curve as FLIP, the difference as in --diff).
+    #[arg(long)]
+    montage: Option<PathBuf>,
+    /// Show only this rectangle "X,Y,W,H" (pixels) of each image in --montage.
+    #[arg(long, value_parser = Crop::parse)]
+    crop: Option<Crop>,
+    /// Enlarge each --montage panel by this whole factor (nearest neighbour: a speck stays a block).
+    #[arg(long, default_value_t = 1)]
+    zoom: u32,
     /// Print the metrics as JSON on stdout.
     #[arg(long)]
     json: bool,
@@ -69,6 +83,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "--pixels-per-degree {} must be finite and > 0",
             args.pixels_per_degree
         );
+    }
+    if args.zoom == 0 || args.zoom > 64 {
+        bail!("--zoom {} must be 1 to 64", args.zoom);
+    }
+    if (args.crop.is_some() || args.zoom != 1) && args.montage.is_none() {
+        bail!("--crop and --zoom shape the --montage picture: name it with --montage out.png");
     }
     if !args.exposure.is_finite() {
         bail!("--exposure {} must be finite", args.exposure);
@@ -133,6 +153,28 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "wrote {} (full brightness at |luminance difference| = {scale:.4e})",
             path.display()
         );
+    }
+    if let Some(path) = &args.montage {
+        let (w, h) = (c.width, c.height);
+        let panels = [
+            RgbImage::new(w, h, display_rgb8(&reference, &options.flip)),
+            RgbImage::new(w, h, display_rgb8(&test, &options.flip)),
+            RgbImage::new(w, h, c.difference_rgb8(args.diff_scale).0),
+        ];
+        let crop = args.crop.unwrap_or(Crop {
+            x: 0,
+            y: 0,
+            width: w,
+            height: h,
+        });
+        let panels = panels
+            .iter()
+            .map(|p| p.crop_zoom(crop, args.zoom))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| anyhow::anyhow!("--crop: {e}"))?;
+        let m = side_by_side(&panels.iter().collect::<Vec<_>>(), 4);
+        write_rgb8_png(path, m.width, m.height, &m.rgb)?;
+        eprintln!("wrote {} (reference | test | difference)", path.display());
     }
     if let Some(path) = &args.flip_map {
         write_rgb8_png(path, c.width, c.height, &c.flip_rgb8())?;

@@ -169,3 +169,84 @@ fn bad_input_names_the_cause_and_writes_no_picture() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// --montage: reference | test | difference with 4-pixel gaps; --crop and --zoom pick and enlarge a
+/// rectangle (nearest neighbour); the test's one bright pixel is a zoom x zoom block in the test
+/// panel and a coloured block in the difference panel; a crop outside the image is an error.
+#[test]
+fn montage_places_reference_test_and_difference() {
+    let dir = temp_dir("montage");
+    let (a, b) = (dir.join("a.exr"), dir.join("b.exr"));
+    write_exr(&a, 20, 10, |_, _| [0.2, 0.2, 0.2, 1.0]);
+    write_exr(&b, 20, 10, |x, y| {
+        if (x, y) == (5, 4) {
+            [4.0, 4.0, 4.0, 1.0]
+        } else {
+            [0.2, 0.2, 0.2, 1.0]
+        }
+    });
+    let m = dir.join("m.png");
+    let (a_s, b_s, m_s) = (
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        m.to_str().unwrap(),
+    );
+    let out = skin(&["compare", a_s, b_s, "--montage", m_s]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let png = image::open(&m).unwrap().into_rgb8();
+    assert_eq!(png.dimensions(), (3 * 20 + 2 * 4, 10));
+    assert_eq!(
+        png.get_pixel(20, 0).0,
+        [48, 48, 48],
+        "gap after the reference"
+    );
+    assert_eq!(
+        png.get_pixel(5, 4),
+        png.get_pixel(0, 0),
+        "reference is flat"
+    );
+    assert!(
+        png.get_pixel(24 + 5, 4).0[0] > png.get_pixel(24, 0).0[0] + 50,
+        "test's speck"
+    );
+    assert_ne!(
+        png.get_pixel(48 + 5, 4).0,
+        [0, 0, 0],
+        "difference shows the speck"
+    );
+    assert_eq!(png.get_pixel(48, 0).0, [0, 0, 0], "no difference elsewhere");
+
+    let out = skin(&[
+        "compare",
+        a_s,
+        b_s,
+        "--montage",
+        m_s,
+        "--crop",
+        "4,3,3,2",
+        "--zoom",
+        "5",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let png = image::open(&m).unwrap().into_rgb8();
+    assert_eq!(png.dimensions(), (3 * 15 + 2 * 4, 10));
+    // Pixel (5, 4) is crop pixel (1, 1): the block [5, 10) x [5, 10) of the test panel (at x 19).
+    let speck = png.get_pixel(19 + 5, 5).0;
+    assert_eq!(png.get_pixel(19 + 9, 9).0, speck);
+    assert_ne!(png.get_pixel(19 + 4, 5).0, speck);
+
+    let out = skin(&["compare", a_s, b_s, "--montage", m_s, "--crop", "18,0,4,4"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("leaves the 20 x 10 image"));
+    let out = skin(&["compare", a_s, b_s, "--crop", "0,0,4,4"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--montage"));
+}

@@ -19,10 +19,12 @@ use std::path::{Path, PathBuf};
 pub mod false_colour;
 pub mod flip;
 pub mod metrics;
+pub mod montage;
 
 pub use false_colour::{magma_rgb8, write_rgb8_png};
 pub use flip::FlipSettings;
 pub use metrics::{percentile, Mask, Metrics, LIT_FRACTION, RELATIVE_FLOOR_FRACTION};
+pub use montage::{side_by_side, Crop, RgbImage};
 
 /// Errors; every message names the image (file) and what is wrong with it.
 #[derive(Debug, thiserror::Error)]

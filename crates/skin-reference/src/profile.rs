@@ -383,9 +383,18 @@ mod tests {
         let dipole = skin_profile::dipole::total_reflectance(&Medium::new(a, s, eta).unwrap());
         for c in 0..3 {
             let fit = resolved.rd[c] as f64;
-            assert!((p.rd[c] / fit - 1.0).abs() < 1e-4, "{:?} vs {:?}", p.rd, resolved.rd);
+            assert!(
+                (p.rd[c] / fit - 1.0).abs() < 1e-4,
+                "{:?} vs {:?}",
+                p.rd,
+                resolved.rd
+            );
             // The truncated table keeps the energy to 0.1 % plus the binning of the solve.
-            assert!((p.truncated_rd[c] / p.rd[c] - 1.0).abs() < 0.01, "{:?}", p.truncated_rd);
+            assert!(
+                (p.truncated_rd[c] / p.rd[c] - 1.0).abs() < 0.01,
+                "{:?}",
+                p.truncated_rd
+            );
             eprintln!(
                 "skin1 channel {c}: mc Rd {:.4}, dipole Rd {:.4}",
                 p.rd[c], dipole[c]

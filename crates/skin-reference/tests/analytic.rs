@@ -122,7 +122,10 @@ fn flat_plane_shows_rd_e_over_pi() {
             "plane skin1 (mc) channel {c}: L / (Rd_mc E / pi) = {ratio:.5}, L / (table E / pi) = {table:.6}"
         );
         assert!((table - 1.0).abs() < 1e-3, "skin1 mc channel {c}: {table}");
-        assert!(ratio > 0.995 && ratio < 1.0, "skin1 mc channel {c}: {ratio}");
+        assert!(
+            ratio > 0.995 && ratio < 1.0,
+            "skin1 mc channel {c}: {ratio}"
+        );
     }
     for (material, rd, tolerance, closed_form) in [
         (
