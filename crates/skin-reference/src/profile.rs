@@ -361,6 +361,7 @@ mod tests {
     /// Monte Carlo solve for skin1), not the dipole: the Rd of the two is the same to f32 rounding
     /// (the fit's weights sum to the profile's Rd), while the dipole's differs by several percent.
     #[test]
+    #[allow(clippy::needless_range_loop)] // channel c indexes three arrays
     fn preset_profile_is_the_renderers_model() {
         let desc = skin_render::material::MaterialDesc {
             profile: ProfileSource::Preset {
