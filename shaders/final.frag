@@ -12,7 +12,7 @@ layout(set = 0, binding = 5) uniform sampler2D specular_map;
 layout(set = 0, binding = 6) uniform sampler2D beckmann_table;
 layout(set = 0, binding = 7) uniform sampler2D rho_dt_table;
 layout(set = 0, binding = 8) uniform sampler2D tsm[MAX_LIGHTS];
-layout(set = 0, binding = 9) uniform sampler2D stretch;
+layout(set = 0, binding = 9) uniform sampler2D stretch[MAX_GAUSSIANS]; // xy: texels per mm, z: thickness mm; [i] blurred like blurred[i]
 
 layout(location = 0) in vec3 world_pos;
 layout(location = 1) in vec3 world_normal;
@@ -28,15 +28,17 @@ void main() {
     // Translucent shadow maps: R(sqrt(r^2 + d^2)) = sum w_i e^(-d^2 / 2 v_i) G(v_i, r), so light through a
     // region of thickness d is blurred texture i at the light-facing (u, v), weighted by e^(-d^2 / 2 v_i).
     // Faded out where that (u, v) is within a few sigma of this point, which the local sum already counts.
+    // Each Gaussian takes the thickness blurred over its own footprint (stretch[i].z; ch. 14.5.1:
+    // "high-frequency changes in depth can cause artifacts").
     vec4 term = texture(tsm_term, tex);
     if (frame.flags.x > 0.5 && term.w > 0.0) {
-        vec2 tpm = max(texture(stretch, tex).xy, vec2(1e-3));
+        vec2 tpm = max(texture(stretch[0], tex).xy, vec2(1e-3));
         float dist_mm = length((term.yz - tex) * frame.counts.z / tpm);
-        float d2 = term.x * term.x;
         for (int i = 0; i < count; ++i) {
             float v = frame.gaussians[i].x;
+            float d = texture(stretch[i], tex).z;
             float fade = smoothstep(1.0, 3.0, dist_mm * inversesqrt(v));
-            diffuse += frame.gaussians[i].yzw * (exp(-d2 / (2.0 * v)) * fade * term.w) * texture(blurred[i], term.yz).rgb;
+            diffuse += frame.gaussians[i].yzw * (exp(-d * d / (2.0 * v)) * fade * term.w) * texture(blurred[i], term.yz).rgb;
         }
     }
 

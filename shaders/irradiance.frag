@@ -1,8 +1,12 @@
 #version 460
 // Irradiance in texture space (GPU Gems 3 ch. 14.4.1): every light with its shadow, the constant
 // environment, the normal map, energy left after specular (rho_dt), and albedo^mix before scattering.
-// Also writes, for the final pass, the translucent-shadow-map term: thickness through the object from the
-// nearest light-facing surface and that surface's (u, v) (ch. 14.5.1).
+// Also writes what the blur chain and the final pass need from the same raster:
+// - the stretch map (ch. 14.4.2): texels per mm along U and V, from the derivatives of the world
+//   position across texels, with the thickness through the object beside it, so that the chain
+//   blurs both along with the irradiance;
+// - the translucent-shadow-map term (ch. 14.5.1): thickness from the nearest light-facing surface,
+//   that surface's (u, v), and how far this surface faces away from the light.
 #include "frame.glsl"
 #include "lighting.glsl"
 layout(set = 0, binding = 1) uniform sampler2D tsm[MAX_LIGHTS];
@@ -16,9 +20,13 @@ layout(location = 1) in vec3 world_normal;
 layout(location = 2) in vec4 world_tangent;
 layout(location = 3) in vec2 tex;
 layout(location = 0) out vec4 out_irradiance;   // rgb: E * albedo^mix; a: coverage
-layout(location = 1) out vec4 out_tsm_term;     // x: thickness mm, yz: light-facing (u, v), w: weight (0 = none)
+layout(location = 1) out vec4 out_stretch;      // xy: texels per mm along U, V; z: thickness mm; w: its weight
+layout(location = 2) out vec4 out_tsm_term;     // x: thickness mm, yz: light-facing (u, v), w: weight (0 = none)
 
 void main() {
+    // Texels per mm: s / |d(world position) / d(texel)| (REFERENCE.md s. 3; s = 1 texel), taken in
+    // uniform control flow. The length, not one component: U and V need not follow world axes.
+    vec2 texels_per_mm = 1.0 / max(vec2(length(dFdx(world_pos)), length(dFdy(world_pos))), vec2(1e-6));
     vec3 n = shading_normal(normal_map, tex, world_normal, world_tangent);
     float m = frame.material.y;
     float rho_s = frame.material.x * texture(specular_map, tex).r;
@@ -45,8 +53,13 @@ void main() {
             bool inside;
             vec2 sc = shadow_coord(l, world_pos, inside);
             vec4 t = texture(tsm[i], sc);
-            float d = max(light_distance(l, world_pos) - t.z, 0.0);
-            if (inside && t.w > 0.5 && d < thickness) { thickness = d; far_uv = t.xy; facing = away; }
+            // d <= 0: the nearest TSM texel holds a surface no nearer the light than this point (a
+            // depth jump in light space, such as the cheek seen past the nose or the eyeball past
+            // the eyelid, or this surface itself at a grazing angle). No light crossed the object to
+            // get here. Clamped to 0 instead, it gave every Gaussian a weight of 1 at a far (u, v):
+            // the whole diffuse light of another surface, as specks along the terminators.
+            float d = light_distance(l, world_pos) - t.z;
+            if (inside && t.w > 0.5 && d > 0.0 && d < thickness) { thickness = d; far_uv = t.xy; facing = away; }
         }
     }
     // Environment as order-2 SH (a constant radiance L gives E = pi L), unoccluded. The specular loss
@@ -56,5 +69,7 @@ void main() {
 
     vec3 albedo = texture(albedo_map, tex).rgb;
     out_irradiance = vec4(irradiance * albedo_power(albedo, frame.material.z), 1.0);
-    out_tsm_term = thickness < 1e29 ? vec4(thickness, far_uv, facing) : vec4(0.0);
+    bool through = thickness < 1e29;
+    out_tsm_term = through ? vec4(thickness, far_uv, facing) : vec4(0.0);
+    out_stretch = vec4(texels_per_mm, through ? thickness : 0.0, through ? facing : 0.0);
 }

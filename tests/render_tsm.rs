@@ -99,3 +99,75 @@ fn back_lit_slab_transmits_through_the_tsm_only() {
         );
     }
 }
+
+/// The far (u, v) the irradiance pass hands the final pass is the TSM texel's own value, stored
+/// without rounding (issue 13 item 20: RGBA16F rounded it by 2^-11, half a texel at 1024 and two at
+/// 4096).
+#[test]
+fn tsm_term_keeps_the_far_uv_exactly() {
+    let text = r#"
+        [camera]
+        position = [0.0, 0.0, 60.0]
+        target = [0.0, 0.0, 0.0]
+        width = 64
+        height = 64
+        [[light]]
+        kind = "directional"
+        direction = [0.0, 0.0, 1.0]
+        irradiance = [1.0, 1.0, 1.0]
+        [mesh]
+        primitive = "slab"
+        size = [40.0, 40.0]
+        thickness = 2.0
+        segments = 4
+        [material]
+        preset = "deon-skin"
+        [render]
+        irradiance_size = 512
+        shadow_size = 512
+        specular = false
+        "#;
+    let s = scene(text, Path::new("."), "tsm_uv_exact");
+    let r = render("tsm_uv_exact", &s, &[0]);
+    let out = &r.frames[0];
+    let (tsm, term) = (
+        skin_tests::dump(out, "tsm0"),
+        skin_tests::dump(out, "tsm_term"),
+    );
+    let stored: std::collections::HashSet<(u32, u32)> = tsm
+        .data
+        .iter()
+        .filter(|t| t[3] > 0.5)
+        .map(|t| (t[0].to_bits(), t[1].to_bits()))
+        .collect();
+    let (mut weighted, mut rounded, mut worst) = (0, 0, 0.0f32);
+    for t in term.data.iter().filter(|t| t[3] > 0.0) {
+        weighted += 1;
+        if !stored.contains(&(t[1].to_bits(), t[2].to_bits())) {
+            rounded += 1;
+            if rounded > 50 {
+                continue; // enough for the worst-case figure
+            }
+            let nearest = tsm
+                .data
+                .iter()
+                .filter(|s| s[3] > 0.5)
+                .map(|s| (s[0] - t[1]).abs().max((s[1] - t[2]).abs()))
+                .fold(f32::INFINITY, f32::min);
+            worst = worst.max(nearest);
+        }
+    }
+    eprintln!(
+        "tsm_term: {weighted} texels with a far (u, v); {rounded} not among the TSM's values \
+         (of the first 50, worst {:.3} irradiance texels from the nearest)",
+        worst * 512.0
+    );
+    assert!(
+        weighted > 1000,
+        "only {weighted} texels receive transmission"
+    );
+    assert_eq!(
+        rounded, 0,
+        "far (u, v) rounded on the way to the final pass"
+    );
+}

@@ -3,6 +3,9 @@
 
 #[path = "src/compile.rs"]
 mod compile;
+#[allow(dead_code)] // compile.rs uses the macros; the rest serves the library
+#[path = "src/constants.rs"]
+mod constants;
 
 use std::fmt::Write as _;
 use std::path::PathBuf;

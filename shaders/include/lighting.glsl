@@ -42,8 +42,20 @@ float shadow_factor(Light l, sampler2D tsm, vec3 p, vec3 geometric_normal) {
     return lit / 9.0;
 }
 
-// Beckmann distribution PH(N.H, m), tabulated in beckmann (R32F) over (N.H, m) in [0, 1]^2.
-float beckmann(sampler2D table, float ndoth, float m) { return texture(table, vec2(ndoth, m)).r; }
+// Texture coordinate of (x, m) in [0, 1]^2 in a lookup table whose texels sit on both ends of each
+// axis, texel i at i / (n - 1) (skin_render::tables::table_coord).
+vec2 table_coord(sampler2D table, vec2 xm) {
+    vec2 n = vec2(textureSize(table, 0));
+    return (clamp(xm, 0.0, 1.0) * (n - 1.0) + 0.5) / n;
+}
+
+// Beckmann distribution PH(N.H, m), tabulated over (N.H, m) in [0, 1]^2 as the book stores it,
+// t = 0.5 PH^0.1 (R16F; skin_render::tables::beckmann_table): PH = (2 t)^10.
+float beckmann(sampler2D table, float ndoth, float m) {
+    float x = 2.0 * texture(table, table_coord(table, vec2(ndoth, m))).r;
+    float x2 = x * x, x8 = (x2 * x2) * (x2 * x2);
+    return x8 * x2;
+}
 
 // Schlick's Fresnel with F0 = 0.028 for skin (eta 1.4).
 float fresnel_schlick(float f0, float hdotv) { return f0 + (1.0 - f0) * pow(1.0 - hdotv, 5.0); }
@@ -63,7 +75,7 @@ float kelemen_specular(sampler2D table, vec3 n, vec3 l, vec3 v, float m, float f
 // 1 - rho_s * int f_r cos dw. `table` holds rho_dt(cos, m) = 1 - int f_r cos dw for rho_s = 1
 // (skin_render::tables::rho_dt_table), so the factor is 1 - rho_s (1 - table).
 float rho_dt(sampler2D table, float cos_theta, float m, float rho_s) {
-    return 1.0 - rho_s * (1.0 - texture(table, vec2(clamp(cos_theta, 0.0, 1.0), m)).r);
+    return 1.0 - rho_s * (1.0 - texture(table, table_coord(table, vec2(cos_theta, m))).r);
 }
 
 // albedo^e for the mix split (GPU Gems 3 ch. 14.5.2). GLSL leaves pow(0, 0) undefined (lavapipe

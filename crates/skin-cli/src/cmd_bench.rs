@@ -150,7 +150,7 @@ struct Cell {
     fps_gpu: f64,
     cpu_record_ms: f64,
     submit_wait_ms: f64,
-    /// Sum of the passes at irradiance size (stretch, irradiance, dilate, blurs), ms.
+    /// Sum of the passes at irradiance size (irradiance with the stretch map, dilate, blurs), ms.
     texture_space_gpu_ms: f64,
     pass_ms: Vec<PassMs>,
     allocations_before: u64,
@@ -1155,18 +1155,16 @@ fn print_allocations(report: &Report) {
 // ---------------------------------------------------------------------------------------------
 // Chart
 
-/// Colour of a pass in the chart: shadow maps, stretch, irradiance, dilate, blurs (shaded by
-/// index), final.
+/// Colour of a pass in the chart: shadow maps, irradiance, dilate, blurs (shaded by index),
+/// final.
 fn pass_colour(name: &str) -> String {
     if name.starts_with("tsm") {
         return "#6b6b6b".into();
     }
     match name {
-        "stretch" => "#2e86c1".into(),
         "irradiance" => "#e67e22".into(),
         "dilate" => "#af7ac5".into(),
         "final" => "#27ae60".into(),
-        "stretch_blur_u" | "stretch_blur_v" => "#85c1e9".into(),
         _ if name.starts_with("blur") => {
             // blur{i}_u / blur{i}_v: reds, lighter with i.
             let i: u32 = name

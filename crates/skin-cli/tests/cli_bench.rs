@@ -18,18 +18,12 @@ fn f(v: &Value, key: &str) -> f64 {
         .unwrap_or_else(|| panic!("{key} is not a number in {v}"))
 }
 
-/// Passes of one frame of the default scene (renderer.rs module docs): a TSM per light, stretch,
-/// irradiance, dilate (seams on), the stretch map's U/V blur, U/V blurs for Gaussians 2..6 of
-/// d'Eon's six-Gaussian skin, final.
+/// Passes of one frame of the default scene (renderer.rs module docs): a TSM per light,
+/// irradiance (with the stretch map), dilate (seams on), U/V blurs for Gaussians 2..6 of d'Eon's
+/// six-Gaussian skin (the stretch map blurred along), final.
 fn expected_passes(lights: usize) -> Vec<String> {
     let mut p: Vec<String> = (0..lights).map(|i| format!("tsm{i}")).collect();
-    for s in [
-        "stretch",
-        "irradiance",
-        "dilate",
-        "stretch_blur_u",
-        "stretch_blur_v",
-    ] {
+    for s in ["irradiance", "dilate"] {
         p.push(s.into());
     }
     for i in 1..=5 {

@@ -58,9 +58,11 @@ fn default_scene_renders_and_dumps_every_pass() {
         "the head covers the centre: {centre:?}"
     );
 
-    // The default scene: two lights, d'Eon's six Gaussians (blur1..blur5).
+    // The default scene: two lights, d'Eon's six Gaussians (blur1..blur5, each with its blurred
+    // stretch map stretch1..stretch5).
     let mut names = vec!["irradiance", "stretch", "tsm_term", "final", "tsm0", "tsm1"];
     names.extend(["blur1", "blur2", "blur3", "blur4", "blur5"]);
+    names.extend(["stretch1", "stretch2", "stretch3", "stretch4", "stretch5"]);
     for name in names {
         let path = passes.join(format!("{name}.exr"));
         let (pw, ph, _) =

@@ -104,8 +104,58 @@ pub fn tap_kernel_moments(weights: &[f64], step: f64) -> (f64, f64) {
     (sum, var)
 }
 
-/// The seven-tap kernel of GPU Gems 3 ch. 14 (REFERENCE.md section 2), taps at -3..+3 steps.
-pub const SEVEN_TAP: [f64; 7] = [0.006, 0.061, 0.242, 0.383, 0.242, 0.061, 0.006];
+/// The seven-tap kernel of GPU Gems 3 ch. 14 (REFERENCE.md section 2), taps at -3..+3 steps: the
+/// weights `blur.comp` is compiled with (`skin_shaders::constants::SEVEN_TAP_WEIGHTS`).
+pub const SEVEN_TAP: [f64; 7] = {
+    let w = skin_shaders::constants::SEVEN_TAP_WEIGHTS;
+    [
+        w[3] as f64,
+        w[2] as f64,
+        w[1] as f64,
+        w[0] as f64,
+        w[1] as f64,
+        w[2] as f64,
+        w[3] as f64,
+    ]
+};
+
+/// Variance (texels^2) of the symmetric taps `weights` (at -c..c steps) placed `step` texels
+/// apart and read through a bilinear filter: `sum w ((k h)^2 + f (1 - f)) / sum w`, where a tap at
+/// k h texels reaches the texels floor(k h) and floor(k h) + 1, weighted 1 - f and f
+/// (f = fract(k h)), whose second moment exceeds (k h)^2 by f (1 - f).
+pub fn bilinear_taps_variance(weights: &[f64], step: f64) -> f64 {
+    let c = (weights.len() as f64 - 1.0) / 2.0;
+    let sum: f64 = weights.iter().sum();
+    let m2: f64 = weights
+        .iter()
+        .enumerate()
+        .map(|(k, w)| {
+            let x = ((k as f64 - c) * step).abs();
+            let f = x.fract();
+            w * (x * x + f * (1.0 - f))
+        })
+        .sum();
+    m2 / sum
+}
+
+/// The step (texels) at which [`bilinear_taps_variance`] is `sigma^2`, for `sigma >= 1` texel:
+/// bisection over [0.5, sigma / sqrt(m2)] (m2 the taps' variance per unit step), where the
+/// variance increases with the step (every tap is at least half a texel out) and brackets
+/// sigma^2. This is the definition `blur.comp`'s spaced kernels solve for on the GPU (by a
+/// fixed-point iteration), so a replica built on it checks the shader against first principles.
+pub fn bilinear_taps_step(weights: &[f64], sigma: f64) -> f64 {
+    let (_, m2) = tap_kernel_moments(weights, 1.0);
+    let (mut lo, mut hi) = (0.5, (sigma / m2.sqrt()).max(0.5));
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if bilinear_taps_variance(weights, mid) < sigma * sigma {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
 
 fn convolve_1d(img: &RgbaImage, axis: Axis, kernel: &[f64]) -> RgbaImage {
     let r = (kernel.len() / 2) as isize;

@@ -7,6 +7,7 @@
 pub mod bench;
 pub mod cpu_reference;
 pub mod environment;
+pub mod formats;
 mod frame_slots;
 mod frame_state;
 pub mod harness;

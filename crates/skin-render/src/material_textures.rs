@@ -7,22 +7,17 @@ use std::path::PathBuf;
 
 use skin_vk::{vk, Context, Image, ImageDesc, VkError};
 
+use crate::formats::{CONSTANT_FORMAT, TABLE_FORMAT};
 use crate::harness;
 use crate::material::{AlbedoSource, ResolvedMaterial};
-use crate::passes::RGBA32F;
 use crate::renderer::RenderError;
 use crate::tables::{self, Table2D};
-
-/// Beckmann table size (N.H x m texels).
-const BECKMANN_SIZE: u32 = 128;
-/// rho_dt table size (N.L x m texels).
-const RHO_DT_SIZE: u32 = 32;
 /// Side of the procedural skin albedo.
 const PROCEDURAL_ALBEDO_SIZE: u32 = 1024;
 
 /// An albedo, normal or specular map as loaded, before upload.
 pub(crate) enum MapTexels {
-    /// A 1x1 RGBA32F texture of this value.
+    /// A 1x1 RGBA16F texture of this value (within 2^-11 relative: `formats`' tests).
     Constant([f32; 4]),
     Image(skin_io::Texture),
 }
@@ -43,8 +38,8 @@ impl TextureTexels {
             albedo: albedo_texels(&material.albedo)?,
             normal: normal_texels(&material.normal_map)?,
             specular: specular_texels(&material.specular_map)?,
-            beckmann: tables::beckmann_table(BECKMANN_SIZE)?,
-            rho_dt: tables::rho_dt_table(RHO_DT_SIZE)?,
+            beckmann: tables::beckmann_table(tables::BECKMANN_WIDTH, tables::BECKMANN_HEIGHT)?,
+            rho_dt: tables::rho_dt_table(tables::RHO_DT_SIZE)?,
         })
     }
 }
@@ -149,9 +144,12 @@ pub(crate) fn upload_map(ctx: &Context, name: &str, map: &MapTexels) -> Result<I
 }
 
 fn constant_texture(ctx: &Context, name: &str, rgba: [f32; 4]) -> Result<Image, VkError> {
-    let bytes: Vec<u8> = rgba.iter().flat_map(|c| c.to_le_bytes()).collect();
+    let bytes: Vec<u8> = rgba
+        .iter()
+        .flat_map(|c| half::f16::from_f32(*c).to_le_bytes())
+        .collect();
     ctx.upload_image(
-        &ImageDesc::new(name, 1, 1, RGBA32F, vk::ImageUsageFlags::SAMPLED),
+        &ImageDesc::new(name, 1, 1, CONSTANT_FORMAT, vk::ImageUsageFlags::SAMPLED),
         &bytes,
     )
 }
@@ -161,8 +159,8 @@ fn upload_table(ctx: &Context, name: &str, table: &Table2D) -> Result<Image, VkE
         name,
         table.width,
         table.height,
-        vk::Format::R32_SFLOAT,
+        TABLE_FORMAT,
         vk::ImageUsageFlags::SAMPLED,
     );
-    ctx.upload_image(&desc, &table.to_bytes())
+    ctx.upload_image(&desc, &table.to_f16_bytes())
 }

@@ -2,11 +2,11 @@
 //! as a render graph. Each pass of the paper has its own file in [`crate::passes`]; a frame is:
 //!
 //! 1. `shadow`: `tsm{i}`, a shadow / translucent shadow map per light;
-//! 2. `stretch`: texels per mm along U and V (every frame, so it follows a deforming mesh);
-//! 3. `irradiance`: lights with shadows, environment, normal map, rho_dt, albedo^mix; the TSM term;
-//! 4. `seams` (seams on): `dilate` the irradiance into the empty texels around the UV islands;
-//! 5. `blur_chain`: `stretch_blur_u/v`, then per Gaussian after the first `blur{i}_u/v`;
-//! 6. `final_pass`: weighted sum, TSM transmission, albedo^(1-mix), specular; linear radiance,
+//! 2. `irradiance`: lights with shadows, environment, normal map, rho_dt, albedo^mix; the
+//!    stretch map (every frame, so it follows a deforming mesh) with the thickness; the TSM term;
+//! 3. `seams` (seams on): `dilate` the irradiance into the empty texels around the UV islands;
+//! 4. `blur_chain`: per Gaussian after the first `blur{i}_u/v`, the stretch map blurred along;
+//! 5. `final_pass`: weighted sum, TSM transmission, albedo^(1-mix), specular; linear radiance,
 //!    into the frame's [`FrameTarget`].
 //!
 //! Every barrier comes from `skin_graph`, the target's included. Per-frame state (camera, lights,
@@ -74,8 +74,7 @@ use crate::material::{MaterialDesc, ProfileSource, ResolvedMaterial};
 use crate::material_textures::{self, MapTexels, TextureTexels, Textures};
 use crate::mesh::Mesh;
 use crate::passes::{
-    blur_chain, dump, final_pass, irradiance, seams, shadow, stretch, FrameInputs, Pipelines,
-    RGBA16F,
+    blur_chain, dump, final_pass, irradiance, seams, shadow, FrameInputs, Pipelines, RGBA16F,
 };
 use crate::scene::{Camera, Light, Scene};
 
@@ -273,6 +272,7 @@ impl Renderer {
         }
         check_lights(&scene.lights)?;
         check_camera(&scene.camera)?;
+        crate::formats::check_device_formats(ctx).map_err(RenderError::Unsupported)?;
         let material = scene.resolve_material()?;
         check_gaussians(&material)?;
         let base_mesh = scene.mesh.build()?;
@@ -879,7 +879,6 @@ fn declare_frame<'r>(
     let n = r.irradiance_size;
 
     let tsm = shadow::declare(rg, f, scene.lights.len(), r.shadow_size);
-    let stretch_map = stretch::declare(rg, f, n);
     let lit = irradiance::declare(rg, f, n, &tsm);
     let irradiance = if r.seams {
         seams::declare(rg, f, n, lit.irradiance)
@@ -893,13 +892,13 @@ fn declare_frame<'r>(
         seams: r.seams,
         mean_texels_per_mm: state.mean_texels_per_mm(),
     };
-    let chain = blur_chain::declare(rg, f, &chain_settings, irradiance, stretch_map);
+    let chain = blur_chain::declare(rg, f, &chain_settings, irradiance, lit.stretch);
     let mut out = rg.import_image(target_image, target.initial);
     let final_inputs = final_pass::Inputs {
         chain: &chain.textures,
         tsm: &tsm,
         tsm_term: lit.tsm_term,
-        stretch: chain.stretch,
+        stretch: &chain.stretch,
     };
     let size = (target.extent.width, target.extent.height);
     final_pass::declare(rg, f, &final_inputs, &mut out, size, target.clear);
@@ -908,16 +907,9 @@ fn declare_frame<'r>(
     // The intermediates by the names `--dump-passes` writes them under.
     let mut named: Vec<(String, Handle<GraphImage>)> = Vec::new();
     named.extend(tsm.iter().enumerate().map(|(i, h)| (format!("tsm{i}"), *h)));
-    named.push(("stretch".into(), stretch_map));
+    named.push(("stretch".into(), lit.stretch));
     named.push(("irradiance".into(), irradiance));
     named.push(("tsm_term".into(), lit.tsm_term));
-    named.extend(
-        chain
-            .textures
-            .iter()
-            .enumerate()
-            .skip(1)
-            .map(|(i, h)| (format!("blur{i}"), *h)),
-    );
+    named.extend(chain.named());
     dump::declare(rg, dumps, &named);
 }

@@ -1,13 +1,20 @@
-//! Lookup tables for the specular model (GPU Gems 3 ch. 14, "Specular Surface Reflectance"), as
-//! `f32` arrays to upload as `R32_SFLOAT` textures.
+//! Lookup tables for the specular model (GPU Gems 3 ch. 14, "Specular Surface Reflectance"),
+//! uploaded as `R16_SFLOAT` textures (16-bit floats: their linear filtering is required of every
+//! Vulkan device, unlike 32-bit floats').
 //!
-//! Both tables are indexed by texel centres: texel `(i, j)` holds the value at
-//! `x = (i + 0.5) / width`, `m = (j + 0.5) / height`, row `j = 0` first in memory. Sample with
-//! `texture(table, vec2(x, m))` and linear filtering; no flip.
+//! Both tables put texels on both ends of their range: texel `(i, j)` holds the value at
+//! `x = i / (width - 1)`, `m = j / (height - 1)`, row `j = 0` first in memory. A value x is read at
+//! texture coordinate `(x (width - 1) + 0.5) / width` ([`table_coord`], `table_coord` in
+//! `lighting.glsl`) with linear filtering, so the ends (the Beckmann peak at N.H = 1, normal
+//! incidence) are looked up exactly, not clamped half a texel short. [`Table2D::lookup`] does what
+//! the shaders do.
 //!
-//! * [`beckmann_table`]: `PH(N.H, m) = e^(-tan^2 a / m^2) / (m^2 cos^4 a)` (REFERENCE.md section 3). The
-//!   book stores `0.5 * pow(PH, 0.1)` in an 8-bit texture and undoes it in the shader; we use a float
-//!   texture and store PH directly. Like the book, PH has no 1/pi, so `int PH (N.H) dw_h = pi` (not 1).
+//! * [`beckmann_table`]: `PH(N.H, m) = e^(-tan^2 a / m^2) / (m^2 cos^4 a)` (REFERENCE.md section 3),
+//!   stored as the book does, `0.5 PH^0.1` ([`encode_beckmann`]; the shader undoes it,
+//!   `PH = (2 t)^10`). The tenth root flattens the peak, so linear filtering keeps it: at
+//!   [`BECKMANN_WIDTH`] x [`BECKMANN_HEIGHT`] texels and after f16 rounding the peak (N.H > 0.996)
+//!   is within 1 % of PH for m >= 0.1 (tested). Like the book, PH has no 1/pi, so
+//!   `int PH (N.H) dw_h = pi` (not 1).
 //! * [`rho_dt_table`]: `rho_dt(N.L, m) = 1 - int f_r(L, V) (N.V) dw_V` with the Kelemen / Szirmay-Kalos
 //!   `f_r = PH(N.H) F(H.V) / |L + V|^2`, Schlick F0 = 0.028, and rho_s = 1. The shader's diffuse
 //!   transmission factor for a specular weight rho_s is `1 - rho_s (1 - rho_dt)`
@@ -31,6 +38,24 @@ pub enum TableError {
     },
 }
 
+/// Beckmann table texels along N.H (the peak needs them: see the module docs).
+pub const BECKMANN_WIDTH: u32 = 512;
+/// Beckmann table texels along m.
+pub const BECKMANN_HEIGHT: u32 = 128;
+/// rho_dt table texels per side (it is smooth in both N.L and m).
+pub const RHO_DT_SIZE: u32 = 32;
+
+/// The value at texel `i` of `n` along a table axis: `i / (n - 1)` (both ends are texel centres).
+pub fn texel_value(i: u32, n: u32) -> f64 {
+    i as f64 / (n - 1) as f64
+}
+
+/// The texture coordinate at which a table axis of `n` texels holds `x` in [0, 1]:
+/// `(x (n - 1) + 0.5) / n`.
+pub fn table_coord(x: f32, n: u32) -> f32 {
+    (x.clamp(0.0, 1.0) * (n - 1) as f32 + 0.5) / n as f32
+}
+
 /// A 2D `f32` table, row-major, `data[j * width + i]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table2D {
@@ -44,7 +69,26 @@ impl Table2D {
         self.data[(j * self.width + i) as usize]
     }
 
-    /// Bilinear lookup at (x, y) in [0,1]^2 with clamp-to-edge, as a GPU sampler does.
+    /// The stored value at (x, m) in [0, 1]^2, as the shaders read it: bilinear at
+    /// ([`table_coord`] x, [`table_coord`] m).
+    pub fn lookup(&self, x: f32, m: f32) -> f32 {
+        self.sample(table_coord(x, self.width), table_coord(m, self.height))
+    }
+
+    /// The table as the device holds it: every value rounded to a 16-bit float.
+    pub fn rounded_to_f16(&self) -> Table2D {
+        Table2D {
+            data: self
+                .data
+                .iter()
+                .map(|v| half::f16::from_f32(*v).to_f32())
+                .collect(),
+            ..self.clone()
+        }
+    }
+
+    /// Bilinear sample at texture coordinates (x, y) in [0,1]^2 with clamp-to-edge, as a GPU
+    /// sampler does (see [`Table2D::lookup`] for values of N.H and m).
     pub fn sample(&self, x: f32, y: f32) -> f32 {
         let fx = (x * self.width as f32 - 0.5).clamp(0.0, (self.width - 1) as f32);
         let fy = (y * self.height as f32 - 0.5).clamp(0.0, (self.height - 1) as f32);
@@ -55,9 +99,12 @@ impl Table2D {
         row(j0) * (1.0 - ty) + row(j1) * ty
     }
 
-    /// Little-endian bytes for an `R32_SFLOAT` upload.
-    pub fn to_bytes(&self) -> Vec<u8> {
-        self.data.iter().flat_map(|f| f.to_le_bytes()).collect()
+    /// Little-endian bytes for an `R16_SFLOAT` upload (each value rounded to the nearest f16).
+    pub fn to_f16_bytes(&self) -> Vec<u8> {
+        self.data
+            .iter()
+            .flat_map(|f| half::f16::from_f32(*f).to_le_bytes())
+            .collect()
     }
 }
 
@@ -70,6 +117,16 @@ pub fn beckmann_ph(ndoth: f64, m: f64) -> f64 {
     let c2 = ndoth * ndoth;
     let tan2 = (1.0 - c2) / c2;
     (-tan2 / (m * m)).exp() / (m * m * c2 * c2)
+}
+
+/// The book's storage of PH: `0.5 PH^0.1` (GPU Gems 3 ch. 14.3.1).
+pub fn encode_beckmann(ph: f64) -> f64 {
+    0.5 * ph.max(0.0).powf(0.1)
+}
+
+/// PH from its stored value `t`: `(2 t)^10` (`beckmann()` in `lighting.glsl`).
+pub fn decode_beckmann(t: f32) -> f32 {
+    (2.0 * t.max(0.0)).powi(10)
 }
 
 /// Schlick's Fresnel approximation `F0 + (1 - F0)(1 - cos)^5`.
@@ -129,7 +186,7 @@ pub fn specular_albedo(ndotl: f64, m: f64, f0: f64, nu: u32, nphi: u32) -> f64 {
 /// The diffuse transmission factor the final pass applies for specular weight `rho_s`:
 /// `1 - rho_s int f_r cos = 1 - rho_s (1 - rho_dt)`, read from [`rho_dt_table`].
 pub fn diffuse_transmission(rho_dt: &Table2D, n_dot: f32, m: f32, rho_s: f32) -> f32 {
-    1.0 - rho_s * (1.0 - rho_dt.sample(n_dot, m))
+    1.0 - rho_s * (1.0 - rho_dt.lookup(n_dot, m))
 }
 
 fn check_size(table: &'static str, size: u32) -> Result<(), TableError> {
@@ -145,43 +202,50 @@ fn check_size(table: &'static str, size: u32) -> Result<(), TableError> {
     }
 }
 
-/// Fills a `size x size` table with `f(x, m)` at texel centres, rows split across threads.
-fn fill(size: u32, f: impl Fn(f64, f64) -> f64 + Sync) -> Table2D {
-    let mut data = vec![0.0f32; (size * size) as usize];
+/// Fills a `width x height` table with `f(x, m)` at the texels' values ([`texel_value`]), rows
+/// split across threads.
+fn fill(width: u32, height: u32, f: impl Fn(f64, f64) -> f64 + Sync) -> Table2D {
+    let mut data = vec![0.0f32; (width * height) as usize];
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let rows_per = (size as usize).div_ceil(threads);
+    let rows_per = (height as usize).div_ceil(threads);
     std::thread::scope(|s| {
-        for (chunk_index, chunk) in data.chunks_mut(rows_per * size as usize).enumerate() {
+        for (chunk_index, chunk) in data.chunks_mut(rows_per * width as usize).enumerate() {
             let f = &f;
             s.spawn(move || {
                 for (k, v) in chunk.iter_mut().enumerate() {
-                    let j = chunk_index * rows_per + k / size as usize;
-                    let i = k % size as usize;
-                    let x = (i as f64 + 0.5) / size as f64;
-                    let m = (j as f64 + 0.5) / size as f64;
+                    let j = chunk_index * rows_per + k / width as usize;
+                    let i = k % width as usize;
+                    let x = texel_value(i as u32, width);
+                    let m = texel_value(j as u32, height);
                     *v = f(x, m) as f32;
                 }
             });
         }
     });
     Table2D {
-        width: size,
-        height: size,
+        width,
+        height,
         data,
     }
 }
 
-/// Beckmann table `PH(N.H, m)`, `size x size` texels over N.H in [0,1] (x) and m in [0,1] (y).
-pub fn beckmann_table(size: u32) -> Result<Table2D, TableError> {
-    check_size("beckmann", size)?;
-    Ok(fill(size, beckmann_ph))
+/// Beckmann table, `width x height` texels over N.H in [0,1] (x) and m in [0,1] (y), holding
+/// [`encode_beckmann`]`(PH)`. Row m = 0, where PH is a delta, holds the values at half a row's
+/// step (scenes keep m >= 0.01, above the first row).
+pub fn beckmann_table(width: u32, height: u32) -> Result<Table2D, TableError> {
+    check_size("beckmann", width)?;
+    check_size("beckmann", height)?;
+    let m_floor = 0.5 * texel_value(1, height);
+    Ok(fill(width, height, |x, m| {
+        encode_beckmann(beckmann_ph(x, m.max(m_floor)))
+    }))
 }
 
 /// `rho_dt(N.L, m)` table, `size x size` texels over N.L in [0,1] (x) and m in [0,1] (y), with
 /// F0 = 0.028, rho_s = 1, and a 64 x 128 quadrature grid per texel ([`specular_albedo`]).
 pub fn rho_dt_table(size: u32) -> Result<Table2D, TableError> {
     check_size("rho_dt", size)?;
-    Ok(fill(size, |x, m| {
+    Ok(fill(size, size, |x, m| {
         1.0 - specular_albedo(x, m, SKIN_F0, 64, 128)
     }))
 }

@@ -36,9 +36,35 @@ fn gaussian_kernel_sums_to_one_with_the_right_variance() {
 fn seven_tap_kernel_moments() {
     // sum = 0.006 * 2 + 0.061 * 2 + 0.242 * 2 + 0.383 = 1.001;
     // sum w k^2 = 2 (0.006 * 9 + 0.061 * 4 + 0.242) = 1.08, so variance = 1.08 / 1.001 step^2.
+    // The weights come from skin_shaders::constants (f32), so to f32 precision.
     let (sum, var) = tap_kernel_moments(&SEVEN_TAP, 2.0);
-    assert!((sum - 1.001).abs() < 1e-12);
-    assert!((var - 4.0 * 1.08 / 1.001).abs() < 1e-9, "{var}");
+    assert!((sum - 1.001).abs() < 1e-7, "{sum}");
+    assert!((var - 4.0 * 1.08 / 1.001).abs() < 1e-6, "{var}");
+}
+
+#[test]
+fn bilinear_taps_add_their_filter_spread() {
+    // Whole-texel steps reach single texels: no spread.
+    let (_, plain) = tap_kernel_moments(&SEVEN_TAP, 2.0);
+    assert!((bilinear_taps_variance(&SEVEN_TAP, 2.0) - plain).abs() < 1e-12);
+    // Step 1.5: taps at 1.5, 3, 4.5 texels, half-way taps spread by 1/4 texel^2 each:
+    // 2 (0.242 (2.25 + 0.25) + 0.061 9 + 0.006 (20.25 + 0.25)) / 1.001.
+    let want = 2.0 * (0.242 * 2.5 + 0.061 * 9.0 + 0.006 * 20.5) / 1.001;
+    let got = bilinear_taps_variance(&SEVEN_TAP, 1.5);
+    assert!((got - want).abs() < 1e-6, "{got} vs {want}");
+    // The solved step gives sigma^2, and is shorter than the spread-free step sigma / sqrt(m2).
+    for sigma in [1.0, 1.7, 3.0, 9.5] {
+        let h = bilinear_taps_step(&SEVEN_TAP, sigma);
+        let v = bilinear_taps_variance(&SEVEN_TAP, h);
+        assert!(
+            (v / (sigma * sigma) - 1.0).abs() < 1e-9,
+            "sigma {sigma}: {v}"
+        );
+        assert!(
+            h <= sigma / (1.08f64 / 1.001).sqrt() + 1e-12,
+            "sigma {sigma}: step {h}"
+        );
+    }
 }
 
 fn second_moment_about(img: &RgbaImage, cx: f64, cy: f64) -> (f64, f64, f64) {

@@ -3,15 +3,15 @@
 //! allocating nothing and hitting the graph cache, zero validation messages and zero leaks.
 
 use half::f16;
-use skin_render::cpu_reference::{gaussian_blur, tap_blur, Axis, RgbaImage, SEVEN_TAP};
+use skin_render::cpu_reference::{
+    bilinear_taps_step, bilinear_taps_variance, gaussian_blur, tap_blur, Axis, RgbaImage, SEVEN_TAP,
+};
 use skin_render::harness::HarnessError;
 use skin_render::proof::{ProofFrame, CLEAR, COMPOSITE_BLUR_WEIGHT};
 use skin_vk::testing::test_context;
 
 const SIZE: u32 = 128;
 const SIGMA: f32 = 3.0;
-/// `blur.comp`: unit-sigma taps scaled by 1 / sqrt(sum w k^2 / sum w) = 0.962746.
-const STEP_SCALE: f32 = 0.962746;
 /// Replica tolerance, relative to the image maximum: f16 storage of both passes (2^-11
 /// relative each) plus the GPU's filtering arithmetic (bilinear weights at 8 sub-texel bits on
 /// some implementations: < 1/512 of a texel step's contrast per tap).
@@ -35,12 +35,16 @@ fn quantise_f16(img: &RgbaImage) -> RgbaImage {
     }
 }
 
-/// CPU replica of one `blur.comp` pass (flags 0): seven bilinear taps at k sigma STEP_SCALE
-/// texels, clamp-to-edge, weights normalised by their sum (1.001); alpha is the centre's.
+/// CPU replica of one `blur.comp` pass (flags 0, sigma >= 1 texel): the seven taps `blur.comp` is
+/// compiled with, bilinear, clamp-to-edge, weights normalised by their sum (1.001), at the step
+/// where their variance, the bilinear filter's spread included, is sigma^2 (derived here by
+/// bisection from that definition, not copied from the shader); alpha is the centre's.
 fn replica_pass(img: &RgbaImage, axis: Axis, sigma: f32) -> RgbaImage {
     let sum: f64 = SEVEN_TAP.iter().sum();
     let w: Vec<f64> = SEVEN_TAP.iter().map(|x| x / sum).collect();
-    let mut out = tap_blur(img, axis, &w, |_, _| sigma * STEP_SCALE);
+    let step = bilinear_taps_step(&w, sigma as f64);
+    assert!((bilinear_taps_variance(&w, step) / (sigma as f64).powi(2) - 1.0).abs() < 1e-9);
+    let mut out = tap_blur(img, axis, &w, |_, _| step as f32);
     for (o, c) in out.data.iter_mut().zip(&img.data) {
         o[3] = c[3];
     }

@@ -32,14 +32,23 @@ fn beckmann_values_and_table() {
     // Hand-computed: PH(1, 0.3) = 1 / 0.09; PH(cos 30deg, 0.3) = e^(-(1/3)/0.09) / (0.09 * 0.5625).
     assert!((beckmann_ph(1.0, 0.3) - 11.111111).abs() < 1e-5);
     assert!((beckmann_ph(30f64.to_radians().cos(), 0.3) - 0.486561).abs() < 1e-5);
-    let t = beckmann_table(32).unwrap();
-    assert_eq!((t.width, t.height, t.data.len()), (32, 32, 1024));
+    let t = beckmann_table(32, 16).unwrap();
+    assert_eq!((t.width, t.height, t.data.len()), (32, 16, 512));
+    // Texels sit on both ends: texel (i, j) holds 0.5 PH^0.1 at N.H = i / 31, m = j / 15.
     let (i, j) = (20u32, 9u32);
-    let (x, m) = ((i as f64 + 0.5) / 32.0, (j as f64 + 0.5) / 32.0);
-    assert!((t.at(i, j) as f64 / beckmann_ph(x, m) - 1.0).abs() < 1e-6);
+    let (x, m) = (i as f64 / 31.0, j as f64 / 15.0);
+    let decoded = decode_beckmann(t.at(i, j)) as f64;
+    assert!(
+        (decoded / beckmann_ph(x, m) - 1.0).abs() < 1e-5,
+        "{decoded}"
+    );
+    assert!(
+        (t.at(31, 15) as f64 - 0.5).abs() < 1e-7,
+        "PH(1, 1) = 1 stores 0.5"
+    );
     assert!(t.data.iter().all(|v| v.is_finite() && *v >= 0.0));
-    assert_eq!(t.to_bytes().len(), 4096);
-    assert!(beckmann_table(1).is_err() && beckmann_table(5000).is_err());
+    assert_eq!(t.to_f16_bytes().len(), 1024);
+    assert!(beckmann_table(1, 16).is_err() && beckmann_table(32, 5000).is_err());
 }
 
 #[test]
@@ -96,19 +105,12 @@ fn rho_dt_table_in_unit_range_and_consistent() {
         }
     }
     let (i, j) = (15u32, 4u32);
-    let want = 1.0
-        - specular_albedo(
-            (i as f64 + 0.5) / 16.0,
-            (j as f64 + 0.5) / 16.0,
-            SKIN_F0,
-            64,
-            128,
-        );
+    let want = 1.0 - specular_albedo(i as f64 / 15.0, j as f64 / 15.0, SKIN_F0, 64, 128);
     assert!((t.at(i, j) as f64 - want).abs() < 1e-6);
-    // Near-normal incidence with a smooth surface: 1 - pi F0 (mirror limit) to 1e-2.
-    assert!((t.at(15, 0) as f64 - (1.0 - PI * SKIN_F0)).abs() < 1e-2);
-    // Diffuse transmission with rho_s = 0.18: 1 - 0.18 (1 - rho_dt).
-    let d = diffuse_transmission(&t, 0.96875, 0.03125, 0.18);
+    // Normal incidence on a mirror (m = 0, the first row): 1 - pi F0 exactly.
+    assert!((t.at(15, 0) as f64 - (1.0 - PI * SKIN_F0)).abs() < 1e-6);
+    // Diffuse transmission with rho_s = 0.18: 1 - 0.18 (1 - rho_dt), looked up at the texel.
+    let d = diffuse_transmission(&t, 1.0, 0.0, 0.18);
     assert!((d - (1.0 - 0.18 * (1.0 - t.at(15, 0)))).abs() < 1e-6);
 }
 
@@ -124,4 +126,73 @@ fn bilinear_sample_reproduces_linear_data() {
     // value(i, j) = i + 10 j, texel centres at (i + 0.5)/4, (j + 0.5)/3.
     let v = t.sample(1.25 / 4.0 + 0.125, 1.5 / 3.0);
     assert!((v - (1.25 + 10.0)).abs() < 1e-5, "{v}");
+    // lookup(x, m) reads value x (m) at texel x * 3 (m * 2): both ends exact, linear between.
+    for (x, m, want) in [(0.0, 0.0, 0.0), (1.0, 1.0, 23.0), (0.5, 0.25, 1.5 + 5.0)] {
+        let got = t.lookup(x, m);
+        assert!(
+            (got - want).abs() < 1e-5,
+            "lookup({x}, {m}) = {got}, want {want}"
+        );
+    }
+}
+
+/// The f16 copy the device holds keeps rho_dt within half an f16 ulp of its largest magnitude
+/// (|rho_dt| < 4, so 2^-10 = 9.8e-4), and the energy factor 1 - rho_s (1 - rho_dt) within
+/// rho_s times that (1.8e-4 for skin's rho_s = 0.18).
+#[test]
+fn rho_dt_table_survives_f16() {
+    let t = rho_dt_table(RHO_DT_SIZE).unwrap();
+    let h = t.rounded_to_f16();
+    let worst = t
+        .data
+        .iter()
+        .zip(&h.data)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    eprintln!("rho_dt: max |f32 - f16| = {worst:.2e}");
+    assert!(worst <= 2f32.powi(-10), "{worst}");
+}
+
+/// Worst relative error of the Beckmann lookup (as the final pass reads it: f16 texels, bilinear
+/// at `table_coord`, decoded) against the analytic PH over the peak N.H in [0.996, 1] and
+/// m in [0.1, 1], with where it occurs.
+fn peak_error(t: &Table2D) -> (f64, f64, f64) {
+    let h = t.rounded_to_f16();
+    let mut worst = (0.0f64, 0.0, 0.0);
+    for mi in 0..=180 {
+        let m = 0.1 + 0.005 * mi as f64;
+        for k in 0..=200 {
+            let x = 0.996 + 0.004 * k as f64 / 200.0;
+            let got = decode_beckmann(h.lookup(x as f32, m as f32)) as f64;
+            let e = (got / beckmann_ph(x, m) - 1.0).abs();
+            if e > worst.0 {
+                worst = (e, x, m);
+            }
+        }
+    }
+    worst
+}
+
+/// Issue 13 item 19: the table the renderer uploads keeps the specular peak within 1 % down to
+/// m = 0.1. Before (128^2 of plain PH, texel centres at (i + 0.5) / N) it was 54 % low at
+/// N.H = 1, m = 0.1.
+#[test]
+fn beckmann_peak_within_one_percent_down_to_m_0_1() {
+    let table = beckmann_table(BECKMANN_WIDTH, BECKMANN_HEIGHT).unwrap();
+    let (e, x, m) = peak_error(&table);
+    eprintln!(
+        "beckmann {BECKMANN_WIDTH}x{BECKMANN_HEIGHT}: worst peak error {:.3} % at N.H = {x:.5}, m = {m:.3}",
+        100.0 * e
+    );
+    // For the record: the old size misses even with the encoding, and at 512 texels along N.H
+    // the f16 rounding (half an ulp is 2^-11 of the stored value, 10x that once decoded) is all
+    // that is left.
+    for (w, h) in [(128, 128), (256, 128), (1024, 256)] {
+        let (e2, x2, m2) = peak_error(&beckmann_table(w, h).unwrap());
+        eprintln!(
+            "beckmann {w}x{h}: worst peak error {:.3} % at N.H = {x2:.5}, m = {m2:.3}",
+            100.0 * e2
+        );
+    }
+    assert!(e < 0.01, "peak error {e} at N.H = {x}, m = {m}");
 }

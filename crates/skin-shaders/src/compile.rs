@@ -3,6 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
+// The library's `constants` module, or build.rs's copy of the same file.
+use crate::constants;
+
 /// Shader stage, from the file extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stage {
@@ -32,7 +35,8 @@ impl Stage {
 }
 
 /// Compiles `root/name` (name relative to the shader root, e.g. `"blur.comp"`). `#include "x.glsl"`
-/// resolves next to the including file first, then in `root/include/`. Errors carry glslang's
+/// resolves next to the including file first, then in `root/include/`. The macros of
+/// `constants.rs` are defined. Errors carry glslang's
 /// `file:line: message` text. Every included file is reported to `on_include` (for build dependencies).
 pub fn compile_file(
     root: &Path,
@@ -56,6 +60,9 @@ pub fn compile_file(
     options.set_source_language(shaderc::SourceLanguage::GLSL);
     options.set_generate_debug_info();
     options.set_warnings_as_errors();
+    for (name, value) in constants::glsl_defines() {
+        options.add_macro_definition(name, Some(&value));
+    }
     options.set_include_callback(|requested, _kind, requester, _depth| {
         let requester_dir = root.join(requester).parent().map(Path::to_path_buf).unwrap_or_default();
         let candidates = [requester_dir.join(requested), include_dir.join(requested)];

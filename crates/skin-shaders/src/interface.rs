@@ -48,12 +48,6 @@ pub const SHADOW: Program = Program {
     bindings: &[b(0, U, 1)],
     push_constant_bytes: std::mem::size_of::<ShadowPush>() as u32,
 };
-pub const STRETCH: Program = Program {
-    name: "stretch",
-    modules: &["uv_space.vert", "stretch.frag"],
-    bindings: &[],
-    push_constant_bytes: 0,
-};
 pub const IRRADIANCE: Program = Program {
     name: "irradiance",
     modules: &["uv_space.vert", "irradiance.frag"],
@@ -67,10 +61,18 @@ pub const IRRADIANCE: Program = Program {
     ],
     push_constant_bytes: 0,
 };
+/// One pass of a plain separable blur (`src`, stretch map) -> `dst` (the proof frame, tools).
 pub const BLUR: Program = Program {
     name: "blur",
     modules: &["blur.comp"],
     bindings: &[b(0, S, 1), b(1, S, 1), b(2, I, 1)],
+    push_constant_bytes: std::mem::size_of::<BlurPush>() as u32,
+};
+/// One pass of the skin's blur chain: (irradiance, stretch and thickness) -> the same, blurred.
+pub const BLUR_CHAIN: Program = Program {
+    name: "blur-chain",
+    modules: &["blur_chain.comp"],
+    bindings: &[b(0, S, 1), b(1, S, 1), b(2, I, 1), b(3, I, 1)],
     push_constant_bytes: std::mem::size_of::<BlurPush>() as u32,
 };
 pub const DILATE: Program = Program {
@@ -98,7 +100,7 @@ pub const FINAL: Program = Program {
         b(6, S, 1),
         b(7, S, 1),
         b(8, S, MAX_LIGHTS as u32),
-        b(9, S, 1),
+        b(9, S, MAX_GAUSSIANS as u32),
     ],
     push_constant_bytes: 0,
 };
@@ -118,9 +120,9 @@ pub const PROOF_COMPOSITE: Program = Program {
 /// Every program, for the interface test and for pipeline creation.
 pub const PROGRAMS: &[Program] = &[
     SHADOW,
-    STRETCH,
     IRRADIANCE,
     BLUR,
+    BLUR_CHAIN,
     DILATE,
     COPY,
     FINAL,
@@ -151,20 +153,17 @@ pub struct ShadowPush {
     pub light: u32,
 }
 
-/// `blur.comp` push constants.
+/// `blur.comp` / `blur_chain.comp` push constants.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default)]
 pub struct BlurPush {
     pub direction: [f32; 2],
     pub sigma_mm: f32,
     pub texels_per_mm: f32,
-    /// bit 0: use the stretch map; bit 1: coverage-aware (drop taps outside the UV islands).
+    /// [`BLUR_USE_STRETCH`], [`BLUR_COVERAGE`], [`BLUR_DENSE`].
     pub flags: u32,
 }
-pub const BLUR_USE_STRETCH: u32 = 1;
-pub const BLUR_COVERAGE: u32 = 2;
-/// `blur.comp` flag: the input is sharp (the unblurred irradiance): taps at most a texel apart.
-pub const BLUR_DENSE: u32 = 4;
+pub use crate::constants::{BLUR_COVERAGE, BLUR_DENSE, BLUR_USE_STRETCH};
 
 /// `proof/mesh.*` push constants.
 #[repr(C)]

@@ -2,12 +2,15 @@
 //! time and embedded here, with the descriptor interface each program expects from the Rust side.
 //!
 //! - [`shader`] looks a module up by its path below `shaders/` (e.g. `"blur.comp"`).
+//! - [`constants`] holds the numbers the GLSL shares with the Rust side (tap weights, flags), which
+//!   the compiler defines as macros, so each has one definition.
 //! - [`interface`] declares, per program, the bindings and push-constant bytes the renderer binds; a
 //!   test reflects every module and checks the two agree.
 //! - [`compile_from_disk`] recompiles a module from a shader folder at run time (for a viewer's hot
 //!   reload) through the same code path as the build.
 
 mod compile;
+pub mod constants;
 pub mod interface;
 
 pub use compile::Stage;

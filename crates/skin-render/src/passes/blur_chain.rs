@@ -1,10 +1,14 @@
-//! The blur chain (`blur.comp`): texture i of the chain is texture i-1 blurred by a separable
-//! Gaussian of variance v_(i+1) - v_i (Gaussians compose by adding variances), so that texture i
-//! holds the irradiance convolved with G(v_(i+1) - v_1); texture 0 is the irradiance itself
-//! (REFERENCE.md s. 2-3). Each step is a U pass then a V pass (`blur{i}_u`, `blur{i}_v`) through
-//! a transient, with taps spaced by sigma mm times the stretch map's texels per mm. The stretch
-//! map is first blurred once (`stretch_blur_u/v`, coverage-aware, at the second Gaussian's width)
-//! and that blurred map corrects every step.
+//! The blur chain (`blur_chain.comp`): texture i of the chain is texture i-1 blurred by a
+//! separable Gaussian of variance v_(i+1) - v_i (Gaussians compose by adding variances), so that
+//! texture i holds the irradiance convolved with G(v_(i+1) - v_1); texture 0 is the irradiance
+//! itself (REFERENCE.md s. 2-3). Each step is a U pass then a V pass (`blur{i}_u`, `blur{i}_v`)
+//! through a transient, with taps spaced by sigma mm times the stretch map's texels per mm.
+//!
+//! As the chapter does, the stretch map is blurred along with the irradiance, in the same passes
+//! and with the same taps: step i reads its tap spacing from stretch texture i-1 (the stretch
+//! blurred as far as the step's input) and writes stretch texture i. The stretch map carries the
+//! thickness through the object in its other two channels, so each Gaussian also gets the
+//! thickness averaged over its own footprint, for the light through thin regions.
 
 use skin_graph::{Handle, Image as GraphImage, ImageInfo, ImageRead, ImageWrite, RenderGraph};
 use skin_shaders::interface::{self as si, BlurPush};
@@ -14,7 +18,7 @@ use super::{FrameInputs, RGBA16F};
 use crate::harness::{self, Descriptor, HarnessError};
 
 pub(crate) fn pipeline(ctx: &Context) -> Result<Pipeline, HarnessError> {
-    harness::compute_pipeline(ctx, &si::BLUR)
+    harness::compute_pipeline(ctx, &si::BLUR_CHAIN)
 }
 
 /// How the chain runs this frame.
@@ -35,9 +39,22 @@ pub(crate) struct Settings<'a> {
 pub(crate) struct BlurChain {
     /// Texture 0 (the irradiance) followed by one texture per Gaussian after the first.
     pub textures: Vec<Handle<GraphImage>>,
-    /// The stretch map every step used (the blurred one with stretch on and two or more
-    /// Gaussians, else the map as rendered).
-    pub stretch: Handle<GraphImage>,
+    /// The stretch-and-thickness texture of each of `textures`: 0 as rendered, i blurred like
+    /// texture i.
+    pub stretch: Vec<Handle<GraphImage>>,
+}
+
+impl BlurChain {
+    /// The chain's images by the names `--dump-passes` writes: `blur{i}` and `stretch{i}` for
+    /// i >= 1 (texture 0 and stretch 0 are the irradiance pass's own).
+    pub fn named(&self) -> Vec<(String, Handle<GraphImage>)> {
+        let blurred = self.textures.iter().enumerate().skip(1);
+        let stretch = self.stretch.iter().enumerate().skip(1);
+        blurred
+            .map(|(i, h)| (format!("blur{i}"), *h))
+            .chain(stretch.map(|(i, h)| (format!("stretch{i}"), *h)))
+            .collect()
+    }
 }
 
 /// The U then V direction of a separable step.
@@ -49,37 +66,41 @@ fn axis(d: usize) -> [f32; 2] {
     }
 }
 
-/// One blur pass `src` -> `dst` (a new version), optionally stretch-corrected by `stretch`.
-#[allow(clippy::too_many_arguments)]
+/// An image and its stretch-and-thickness texture, which every pass reads and writes together.
+#[derive(Clone, Copy)]
+struct Pair {
+    image: Handle<GraphImage>,
+    stretch: Handle<GraphImage>,
+}
+
+/// One blur pass `src` -> `dst` (new versions of both images of the pair).
 fn blur_pass<'r>(
     rg: &mut RenderGraph<'r>,
     f: FrameInputs<'r>,
     n: u32,
     name: String,
-    src: Handle<GraphImage>,
-    stretch: Option<Handle<GraphImage>>,
-    dst: &mut Handle<GraphImage>,
+    src: Pair,
+    dst: &mut Pair,
     push: BlurPush,
 ) {
     let mut pass = rg.add_pass(name);
-    pass.read(&src, ImageRead::SampledCompute);
-    if let Some(st) = &stretch {
-        pass.read(st, ImageRead::SampledCompute);
-    }
-    pass.write(dst, ImageWrite::StorageCompute);
+    pass.read(&src.image, ImageRead::SampledCompute)
+        .read(&src.stretch, ImageRead::SampledCompute)
+        .write(&mut dst.image, ImageWrite::StorageCompute)
+        .write(&mut dst.stretch, ImageWrite::StorageCompute);
     let dst = *dst;
     pass.record(move |pc| {
         let pipeline = f.pipelines.blur;
-        let st_view = stretch.map_or(f.textures.black.view, |h| pc.image(h).view);
         harness::bind(pc.ctx, pc.cmd, pipeline);
         harness::push_descriptors(
             pc.ctx,
             pc.cmd,
             pipeline,
             &[
-                Descriptor::Sampled(pc.image(src).view, f.linear),
-                Descriptor::Sampled(st_view, f.linear),
-                Descriptor::Storage(pc.image(dst).view),
+                Descriptor::Sampled(pc.image(src.image).view, f.linear),
+                Descriptor::Sampled(pc.image(src.stretch).view, f.linear),
+                Descriptor::Storage(pc.image(dst.image).view),
+                Descriptor::Storage(pc.image(dst.stretch).view),
             ],
         );
         harness::push_constants(pc.ctx, pc.cmd, pipeline, &push);
@@ -87,51 +108,16 @@ fn blur_pass<'r>(
     });
 }
 
-/// Names of one separable step: passes `{pass}_u` and `{pass}_v`, through the transient `tmp`
-/// into the new image `out`.
-struct StepNames {
-    pass: String,
-    tmp: String,
-    out: String,
+/// A pair of new `n`² images named `{image}` and `{stretch}`.
+fn new_pair(rg: &mut RenderGraph<'_>, n: u32, image: String, stretch: String) -> Pair {
+    Pair {
+        image: rg.create_image(ImageInfo::new(image, n, n, RGBA16F)),
+        stretch: rg.create_image(ImageInfo::new(stretch, n, n, RGBA16F)),
+    }
 }
 
-/// A separable step `src` -> a new image (U pass, then V pass).
-fn separable<'r>(
-    rg: &mut RenderGraph<'r>,
-    f: FrameInputs<'r>,
-    n: u32,
-    names: StepNames,
-    src: Handle<GraphImage>,
-    stretch: Option<Handle<GraphImage>>,
-    push: impl Fn(usize) -> BlurPush,
-) -> Handle<GraphImage> {
-    let mut tmp = rg.create_image(ImageInfo::new(names.tmp, n, n, RGBA16F));
-    let mut out = rg.create_image(ImageInfo::new(names.out, n, n, RGBA16F));
-    let StepNames { pass, .. } = names;
-    blur_pass(
-        rg,
-        f,
-        n,
-        format!("{pass}_u"),
-        src,
-        stretch,
-        &mut tmp,
-        push(0),
-    );
-    blur_pass(
-        rg,
-        f,
-        n,
-        format!("{pass}_v"),
-        tmp,
-        stretch,
-        &mut out,
-        push(1),
-    );
-    out
-}
-
-/// The stretch blur (with stretch on) and one separable step per Gaussian after the first.
+/// One separable step per Gaussian after the first, each a U pass then a V pass through
+/// transients.
 pub(crate) fn declare<'r>(
     rg: &mut RenderGraph<'r>,
     f: FrameInputs<'r>,
@@ -141,27 +127,17 @@ pub(crate) fn declare<'r>(
 ) -> BlurChain {
     let n = s.n;
     let coverage = if s.seams { si::BLUR_COVERAGE } else { 0 };
-    let stretch_flags = if s.stretch { si::BLUR_USE_STRETCH } else { 0 } | coverage;
+    let use_stretch = if s.stretch { si::BLUR_USE_STRETCH } else { 0 };
     let sigma = |i: usize| (s.gaussians[i + 1].0 - s.gaussians[i].0).max(0.0).sqrt();
 
-    let mut blurred_stretch = stretch;
-    if s.stretch && s.gaussians.len() > 1 {
-        let push = |d| BlurPush {
-            direction: axis(d),
-            sigma_mm: sigma(0),
-            texels_per_mm: s.mean_texels_per_mm,
-            flags: coverage,
-        };
-        let names = StepNames {
-            pass: "stretch_blur".into(),
-            tmp: "stretch_tmp".into(),
-            out: "stretch_blurred".into(),
-        };
-        let out = separable(rg, f, n, names, stretch, None, push);
-        blurred_stretch = out;
-    }
-
-    let mut textures = vec![irradiance];
+    let mut last = Pair {
+        image: irradiance,
+        stretch,
+    };
+    let mut chain = BlurChain {
+        textures: vec![irradiance],
+        stretch: vec![stretch],
+    };
     for i in 0..s.gaussians.len().saturating_sub(1) {
         // The first step reads the unblurred irradiance, sharp at the texel level (BLUR_DENSE).
         let dense = if i == 0 { si::BLUR_DENSE } else { 0 };
@@ -169,18 +145,16 @@ pub(crate) fn declare<'r>(
             direction: axis(d),
             sigma_mm: sigma(i),
             texels_per_mm: s.mean_texels_per_mm,
-            flags: stretch_flags | dense,
+            flags: use_stretch | coverage | dense,
         };
-        let names = StepNames {
-            pass: format!("blur{}", i + 1),
-            tmp: format!("blur{}_tmp", i + 1),
-            out: format!("blur{}", i + 1),
-        };
-        let out = separable(rg, f, n, names, textures[i], Some(blurred_stretch), push);
-        textures.push(out);
+        let k = i + 1;
+        let mut tmp = new_pair(rg, n, format!("blur{k}_tmp"), format!("stretch{k}_tmp"));
+        let mut out = new_pair(rg, n, format!("blur{k}"), format!("stretch{k}"));
+        blur_pass(rg, f, n, format!("blur{k}_u"), last, &mut tmp, push(0));
+        blur_pass(rg, f, n, format!("blur{k}_v"), tmp, &mut out, push(1));
+        chain.textures.push(out.image);
+        chain.stretch.push(out.stretch);
+        last = out;
     }
-    BlurChain {
-        textures,
-        stretch: blurred_stretch,
-    }
+    chain
 }

@@ -17,7 +17,8 @@ pub(crate) struct Layout {
 }
 
 /// One copy target per intermediate, in the order the frame declares them: `tsm{i}`,
-/// `stretch`, `irradiance`, `tsm_term`, `blur{i}`. On failure destroys those already made.
+/// `stretch`, `irradiance`, `tsm_term`, `blur{i}`, `stretch{i}`. On failure destroys those
+/// already made.
 pub(crate) fn create_targets(ctx: &Context, l: &Layout) -> Result<Vec<(String, Image)>, VkError> {
     let (n, s) = (l.irradiance_size, l.shadow_size);
     let mut names: Vec<(String, u32, vk::Format)> = Vec::new();
@@ -26,9 +27,12 @@ pub(crate) fn create_targets(ctx: &Context, l: &Layout) -> Result<Vec<(String, I
     }
     names.push(("stretch".into(), n, RGBA16F));
     names.push(("irradiance".into(), n, RGBA16F));
-    names.push(("tsm_term".into(), n, RGBA16F));
+    names.push(("tsm_term".into(), n, RGBA32F));
     for i in 1..l.gaussians {
         names.push((format!("blur{i}"), n, RGBA16F));
+    }
+    for i in 1..l.gaussians {
+        names.push((format!("stretch{i}"), n, RGBA16F));
     }
     let usage = vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC;
     let mut out = Vec::new();

@@ -1,7 +1,8 @@
 //! `final`: the skin as the camera sees it (`camera.vert` + `final.frag`): the weighted sum of
 //! the blur chain, sum_i w_i texture_i (each Gaussian's weights per channel), plus light through
 //! thin regions from the translucent shadow maps (the blurred texture i read at the far side's
-//! (u, v), weighted by e^(-d^2 / 2 v_i)), times albedo^(1-mix) and the energy the specular lobe
+//! (u, v), weighted by e^(-d^2 / 2 v_i) with d the thickness blurred like texture i), times
+//! albedo^(1-mix) and the energy the specular lobe
 //! leaves (1 - rho_s rho_dt(N.V)), plus the Kelemen / Szirmay-Kalos specular (REFERENCE.md s. 3).
 //! Linear radiance, depth-tested against a transient depth image.
 
@@ -27,8 +28,9 @@ pub(crate) struct Inputs<'a> {
     pub tsm: &'a [Handle<GraphImage>],
     /// The irradiance pass's TSM term.
     pub tsm_term: Handle<GraphImage>,
-    /// The stretch map the blurs used (for the TSM fade, in mm).
-    pub stretch: Handle<GraphImage>,
+    /// The stretch-and-thickness texture of each chain texture (thickness per Gaussian; the
+    /// rendered stretch for the TSM fade, in mm).
+    pub stretch: &'a [Handle<GraphImage>],
 }
 
 /// The `final` pass into `target` (`width` x `height`; its colour format is the one
@@ -43,16 +45,15 @@ pub(crate) fn declare<'r>(
 ) {
     let mut depth = rg.create_image(ImageInfo::new("final_depth", width, height, DEPTH));
     let mut pass = rg.add_pass("final");
-    for h in inputs.chain.iter().chain(inputs.tsm) {
+    for h in inputs.chain.iter().chain(inputs.tsm).chain(inputs.stretch) {
         pass.read(h, ImageRead::SampledFragment);
     }
-    pass.read(&inputs.tsm_term, ImageRead::SampledFragment)
-        .read(&inputs.stretch, ImageRead::SampledFragment);
+    pass.read(&inputs.tsm_term, ImageRead::SampledFragment);
     let load = clear.map_or(ColorLoad::Load, ColorLoad::Clear);
     pass.color_attachment(target, load)
         .depth_attachment(&mut depth, DepthLoad::Clear(1.0));
     let (chain, tsm) = (inputs.chain.to_vec(), inputs.tsm.to_vec());
-    let (tsm_term, stretch) = (inputs.tsm_term, inputs.stretch);
+    let (tsm_term, stretch) = (inputs.tsm_term, inputs.stretch.to_vec());
     pass.record(move |pc| {
         let (t, pipeline) = (f.textures, f.pipelines.final_);
         pc.begin_rendering();
@@ -61,6 +62,7 @@ pub(crate) fn declare<'r>(
         };
         let chain_views = f.padded_views(&views(&chain), MAX_GAUSSIANS, f.linear);
         let tsm_views = f.padded_views(&views(&tsm), MAX_LIGHTS, f.nearest);
+        let stretch_views = f.padded_views(&views(&stretch), MAX_GAUSSIANS, f.linear);
         harness::bind(pc.ctx, pc.cmd, pipeline);
         harness::push_descriptors(
             pc.ctx,
@@ -76,7 +78,7 @@ pub(crate) fn declare<'r>(
                 Descriptor::Sampled(t.beckmann.view, f.linear),
                 Descriptor::Sampled(t.rho_dt.view, f.linear),
                 Descriptor::SampledArray(&tsm_views),
-                Descriptor::Sampled(pc.image(stretch).view, f.linear),
+                Descriptor::SampledArray(&stretch_views),
             ],
         );
         f.draw_mesh(pc.ctx, pc.cmd);

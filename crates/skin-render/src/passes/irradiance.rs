@@ -1,21 +1,27 @@
 //! `irradiance`: the light arriving at the skin, rasterised into texture space
 //! (`uv_space.vert` + `irradiance.frag`): every light with its shadow, the environment (order-2
 //! SH), the normal map, the energy the specular lobe leaves (rho_dt) and albedo^mix before
-//! scattering (REFERENCE.md s. 3). A second target holds the translucent-shadow-map term for the
-//! final pass: the thickness to the nearest light-facing surface and that surface's (u, v).
+//! scattering (REFERENCE.md s. 3). The same raster writes two more targets:
+//! - the stretch map (texels per mm along U and V, from the derivatives of the world position,
+//!   recomputed every frame so it follows a deforming mesh), with the thickness through the
+//!   object and its weight beside it, for the blur chain to blur along with the irradiance;
+//! - the translucent-shadow-map term for the final pass: the thickness to the nearest
+//!   light-facing surface, that surface's (u, v), and how far this surface faces away from the
+//!   light. 32-bit floats, so the (u, v) reaches the final pass as the TSM stored it (half floats
+//!   rounded it by up to two texels at 4096).
 
 use skin_graph::{ColorLoad, Handle, Image as GraphImage, ImageInfo, ImageRead, RenderGraph};
 use skin_shaders::interface::{self as si, MAX_LIGHTS};
 use skin_vk::{Context, Pipeline};
 
-use super::{uv_targets, FrameInputs, RGBA16F};
+use super::{uv_targets, FrameInputs, RGBA16F, RGBA32F};
 use crate::harness::{self, Descriptor, HarnessError};
 
 pub(crate) fn pipeline(ctx: &Context, seams: bool) -> Result<Pipeline, HarnessError> {
     harness::graphics_pipeline(
         ctx,
         &si::IRRADIANCE,
-        &uv_targets(&[RGBA16F, RGBA16F], seams),
+        &uv_targets(&[RGBA16F, RGBA16F, RGBA32F], seams),
     )
 }
 
@@ -23,11 +29,13 @@ pub(crate) fn pipeline(ctx: &Context, seams: bool) -> Result<Pipeline, HarnessEr
 pub(crate) struct Irradiance {
     /// rgb: E albedo^mix; a: coverage (0 outside every UV island).
     pub irradiance: Handle<GraphImage>,
+    /// xy: texels per mm along U and V; z: thickness mm; w: its weight (0 = no transmission).
+    pub stretch: Handle<GraphImage>,
     /// x: thickness mm, yz: (u, v) where the light entered, w: weight (0 = no transmission).
     pub tsm_term: Handle<GraphImage>,
 }
 
-/// The `irradiance` pass into two `n`² images, reading the lights' shadow maps `tsm`.
+/// The `irradiance` pass into three `n`² images, reading the lights' shadow maps `tsm`.
 pub(crate) fn declare<'r>(
     rg: &mut RenderGraph<'r>,
     f: FrameInputs<'r>,
@@ -35,12 +43,14 @@ pub(crate) fn declare<'r>(
     tsm: &[Handle<GraphImage>],
 ) -> Irradiance {
     let mut irradiance = rg.create_image(ImageInfo::new("irradiance", n, n, RGBA16F));
-    let mut tsm_term = rg.create_image(ImageInfo::new("tsm_term", n, n, RGBA16F));
+    let mut stretch = rg.create_image(ImageInfo::new("stretch", n, n, RGBA16F));
+    let mut tsm_term = rg.create_image(ImageInfo::new("tsm_term", n, n, RGBA32F));
     let mut pass = rg.add_pass("irradiance");
     for map in tsm {
         pass.read(map, ImageRead::SampledFragment);
     }
     pass.color_attachment(&mut irradiance, ColorLoad::Clear([0.0; 4]))
+        .color_attachment(&mut stretch, ColorLoad::Clear([0.0; 4]))
         .color_attachment(&mut tsm_term, ColorLoad::Clear([0.0; 4]));
     let tsm = tsm.to_vec();
     pass.record(move |pc| {
@@ -68,6 +78,7 @@ pub(crate) fn declare<'r>(
     });
     Irradiance {
         irradiance,
+        stretch,
         tsm_term,
     }
 }

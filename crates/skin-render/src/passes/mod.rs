@@ -4,10 +4,9 @@
 //! | file | passes | what (REFERENCE.md s. 3) |
 //! |---|---|---|
 //! | [`shadow`] | `tsm{i}` | shadow / translucent shadow map per light: depth and (u, v) of the light-facing surface |
-//! | [`stretch`] | `stretch` | texels per mm along U and V, from derivatives in texture space |
-//! | [`irradiance`] | `irradiance` | lights, shadows, environment, rho_dt, albedo^mix into UV space; the TSM term |
+//! | [`irradiance`] | `irradiance` | lights, shadows, environment, rho_dt, albedo^mix into UV space; the stretch map with the thickness; the TSM term |
 //! | [`seams`] | `dilate` | fill the empty texels around UV islands so the blurs do not bleed black |
-//! | [`blur_chain`] | `stretch_blur_{u,v}`, `blur{i}_{u,v}` | the stretch-corrected separable Gaussian chain |
+//! | [`blur_chain`] | `blur{i}_{u,v}` | the stretch-corrected separable Gaussian chain, blurring the stretch map and thickness along |
 //! | [`final_pass`] | `final` | weighted sum, TSM transmission, albedo^(1-mix), specular |
 //! | [`dump`] | `dump {name}` | copies of intermediates for `--dump-passes` (tools, not the paper) |
 //!
@@ -20,7 +19,6 @@ pub(crate) mod final_pass;
 pub(crate) mod irradiance;
 pub(crate) mod seams;
 pub(crate) mod shadow;
-pub(crate) mod stretch;
 
 use skin_vk::{vk, Buffer, Context, Pipeline};
 
@@ -48,9 +46,8 @@ pub(crate) fn camera_targets(formats: &[vk::Format]) -> GraphicsTargets {
     GraphicsTargets::color(formats).with_depth(DEPTH)
 }
 
-/// The stretch and irradiance pipelines for one conservative-raster setting.
+/// The texture-space raster pipelines (the irradiance pass) for one conservative-raster setting.
 pub(crate) struct UvPipelines {
-    pub stretch: Pipeline,
     pub irradiance: Pipeline,
 }
 
@@ -70,7 +67,6 @@ pub(crate) struct Pipelines {
 #[derive(Clone, Copy)]
 pub(crate) struct FramePipelines<'r> {
     pub shadow: &'r Pipeline,
-    pub stretch: &'r Pipeline,
     pub irradiance: &'r Pipeline,
     pub blur: &'r Pipeline,
     pub dilate: &'r Pipeline,
@@ -105,20 +101,12 @@ impl Pipelines {
         }
     }
 
-    /// Build the stretch and irradiance pipelines for `seams` unless they exist.
+    /// Build the irradiance pipeline for `seams` unless it exists.
     pub fn ensure_uv(&mut self, ctx: &Context, seams: bool) -> Result<(), HarnessError> {
         let slot = &mut self.uv[usize::from(seams)];
         if slot.is_none() {
-            let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 2] =
-                [&|| stretch::pipeline(ctx, seams), &|| {
-                    irradiance::pipeline(ctx, seams)
-                }];
-            let [stretch, irradiance] =
-                harness::create_all(ctx, makers, Context::destroy_pipeline)?;
-            *slot = Some(UvPipelines {
-                stretch,
-                irradiance,
-            });
+            let irradiance = irradiance::pipeline(ctx, seams)?;
+            *slot = Some(UvPipelines { irradiance });
         }
         Ok(())
     }
@@ -139,7 +127,6 @@ impl Pipelines {
         let final_ = self.final_.iter().find(|(f, _)| *f == format)?;
         Some(FramePipelines {
             shadow: &self.shadow,
-            stretch: &uv.stretch,
             irradiance: &uv.irradiance,
             blur: &self.blur,
             dilate: &self.dilate,
@@ -152,7 +139,6 @@ impl Pipelines {
             ctx.destroy_pipeline(p);
         }
         for uv in self.uv.into_iter().flatten() {
-            ctx.destroy_pipeline(uv.stretch);
             ctx.destroy_pipeline(uv.irradiance);
         }
         for (_, p) in self.final_ {

@@ -1,0 +1,186 @@
+// One separable pass of a Gaussian blur along U or V (GPU Gems 3 ch. 14.4.3) whose variance is exactly
+// sigma^2 texel^2, so that variances add along the chain: blurring texture i-1 by v_i - v_(i-1) gives
+// texture i. sigma_mm is turned into texels by the stretch map (texels per mm) at this texel.
+//
+// Tap placement, by the width in texels (each kernel is normalised and its variance is sigma^2):
+// - sigma < 1: five taps at whole-texel offsets, weights q^(k^2) with q solved for the variance. Taps
+//   at fractional offsets would each add the bilinear filter's own spread f (1 - f) texel^2, which
+//   below a texel outweighs sigma^2 itself (2.45 sigma^2 at sigma = 0.3 with seven taps).
+// - dense (a sharp input, the unblurred irradiance) and 3.5 sigma <= BLUR_MAX_DENSE_TAPS: taps at
+//   every texel out to 3.5 sigma, a sampled Gaussian whose width is solved (Newton) so that the
+//   truncated kernel's variance is sigma^2 (cut at 3.5 sigma, it would lose 0.6 %).
+// - otherwise taps k h apart: the book's seven taps (SEVEN_TAP_WEIGHTS), or for a wide dense pass
+//   BLUR_MAX_DENSE_TAPS taps each side, with the step h solved so that the taps' variance, the
+//   bilinear spread of each included, is sigma^2 (exact_step).
+//
+// With BLUR_COVERAGE, taps outside the mesh's UV islands (alpha = 0) are dropped and the rest
+// renormalised, so empty texture space does not bleed in. Alpha out is the blurred coverage.
+//
+// With BLUR_CHAIN (blur_chain.comp), binding 1 is the chain's stretch-and-thickness texture (x, y:
+// texels per mm along U and V; z: thickness mm; w: thickness weight, 0 where no light crosses the
+// object) and it is blurred with the same taps into binding 3. Stretch is averaged over the islands
+// (coverage), thickness over the texels that have one (its weight). The chapter blurs the stretch
+// map along with the irradiance, so each step's taps follow the stretch blurred as far as the
+// step's input; and it filters the thickness ("high-frequency changes in depth can cause
+// artifacts"), so each Gaussian's light through the object uses the thickness averaged over that
+// Gaussian's own footprint.
+#ifndef BLUR_PASS_GLSL
+#define BLUR_PASS_GLSL
+
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(set = 0, binding = 0) uniform sampler2D src;
+layout(set = 0, binding = 1) uniform sampler2D stretch;
+layout(set = 0, binding = 2, rgba16f) uniform writeonly image2D dst;
+#ifdef BLUR_CHAIN
+layout(set = 0, binding = 3, rgba16f) uniform writeonly image2D stretch_dst;
+#endif
+layout(push_constant) uniform Push {
+    vec2 direction;          // (1, 0) for U, (0, 1) for V
+    float sigma_mm;
+    float texels_per_mm;     // used when the stretch map is off
+    uint flags;              // BLUR_USE_STRETCH | BLUR_COVERAGE | BLUR_DENSE
+} push;
+
+const float SEVEN_TAP[4] = SEVEN_TAP_WEIGHTS;
+
+// Taps at k h texels for k = -n..n; weight SEVEN_TAP[|k|], or e^(-a k^2).
+struct Kernel {
+    int n;
+    float h;
+    float a;
+    bool seven;
+};
+
+float kernel_weight(Kernel K, int k) {
+    if (K.seven) return SEVEN_TAP[abs(k)];
+    return k == 0 ? 1.0 : exp(-K.a * float(k * k));
+}
+
+// The variance a bilinear tap at x texels adds beyond x^2: its two texels at floor(x) and floor(x) + 1,
+// weighted 1 - f and f, have second moment x^2 + f (1 - f).
+float bilinear_spread(float x) {
+    float f = fract(x);
+    return f * (1.0 - f);
+}
+
+// The step h at which the kernel's variance, bilinear spread included, is sigma^2:
+// sum_k w_k ((k h)^2 + f(k h) (1 - f(k h))) / sum_k w_k = sigma^2. Fixed-point iteration
+// h <- sqrt((sigma^2 - spread(h)) / m2), with m2 = sum w k^2 / sum w. For h >= 0.5 its derivative
+// is below spread'(h) / (2 h m2) < 0.4 for the seven taps, so six steps leave < 1e-4 of the first
+// correction.
+float exact_step(Kernel K, float sigma) {
+    float wsum = kernel_weight(K, 0), m2 = 0.0;
+    for (int k = 1; k <= K.n; ++k) {
+        float w = kernel_weight(K, k);
+        wsum += 2.0 * w;
+        m2 += 2.0 * w * float(k * k);
+    }
+    m2 /= wsum;
+    float h = sigma * inversesqrt(m2);
+    for (int it = 0; it < 6; ++it) {
+        float spread = 0.0;
+        for (int k = 1; k <= K.n; ++k) spread += 2.0 * kernel_weight(K, k) * bilinear_spread(float(k) * h);
+        h = sqrt(max(sigma * sigma - spread / wsum, 0.0) / m2);
+    }
+    return h;
+}
+
+// e^(-a) = q for the five whole-texel taps q^4, q, 1, q, q^4 of variance sigma^2 < 1:
+// 2 (q + 4 q^4) / (1 + 2 q + 2 q^4) increases from 0 (q = 0) to 2 (q = 1); bisection on q.
+float fine_a(float sigma) {
+    float v = sigma * sigma, lo = 0.0, hi = 1.0;
+    for (int it = 0; it < 24; ++it) {
+        float q = 0.5 * (lo + hi), q4 = (q * q) * (q * q);
+        if (2.0 * (q + 4.0 * q4) > v * (1.0 + 2.0 * q + 2.0 * q4)) hi = q; else lo = q;
+    }
+    return -log(max(0.5 * (lo + hi), 1e-30));
+}
+
+// a of the whole-texel sampled Gaussian e^(-a k^2), |k| <= n, of variance sigma^2 (sigma >= 1):
+// Newton from the untruncated 1 / (2 sigma^2); dvar/da = -(m4 - var^2).
+float dense_a(int n, float sigma) {
+    float a = 0.5 / (sigma * sigma);
+    for (int it = 0; it < 3; ++it) {
+        float m0 = 1.0, m2 = 0.0, m4 = 0.0;
+        for (int k = 1; k <= n; ++k) {
+            float k2 = float(k * k), w = 2.0 * exp(-a * k2);
+            m0 += w;
+            m2 += w * k2;
+            m4 += w * k2 * k2;
+        }
+        float var = m2 / m0;
+        a += (var - sigma * sigma) / max(m4 / m0 - var * var, 1e-12);
+    }
+    return a;
+}
+
+Kernel choose_kernel(float sigma, bool dense) {
+    if (sigma < 1.0) return Kernel(2, 1.0, fine_a(sigma), false);
+    float reach = 3.5 * sigma;
+    if (dense && reach <= float(BLUR_MAX_DENSE_TAPS)) {
+        int n = int(ceil(reach));
+        return Kernel(n, 1.0, dense_a(n, sigma), false);
+    }
+    Kernel K;
+    if (dense) {
+        float h0 = reach / float(BLUR_MAX_DENSE_TAPS);
+        K = Kernel(BLUR_MAX_DENSE_TAPS, h0, 0.5 * h0 * h0 / (sigma * sigma), false);
+    } else {
+        K = Kernel(3, 1.0, 0.0, true);
+    }
+    K.h = exact_step(K, sigma);
+    return K;
+}
+
+void main() {
+    ivec2 size = imageSize(dst);
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
+    if (any(greaterThanEqual(p, size))) return;
+    vec2 uv = (vec2(p) + 0.5) / vec2(size);
+
+    float tpm = push.texels_per_mm;
+    if ((push.flags & BLUR_USE_STRETCH) != 0u) {
+        float s = dot(texture(stretch, uv).xy, push.direction);
+        if (s > 0.0) tpm = s;   // empty stretch texel: fall back to the mean
+    }
+    bool coverage = (push.flags & BLUR_COVERAGE) != 0u;
+    Kernel K = choose_kernel(push.sigma_mm * tpm, (push.flags & BLUR_DENSE) != 0u);
+    vec2 step_uv = push.direction * K.h / vec2(size);
+
+    vec3 sum = vec3(0.0);
+    float wsum = 0.0;
+    float coverage_sum = 0.0, plain_sum = 0.0;   // the blurred coverage, carried to the next pass
+#ifdef BLUR_CHAIN
+    vec2 stretch_sum = vec2(0.0);
+    float stretch_w = 0.0, thickness_sum = 0.0, thickness_w = 0.0;
+#endif
+    for (int k = -K.n; k <= K.n; ++k) {
+        vec2 t = uv + float(k) * step_uv;
+        vec4 s = texture(src, t);
+        float g = kernel_weight(K, k);
+        float w = g * (coverage ? s.a : 1.0);
+        sum += w * s.rgb;
+        wsum += w;
+        coverage_sum += g * s.a;
+        plain_sum += g;
+#ifdef BLUR_CHAIN
+        vec4 st = texture(stretch, t);
+        stretch_sum += (g * s.a) * st.xy;
+        stretch_w += g * s.a;
+        thickness_sum += (g * st.w) * st.z;
+        thickness_w += g * st.w;
+#endif
+    }
+    // Alpha out = the blurred coverage (not the centre's): the next pass then weights by it, so U then V
+    // is the 2D normalised convolution G * (rgb a) / G * a (cpu_reference::coverage_blur), chains compose,
+    // and texels just outside an island get the island's values instead of black, which the final
+    // pass's bilinear lookups at UV seams would otherwise mix in (a dark line along every seam). The
+    // stretch and the thickness weight compose the same way.
+    imageStore(dst, p, vec4(wsum > 0.0 ? sum / wsum : vec3(0.0), coverage_sum / plain_sum));
+#ifdef BLUR_CHAIN
+    imageStore(stretch_dst, p, vec4(stretch_w > 0.0 ? stretch_sum / stretch_w : vec2(0.0),
+                                    thickness_w > 0.0 ? thickness_sum / thickness_w : 0.0,
+                                    thickness_w / plain_sum));
+#endif
+}
+#endif
