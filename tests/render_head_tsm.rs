@@ -6,30 +6,33 @@
 //! *farther* from the light than the point (a depth jump in light space, such as the cheek seen
 //! past the nose, or a grazing self-hit), `max(d, 0)` gave d = 0. That is a weight of 1 for every
 //! Gaussian, at a far (u, v) that the fade does not suppress. So the point received the whole
-//! diffuse sum of another, brightly lit surface. Measured here on the scan's default scene
-//! (`Scene::head_scan`: two point lights, one from behind, camera 512², irradiance and shadow maps
-//! 1024²):
+//! diffuse sum of another, brightly lit surface. Measured here on the default scene (the head
+//! scan: a key light in front, a strong back light behind the right ear; camera 512², irradiance
+//! 1024²) with 1024² shadow maps, which show more of the depth jumps than the default 2048²:
 //! - `tsm_term` texels with a transmission weight, a thickness of exactly 0, and a far (u, v) more
 //!   than 1 mm away on the surface (texture distance over the stretch map). Such a texel cannot
 //!   be a real thin region: light that crossed zero thickness enters where it leaves.
-//! - final pixels more than 2x brighter (luminance, above 1e-4) with TSM on than with TSM off. In
-//!   this view light through the head crosses 25 mm or more of it everywhere (the ears too, along
-//!   the back light's rays), which transmits a negligible fraction, so it never doubles a pixel
-//!   that the direct light or the environment already lights.
+//! - final pixels more than 2x brighter (luminance, above 1e-4) with TSM on than with TSM off.
+//!   Light through the head brightens the right ear's rim, which the back light shines through, by
+//!   a fraction; nowhere else does the head let through enough to double what the direct light and
+//!   the environment give.
 //!
-//! Both counts must be 0; before the fix they were 1913 texels and 268 pixels. (Light through
-//! thin regions is checked where it is large: `render_tsm.rs`, the back-lit slab and the ear flap
-//! of the procedural head.)
+//! Both counts must be 0. With the clamp they were 2104 texels and 92 pixels (the worst 0.45
+//! brighter), and 1913 texels and 268 pixels on the head scan's earlier scene (a back light at
+//! 1/8 the power). Light through thin regions is measured against the slab law in
+//! `render_tsm.rs` (the back-lit slab, the ear flap of the procedural head).
 //!
 //! Without the asset folder the test prints SKIPPED and returns.
 
 use skin_render::cpu_reference::RgbaImage;
 use skin_render::Scene;
-use skin_tests::{dump, final_image, lpshead_dir, luminance, render};
+use skin_tests::{dump, final_image, luminance, render};
 
-fn scene(dir: &std::path::Path, tsm: bool) -> Scene {
-    let mut s = Scene::head_scan(dir).expect("head-scan scene");
+fn scene(tsm: bool) -> Scene {
+    let mut s = Scene::default_scene().expect("the default scene (the head scan)");
     s.render.tsm = tsm;
+    // The default's 2048 hides some of the depth jumps that 1024 shows (more specks before).
+    s.render.shadow_size = 1024;
     s
 }
 
@@ -62,15 +65,8 @@ fn zero_thickness_far(term: &RgbaImage, stretch: &RgbaImage) -> (usize, usize) {
 
 #[test]
 fn tsm_adds_no_specks_to_thick_regions_of_the_head_scan() {
-    let Some(dir) = lpshead_dir() else {
-        eprintln!(
-            "SKIPPED: head-scan TSM test: shared/assets/lpshead/head.obj not found \
-             (set SKIN_SHARED_DIR to the folder that holds assets/lpshead)"
-        );
-        return;
-    };
-    let on = render("head_tsm_on", &scene(&dir, true), &[0]);
-    let off = render("head_tsm_off", &scene(&dir, false), &[0]);
+    let on = render("head_tsm_on", &scene(true), &[0]);
+    let off = render("head_tsm_off", &scene(false), &[0]);
     let (frame_on, frame_off) = (&on.frames[0], &off.frames[0]);
 
     let (bad_texels, weighted) =

@@ -74,8 +74,10 @@ float kelemen_specular(sampler2D table, vec3 n, vec3 l, vec3 v, float m, float f
 // Energy left for the subsurface term after specular reflection (GPU Gems 3 ch. 14.3.2):
 // 1 - rho_s * int f_r cos dw. `table` holds rho_dt(cos, m) = 1 - int f_r cos dw for rho_s = 1
 // (skin_render::tables::rho_dt_table), so the factor is 1 - rho_s (1 - table).
+// Clamped at 0: the book's PH has no 1/pi, so at grazing angles the lobe's albedo reaches pi F, more
+// than 1 / rho_s once rho_s > 1 / pi (the head scan's 0.72 under its specular map).
 float rho_dt(sampler2D table, float cos_theta, float m, float rho_s) {
-    return 1.0 - rho_s * (1.0 - texture(table, table_coord(table, vec2(cos_theta, m))).r);
+    return max(1.0 - rho_s * (1.0 - texture(table, table_coord(table, vec2(cos_theta, m))).r), 0.0);
 }
 
 // albedo^e for the mix split (GPU Gems 3 ch. 14.5.2). GLSL leaves pow(0, 0) undefined (lavapipe

@@ -183,10 +183,12 @@ pub fn specular_albedo(ndotl: f64, m: f64, f0: f64, nu: u32, nphi: u32) -> f64 {
     sum / (nu as f64 * nphi.div_ceil(2) as f64)
 }
 
-/// The diffuse transmission factor the final pass applies for specular weight `rho_s`:
-/// `1 - rho_s int f_r cos = 1 - rho_s (1 - rho_dt)`, read from [`rho_dt_table`].
+/// The diffuse transmission factor the shaders apply for specular weight `rho_s`:
+/// `1 - rho_s int f_r cos = 1 - rho_s (1 - rho_dt)`, read from [`rho_dt_table`], and clamped at 0
+/// (`rho_dt()` in `lighting.glsl`): the lobe's albedo reaches pi F at grazing angles, more than
+/// 1 / rho_s once rho_s > 1 / pi.
 pub fn diffuse_transmission(rho_dt: &Table2D, n_dot: f32, m: f32, rho_s: f32) -> f32 {
-    1.0 - rho_s * (1.0 - rho_dt.lookup(n_dot, m))
+    (1.0 - rho_s * (1.0 - rho_dt.lookup(n_dot, m))).max(0.0)
 }
 
 fn check_size(table: &'static str, size: u32) -> Result<(), TableError> {

@@ -109,6 +109,13 @@ fn rho_dt_table_in_unit_range_and_consistent() {
     assert!((t.at(i, j) as f64 - want).abs() < 1e-6);
     // Normal incidence on a mirror (m = 0, the first row): 1 - pi F0 exactly.
     assert!((t.at(15, 0) as f64 - (1.0 - PI * SKIN_F0)).abs() < 1e-6);
+    // Any rho_s up to 1 (the head scan's 0.72 under its specular map): the factor never goes
+    // negative, though the lobe's albedo (pi F at grazing) exceeds 1 / rho_s there.
+    assert!(t.data.iter().any(|v| 1.0 - 0.72 * (1.0 - v) < 0.0));
+    for k in 0..=64 {
+        let x = k as f32 / 64.0;
+        assert!(diffuse_transmission(&t, x, 0.3, 1.0) >= 0.0, "N.V = {x}");
+    }
     // Diffuse transmission with rho_s = 0.18: 1 - 0.18 (1 - rho_dt), looked up at the texel.
     let d = diffuse_transmission(&t, 1.0, 0.0, 0.18);
     assert!((d - (1.0 - 0.18 * (1.0 - t.at(15, 0)))).abs() < 1e-6);
