@@ -277,8 +277,9 @@ fn structural_changes_render_like_a_fresh_renderer_and_rebuild_only_what_changed
         "live objects: {objects} after the first frames, {} now",
         ctx.live_object_count()
     );
-    // The seams-off stretch and irradiance pipelines, each with its layout and set layout.
-    assert_eq!(extra, 6, "objects beyond the seams-off pipeline variant");
+    // The seams-off irradiance pipeline (which also writes the stretch map), with its layout and
+    // set layout.
+    assert_eq!(extra, 3, "objects beyond the seams-off pipeline variant");
     r.destroy(&ctx);
     ctx.finish().expect("validation messages or leaks");
 }
