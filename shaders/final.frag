@@ -13,6 +13,7 @@ layout(set = 0, binding = 6) uniform sampler2D beckmann_table;
 layout(set = 0, binding = 7) uniform sampler2D rho_dt_table;
 layout(set = 0, binding = 8) uniform sampler2D tsm[MAX_LIGHTS];
 layout(set = 0, binding = 9) uniform sampler2D stretch[MAX_GAUSSIANS]; // xy: texels per mm, z: thickness mm; [i] blurred like blurred[i]
+layout(set = 0, binding = 10) uniform sampler2D transmission; // row i: Gaussian i's weight over t = d / (d + d0)
 
 layout(location = 0) in vec3 world_pos;
 layout(location = 1) in vec3 world_normal;
@@ -20,16 +21,26 @@ layout(location = 2) in vec4 world_tangent;
 layout(location = 3) in vec2 tex;
 layout(location = 0) out vec4 out_radiance;
 
+// Weight (RGB) of Gaussian i's blurred irradiance at the light-facing (u, v) for light through d mm of
+// the object (skin_render::transmission): the slab law of the material's T(r; d) fitted onto its
+// variances, or for a table of Gaussians the semi-infinite profile at a distance, w_i e^(-d^2 / 2 v_i).
+// Texels at t = j / (n - 1) along t = d / (d + d0), read linearly; rows at their centres.
+vec3 transmission_weight(int i, float d) {
+    vec2 n = vec2(textureSize(transmission, 0));
+    float t = d / (d + TRANSMISSION_D0_MM);
+    return texture(transmission, vec2((t * (n.x - 1.0) + 0.5) / n.x, (float(i) + 0.5) / n.y)).rgb;
+}
+
 void main() {
     int count = int(frame.counts.y);
     vec3 diffuse = vec3(0.0);
     for (int i = 0; i < count; ++i) diffuse += frame.gaussians[i].yzw * texture(blurred[i], tex).rgb;
 
-    // Translucent shadow maps: R(sqrt(r^2 + d^2)) = sum w_i e^(-d^2 / 2 v_i) G(v_i, r), so light through a
-    // region of thickness d is blurred texture i at the light-facing (u, v), weighted by e^(-d^2 / 2 v_i).
-    // Faded out where that (u, v) is within a few sigma of this point, which the local sum already counts.
-    // Each Gaussian takes the thickness blurred over its own footprint (stretch[i].z; ch. 14.5.1:
-    // "high-frequency changes in depth can cause artifacts").
+    // Translucent shadow maps (ch. 14.5): light through a region of thickness d is blurred texture i at
+    // the light-facing (u, v), weighted by w_i(d): the slab law, T(r; d) = sum_i w_i(d) G(v_i, r)
+    // (transmission_weight). Faded out where that (u, v) is within a few sigma of this point, which the
+    // local sum already counts. Each Gaussian takes the thickness blurred over its own footprint
+    // (stretch[i].z; ch. 14.5.1: "high-frequency changes in depth can cause artifacts").
     vec4 term = texture(tsm_term, tex);
     if (frame.flags.x > 0.5 && term.w > 0.0) {
         vec2 tpm = max(texture(stretch[0], tex).xy, vec2(1e-3));
@@ -38,7 +49,7 @@ void main() {
             float v = frame.gaussians[i].x;
             float d = texture(stretch[i], tex).z;
             float fade = smoothstep(1.0, 3.0, dist_mm * inversesqrt(v));
-            diffuse += frame.gaussians[i].yzw * (exp(-d * d / (2.0 * v)) * fade * term.w) * texture(blurred[i], term.yz).rgb;
+            diffuse += transmission_weight(i, d) * (fade * term.w) * texture(blurred[i], term.yz).rgb;
         }
     }
 

@@ -199,11 +199,12 @@ fn diffuse_light_pays_for_the_specular_on_the_way_in_and_out() {
             let e = e0 * l[2];
             let specular = e * rho_s * ks_specular_brdf(l, v, m, SKIN_F0);
             let diffuse = e * factor(l[2]) * factor(v[2]) / PI;
-            for c in 0..3 {
-                let want = diffuse * rd[c] + specular;
-                let got = img.get(x, y)[c] as f64;
+            let texel = img.get(x, y);
+            for (c, &rd_c) in rd.iter().enumerate() {
+                let want = diffuse * rd_c + specular;
+                let got = texel[c] as f64;
                 worst = worst.max((got / want - 1.0).abs());
-                let without = e * factor(l[2]) * rd[c] / PI + specular;
+                let without = e * factor(l[2]) * rd_c / PI + specular;
                 worst_without_exit = worst_without_exit.min((got / without - 1.0).abs());
                 sum_got += got;
                 sum_want += want;

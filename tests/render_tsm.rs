@@ -1,19 +1,25 @@
-//! Thin regions (GPU Gems 3 ch. 14.5; REFERENCE.md s. 3): a slab lit only from behind by a
-//! directional light, seen from the front. The front face gets no direct light, so all its radiance
-//! comes through the translucent shadow map: (E / pi) T(d) with T(d) = sum_i w_i e^(-d^2 / 2 v_i)
-//! (`cpu_reference::tsm_transmittance`), the back face being uniformly lit. With TSM off it must be
-//! black; the ratio between two thicknesses must follow T(d1) / T(d2) within 10 %.
+//! Thin regions (GPU Gems 3 ch. 14.5; REFERENCE.md s. 3; issue 10 "Light through thin regions"): a
+//! slab lit only from behind by a directional light, seen from the front. The front face gets no
+//! direct light, so all its radiance comes through the translucent shadow map: (E / pi) T(d), the
+//! back face being uniformly lit.
+//! - A physical material (skin2) transmits by the slab law: T(d) = T_total(d) of a slab of the
+//!   material d mm thick (the profile crate's multipole slab), at 1 to 6 mm. The ratio between
+//!   thicknesses follows it and not the semi-infinite R(sqrt(r^2 + d^2)).
+//! - A table of Gaussians (deon-skin) keeps the translucent shadow map's own model,
+//!   T(d) = sum_i w_i e^(-d^2 / 2 v_i) (`cpu_reference::tsm_transmittance`).
+//! - With TSM off the front is black.
 
 use std::f64::consts::PI;
 use std::path::Path;
 
+use skin_profile::{Boundary, Medium, Slab};
 use skin_render::cpu_reference::tsm_transmittance;
 use skin_tests::{final_image, render, scene};
 
 const E0: f64 = 10.0;
 
-/// Mean front-face radiance over the central quarter of the image.
-fn front_radiance(thickness: f32, tsm: bool) -> ([f64; 3], Vec<(f32, [f32; 3])>) {
+/// Mean front-face radiance over the central quarter of the image, and the material's Gaussians.
+fn front_radiance(preset: &str, thickness: f32, tsm: bool) -> ([f64; 3], Vec<(f32, [f32; 3])>) {
     let text = format!(
         r#"
         [camera]
@@ -34,7 +40,7 @@ fn front_radiance(thickness: f32, tsm: bool) -> ([f64; 3], Vec<(f32, [f32; 3])>)
         thickness = {thickness}
         segments = 4
         [material]
-        preset = "deon-skin"
+        preset = "{preset}"
         albedo = [1.0, 1.0, 1.0]
         [render]
         irradiance_size = 256
@@ -43,7 +49,7 @@ fn front_radiance(thickness: f32, tsm: bool) -> ([f64; 3], Vec<(f32, [f32; 3])>)
         tsm = {tsm}
         "#
     );
-    let label = format!("tsm_d{thickness}_{tsm}");
+    let label = format!("tsm_{preset}_d{thickness}_{tsm}");
     let s = scene(&text, Path::new("."), &label);
     let r = render(&label, &s, &[0]);
     let img = final_image(&r.frames[0]);
@@ -63,9 +69,9 @@ fn front_radiance(thickness: f32, tsm: bool) -> ([f64; 3], Vec<(f32, [f32; 3])>)
 #[test]
 fn back_lit_slab_transmits_through_the_tsm_only() {
     let (d1, d2) = (1.0f32, 2.0f32);
-    let (l1, g) = front_radiance(d1, true);
-    let (l2, _) = front_radiance(d2, true);
-    let (off, _) = front_radiance(d1, false);
+    let (l1, g) = front_radiance("deon-skin", d1, true);
+    let (l2, _) = front_radiance("deon-skin", d2, true);
+    let (off, _) = front_radiance("deon-skin", d1, false);
     let (t1, t2) = (
         tsm_transmittance(d1 as f64, &g),
         tsm_transmittance(d2 as f64, &g),
@@ -81,14 +87,15 @@ fn back_lit_slab_transmits_through_the_tsm_only() {
             "tsm: channel {c}: L(1 mm) / L(2 mm) = {ratio:.4}, T(1) / T(2) = {want:.4} ({:+.2} %)",
             100.0 * (ratio / want - 1.0)
         );
+        // Measured at most 0.06 % in the ratio, 0.09 % per thickness (f16 weights, the f16 target).
         assert!(
-            (ratio / want - 1.0).abs() < 0.10,
+            (ratio / want - 1.0).abs() < 3e-3,
             "channel {c}: ratio {ratio} vs {want}"
         );
         for (l, t) in [(l1[c], t1[c]), (l2[c], t2[c])] {
             let want = E0 * t / PI;
             assert!(
-                (l / want - 1.0).abs() < 0.10,
+                (l / want - 1.0).abs() < 3e-3,
                 "channel {c}: {l} vs E T / pi = {want}"
             );
         }
@@ -98,6 +105,92 @@ fn back_lit_slab_transmits_through_the_tsm_only() {
             off[c]
         );
     }
+}
+
+/// T_total(d) of a skin2 slab d mm thick with the material's smooth boundary on both faces (the
+/// profile crate's multipole slab, independent of the renderer's table and its interpolation).
+fn skin2_slab_total(d: f64) -> [f64; 3] {
+    let (_, s, a, eta) = skin_profile::presets::JENSEN_MEASURED[1];
+    let m = Medium::new(a, s, eta).unwrap();
+    let slab = Slab::new(m, d, Boundary::Smooth { eta }, Boundary::Smooth { eta }).unwrap();
+    slab.totals().1
+}
+
+#[test]
+fn back_lit_slab_follows_the_slab_law() {
+    // 4.5 mm lies between the thicknesses the table solves (interpolated in d).
+    let thicknesses = [1.0f32, 2.0, 3.0, 4.5, 6.0];
+    let mut rendered = Vec::new();
+    let mut gaussians = Vec::new();
+    for d in thicknesses {
+        let (l, g) = front_radiance("skin2", d, true);
+        rendered.push(l);
+        gaussians = g;
+    }
+    let (mut worst, mut worst_ratio) = (0.0f64, 0.0f64);
+    for (k, &d) in thicknesses.iter().enumerate() {
+        let want = skin2_slab_total(d as f64).map(|t| E0 * t / PI);
+        let semi = tsm_transmittance(d as f64, &gaussians).map(|t| E0 * t / PI);
+        eprintln!(
+            "slab law, skin2, d = {d} mm: front radiance {:.5?}, E T_total / pi {want:.5?} \
+             (semi-infinite model: {semi:.5?})",
+            rendered[k]
+        );
+        for c in 0..3 {
+            let e = rendered[k][c] / want[c] - 1.0;
+            worst = worst.max(e.abs());
+            // Measured at most 0.94 % (blue, 6 mm): the table's f16 weights and interpolation in
+            // d, the blur's edge, the f16 target.
+            assert!(
+                e.abs() < 0.02,
+                "d = {d} mm, channel {c}: {} vs E T_total / pi = {} ({:+.2} %)",
+                rendered[k][c],
+                want[c],
+                100.0 * e
+            );
+            // The semi-infinite model is 22 to 77 % off here, so this tells the laws apart.
+            assert!(
+                (semi[c] / want[c] - 1.0).abs() > 0.15,
+                "d = {d} mm, channel {c}"
+            );
+        }
+    }
+    // Ratios to 1 mm: the slab law's against the semi-infinite model's.
+    let (t1, s1) = (skin2_slab_total(1.0), tsm_transmittance(1.0, &gaussians));
+    for (k, &d) in thicknesses.iter().enumerate().skip(1) {
+        let (td, sd) = (
+            skin2_slab_total(d as f64),
+            tsm_transmittance(d as f64, &gaussians),
+        );
+        for c in 0..3 {
+            let got = rendered[k][c] / rendered[0][c];
+            let (slab, semi) = (td[c] / t1[c], sd[c] / s1[c]);
+            eprintln!(
+                "slab law, skin2, channel {c}: L({d}) / L(1) = {got:.4e}; slab law {slab:.4e} \
+                 ({:+.2} %), semi-infinite {semi:.4e} ({:+.1} %)",
+                100.0 * (got / slab - 1.0),
+                100.0 * (semi / slab - 1.0)
+            );
+            worst_ratio = worst_ratio.max((got / slab - 1.0).abs());
+            // Measured at most 1.4 % (blue, 6 mm).
+            assert!((got / slab - 1.0).abs() < 0.03, "channel {c}, d = {d} mm");
+        }
+    }
+    // The two laws are told apart: over 1 to 6 mm the semi-infinite ratio is off by 43 % (red), 39 %
+    // (green) and 3.5x (blue).
+    let (t6, s6) = (skin2_slab_total(6.0), tsm_transmittance(6.0, &gaussians));
+    for c in 0..3 {
+        let (slab, semi) = (t6[c] / t1[c], s6[c] / s1[c]);
+        assert!(
+            (semi / slab - 1.0).abs() > 0.3,
+            "channel {c}: semi-infinite T(6)/T(1) {semi} vs slab {slab}"
+        );
+    }
+    eprintln!(
+        "slab law, skin2, 1 to 6 mm: worst {:.2} % per channel, {:.2} % in the ratios to 1 mm",
+        100.0 * worst,
+        100.0 * worst_ratio
+    );
 }
 
 /// The far (u, v) the irradiance pass hands the final pass is the TSM texel's own value, stored

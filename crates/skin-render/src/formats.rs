@@ -17,6 +17,8 @@ use crate::passes::{DEPTH, RGBA16F, RGBA32F};
 
 /// Lookup tables (Beckmann, rho_dt), sampled with linear filtering.
 pub const TABLE_FORMAT: vk::Format = vk::Format::R16_SFLOAT;
+/// The thin-region weights ([`crate::transmission`]), sampled with linear filtering.
+pub const TRANSMISSION_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 /// 1x1 textures of a constant (albedo, normal or specular map given as a value; the black
 /// stand-in for unused slots), sampled with linear filtering.
 pub const CONSTANT_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
@@ -63,6 +65,11 @@ pub fn renderer_format_uses() -> Vec<FormatUse> {
             TABLE_FORMAT,
             F::SAMPLED_IMAGE | F::SAMPLED_IMAGE_FILTER_LINEAR | F::TRANSFER_DST,
             "the Beckmann and rho_dt lookup tables (sampled linearly)",
+        ),
+        u(
+            TRANSMISSION_FORMAT,
+            F::SAMPLED_IMAGE | F::SAMPLED_IMAGE_FILTER_LINEAR | F::TRANSFER_DST,
+            "the thin-region weights of each Gaussian over thickness (sampled linearly)",
         ),
         u(
             CONSTANT_FORMAT,

@@ -294,30 +294,8 @@ pub fn transmission_table(
     thicknesses_mm: &[f64],
 ) -> Result<skin_profile::transmission::TransmissionTable, MaterialError> {
     use skin_profile::transmission::{self, TransmissionSource};
-    let (what, layers) = match &desc.profile {
-        ProfileSource::Preset { name, .. } => match presets::material(name) {
-            Ok(presets::Material::Physical(layers)) => (format!("preset = \"{name}\""), layers),
-            _ => return Err(no_slab_law()),
-        },
-        ProfileSource::Physical {
-            sigma_a,
-            sigma_s_prime,
-            eta,
-            ..
-        } => {
-            let what = "sigma_a, sigma_s_prime, eta".to_string();
-            let m = Medium::new(
-                sigma_a.map(f64::from),
-                sigma_s_prime.map(f64::from),
-                *eta as f64,
-            )
-            .map_err(|source| MaterialError::Profile {
-                what: what.clone(),
-                source,
-            })?;
-            (what, vec![Layer::new(m, f64::INFINITY)])
-        }
-        ProfileSource::DeonSkin | ProfileSource::Table(_) => return Err(no_slab_law()),
+    let Some((what, layers)) = slab_law_layers(desc)? else {
+        return Err(no_slab_law());
     };
     let err = |source| MaterialError::Profile {
         what: what.clone(),
@@ -342,6 +320,36 @@ pub fn transmission_table(
         }
         other => other.map_err(err),
     }
+}
+
+/// The layers whose slab stands for a thin region of this material, with the keys that named
+/// them (for errors); `None` for a table of Gaussians, which has no slab law.
+pub fn slab_law_layers(desc: &MaterialDesc) -> Result<Option<(String, Vec<Layer>)>, MaterialError> {
+    Ok(Some(match &desc.profile {
+        ProfileSource::Preset { name, .. } => match presets::material(name) {
+            Ok(presets::Material::Physical(layers)) => (format!("preset = \"{name}\""), layers),
+            _ => return Ok(None),
+        },
+        ProfileSource::Physical {
+            sigma_a,
+            sigma_s_prime,
+            eta,
+            ..
+        } => {
+            let what = "sigma_a, sigma_s_prime, eta".to_string();
+            let m = Medium::new(
+                sigma_a.map(f64::from),
+                sigma_s_prime.map(f64::from),
+                *eta as f64,
+            )
+            .map_err(|source| MaterialError::Profile {
+                what: what.clone(),
+                source,
+            })?;
+            (what, vec![Layer::new(m, f64::INFINITY)])
+        }
+        ProfileSource::DeonSkin | ProfileSource::Table(_) => return Ok(None),
+    }))
 }
 
 fn no_slab_law() -> MaterialError {

@@ -7,11 +7,12 @@ use std::path::PathBuf;
 
 use skin_vk::{vk, Context, Image, ImageDesc, VkError};
 
-use crate::formats::{CONSTANT_FORMAT, TABLE_FORMAT};
+use crate::formats::{CONSTANT_FORMAT, TABLE_FORMAT, TRANSMISSION_FORMAT};
 use crate::harness;
-use crate::material::{AlbedoSource, ResolvedMaterial};
+use crate::material::{AlbedoSource, MaterialDesc, ResolvedMaterial};
 use crate::renderer::RenderError;
 use crate::tables::{self, Table2D};
+use crate::transmission::{transmission_texels, TransmissionTexels};
 /// Side of the procedural skin albedo.
 const PROCEDURAL_ALBEDO_SIZE: u32 = 1024;
 
@@ -29,17 +30,23 @@ pub(crate) struct TextureTexels {
     pub specular: MapTexels,
     pub beckmann: Table2D,
     pub rho_dt: Table2D,
+    pub transmission: TransmissionTexels,
 }
 
 impl TextureTexels {
-    /// Reads the material's maps (errors name the file) and computes the tables.
-    pub fn load(material: &ResolvedMaterial) -> Result<TextureTexels, RenderError> {
+    /// Reads the material's maps (errors name the file) and computes the tables, the
+    /// thin-region weights from `desc` resolved as `material`.
+    pub fn load(
+        desc: &MaterialDesc,
+        material: &ResolvedMaterial,
+    ) -> Result<TextureTexels, RenderError> {
         Ok(TextureTexels {
             albedo: albedo_texels(&material.albedo)?,
             normal: normal_texels(&material.normal_map)?,
             specular: specular_texels(&material.specular_map)?,
             beckmann: tables::beckmann_table(tables::BECKMANN_WIDTH, tables::BECKMANN_HEIGHT)?,
             rho_dt: tables::rho_dt_table(tables::RHO_DT_SIZE)?,
+            transmission: transmission_texels(desc, material)?,
         })
     }
 }
@@ -80,6 +87,8 @@ pub(crate) struct Textures {
     pub specular: Image,
     pub beckmann: Image,
     pub rho_dt: Image,
+    /// The thin-region weights w_i(d) ([`crate::transmission`]).
+    pub transmission: Image,
     /// 1x1 zero texture for unused array slots (no light, fewer Gaussians) and absent inputs.
     pub black: Image,
 }
@@ -87,15 +96,16 @@ pub(crate) struct Textures {
 impl Textures {
     /// Uploads everything; on failure destroys what was already made.
     pub fn new(ctx: &Context, t: &TextureTexels) -> Result<Textures, VkError> {
-        let makers: [&dyn Fn() -> Result<Image, VkError>; 6] = [
+        let makers: [&dyn Fn() -> Result<Image, VkError>; 7] = [
             &|| upload_map(ctx, "albedo", &t.albedo),
             &|| upload_map(ctx, "normal-map", &t.normal),
             &|| upload_map(ctx, "specular-map", &t.specular),
             &|| upload_table(ctx, "beckmann", &t.beckmann),
             &|| upload_table(ctx, "rho_dt", &t.rho_dt),
+            &|| upload_transmission(ctx, &t.transmission),
             &|| constant_texture(ctx, "black", [0.0; 4]),
         ];
-        let [albedo, normal, specular, beckmann, rho_dt, black] =
+        let [albedo, normal, specular, beckmann, rho_dt, transmission, black] =
             harness::create_all(ctx, makers, Context::destroy_image)?;
         Ok(Textures {
             albedo,
@@ -103,6 +113,7 @@ impl Textures {
             specular,
             beckmann,
             rho_dt,
+            transmission,
             black,
         })
     }
@@ -114,6 +125,7 @@ impl Textures {
             self.specular,
             self.beckmann,
             self.rho_dt,
+            self.transmission,
             self.black,
         ] {
             ctx.destroy_image(image);
@@ -152,6 +164,18 @@ fn constant_texture(ctx: &Context, name: &str, rgba: [f32; 4]) -> Result<Image, 
         &ImageDesc::new(name, 1, 1, CONSTANT_FORMAT, vk::ImageUsageFlags::SAMPLED),
         &bytes,
     )
+}
+
+/// The thin-region weights as an RGBA16F texture (one row per Gaussian).
+pub(crate) fn upload_transmission(ctx: &Context, t: &TransmissionTexels) -> Result<Image, VkError> {
+    let desc = ImageDesc::new(
+        "transmission",
+        t.width,
+        t.height,
+        TRANSMISSION_FORMAT,
+        vk::ImageUsageFlags::SAMPLED,
+    );
+    ctx.upload_image(&desc, &t.to_f16_bytes())
 }
 
 fn upload_table(ctx: &Context, name: &str, table: &Table2D) -> Result<Image, VkError> {

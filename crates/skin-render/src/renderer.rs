@@ -279,7 +279,7 @@ impl Renderer {
         let mesh = scene.mesh_for_frame(&base_mesh, 0)?;
         // Everything that reads user files runs before any device object exists, so a bad file
         // returns its error without leaking pipelines or images.
-        let texels = TextureTexels::load(&material)?;
+        let texels = TextureTexels::load(&scene.material, &material)?;
         let state = FrameState::new(scene, material, mesh)?;
 
         let pipelines = Pipelines::new(ctx, scene.render.seams)?;
@@ -470,15 +470,37 @@ impl Renderer {
         let specular = (material.specular_map != old.specular_map)
             .then(|| material_textures::specular_texels(&material.specular_map))
             .transpose()?;
+        // The thin-region weights follow the profile and its Gaussians.
+        let profile_changed = desc.profile != self.state.scene.material.profile
+            || desc.profile_model != self.state.scene.material.profile_model
+            || material.gaussians != old.gaussians;
+        let transmission = profile_changed
+            .then(|| crate::transmission::transmission_texels(desc, &material))
+            .transpose()?;
         let mut uploaded: Vec<(usize, Image)> = Vec::new();
         let maps: [(&str, &Option<MapTexels>); 3] = [
             ("albedo", &albedo),
             ("normal-map", &normal),
             ("specular-map", &specular),
         ];
+        type Upload<'a> = Box<dyn Fn() -> Result<Image, skin_vk::VkError> + 'a>;
+        let mut uploads: Vec<(usize, Upload)> = Vec::new();
         for (i, (name, texels)) in maps.into_iter().enumerate() {
-            let Some(texels) = texels else { continue };
-            match material_textures::upload_map(ctx, name, texels) {
+            if let Some(texels) = texels {
+                uploads.push((
+                    i,
+                    Box::new(move || material_textures::upload_map(ctx, name, texels)),
+                ));
+            }
+        }
+        if let Some(t) = &transmission {
+            uploads.push((
+                3,
+                Box::new(move || material_textures::upload_transmission(ctx, t)),
+            ));
+        }
+        for (i, upload) in uploads {
+            match upload() {
                 Ok(image) => uploaded.push((i, image)),
                 Err(e) => {
                     for (_, image) in uploaded {
@@ -493,7 +515,8 @@ impl Renderer {
             let slot = match i {
                 0 => &mut t.albedo,
                 1 => &mut t.normal,
-                _ => &mut t.specular,
+                2 => &mut t.specular,
+                _ => &mut t.transmission,
             };
             let old = std::mem::replace(slot, image);
             self.slots.retire(ctx, old);

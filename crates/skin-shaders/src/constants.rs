@@ -19,6 +19,10 @@ pub const BLUR_DENSE: u32 = 4;
 /// Most taps on either side of the centre in the dense kernel. GLSL: `BLUR_MAX_DENSE_TAPS`.
 pub const BLUR_MAX_DENSE_TAPS: u32 = 24;
 
+/// The thickness scale of the thin-region table's axis, t = d / (d + d0) (mm): texels crowd
+/// below it (`skin_render::transmission`). GLSL: `TRANSMISSION_D0_MM`.
+pub const TRANSMISSION_D0_MM: f32 = 4.0;
+
 /// `(name, value)` of every macro the shaders get, as GLSL source text.
 pub fn glsl_defines() -> Vec<(&'static str, String)> {
     let w = SEVEN_TAP_WEIGHTS.map(|x| format!("{x:?}"));
@@ -28,5 +32,6 @@ pub fn glsl_defines() -> Vec<(&'static str, String)> {
         ("BLUR_COVERAGE", format!("{BLUR_COVERAGE}u")),
         ("BLUR_DENSE", format!("{BLUR_DENSE}u")),
         ("BLUR_MAX_DENSE_TAPS", format!("{BLUR_MAX_DENSE_TAPS}")),
+        ("TRANSMISSION_D0_MM", format!("{TRANSMISSION_D0_MM:?}")),
     ]
 }

@@ -101,6 +101,7 @@ pub const FINAL: Program = Program {
         b(7, S, 1),
         b(8, S, MAX_LIGHTS as u32),
         b(9, S, MAX_GAUSSIANS as u32),
+        b(10, S, 1),
     ],
     push_constant_bytes: 0,
 };

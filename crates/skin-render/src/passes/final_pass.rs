@@ -1,9 +1,9 @@
 //! `final`: the skin as the camera sees it (`camera.vert` + `final.frag`): the weighted sum of
 //! the blur chain, sum_i w_i texture_i (each Gaussian's weights per channel), plus light through
 //! thin regions from the translucent shadow maps (the blurred texture i read at the far side's
-//! (u, v), weighted by e^(-d^2 / 2 v_i) with d the thickness blurred like texture i), times
-//! albedo^(1-mix) and the energy the specular lobe
-//! leaves (1 - rho_s rho_dt(N.V)), plus the Kelemen / Szirmay-Kalos specular (REFERENCE.md s. 3).
+//! (u, v), weighted by w_i(d) of [`crate::transmission`], d the thickness blurred like texture
+//! i), times albedo^(1-mix) and the energy the specular lobe leaves (1 - rho_s rho_dt(N.V)),
+//! plus the Kelemen / Szirmay-Kalos specular (REFERENCE.md s. 3).
 //! Linear radiance, depth-tested against a transient depth image.
 
 use skin_graph::{
@@ -79,6 +79,7 @@ pub(crate) fn declare<'r>(
                 Descriptor::Sampled(t.rho_dt.view, f.linear),
                 Descriptor::SampledArray(&tsm_views),
                 Descriptor::SampledArray(&stretch_views),
+                Descriptor::Sampled(t.transmission.view, f.linear),
             ],
         );
         f.draw_mesh(pc.ctx, pc.cmd);
