@@ -8,13 +8,15 @@
 //! - A table of Gaussians (deon-skin) keeps the translucent shadow map's own model,
 //!   T(d) = sum_i w_i e^(-d^2 / 2 v_i) (`cpu_reference::tsm_transmittance`).
 //! - With TSM off the front is black.
+//! - The procedural head's ear flap (a curved 3 mm flap, not a slab) lit from behind shows the
+//!   slab law's colour at the thickness the translucent shadow map measured.
 
 use std::f64::consts::PI;
 use std::path::Path;
 
 use skin_profile::{Boundary, Medium, Slab};
 use skin_render::cpu_reference::tsm_transmittance;
-use skin_tests::{final_image, render, scene};
+use skin_tests::{dump, final_image, project, render, scene};
 
 const E0: f64 = 10.0;
 
@@ -262,5 +264,160 @@ fn tsm_term_keeps_the_far_uv_exactly() {
     assert_eq!(
         rounded, 0,
         "far (u, v) rounded on the way to the final pass"
+    );
+}
+
+/// T_total(d) of a skin1 slab (the procedural head's ear flap material here).
+fn skin1_slab_total(d: f64) -> [f64; 3] {
+    let (_, s, a, eta) = skin_profile::presets::JENSEN_MEASURED[0];
+    let m = Medium::new(a, s, eta).unwrap();
+    let slab = Slab::new(m, d, Boundary::Smooth { eta }, Boundary::Smooth { eta }).unwrap();
+    slab.totals().1
+}
+
+/// The right ear flap of the procedural head (`Mesh::procedural_head`: a flattened ellipsoid 3 mm
+/// thick, tilted 30 degrees back), lit only from behind (light travelling +z, so only the flap's
+/// inner face is lit), seen face-on from outside, white albedo, skin1. At the outer face's pole
+/// the light crossed the chord of the ellipsoid along +z, 5.83 mm (analytic: the flap's semi-axes
+/// 15 and 1.5 mm and the 30 degree tilt), so the pole shows the colour of the slab law at the
+/// thickness the translucent shadow map measured there.
+#[test]
+fn ear_flap_shows_the_slab_law_colour() {
+    let tilt = 30f64.to_radians();
+    let thin = [tilt.cos(), 0.0, tilt.sin()];
+    let across = [tilt.sin(), 0.0, -tilt.cos()];
+    let center: [f64; 3] = std::array::from_fn(|k| [72.0, -5.0, -10.0][k] + 13.0 * across[k]);
+    let pole: [f64; 3] = std::array::from_fn(|k| center[k] + 1.5 * thin[k]);
+    let eye: [f64; 3] = std::array::from_fn(|k| pole[k] + 100.0 * thin[k]);
+    let text = format!(
+        r#"
+        [camera]
+        position = {eye:?}
+        target = {pole:?}
+        fov_y_deg = 24.0
+        width = 128
+        height = 128
+        [[light]]
+        kind = "directional"
+        direction = [0.0, 0.0, 1.0]
+        irradiance = [{E0}, {E0}, {E0}]
+        [environment]
+        constant = [0.0, 0.0, 0.0]
+        [mesh]
+        primitive = "head"
+        [material]
+        preset = "skin1"
+        albedo = [1.0, 1.0, 1.0]
+        [render]
+        irradiance_size = 1024
+        shadow_size = 1024
+        specular = false
+        "#
+    );
+    let s = scene(&text, Path::new("."), "tsm_ear");
+    let r = render("tsm_ear", &s, &[0]);
+    let out = &r.frames[0];
+    let img = final_image(out);
+    let dir = skin_tests::temp_dir("tsm_ear");
+    let peak = img
+        .data
+        .iter()
+        .map(|c| c[0])
+        .fold(0.0f32, f32::max)
+        .max(1e-6);
+    skin_tests::write_png(
+        &dir.join("ear_final.png"),
+        img.width as u32,
+        img.height as u32,
+        |x, y| {
+            let c = img.get(x as usize, y as usize);
+            c.map(|v| (255.0 * (v / peak).clamp(0.0, 1.0).powf(1.0 / 2.2)) as u8)[..3]
+                .try_into()
+                .unwrap()
+        },
+    );
+    eprintln!(
+        "ear: final image in {}",
+        dir.join("ear_final.png").display()
+    );
+
+    // The thickness the TSM measured at the outer pole's texel: (u, v) = (0.02 + 0.115, 0.875),
+    // row 0 at v = 1.
+    let term = dump(out, "tsm_term");
+    let (tx, ty) = (
+        (0.135 * term.width as f64) as usize,
+        ((1.0 - 0.875) * term.height as f64) as usize,
+    );
+    let d = term.get(tx, ty)[0] as f64;
+    eprintln!("ear: thickness at the outer pole {d:.3} mm (chord 5.83 mm)");
+    assert!((d - 5.83).abs() < 0.1, "TSM thickness {d} mm at the pole");
+
+    let cam = &s.camera;
+    let p = project(cam, glam::Vec3::from(pole.map(|x| x as f32))).unwrap();
+    let (px, py) = (p[0] as usize, p[1] as usize);
+    let (mut sum, mut n) = ([0.0f64; 3], 0.0);
+    for y in py - 2..=py + 2 {
+        for x in px - 2..=px + 2 {
+            let c = img.get(x, y);
+            for k in 0..3 {
+                sum[k] += c[k] as f64;
+            }
+            n += 1.0;
+        }
+    }
+    let semi = tsm_transmittance(d, &r.material.gaussians);
+    // The irradiance where that light entered (the inner face, white albedo: grey), for the
+    // radiance the slab law predicts, E T_total(d) / pi. The far (u, v) is in texture
+    // coordinates (row = v N).
+    let t = term.get(tx, ty);
+    let irr = dump(out, "irradiance");
+    // The chord from the pole along -z leaves the flap 5.04 mm across and 1.41 mm deep, where the
+    // inner face's normal makes cos = 0.5306 with the light.
+    const ENTRY_E: f64 = E0 * 0.5306;
+    let e_in = irr.get(
+        (t[1] as f64 * irr.width as f64) as usize,
+        (t[2] as f64 * irr.height as f64) as usize,
+    )[0] as f64;
+    let radiance = sum.map(|s| s / n);
+    let predicted = skin1_slab_total(d).map(|t| e_in * t / PI);
+    eprintln!(
+        "ear: irradiance where the light entered {e_in:.3} (E cos = {ENTRY_E:.3} at the chord's \
+         entry point); radiance at the pole {radiance:.4?}, E T_total(d) / pi {predicted:.4?}"
+    );
+    // Measured +0.26 %: the far (u, v) is where the light entered.
+    assert!(
+        (e_in / ENTRY_E - 1.0).abs() < 0.01,
+        "irradiance {e_in} where the light entered"
+    );
+    // The colour as ratios to red: green / red and blue / red, rendered against the slab law
+    // (measured +6.6 % and +10 %: the thickness is blurred per Gaussian over a curved flap, not a
+    // slab) and the semi-infinite model (+63 % and 23x).
+    for (c, limit) in [(1, 0.15), (2, 0.25)] {
+        let (got, slab, semi) = (
+            radiance[c] / radiance[0],
+            predicted[c] / predicted[0],
+            semi[c] / semi[0],
+        );
+        eprintln!(
+            "ear: channel {c} / red: rendered {got:.4e}, slab law {slab:.4e} ({:+.1} %), \
+             semi-infinite {semi:.4e} ({:+.1} %)",
+            100.0 * (got / slab - 1.0),
+            100.0 * (semi / slab - 1.0)
+        );
+        assert!(
+            (got / slab - 1.0).abs() < limit,
+            "channel {c} / red: {got} vs {slab}"
+        );
+        assert!(semi / slab - 1.0 > 0.5, "the laws differ: {semi} vs {slab}");
+    }
+    // The red radiance against E T_total(d) / pi with the irradiance where the light entered:
+    // measured +4.5 %.
+    let e = radiance[0] / predicted[0] - 1.0;
+    assert!(
+        e.abs() < 0.1,
+        "red: {} vs {} ({:+.1} %)",
+        radiance[0],
+        predicted[0],
+        100.0 * e
     );
 }
