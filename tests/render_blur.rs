@@ -6,9 +6,10 @@
 //! dumped `blur{i}` is compared with that CPU convolution of the dumped irradiance, over the interior
 //! (3 sigma of the widest blur from the border, where clamp-to-edge sampling differs).
 //!
-//! Tolerance: RMS error below 2 % of the mean. The GPU pass is a 7-tap kernel at bilinear offsets,
-//! not a sampled Gaussian; it matches the variance exactly (step scaled by 1/sqrt(1.0789)) but not
-//! the shape, and its bilinear taps add a little variance where a step is a fraction of a texel.
+//! Tolerance: the RMS error over the image's contrast (the reference's standard deviation: the
+//! mean would hide errors as the widest blurs flatten the checker), per step about 2.5x what is
+//! measured (0.03 to 1.2 %). The GPU pass matches each step's variance exactly (issue 13 item 17;
+//! tests/blur_kernel.rs) but not the Gaussian's shape.
 //! On a plane mapped 2:1 (uv_scale = [2, 1]) the same must hold with stretch correction on, and fail
 //! by a wide margin with it off (the blur then uses one mean texel density for both axes).
 
@@ -142,12 +143,16 @@ fn blur_chain_matches_cpu_gaussians_on_a_square_plane() {
             c.stretch[k]
         );
     }
-    for (i, d) in c.diffs.iter().enumerate() {
+    // RMS error over the image's contrast, per step: measured 0.029, 0.300, 0.211, 0.289 and
+    // 0.549 % (limits about 2.5x).
+    let limits = [0.075e-2, 0.75e-2, 0.55e-2, 0.75e-2, 1.4e-2];
+    for (i, (d, limit)) in c.diffs.iter().zip(limits).enumerate() {
         assert!(
-            d.rel_mean() < 0.02,
-            "blur{}: RMS {:.4} of the mean",
+            d.rel_contrast() < limit,
+            "blur{}: RMS {:.4} % of the contrast (limit {:.3} %)",
             i + 1,
-            d.rel_mean()
+            100.0 * d.rel_contrast(),
+            100.0 * limit
         );
     }
 }
@@ -169,12 +174,15 @@ fn stretch_correction_makes_a_2to1_plane_blur_anisotropically() {
         "stretch V {}",
         on.stretch[1]
     );
-    for (i, (a, b)) in on.diffs.iter().zip(&off.diffs).enumerate() {
+    // RMS error over the contrast with stretch on: measured 0.034, 0.246, 0.229, 0.379 and 1.182 %.
+    let limits = [0.085e-2, 0.6e-2, 0.6e-2, 0.95e-2, 3.0e-2];
+    for (i, ((a, b), limit)) in on.diffs.iter().zip(&off.diffs).zip(limits).enumerate() {
         assert!(
-            a.rel_mean() < 0.02,
-            "stretch on, blur{}: RMS {:.4} of the mean",
+            a.rel_contrast() < limit,
+            "stretch on, blur{}: RMS {:.4} % of the contrast (limit {:.3} %)",
             i + 1,
-            a.rel_mean()
+            100.0 * a.rel_contrast(),
+            100.0 * limit
         );
         // Stretch off blurs U with variance (7.24 / 10.24)^2 = 0.5x and V with 2x the right one.
         assert!(
