@@ -10,6 +10,7 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
 use crate::error::{VkError, VkResultExt};
+use crate::queue_lock::{shared_queue_lock, QueueGuard, QueueLock};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
@@ -169,8 +170,9 @@ pub struct Context {
     pub(crate) allocations: AtomicU64,
     pub(crate) wait_counters: crate::counters::WaitCounters,
     live: Mutex<HashMap<(ObjectKind, u64), String>>,
-    /// Serialises `vkQueueSubmit2` (the queue must be externally synchronised).
-    pub(crate) queue_lock: Mutex<()>,
+    /// Serialises `vkQueueSubmit2` and `vkQueueWaitIdle` (the queue must be externally
+    /// synchronised): shared by every context on this `VkQueue`, or the engine's own.
+    queue_lock: Arc<dyn QueueLock>,
     torn_down: bool,
 }
 
@@ -605,6 +607,7 @@ impl Context {
                 }));
             }
         };
+        let queue_lock = shared_queue_lock(queue);
         let ctx = Self::assemble(
             handles,
             Ownership::Owned,
@@ -613,6 +616,7 @@ impl Context {
             debug_instance,
             messenger,
             messages,
+            queue_lock,
         );
         ctx.set_name(ctx.device.handle(), &format!("{} device", desc.app_name));
         ctx.set_name(ctx.queue, &format!("{} queue", desc.app_name));
@@ -627,6 +631,7 @@ impl Context {
         debug_utils_instance: Option<ash::ext::debug_utils::Instance>,
         messenger: vk::DebugUtilsMessengerEXT,
         messages: Arc<MessageSink>,
+        queue_lock: Arc<dyn QueueLock>,
     ) -> Context {
         let push_descriptor = ash::khr::push_descriptor::Device::new(&h.instance, &h.device);
         let debug_utils = debug_utils_instance
@@ -650,19 +655,36 @@ impl Context {
             allocations: AtomicU64::new(0),
             wait_counters: Default::default(),
             live: Mutex::new(HashMap::new()),
-            queue_lock: Mutex::new(()),
+            queue_lock,
             torn_down: false,
         }
     }
 
     /// Wrap handles an engine created. The engine keeps ownership: `finish`/`Drop` destroy only
     /// what the context itself made (allocator memory, leaked tracked objects), never the
-    /// instance, device or queue. No messenger is installed (validation is the engine's).
+    /// instance, device or queue, and never wait for the engine's work (no `vkDeviceWaitIdle`).
+    /// No messenger is installed (validation is the engine's). The queue is locked with the lock
+    /// every context on this `VkQueue` shares ([`crate::shared_queue_lock`]); an engine that
+    /// submits to it too gives its own with [`Context::from_external_with_queue_lock`].
     ///
     /// # Safety
     /// The handles must be valid, belong together, and outlive the context; the device must
     /// have Vulkan 1.3 `synchronization2` + `dynamicRendering` and `VK_KHR_push_descriptor`.
     pub unsafe fn from_external(ext: ExternalHandles) -> Result<Context, VkError> {
+        let lock = shared_queue_lock(ext.queue);
+        // SAFETY: forwarded from the caller's contract.
+        unsafe { Self::from_external_with_queue_lock(ext, lock) }
+    }
+
+    /// [`Context::from_external`] with the engine's lock of the queue: the context takes it around
+    /// each `vkQueueSubmit2` and `vkQueueWaitIdle` and nowhere else.
+    ///
+    /// # Safety
+    /// As [`Context::from_external`]; `queue_lock` must exclude every other use of the queue.
+    pub unsafe fn from_external_with_queue_lock(
+        ext: ExternalHandles,
+        queue_lock: Arc<dyn QueueLock>,
+    ) -> Result<Context, VkError> {
         // Whether the engine enabled VK_EXT_conservative_rasterization is unknown: report it off.
         let info = query_info(&ext.instance, ext.physical_device, ext.queue_family, false);
         let allocator = Allocator::new(&AllocatorCreateDesc {
@@ -688,6 +710,7 @@ impl Context {
             debug_instance,
             vk::DebugUtilsMessengerEXT::null(),
             Arc::new(Mutex::new(Vec::new())),
+            queue_lock,
         ))
     }
 
@@ -793,21 +816,39 @@ impl Context {
         self.live_lock().remove(&(kind, handle.as_raw()));
     }
 
+    /// Holds the queue's lock until the guard drops: around `vkQueueSubmit2` and
+    /// `vkQueueWaitIdle` only.
+    pub(crate) fn lock_queue(&self) -> QueueGuard<'_> {
+        QueueGuard::new(&*self.queue_lock)
+    }
+
     pub(crate) fn allocator(&self) -> MutexGuard<'_, Allocator> {
         self.allocator.lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    /// Wait idle, destroy leaked tracked objects, free the allocator, and (when owned) destroy
-    /// the device, messenger and instance. Returns the leaked objects' descriptions.
+    /// Wait idle (an owned device; an engine's only for the queue, and only when objects leaked),
+    /// destroy leaked tracked objects, free the allocator, and (when owned) destroy the device,
+    /// messenger and instance. Returns the leaked objects' descriptions.
     fn teardown(&mut self) -> Vec<String> {
         if self.torn_down {
             return Vec::new();
         }
         self.torn_down = true;
-        // SAFETY: the device is valid until destroyed below; waiting has no preconditions.
-        let _ = unsafe { self.device.device_wait_idle() };
-        self.count_wait(crate::counters::BlockingWait::DeviceWaitIdle);
         let mut leaked: Vec<((ObjectKind, u64), String)> = self.live_lock().drain().collect();
+        if self.ownership == Ownership::Owned {
+            // SAFETY: the device is ours and valid until destroyed below.
+            let _ = unsafe { self.device.device_wait_idle() };
+            self.count_wait(crate::counters::BlockingWait::DeviceWaitIdle);
+        } else if !leaked.is_empty() {
+            // An engine's device: our own finished work needs no wait (every owner waited for
+            // its submissions), and the engine's is not ours to wait for. Leaked objects may
+            // still be in use by work we submitted: wait for the queue, under its lock.
+            let _queue = self.lock_queue();
+            // SAFETY: the queue is externally synchronised by its lock; failure (device lost)
+            // leaves nothing to wait for.
+            let _ = unsafe { self.device.queue_wait_idle(self.queue) };
+            self.count_wait(crate::counters::BlockingWait::QueueWaitIdle);
+        }
         leaked.sort_by_key(|l| l.0);
         let d = &self.device;
         for ((kind, raw), _) in &leaked {
@@ -864,8 +905,8 @@ impl Context {
             .collect()
     }
 
-    /// Wait idle, check that no image/buffer/sampler/pipeline/query pool made through this
-    /// context is alive and no validation message was captured, then destroy what the
+    /// Wait idle (see `teardown`: never for an engine's work), check that no
+    /// image/buffer/sampler/pipeline/query pool made through this context is alive and no validation message was captured, then destroy what the
     /// context owns. Leaked objects are destroyed too, and named in the error.
     pub fn finish(mut self) -> Result<(), VkError> {
         let leaked = self.teardown();

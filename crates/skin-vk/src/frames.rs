@@ -284,7 +284,7 @@ impl FrameRing {
         unsafe { d.end_command_buffer(cmd) }.call("vkEndCommandBuffer")?;
         unsafe { d.reset_fences(&[fence]) }.call("vkResetFences")?;
         let submitted = {
-            let _queue = ctx.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
+            let _queue = ctx.lock_queue();
             // SAFETY: the queue is externally synchronised by the context's queue lock; `cmd` is
             // executable; the fence is unsignalled.
             unsafe { d.queue_submit2(ctx.queue(), &submit, fence) }.call("vkQueueSubmit2")
@@ -292,7 +292,7 @@ impl FrameRing {
         if submitted.is_err() {
             // Nothing will signal the fence: signal it with an empty submission so that the next
             // `begin` does not wait forever.
-            let _queue = ctx.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
+            let _queue = ctx.lock_queue();
             // SAFETY: an empty submission that only signals the unsignalled fence.
             let _ = unsafe { d.queue_submit2(ctx.queue(), &[], fence) };
         }

@@ -18,6 +18,7 @@ mod error;
 mod format;
 mod frames;
 mod pipeline;
+mod queue_lock;
 mod resources;
 mod state;
 pub mod testing;
@@ -35,6 +36,7 @@ pub use frames::{FrameEnd, FrameRing};
 pub use pipeline::{
     ComputePipelineDesc, DescriptorBinding, DescriptorKind, GraphicsPipelineDesc, Pipeline,
 };
+pub use queue_lock::{shared_queue_lock, QueueLock};
 pub use resources::{Buffer, BufferDesc, Image, ImageDesc, Sampler, SamplerDesc};
 pub use state::ImageState;
 pub use timer::GpuTimer;

@@ -130,7 +130,7 @@ impl Context {
             let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmd_infos)];
             submit_attempted = true;
             {
-                let _queue = self.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
+                let _queue = self.lock_queue();
                 // SAFETY: the queue is externally synchronised by `queue_lock`; `cmd` is
                 // executable; `fence` is unsignalled.
                 unsafe { d.queue_submit2(self.queue, &submit, fence) }.call("vkQueueSubmit2")?;
@@ -144,7 +144,7 @@ impl Context {
             // it so): wait for the queue before destroying the fence and the command buffer
             // it uses (VUID-vkDestroyFence-fence-01120, VUID-vkDestroyCommandPool-
             // commandPool-00041). vkQueueWaitIdle's queue is externally synchronised too.
-            let _queue = self.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
+            let _queue = self.lock_queue();
             // SAFETY: the queue is ours to wait on while we hold its lock. Its own failure
             // (device lost) leaves nothing to wait for.
             let _ = unsafe { d.queue_wait_idle(self.queue) };
