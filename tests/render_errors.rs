@@ -188,7 +188,7 @@ fn failed_creation_frees_every_object_it_made() {
     let before = r.render(&ctx, 0, options).expect("frame").image;
     let live = ctx.live_object_count();
     let mut bad = good.material.clone();
-    bad.normal_map = Some(wide.clone());
+    bad.normal_map = Some(skin_render::material::MapSource::File(wide.clone()));
     let e = r
         .set_material(&ctx, &bad)
         .expect_err("too wide")

@@ -242,7 +242,8 @@ fn load_like_the_renderer(path: &Path) -> Result<Vec<String>, String> {
     if let AlbedoSource::Map(p) = &material.albedo {
         skin_io::load_texture_rgba8(p, true).map_err(|e| s(&e))?;
     }
-    for p in material.normal_map.iter().chain(&material.specular_map) {
+    let maps = material.normal_map.iter().chain(&material.specular_map);
+    for p in maps.filter_map(|m| m.path()) {
         skin_io::load_texture_rgba8(p, false).map_err(|e| s(&e))?;
     }
     if let EnvironmentSource::Map(p) = &scene.environment.source {

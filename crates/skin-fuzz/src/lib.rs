@@ -127,6 +127,7 @@ fn primitive_mesh(scene: &Scene) -> Result<Option<Mesh>, String> {
         MeshSource::Plane { segments, .. } => segments * segments,
         MeshSource::Slab { segments, .. } => segments * segments * 2,
         MeshSource::Head => 0,
+        MeshSource::Memory(m) => m.positions.len() as u32,
     };
     if segments > 1_000_000 {
         return Ok(None);

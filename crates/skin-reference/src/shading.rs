@@ -18,7 +18,7 @@ use std::f32::consts::PI;
 
 use glam::{Vec2, Vec3, Vec4};
 use skin_render::environment::{self, Sh9};
-use skin_render::material::{AlbedoSource, ResolvedMaterial};
+use skin_render::material::{AlbedoSource, MapSource, ResolvedMaterial, TexelImage};
 use skin_render::scene::{EnvironmentSource, Light, Scene};
 use skin_render::tables::{self, Table2D};
 use skin_render::Mesh;
@@ -59,6 +59,20 @@ impl Texture {
         Texture {
             width: tex.width,
             height: tex.height,
+            texels,
+        }
+    }
+
+    /// From texels in memory (decoded to linear as the GPU's sampler decodes them).
+    pub fn from_texels(t: &TexelImage) -> Texture {
+        let texels = t
+            .to_rgba_f32()
+            .chunks_exact(4)
+            .map(|p| [p[0], p[1], p[2], p[3]])
+            .collect();
+        Texture {
+            width: t.width(),
+            height: t.height(),
             texels,
         }
     }
@@ -197,16 +211,22 @@ impl Shading {
             AlbedoSource::ProceduralSkin => {
                 Texture::from_rgba8(&skin_render::material::procedural_skin_albedo(1024)?)
             }
+            AlbedoSource::Memory(t) => Texture::from_texels(t),
         };
-        let linear_map = |path: &Option<std::path::PathBuf>, default: [f32; 4]| {
-            path.as_ref().map_or(Ok(Texture::constant(default)), |p| {
+        let linear_map = |map: &Option<MapSource>, default: [f32; 4]| match map {
+            None => Ok(Texture::constant(default)),
+            Some(MapSource::File(p)) => {
                 skin_io::load_texture_rgba8(p, false).map(|t| Texture::from_rgba8(&t))
-            })
+            }
+            Some(MapSource::Memory(t)) => Ok(Texture::from_texels(t)),
         };
         let k = scene.environment.intensity;
         let environment_sh = match &scene.environment.source {
             EnvironmentSource::Constant(c) => environment::sh9_constant(c.map(|v| v * k)),
             EnvironmentSource::Map(path) => environment::sh9_from_exr(path, k)?,
+            EnvironmentSource::Texels(t) => {
+                environment::sh9_from_equirect(t.width(), t.height(), &t.to_rgba_f32(), k)
+            }
         };
         Ok(Shading {
             lights: scene.lights.clone(),

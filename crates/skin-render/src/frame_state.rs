@@ -8,11 +8,11 @@ use glam::{Mat4, Vec3};
 use skin_shaders::interface::{FrameUniforms, LightUniform, MAX_LIGHTS};
 use skin_vk::vk;
 
-use crate::environment::{sh9_constant, sh9_from_exr, Sh9};
+use crate::environment::{sh9_constant, sh9_from_equirect, sh9_from_exr, Sh9};
 use crate::material::ResolvedMaterial;
 use crate::mesh::{Bounds, Mesh};
 use crate::renderer::RenderError;
-use crate::scene::{Camera, EnvironmentSource, Light, Scene};
+use crate::scene::{Camera, Environment, EnvironmentSource, Light, Scene};
 
 /// Fresnel reflectance at normal incidence for skin, eta = 1.4 (REFERENCE.md s. 3).
 const SKIN_F0: f32 = 0.028;
@@ -156,10 +156,12 @@ pub(crate) fn check_scalars(s: &MaterialScalars) -> Result<(), RenderError> {
     in_range("mix", s.mix, 0.0, 1.0)
 }
 
-/// New vertices for the same topology: one position and one normal per vertex, all finite.
+/// New vertices for the same topology: one position and one normal (and tangent, when given) per
+/// vertex, all finite.
 pub(crate) fn check_vertices(
     positions: &[[f32; 3]],
     normals: &[[f32; 3]],
+    tangents: Option<&[[f32; 4]]>,
     expected: usize,
 ) -> Result<(), RenderError> {
     if positions.len() != expected || normals.len() != expected {
@@ -174,7 +176,33 @@ pub(crate) fn check_vertices(
             return Err(not_finite(format!("{name}[{i}] = {:?}", values[i])));
         }
     }
+    if let Some(tangents) = tangents {
+        if tangents.len() != expected {
+            return Err(RenderError::VertexCount {
+                positions: positions.len(),
+                normals: tangents.len(),
+                expected,
+            });
+        }
+        if let Some(i) = tangents
+            .iter()
+            .position(|v| !v.iter().all(|c| c.is_finite()))
+        {
+            return Err(not_finite(format!("tangents[{i}] = {:?}", tangents[i])));
+        }
+    }
     Ok(())
+}
+
+/// The environment radiance as SH at intensity 1 (`intensity` applies on top).
+fn environment_unit_sh(source: &EnvironmentSource) -> Result<Sh9, RenderError> {
+    Ok(match source {
+        EnvironmentSource::Constant(c) => sh9_constant(*c),
+        EnvironmentSource::Map(path) => sh9_from_exr(path, 1.0)?,
+        EnvironmentSource::Texels(t) => {
+            sh9_from_equirect(t.width(), t.height(), &t.to_rgba_f32(), 1.0)
+        }
+    })
 }
 
 impl FrameState {
@@ -184,10 +212,7 @@ impl FrameState {
         material: ResolvedMaterial,
         mesh: Mesh,
     ) -> Result<FrameState, RenderError> {
-        let environment_unit_sh = match &scene.environment.source {
-            EnvironmentSource::Constant(c) => sh9_constant(*c),
-            EnvironmentSource::Map(path) => sh9_from_exr(path, 1.0)?,
-        };
+        let environment_unit_sh = environment_unit_sh(&scene.environment.source)?;
         let mut state = FrameState {
             scene: scene.clone(),
             material,
@@ -214,8 +239,18 @@ impl FrameState {
         self.environment_sh = match &self.scene.environment.source {
             // As a scene file is read: the constant radiance scaled, then projected.
             EnvironmentSource::Constant(c) => sh9_constant(c.map(|v| v * k)),
-            EnvironmentSource::Map(_) => self.environment_unit_sh.map(|c| c.map(|v| v * k)),
+            EnvironmentSource::Map(_) | EnvironmentSource::Texels(_) => {
+                self.environment_unit_sh.map(|c| c.map(|v| v * k))
+            }
         };
+    }
+
+    /// A new environment (intensity checked by the caller); a map is projected on the CPU.
+    pub fn set_environment(&mut self, environment: &Environment) -> Result<(), RenderError> {
+        self.environment_unit_sh = environment_unit_sh(&environment.source)?;
+        self.scene.environment = environment.clone();
+        self.set_environment_intensity(environment.intensity);
+        Ok(())
     }
 
     /// Replace the whole mesh (same topology): an animation frame.
@@ -224,11 +259,20 @@ impl FrameState {
         self.mesh_changed();
     }
 
-    /// New positions and normals (checked by [`check_vertices`]); tangents follow from the UVs.
-    pub fn set_vertices(&mut self, positions: &[[f32; 3]], normals: &[[f32; 3]]) {
+    /// New positions and normals (checked by [`check_vertices`]); tangents as given, or
+    /// recomputed from the UVs.
+    pub fn set_vertices(
+        &mut self,
+        positions: &[[f32; 3]],
+        normals: &[[f32; 3]],
+        tangents: Option<&[[f32; 4]]>,
+    ) {
         self.mesh.positions.copy_from_slice(positions);
         self.mesh.normals.copy_from_slice(normals);
-        self.mesh.compute_tangents();
+        match tangents {
+            Some(t) => self.mesh.tangents.copy_from_slice(t),
+            None => self.mesh.compute_tangents(),
+        }
         self.mesh_changed();
     }
 

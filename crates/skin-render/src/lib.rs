@@ -21,6 +21,7 @@ pub mod scene;
 pub mod scene_check;
 pub mod tables;
 mod target;
+pub mod texels;
 pub mod transmission;
 
 pub use material::{MaterialError, ResolvedMaterial};

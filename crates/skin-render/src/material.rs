@@ -16,9 +16,12 @@
 //! The Gaussians are sorted by variance, ascending, and validated.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use skin_profile::models::{self, ProfileModel};
 use skin_profile::{presets, Gaussian, Layer, Medium};
+
+pub use crate::texels::{MapSource, TexelFormat, TexelImage};
 
 /// Errors while resolving a material. Messages name the key or preset at fault.
 #[derive(Debug, thiserror::Error)]
@@ -60,6 +63,8 @@ pub enum AlbedoSource {
     Map(PathBuf),
     /// [`procedural_skin_albedo`], laid out for the procedural head's UV islands.
     ProceduralSkin,
+    /// Colour texels in memory (sampled at (u, 1 - v), as a map file is).
+    Memory(Arc<TexelImage>),
 }
 
 /// The `[material]` section after validation (see [`crate::scene`]).
@@ -68,9 +73,9 @@ pub struct MaterialDesc {
     pub profile: ProfileSource,
     pub albedo: AlbedoSource,
     /// Tangent-space normal map, linear (UNORM), OpenGL convention (+Y = +V).
-    pub normal_map: Option<PathBuf>,
+    pub normal_map: Option<MapSource>,
     /// Specular intensity map, linear; scales rho_s.
-    pub specular_map: Option<PathBuf>,
+    pub specular_map: Option<MapSource>,
     pub rho_s: f32,
     /// Beckmann roughness m.
     pub roughness: f32,
@@ -88,8 +93,8 @@ pub struct ResolvedMaterial {
     /// Total diffuse reflectance per channel = sum of the weights.
     pub rd: [f32; 3],
     pub albedo: AlbedoSource,
-    pub normal_map: Option<PathBuf>,
-    pub specular_map: Option<PathBuf>,
+    pub normal_map: Option<MapSource>,
+    pub specular_map: Option<MapSource>,
     pub rho_s: f32,
     /// Beckmann roughness m.
     pub roughness: f32,
@@ -210,6 +215,21 @@ pub fn resolve(desc: &MaterialDesc) -> Result<ResolvedMaterial, MaterialError> {
         }
     };
     validate_gaussians(&fitted.gaussians)?;
+    for (key, map) in [
+        ("normal_map", &desc.normal_map),
+        ("specular_map", &desc.specular_map),
+    ] {
+        if let Some(MapSource::Memory(t)) = map {
+            if t.format() == TexelFormat::Rgba8Srgb {
+                return Err(MaterialError::Invalid {
+                    key,
+                    message: "sRGB texels are for colour; this map is linear (use RGBA8 UNORM, \
+                              RGBA16F or RGBA32F)"
+                        .into(),
+                });
+            }
+        }
+    }
     Ok(ResolvedMaterial {
         gaussians: fitted.gaussians,
         rd: fitted.rd,

@@ -3,13 +3,15 @@
 //! and a black texture for unused slots. Files are read into [`TextureTexels`] first, so that a
 //! bad file is reported before any device object exists.
 
-use std::path::PathBuf;
+use std::sync::Arc;
 
 use skin_vk::{vk, Context, Image, ImageDesc, VkError};
 
 use crate::formats::{CONSTANT_FORMAT, TABLE_FORMAT, TRANSMISSION_FORMAT};
 use crate::harness;
-use crate::material::{AlbedoSource, MaterialDesc, ResolvedMaterial};
+use crate::material::{
+    AlbedoSource, MapSource, MaterialDesc, ResolvedMaterial, TexelFormat, TexelImage,
+};
 use crate::renderer::RenderError;
 use crate::tables::{self, Table2D};
 use crate::transmission::{transmission_texels, TransmissionTexels};
@@ -21,6 +23,8 @@ pub(crate) enum MapTexels {
     /// A 1x1 RGBA16F texture of this value (within 2^-11 relative: `formats`' tests).
     Constant([f32; 4]),
     Image(skin_io::Texture),
+    /// Texels given in memory (checked when they were made).
+    Memory(Arc<TexelImage>),
 }
 
 /// Everything [`Textures::new`] uploads, read from files and computed on the CPU.
@@ -59,25 +63,27 @@ pub(crate) fn albedo_texels(albedo: &AlbedoSource) -> Result<MapTexels, RenderEr
         AlbedoSource::ProceduralSkin => MapTexels::Image(crate::material::procedural_skin_albedo(
             PROCEDURAL_ALBEDO_SIZE,
         )?),
+        AlbedoSource::Memory(texels) => MapTexels::Memory(texels.clone()),
     })
 }
 
-/// A linear (UNORM) map, or `default` without one.
-fn linear_texels(path: &Option<PathBuf>, default: [f32; 4]) -> Result<MapTexels, RenderError> {
-    Ok(match path {
-        Some(p) => MapTexels::Image(skin_io::load_texture_rgba8(p, false)?),
+/// A linear map (a UNORM file, or texels in memory), or `default` without one.
+fn linear_texels(map: &Option<MapSource>, default: [f32; 4]) -> Result<MapTexels, RenderError> {
+    Ok(match map {
+        Some(MapSource::File(p)) => MapTexels::Image(skin_io::load_texture_rgba8(p, false)?),
+        Some(MapSource::Memory(texels)) => MapTexels::Memory(texels.clone()),
         None => MapTexels::Constant(default),
     })
 }
 
 /// The tangent-space normal map; without one the flat normal (0, 0, 1).
-pub(crate) fn normal_texels(path: &Option<PathBuf>) -> Result<MapTexels, RenderError> {
-    linear_texels(path, [0.5, 0.5, 1.0, 1.0])
+pub(crate) fn normal_texels(map: &Option<MapSource>) -> Result<MapTexels, RenderError> {
+    linear_texels(map, [0.5, 0.5, 1.0, 1.0])
 }
 
 /// The specular intensity map; without one 1 (rho_s as given).
-pub(crate) fn specular_texels(path: &Option<PathBuf>) -> Result<MapTexels, RenderError> {
-    linear_texels(path, [1.0; 4])
+pub(crate) fn specular_texels(map: &Option<MapSource>) -> Result<MapTexels, RenderError> {
+    linear_texels(map, [1.0; 4])
 }
 
 /// The material's textures and lookup tables (sampled by the irradiance and final passes).
@@ -133,26 +139,42 @@ impl Textures {
     }
 }
 
-/// A map: an RGBA8 image with a full mip chain (sRGB when the texture says so), or a constant.
+/// A map: an image with a full mip chain (an RGBA8 file, sRGB when the texture says so, or texels
+/// in memory in their own format), or a constant.
 pub(crate) fn upload_map(ctx: &Context, name: &str, map: &MapTexels) -> Result<Image, VkError> {
-    let tex = match map {
+    let half_bytes: Vec<u8>;
+    let (width, height, format, bytes) = match map {
         MapTexels::Constant(c) => return constant_texture(ctx, name, *c),
-        MapTexels::Image(tex) => tex,
+        MapTexels::Image(tex) => {
+            let format = if tex.srgb {
+                vk::Format::R8G8B8A8_SRGB
+            } else {
+                vk::Format::R8G8B8A8_UNORM
+            };
+            (tex.width, tex.height, format, &tex.rgba8[..])
+        }
+        // 32-bit floats are converted to half floats: maps are filtered linearly, which not every
+        // device supports for 32-bit formats (issue 13 item 9).
+        MapTexels::Memory(t) if t.format() == TexelFormat::Rgba32F => {
+            half_bytes = t
+                .bytes()
+                .chunks_exact(4)
+                .flat_map(|b| {
+                    half::f16::from_f32(f32::from_le_bytes([b[0], b[1], b[2], b[3]])).to_le_bytes()
+                })
+                .collect::<Vec<u8>>();
+            (
+                t.width(),
+                t.height(),
+                vk::Format::R16G16B16A16_SFLOAT,
+                &half_bytes[..],
+            )
+        }
+        MapTexels::Memory(t) => (t.width(), t.height(), t.format().vk_format(), t.bytes()),
     };
-    let format = if tex.srgb {
-        vk::Format::R8G8B8A8_SRGB
-    } else {
-        vk::Format::R8G8B8A8_UNORM
-    };
-    let mut desc = ImageDesc::new(
-        name,
-        tex.width,
-        tex.height,
-        format,
-        vk::ImageUsageFlags::SAMPLED,
-    );
-    desc.mip_levels = 32 - tex.width.max(tex.height).leading_zeros();
-    ctx.upload_image(&desc, &tex.rgba8)
+    let mut desc = ImageDesc::new(name, width, height, format, vk::ImageUsageFlags::SAMPLED);
+    desc.mip_levels = 32 - width.max(height).leading_zeros();
+    ctx.upload_image(&desc, bytes)
 }
 
 fn constant_texture(ctx: &Context, name: &str, rgba: [f32; 4]) -> Result<Image, VkError> {

@@ -76,7 +76,7 @@ use crate::mesh::Mesh;
 use crate::passes::{
     blur_chain, dump, final_pass, irradiance, seams, shadow, FrameInputs, Pipelines, RGBA16F,
 };
-use crate::scene::{Camera, Light, Scene};
+use crate::scene::{Camera, Environment, EnvironmentSource, Light, Scene};
 
 /// The most frames in flight a renderer keeps resources for.
 pub const MAX_FRAMES_IN_FLIGHT: usize = 3;
@@ -410,20 +410,23 @@ impl Renderer {
 
     /// Scale of the environment's radiance (the scene's `[environment] intensity`), >= 0.
     pub fn set_environment_intensity(&mut self, intensity: f32) -> Result<(), RenderError> {
-        if !intensity.is_finite() {
-            return Err(RenderError::NotFinite {
-                what: format!("environment intensity = {intensity}"),
-            });
-        }
-        if intensity < 0.0 {
-            return Err(RenderError::OutOfRange {
-                what: "environment intensity",
-                value: intensity,
-                range: ">= 0".into(),
-            });
-        }
+        check_environment_intensity(intensity)?;
         self.state.set_environment_intensity(intensity);
         Ok(())
+    }
+
+    /// The environment: constant radiance, an EXR map or texels in memory (projected to SH on
+    /// the CPU), and its intensity. Uniforms only; on error nothing changes.
+    pub fn set_environment(&mut self, environment: &Environment) -> Result<(), RenderError> {
+        check_environment_intensity(environment.intensity)?;
+        if let EnvironmentSource::Constant(c) = environment.source {
+            if !c.iter().all(|v| v.is_finite() && *v >= 0.0) {
+                return Err(RenderError::NotFinite {
+                    what: format!("environment constant = {c:?} (finite and >= 0 is needed)"),
+                });
+            }
+        }
+        self.state.set_environment(environment)
     }
 
     /// rho_s, roughness and mix (uniforms only).
@@ -553,8 +556,22 @@ impl Renderer {
         positions: &[[f32; 3]],
         normals: &[[f32; 3]],
     ) -> Result<(), RenderError> {
-        check_vertices(positions, normals, self.state.mesh.positions.len())?;
-        self.state.set_vertices(positions, normals);
+        check_vertices(positions, normals, None, self.state.mesh.positions.len())?;
+        self.state.set_vertices(positions, normals, None);
+        Ok(())
+    }
+
+    /// [`Renderer::update_vertices`] with the tangents given (xyz along +u, w the handedness)
+    /// instead of recomputed from the UVs.
+    pub fn update_vertices_with_tangents(
+        &mut self,
+        positions: &[[f32; 3]],
+        normals: &[[f32; 3]],
+        tangents: &[[f32; 4]],
+    ) -> Result<(), RenderError> {
+        let n = self.state.mesh.positions.len();
+        check_vertices(positions, normals, Some(tangents), n)?;
+        self.state.set_vertices(positions, normals, Some(tangents));
         Ok(())
     }
 
@@ -859,6 +876,22 @@ impl Sampled {
     fn destroy(self, ctx: &Context) {
         ctx.destroy_sampler(self.0);
     }
+}
+
+fn check_environment_intensity(intensity: f32) -> Result<(), RenderError> {
+    if !intensity.is_finite() {
+        return Err(RenderError::NotFinite {
+            what: format!("environment intensity = {intensity}"),
+        });
+    }
+    if intensity < 0.0 {
+        return Err(RenderError::OutOfRange {
+            what: "environment intensity",
+            value: intensity,
+            range: ">= 0".into(),
+        });
+    }
+    Ok(())
 }
 
 fn check_gaussians(material: &ResolvedMaterial) -> Result<(), RenderError> {

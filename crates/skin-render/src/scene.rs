@@ -54,14 +54,16 @@
 
 use std::f32::consts::TAU;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use glam::{Mat4, Vec3};
 use serde::Deserialize;
 
 use skin_shaders::interface::MAX_LIGHTS;
 
-use crate::material::{self, AlbedoSource, MaterialDesc, ProfileSource};
+use crate::material::{self, AlbedoSource, MapSource, MaterialDesc, ProfileSource};
 use crate::mesh::{Deformation, Mesh, MeshError};
+use crate::texels::TexelImage;
 
 /// The default scene, embedded: the Lee Perry-Smith head scan with its colour, normal and specular
 /// maps, a key light and a back light. Its paths resolve against [`default_scene_dir`].
@@ -189,6 +191,9 @@ pub enum EnvironmentSource {
     Constant([f32; 3]),
     /// A latitude-longitude EXR map.
     Map(PathBuf),
+    /// A latitude-longitude map in memory (linear radiance; laid out as
+    /// [`crate::environment::sh9_from_equirect`] says).
+    Texels(Arc<TexelImage>),
 }
 
 /// Environment lighting: `source` scaled by `intensity`.
@@ -220,6 +225,8 @@ pub enum MeshSource {
         segments: u32,
     },
     Head,
+    /// A mesh given in memory (checked by [`Mesh::validate`] when built).
+    Memory(Arc<Mesh>),
 }
 
 impl MeshSource {
@@ -241,6 +248,10 @@ impl MeshSource {
                 segments,
             } => Mesh::slab(*size, *thickness, *segments),
             MeshSource::Head => Ok(Mesh::procedural_head()),
+            MeshSource::Memory(mesh) => {
+                mesh.validate(Path::new("mesh"))?;
+                Ok(Mesh::clone(mesh))
+            }
         }
     }
 }
@@ -1081,11 +1092,11 @@ fn validate_material(ck: &Check, m: RawMaterial) -> Result<MaterialDesc, SceneEr
     };
     let normal_map = m
         .normal_map
-        .map(|p| ck.file(S, "normal_map", &p))
+        .map(|p| ck.file(S, "normal_map", &p).map(MapSource::File))
         .transpose()?;
     let specular_map = m
         .specular_map
-        .map(|p| ck.file(S, "specular_map", &p))
+        .map(|p| ck.file(S, "specular_map", &p).map(MapSource::File))
         .transpose()?;
     let rho_s = m.rho_s.unwrap_or(0.18);
     ck.range_f(S, "rho_s", rho_s, 0.0, 1.0)?;

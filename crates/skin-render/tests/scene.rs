@@ -1,7 +1,7 @@
 //! Scene files: the embedded default, the head scan, and error messages that name file and key.
 
 use glam::Vec3;
-use skin_render::material::{AlbedoSource, ProfileSource};
+use skin_render::material::{AlbedoSource, MapSource, ProfileSource};
 use skin_render::mesh::Deformation;
 use skin_render::scene::*;
 use std::path::{Path, PathBuf};
@@ -76,11 +76,13 @@ fn default_scene_is_the_head_scan_lit_to_show_the_papers_effects() {
     );
     assert_eq!(
         s.material.normal_map,
-        Some(assets.join("lpshead/Infinite-Level_02_Tangent_SmoothUV.jpg"))
+        Some(MapSource::File(
+            assets.join("lpshead/Infinite-Level_02_Tangent_SmoothUV.jpg")
+        ))
     );
     assert_eq!(
         s.material.specular_map,
-        Some(assets.join("lpshead/Map-SPEC.jpg"))
+        Some(MapSource::File(assets.join("lpshead/Map-SPEC.jpg")))
     );
     assert_eq!(s.material.profile, ProfileSource::DeonSkin);
     assert_eq!(s.lights.len(), 2);
