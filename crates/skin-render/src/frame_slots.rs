@@ -268,6 +268,12 @@ impl FrameSlots {
         Ok(self.completed)
     }
 
+    /// The oldest frame recorded whose completion has not been seen (call [`FrameSlots::poll`]
+    /// first to see the latest).
+    pub fn oldest_pending(&self) -> Option<u64> {
+        self.slots.iter().filter_map(|s| s.pending).min()
+    }
+
     /// Forget a frame that was recorded but will never be submitted.
     pub fn discard(&mut self, frame: u64) -> bool {
         let slot = self.slot_of(frame);

@@ -691,6 +691,14 @@ impl Renderer {
         self.slots.poll(ctx)
     }
 
+    /// The oldest recorded frame not known to have finished on the GPU (after collecting, without
+    /// waiting, every frame that has), or `None` when all have. Lets a caller check that
+    /// [`Renderer::destroy`] is safe instead of trusting it.
+    pub fn oldest_unfinished_frame(&mut self, ctx: &Context) -> Result<Option<u64>, RenderError> {
+        self.slots.poll(ctx)?;
+        Ok(self.slots.oldest_pending())
+    }
+
     /// Forget frame `frame`, recorded but never submitted (so its slot can be reused). Returns
     /// whether it was the slot's pending frame.
     pub fn discard_frame(&mut self, frame: u64) -> bool {
