@@ -211,11 +211,11 @@ pub unsafe extern "C" fn skin_context_device_name(
 /// `ctx` is NULL or a handle; `out` is NULL or a writable `skin_context_counters` whose
 /// `struct_type` and `struct_size` are set.
 #[no_mangle]
-pub unsafe extern "C" fn skin_context_counters(
+pub unsafe extern "C" fn skin_context_get_counters(
     ctx: *const SkinContext,
     out: *mut SkinContextCounters,
 ) -> SkinStatus {
-    const F: &str = "skin_context_counters";
+    const F: &str = "skin_context_get_counters";
     guard(F, || {
         with_context(F, "ctx", ctx, |_, ctx| {
             if out.is_null() {

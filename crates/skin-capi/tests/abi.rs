@@ -9,18 +9,34 @@ use std::ptr;
 use common::*;
 use skin_capi::*;
 
-const LIB_RS: &str = include_str!("../src/lib.rs");
+/// Every source file of the crate that can hold an entry point (a new module must be added here:
+/// the test below fails if an exported function's module is missing).
+const SOURCES: &[(&str, &str)] = &[
+    ("lib.rs", include_str!("../src/lib.rs")),
+    ("context_api.rs", include_str!("../src/context_api.rs")),
+    ("renderer_api.rs", include_str!("../src/renderer_api.rs")),
+    ("frame_api.rs", include_str!("../src/frame_api.rs")),
+];
 const HEADER: &str = include_str!("../include/skin.h");
 
-/// Names of the `extern "C"` functions exported by lib.rs.
+/// Names of the `extern "C"` functions exported by the crate's sources.
 fn exported_fns() -> Vec<String> {
-    LIB_RS
-        .lines()
+    SOURCES
+        .iter()
+        .flat_map(|(_, src)| src.lines())
         .filter_map(|l| {
             let rest = l.trim().split_once("extern \"C\" fn ")?.1;
             Some(rest.split('(').next()?.trim().to_string())
         })
         .collect()
+}
+
+fn all_sources() -> String {
+    SOURCES
+        .iter()
+        .map(|(_, s)| *s)
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 /// `#define NAME VALUE` lines of the header.
@@ -48,6 +64,21 @@ fn header_declares_every_exported_function_and_constant() {
         "skin_renderer_size",
         "skin_renderer_render",
         "skin_renderer_destroy",
+        "skin_renderer_create_with",
+        "skin_renderer_set_camera",
+        "skin_renderer_set_lights",
+        "skin_renderer_set_environment",
+        "skin_renderer_set_material",
+        "skin_renderer_set_material_scalars",
+        "skin_renderer_set_gaussian_count",
+        "skin_renderer_set_settings",
+        "skin_renderer_update_vertices",
+        "skin_renderer_record",
+        "skin_renderer_submit",
+        "skin_renderer_discard_frame",
+        "skin_renderer_wait_submitted",
+        "skin_renderer_frame_timings",
+        "skin_context_get_counters",
         "skin_last_error",
         "skin_status_string",
     ] {
@@ -56,6 +87,20 @@ fn header_declares_every_exported_function_and_constant() {
             "lib.rs does not export {must}"
         );
     }
+    let sources = all_sources();
+    // Every `extern "C"` item of src/ is in a listed source (a module not listed would hide one).
+    let everywhere: usize = [
+        include_str!("../src/args.rs"),
+        include_str!("../src/error.rs"),
+        include_str!("../src/external.rs"),
+        include_str!("../src/handles.rs"),
+        include_str!("../src/scene_desc.rs"),
+        include_str!("../src/types.rs"),
+    ]
+    .iter()
+    .map(|s| s.matches("extern \"C\" fn skin_").count())
+    .sum();
+    assert_eq!(everywhere, 0, "an entry point outside the listed sources");
     for f in &fns {
         // `<type> name(` or `<type> *name(`: the name must not be the tail of a longer one.
         let declared = [" ", "*"]
@@ -63,8 +108,8 @@ fn header_declares_every_exported_function_and_constant() {
             .any(|before| HEADER.contains(&format!("{before}{f}(")));
         assert!(declared, "skin.h does not declare {f}");
         assert!(
-            LIB_RS.contains(&format!("#[no_mangle]\npub unsafe extern \"C\" fn {f}("))
-                || LIB_RS.contains(&format!("#[no_mangle]\npub extern \"C\" fn {f}(")),
+            sources.contains(&format!("#[no_mangle]\npub unsafe extern \"C\" fn {f}("))
+                || sources.contains(&format!("#[no_mangle]\npub extern \"C\" fn {f}(")),
             "{f} is not #[no_mangle]"
         );
     }
@@ -82,21 +127,74 @@ fn header_declares_every_exported_function_and_constant() {
         (SKIN_VALIDATION_ON, "SKIN_VALIDATION_ON"),
         (SKIN_VALIDATION_SYNC, "SKIN_VALIDATION_SYNC"),
         (SKIN_ABI_VERSION, "SKIN_ABI_VERSION"),
+        (SKIN_PROFILE_DEON_SKIN, "SKIN_PROFILE_DEON_SKIN"),
+        (SKIN_PROFILE_PRESET, "SKIN_PROFILE_PRESET"),
+        (SKIN_PROFILE_PHYSICAL, "SKIN_PROFILE_PHYSICAL"),
+        (SKIN_PROFILE_GAUSSIANS, "SKIN_PROFILE_GAUSSIANS"),
+        (SKIN_TEXELS_RGBA8_SRGB, "SKIN_TEXELS_RGBA8_SRGB"),
+        (SKIN_TEXELS_RGBA8_UNORM, "SKIN_TEXELS_RGBA8_UNORM"),
+        (SKIN_TEXELS_RGBA16F, "SKIN_TEXELS_RGBA16F"),
+        (SKIN_TEXELS_RGBA32F, "SKIN_TEXELS_RGBA32F"),
+        (SKIN_LIGHT_POINT, "SKIN_LIGHT_POINT"),
+        (SKIN_LIGHT_DIRECTIONAL, "SKIN_LIGHT_DIRECTIONAL"),
     ] {
         assert_eq!(header_define(name), Some(format!("{v}u")), "{name}");
     }
+    for (v, name) in [
+        (SKIN_STRUCT_CONTEXT_DESC, "SKIN_STRUCT_CONTEXT_DESC"),
+        (SKIN_STRUCT_EXTERNAL_HANDLES, "SKIN_STRUCT_EXTERNAL_HANDLES"),
+        (
+            SKIN_STRUCT_RENDERER_CREATE_INFO,
+            "SKIN_STRUCT_RENDERER_CREATE_INFO",
+        ),
+        (SKIN_STRUCT_MESH_DESC, "SKIN_STRUCT_MESH_DESC"),
+        (SKIN_STRUCT_MATERIAL_DESC, "SKIN_STRUCT_MATERIAL_DESC"),
+        (SKIN_STRUCT_TEXTURE_DESC, "SKIN_STRUCT_TEXTURE_DESC"),
+        (SKIN_STRUCT_CAMERA, "SKIN_STRUCT_CAMERA"),
+        (SKIN_STRUCT_LIGHT, "SKIN_STRUCT_LIGHT"),
+        (SKIN_STRUCT_ENVIRONMENT_DESC, "SKIN_STRUCT_ENVIRONMENT_DESC"),
+        (SKIN_STRUCT_RENDER_SETTINGS, "SKIN_STRUCT_RENDER_SETTINGS"),
+        (SKIN_STRUCT_FRAME_TARGET, "SKIN_STRUCT_FRAME_TARGET"),
+        (SKIN_STRUCT_SUBMIT_INFO, "SKIN_STRUCT_SUBMIT_INFO"),
+        (SKIN_STRUCT_FRAME_INFO, "SKIN_STRUCT_FRAME_INFO"),
+        (SKIN_STRUCT_RECORDED_FRAME, "SKIN_STRUCT_RECORDED_FRAME"),
+        (SKIN_STRUCT_FRAME_TIMINGS, "SKIN_STRUCT_FRAME_TIMINGS"),
+        (SKIN_STRUCT_CONTEXT_COUNTERS, "SKIN_STRUCT_CONTEXT_COUNTERS"),
+    ] {
+        assert_eq!(
+            header_define(name),
+            Some(format!("{v:#010X}u").replace("0X", "0x")),
+            "{name}"
+        );
+    }
+    assert_eq!(
+        header_define("SKIN_PASS_NAME_BYTES"),
+        Some(SKIN_PASS_NAME_BYTES.to_string())
+    );
     assert_eq!(skin_abi_version(), SKIN_ABI_VERSION);
 }
 
 #[test]
 fn the_struct_layouts_are_the_c_ones() {
-    // x86-64 / aarch64 System V sizes of the structs in skin.h.
-    assert_eq!(std::mem::size_of::<SkinContextDesc>(), 24);
-    assert_eq!(std::mem::size_of::<SkinExternalHandles>(), 48);
-    assert_eq!(std::mem::size_of::<SkinFrameInfo>(), 40);
-    assert_eq!(std::mem::offset_of!(SkinFrameInfo, gpu_ms), 8);
-    assert_eq!(std::mem::offset_of!(SkinFrameInfo, pass_count), 32);
-    assert_eq!(std::mem::offset_of!(SkinExternalHandles, queue_family), 40);
+    // Every struct of the header is in LAYOUTS (c_example.rs compares them with the C compiler's
+    // sizeof / offsetof); a struct added to skin.h but not to types.rs fails here.
+    let in_header: Vec<&str> = HEADER
+        .lines()
+        .filter_map(|l| l.strip_prefix("typedef struct ")?.split_whitespace().next())
+        .filter(|n| !n.ends_with(';') && *n != "skin_context" && *n != "skin_renderer")
+        .collect();
+    let in_rust: Vec<&str> = LAYOUTS.iter().map(|l| l.name).collect();
+    for n in &in_header {
+        assert!(in_rust.contains(n), "{n} is in skin.h but not in LAYOUTS");
+    }
+    assert_eq!(
+        in_header.len(),
+        in_rust.len(),
+        "{in_header:?} vs {in_rust:?}"
+    );
+    // x86-64 / aarch64 System V spot checks.
+    assert_eq!(std::mem::size_of::<SkinContextDesc>(), 32);
+    assert_eq!(std::mem::offset_of!(SkinFrameInfo, gpu_ms), 16);
 }
 
 #[test]
@@ -111,7 +209,7 @@ fn every_status_has_its_own_string_and_unknown_ones_say_so() {
         assert!(!seen.contains(&s), "{s} is used twice");
         seen.push(s);
     }
-    for bad in [-1, 10, i32::MAX, i32::MIN] {
+    for bad in [-1, 13, i32::MAX, i32::MIN] {
         // SAFETY: as above.
         let s = unsafe { CStr::from_ptr(skin_status_string(bad)) };
         assert_eq!(s.to_str().unwrap(), "unknown skin_status");
@@ -163,10 +261,9 @@ fn null_and_invalid_arguments_caught_before_any_vulkan_call() {
     let mut ctx: *mut SkinContext = ptr::null_mut();
     let mut r: *mut SkinRenderer = ptr::null_mut();
     let desc = SkinContextDesc {
-        app_name: ptr::null(),
-        device_name: ptr::null(),
         device_index: -1,
         validation: SKIN_VALIDATION_SYNC,
+        ..Default::default()
     };
     let toml = CString::new(PLANE_SCENE).unwrap();
     let (mut w, mut h) = (0u32, 0u32);
@@ -224,15 +321,16 @@ fn null_and_invalid_arguments_caught_before_any_vulkan_call() {
             SKIN_ERROR_NULL_POINTER,
             &["skin_context_create_external", "`handles`"],
         );
-        let dummy = 16usize as *mut std::ffi::c_void; // never dereferenced: a NULL is found first
+        use ash::vk::Handle;
+        // Never used: a NULL is found first.
+        let features = ash::vk::PhysicalDeviceVulkan13Features::default();
         let full = SkinExternalHandles {
-            get_instance_proc_addr: None,
-            instance: dummy,
-            physical_device: dummy,
-            device: dummy,
-            queue: dummy,
-            queue_family: 0,
-            debug_utils_enabled: 0,
+            instance: ash::vk::Instance::from_raw(16),
+            physical_device: ash::vk::PhysicalDevice::from_raw(16),
+            device: ash::vk::Device::from_raw(16),
+            queue: ash::vk::Queue::from_raw(16),
+            enabled_features: (&features as *const ash::vk::PhysicalDeviceVulkan13Features).cast(),
+            ..Default::default()
         };
         expect_error(
             skin_context_create_external(&full, ptr::null_mut()),
@@ -243,28 +341,28 @@ fn null_and_invalid_arguments_caught_before_any_vulkan_call() {
             (
                 "handles->instance",
                 SkinExternalHandles {
-                    instance: ptr::null_mut(),
+                    instance: ash::vk::Instance::null(),
                     ..full
                 },
             ),
             (
                 "handles->physical_device",
                 SkinExternalHandles {
-                    physical_device: ptr::null_mut(),
+                    physical_device: ash::vk::PhysicalDevice::null(),
                     ..full
                 },
             ),
             (
                 "handles->device",
                 SkinExternalHandles {
-                    device: ptr::null_mut(),
+                    device: ash::vk::Device::null(),
                     ..full
                 },
             ),
             (
                 "handles->queue",
                 SkinExternalHandles {
-                    queue: ptr::null_mut(),
+                    queue: ash::vk::Queue::null(),
                     ..full
                 },
             ),

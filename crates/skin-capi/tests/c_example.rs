@@ -44,10 +44,10 @@ fn the_header_compiles_as_strict_c_and_cpp() {
     let example = Path::new(CRATE).join("examples/c/render.c");
     let c = Command::new("cc")
         .args([
-            "-std=c11",
+            "-std=c99",
             "-Wall",
             "-Wextra",
-            "-Wpedantic",
+            "-pedantic",
             "-Werror",
             "-fsyntax-only",
             "-I",
@@ -74,7 +74,7 @@ fn the_header_compiles_as_strict_c_and_cpp() {
             "-std=c++17",
             "-Wall",
             "-Wextra",
-            "-Wpedantic",
+            "-pedantic",
             "-Werror",
             "-fsyntax-only",
             "-I",
@@ -87,6 +87,131 @@ fn the_header_compiles_as_strict_c_and_cpp() {
         cpp.status.success(),
         "c++: {}",
         String::from_utf8_lossy(&cpp.stderr)
+    );
+}
+
+/// Strict flags of the header checks (issue 8: C99 and C++17, -Wall -Wextra -Werror -pedantic).
+const STRICT: [&str; 4] = ["-Wall", "-Wextra", "-Werror", "-pedantic"];
+
+fn compile_ok(compiler: &str, std: &str, src: &Path, extra: &[&str]) {
+    let out = Command::new(compiler)
+        .arg(std)
+        .args(STRICT)
+        .arg("-fsyntax-only")
+        .arg("-I")
+        .arg(Path::new(CRATE).join("include"))
+        .args(extra)
+        .arg(src)
+        .output()
+        .unwrap_or_else(|e| panic!("run {compiler}: {e}"));
+    assert!(
+        out.status.success(),
+        "{compiler} {std} {}: {}",
+        src.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// With vulkan.h included before skin.h (and, in a second file, after), a real engine's handles
+/// and `vkGetInstanceProcAddr` are assignable to skin's types without a cast, in C99 and C++17
+/// (issue 13 item 4: the old `void *` instance parameter needed a cast, an error in C++).
+#[test]
+fn vulkan_types_are_assignable_without_casts_in_c99_and_cpp17() {
+    let dir = scratch("vkassign");
+    let body = |null: &str| {
+        format!(
+            "int main(void) {{\n\
+             skin_external_handles h;\n\
+             skin_frame_target t;\n\
+             skin_semaphore_submit s;\n\
+             VkCommandBuffer cmd = {null};\n\
+             VkImage image = VK_NULL_HANDLE;\n\
+             VkImageView view = VK_NULL_HANDLE;\n\
+             VkSemaphore sem = VK_NULL_HANDLE;\n\
+             h.get_instance_proc_addr = vkGetInstanceProcAddr;\n\
+             h.instance = (VkInstance){null}; h.physical_device = (VkPhysicalDevice){null};\n\
+             h.device = (VkDevice){null}; h.queue = (VkQueue){null};\n\
+             t.image = image; t.view = view; t.format = VK_FORMAT_R8G8B8A8_SRGB;\n\
+             t.initial.layout = VK_IMAGE_LAYOUT_UNDEFINED;\n\
+             t.initial.stage_mask = VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT;\n\
+             s.semaphore = sem;\n\
+             (void)s; (void)h;\n\
+             return (int)skin_renderer_record({null}, cmd, &t, 0, {null});\n}}\n"
+        )
+    };
+    for (name, before, compiler, std, null) in [
+        ("before.c", true, "cc", "-std=c99", "NULL"),
+        ("after.c", false, "cc", "-std=c99", "NULL"),
+        ("before.cpp", true, "c++", "-std=c++17", "nullptr"),
+        ("after.cpp", false, "c++", "-std=c++17", "nullptr"),
+    ] {
+        let includes = if before {
+            "#include <vulkan/vulkan.h>\n#include \"skin.h\"\n"
+        } else {
+            "#include \"skin.h\"\n#include <vulkan/vulkan.h>\n"
+        };
+        let src = dir.join(name);
+        std::fs::write(
+            &src,
+            format!("#include <stddef.h>\n{includes}{}", body(null)),
+        )
+        .unwrap();
+        compile_ok(compiler, std, &src, &[]);
+    }
+}
+
+/// `sizeof` and `offsetof` of every struct and field of skin.h, as the C compiler lays them out,
+/// equal Rust's (`skin_capi::LAYOUTS`).
+#[test]
+fn every_struct_has_the_c_compilers_layout() {
+    let dir = scratch("layout");
+    let mut src = String::from(
+        "#include <stdio.h>\n#include <stddef.h>\n#include \"skin.h\"\nint main(void) {\n",
+    );
+    let mut expected = String::new();
+    for l in skin_capi::LAYOUTS {
+        src += &format!("printf(\"%s %zu\\n\", \"{0}\", sizeof({0}));\n", l.name);
+        expected += &format!("{} {}\n", l.name, l.size);
+        for (field, offset) in l.fields {
+            src += &format!(
+                "printf(\"%s.%s %zu\\n\", \"{0}\", \"{1}\", offsetof({0}, {1}));\n",
+                l.name, field
+            );
+            expected += &format!("{}.{} {}\n", l.name, field, offset);
+        }
+    }
+    src += "return 0;\n}\n";
+    let c = dir.join("layout.c");
+    std::fs::write(&c, src).unwrap();
+    let exe = dir.join("layout");
+    let cc = Command::new("cc")
+        .arg("-std=c99")
+        .args(STRICT)
+        .arg("-I")
+        .arg(Path::new(CRATE).join("include"))
+        .arg(&c)
+        .arg("-o")
+        .arg(&exe)
+        .output()
+        .expect("run cc");
+    assert!(
+        cc.status.success(),
+        "{}",
+        String::from_utf8_lossy(&cc.stderr)
+    );
+    let out = Command::new(&exe).output().expect("run layout");
+    let got = String::from_utf8_lossy(&out.stdout);
+    for (g, e) in got.lines().zip(expected.lines()) {
+        assert_eq!(g, e, "C (left) vs Rust (right)");
+    }
+    assert_eq!(got.lines().count(), expected.lines().count());
+    println!(
+        "{} structs, {} fields: C and Rust layouts agree",
+        skin_capi::LAYOUTS.len(),
+        skin_capi::LAYOUTS
+            .iter()
+            .map(|l| l.fields.len())
+            .sum::<usize>()
     );
 }
 
@@ -131,7 +256,7 @@ fn the_c_example_links_against_the_static_library_and_renders_the_plane() {
     let dir = scratch("c");
     let exe = dir.join("render");
     let cc = Command::new("cc")
-        .args(["-std=c11", "-Wall", "-Wextra", "-Werror", "-I"])
+        .args(["-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-I"])
         .arg(Path::new(CRATE).join("include"))
         .arg(Path::new(CRATE).join("examples/c/render.c"))
         .arg("-o")

@@ -209,10 +209,9 @@ fn argument_errors_on_a_live_context_name_the_argument() {
             short.iter().all(|&v| v == -1.0),
             "nothing is written to a short buffer"
         );
-        assert_eq!(
-            info,
-            SkinFrameInfo::default(),
-            "info is written only on success"
+        assert!(
+            info.width == 0 && info.pass_count == 0 && info.gpu_ms == 0.0,
+            "info is written only on success: {info:?}"
         );
         let mut rgba = vec![0.0f32; 64 * 64 * 4 + 3]; // a larger buffer is fine
         expect_ok(skin_renderer_render(
@@ -239,10 +238,10 @@ fn a_device_name_no_device_has_is_a_vulkan_error_naming_it() {
     skin_vk::testing::ensure_xdg_runtime_dir();
     let name = c"no-such-gpu-xyz";
     let desc = SkinContextDesc {
-        app_name: ptr::null(),
         device_name: name.as_ptr(),
         device_index: -1,
         validation: SKIN_VALIDATION_SYNC,
+        ..Default::default()
     };
     let mut ctx = ptr::null_mut();
     // SAFETY: desc and name live across the call; ctx is a valid out slot.
@@ -261,18 +260,27 @@ fn a_device_name_no_device_has_is_a_vulkan_error_naming_it() {
 
 #[test]
 fn an_engines_handles_render_the_same_and_are_left_alive() {
-    use ash::vk::Handle;
     // The "engine": a skin_vk context whose messenger (sync validation) sees everything done on
     // its device, including what the C ABI's renderer does.
     let owner = skin_vk::testing::test_context("capi engine");
+    // What skin_vk enabled on the "engine's" device (skin_vk::Context::new).
+    let features = ash::vk::PhysicalDeviceVulkan13Features::default()
+        .synchronization2(true)
+        .dynamic_rendering(true);
+    let extensions = [ash::khr::push_descriptor::NAME.as_ptr()];
     let handles = SkinExternalHandles {
         get_instance_proc_addr: Some(owner.entry().static_fn().get_instance_proc_addr),
-        instance: owner.instance().handle().as_raw() as usize as *mut _,
-        physical_device: owner.physical_device().as_raw() as usize as *mut _,
-        device: owner.device().handle().as_raw() as usize as *mut _,
-        queue: owner.queue().as_raw() as usize as *mut _,
+        instance: owner.instance().handle(),
+        instance_api_version: ash::vk::API_VERSION_1_3,
+        physical_device: owner.physical_device(),
+        device: owner.device().handle(),
+        queue: owner.queue(),
         queue_family: owner.queue_family(),
+        enabled_device_extensions: extensions.as_ptr(),
+        enabled_device_extension_count: 1,
         debug_utils_enabled: 1,
+        enabled_features: (&features as *const ash::vk::PhysicalDeviceVulkan13Features).cast(),
+        ..Default::default()
     };
     for gipa in [handles.get_instance_proc_addr, None] {
         let h = SkinExternalHandles {

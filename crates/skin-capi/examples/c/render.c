@@ -5,7 +5,7 @@
  *
  * Build (cargo build -p skin-capi; the extra system libraries are what Rust's std and the bundled
  * glslang need, as `--print native-static-libs` lists them):
- *   cc -std=c11 -Wall -Wextra -I crates/skin-capi/include crates/skin-capi/examples/c/render.c \
+ *   cc -std=c99 -Wall -Wextra -I crates/skin-capi/include crates/skin-capi/examples/c/render.c \
  *      $CARGO_TARGET_DIR/debug/libskin_capi.a -lstdc++ -ldl -lgcc_s -lutil -lrt -lpthread -lm -ldl -lc
  * Run: ./render [scene.toml]   (exit status 0 on success)
  */
@@ -60,6 +60,8 @@ int main(int argc, char **argv) {
         return 1;
     }
     skin_context_desc desc = {
+        .struct_type = SKIN_STRUCT_CONTEXT_DESC,
+        .struct_size = sizeof(skin_context_desc),
         .app_name = "render.c",
         .device_name = NULL,
         .device_index = -1,
@@ -86,6 +88,8 @@ int main(int argc, char **argv) {
     float *rgba = malloc(len * sizeof(float));
     skin_frame_info info;
     memset(&info, 0, sizeof info);
+    info.struct_type = SKIN_STRUCT_FRAME_INFO;
+    info.struct_size = sizeof info;
 
     /* A buffer one float short must be refused before anything is rendered. */
     if (!failed && skin_renderer_render(renderer, 0, rgba, len - 1, &info) != SKIN_ERROR_BUFFER_TOO_SMALL) {

@@ -125,6 +125,7 @@ pub fn sync_context(app: &str) -> *mut SkinContext {
         device_name: name.as_ref().map_or(ptr::null(), |n| n.as_ptr()),
         device_index: index,
         validation: SKIN_VALIDATION_SYNC,
+        ..Default::default()
     };
     let mut ctx = ptr::null_mut();
     // SAFETY: desc and its strings live across the call; ctx is a valid out slot.
