@@ -6,37 +6,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use common::plane_expected;
-
-const CRATE: &str = env!("CARGO_MANIFEST_DIR");
-
-/// System libraries the static library needs (Rust std, and the C++ glslang that skin-shaders
-/// links): what `rustc --print native-static-libs` reports, plus libstdc++.
-pub const NATIVE_LIBS: &[&str] = &[
-    "-lstdc++",
-    "-lgcc_s",
-    "-lutil",
-    "-lrt",
-    "-lpthread",
-    "-lm",
-    "-ldl",
-    "-lc",
-];
-
-/// `target/<profile>`, where cargo puts `libskin_capi.a` (this test runs from `<profile>/deps`).
-fn profile_dir() -> PathBuf {
-    let exe = std::env::current_exe().expect("test executable path");
-    exe.parent()
-        .and_then(Path::parent)
-        .expect("the test runs from <target>/<profile>/deps")
-        .to_path_buf()
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("skin-capi-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{build_static_lib, plane_expected, scratch, CRATE, NATIVE_LIBS};
 
 #[test]
 fn the_header_compiles_as_strict_c_and_cpp() {
@@ -213,41 +183,6 @@ fn every_struct_has_the_c_compilers_layout() {
             .map(|l| l.fields.len())
             .sum::<usize>()
     );
-}
-
-/// `cargo test` builds only the rlib, so build the static library (same target dir and profile;
-/// the dependencies are already built, so this compiles and archives just this crate).
-fn build_static_lib() -> PathBuf {
-    let profile = profile_dir();
-    let target = profile.parent().expect("<target>/<profile>");
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let mut cmd = Command::new(cargo);
-    cmd.current_dir(CRATE)
-        .args([
-            "build",
-            "--quiet",
-            "-p",
-            "skin-capi",
-            "--lib",
-            "--target-dir",
-        ])
-        .arg(target);
-    if profile.file_name().is_some_and(|n| n == "release") {
-        cmd.arg("--release");
-    }
-    let out = cmd.output().expect("run cargo build");
-    assert!(
-        out.status.success(),
-        "cargo build -p skin-capi --lib: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let lib = profile.join("libskin_capi.a");
-    assert!(
-        lib.is_file(),
-        "{} is missing after cargo build",
-        lib.display()
-    );
-    lib
 }
 
 #[test]
