@@ -221,6 +221,8 @@ typedef struct skin_material_desc {
     float rho_s;     /* 0..1 */
     float roughness; /* Beckmann m, 0.01..1 */
     float mix;       /* 0..1 */
+    const char *profile_model; /* PRESET / PHYSICAL: "mc", "pbd", "better-dipole", "dipole",
+                                  "multipole" (as [material] profile); NULL: the default model */
 } skin_material_desc;
 
 typedef struct skin_camera {

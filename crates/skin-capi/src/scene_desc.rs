@@ -508,7 +508,22 @@ pub(crate) unsafe fn material(
     range_f(func, field(arg, "rho_s"), d.rho_s, 0.0, 1.0)?;
     range_f(func, field(arg, "roughness"), d.roughness, 0.01, 1.0)?;
     range_f(func, field(arg, "mix"), d.mix, 0.0, 1.0)?;
+    // SAFETY: caller's contract.
+    let profile_model =
+        match unsafe { args::optional_str(func, &field(arg, "profile_model"), d.profile_model) }? {
+            None => None,
+            Some(name) => Some(
+                skin_profile::models::ProfileModel::parse(name).map_err(|e| {
+                    CapiError::invalid(
+                        func,
+                        field(arg, "profile_model"),
+                        format!("= {name:?}: {e}"),
+                    )
+                })?,
+            ),
+        };
     Ok(MaterialDesc {
+        profile_model,
         profile,
         albedo,
         normal_map: normal_map.map(map_source),

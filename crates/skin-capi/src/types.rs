@@ -186,6 +186,9 @@ c_structs! {
         pub rho_s: f32,
         pub roughness: f32,
         pub mix: f32,
+        /// PRESET / PHYSICAL: the profile model by name (`mc`, `pbd`, `dipole`, ...); NULL = the
+        /// default.
+        pub profile_model: *const c_char,
     }
 
     /// `skin_camera`.

@@ -3,7 +3,7 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 use common::{build_static_lib, plane_expected, scratch, CRATE, NATIVE_LIBS};

@@ -102,6 +102,7 @@ fn reference_scene(d: &Dump) -> Scene {
         rho_s: 0.18,
         roughness: 0.35,
         mix: 0.5,
+        profile_model: None,
     };
     // The C ABI normalises directions in f64, as the scene parser does.
     let dir = glam::DVec3::new(-0.3f32 as f64, 0.0, -1.0)
