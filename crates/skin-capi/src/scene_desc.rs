@@ -216,6 +216,14 @@ pub(crate) unsafe fn mesh(
             return Err(bad("normals", i, v, "has zero length"));
         }
     }
+    // Before anything indexes with them (tangents are computed from the triangles).
+    if let Some((i, v)) = indices.iter().enumerate().find(|(_, v)| **v as usize >= n) {
+        return Err(CapiError::invalid(
+            func,
+            format!("{arg}->indices[{i}]"),
+            format!("= {v} is out of range: the mesh has {n} vertices"),
+        ));
+    }
     let mut mesh = Mesh {
         positions: positions.to_vec(),
         normals: normals.to_vec(),

@@ -251,3 +251,4 @@ pub fn build_static_lib() -> PathBuf {
     );
     lib
 }
+pub mod world;
