@@ -560,3 +560,63 @@ pub unsafe extern "C" fn skin_renderer_destroy(renderer: *mut SkinRenderer) -> S
         Ok(())
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{skin_context_create, skin_context_destroy, SkinContextDesc, PANIC_AT};
+
+    const SCENE: &str = r#"
+[camera]
+position = [0.0, 0.0, 500.0]
+target = [0.0, 0.0, 0.0]
+width = 16
+height = 16
+[mesh]
+primitive = "plane"
+size = [300.0, 300.0]
+[render]
+irradiance_size = 32
+shadow_size = 32
+"#;
+
+    /// Issue 13 item 4: a panic while freeing a renderer (injected) must not leave its context
+    /// undestroyable. The live count is updated first, so the context destroys, reporting the
+    /// objects the half-destroyed renderer leaked (SKIN_ERROR_TEARDOWN), not
+    /// SKIN_ERROR_LIVE_RENDERERS forever.
+    #[test]
+    fn a_panic_in_renderer_destroy_leaves_the_context_destroyable() {
+        skin_vk::testing::ensure_xdg_runtime_dir();
+        let desc = SkinContextDesc {
+            device_index: -1,
+            ..Default::default()
+        };
+        let mut ctx = std::ptr::null_mut();
+        let mut r = std::ptr::null_mut();
+        let text = std::ffi::CString::new(SCENE).unwrap();
+        // SAFETY: valid descriptors and out slots; the handles are used as documented.
+        unsafe {
+            assert_eq!(skin_context_create(&desc, &mut ctx), crate::SKIN_OK);
+            let s = skin_renderer_create_from_toml(ctx, text.as_ptr(), std::ptr::null(), &mut r);
+            assert_eq!(s, crate::SKIN_OK, "{}", crate::tests::last_error());
+            PANIC_AT.with(|p| *p.borrow_mut() = Some("skin_renderer_destroy"));
+            assert_eq!(skin_renderer_destroy(r), crate::SKIN_ERROR_PANIC);
+            PANIC_AT.with(|p| *p.borrow_mut() = None);
+            assert!(crate::tests::last_error().contains("injected panic"));
+            // The handle is gone either way.
+            assert_eq!(skin_renderer_destroy(r), crate::SKIN_ERROR_INVALID_HANDLE);
+            let s = skin_context_destroy(ctx);
+            assert_eq!(
+                s,
+                crate::SKIN_ERROR_TEARDOWN,
+                "{}",
+                crate::tests::last_error()
+            );
+            assert!(
+                crate::tests::last_error().contains("leak"),
+                "{}",
+                crate::tests::last_error()
+            );
+        }
+    }
+}

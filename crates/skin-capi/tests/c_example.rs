@@ -230,3 +230,57 @@ fn the_c_example_links_against_the_static_library_and_renders_the_plane() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The shared library, the default to link (issue 13 item 4), exports exactly the header's
+/// functions: the glslang (and Rust std) symbols it contains are local, so they cannot clash with
+/// an engine's own glslang. The static library cannot hide them (an archive keeps its members'
+/// globals); its count is printed and the README says to prefer the .so.
+#[test]
+fn the_shared_library_exports_only_the_headers_functions() {
+    let lib = build_static_lib();
+    let so = lib.with_extension("so");
+    let nm = |args: &[&str], file: &Path| -> String {
+        let out = Command::new("nm")
+            .args(args)
+            .arg(file)
+            .output()
+            .expect("run nm (binutils)");
+        assert!(
+            out.status.success(),
+            "nm: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let exported: Vec<String> = nm(&["-D", "--defined-only"], &so)
+        .lines()
+        .filter_map(|l| l.split_whitespace().nth(2).map(str::to_string))
+        .collect();
+    let header = std::fs::read_to_string(Path::new(CRATE).join("include/skin.h")).unwrap();
+    for sym in &exported {
+        assert!(
+            sym.starts_with("skin_") && header.contains(&format!("{sym}(")),
+            "libskin_capi.so exports {sym}, which skin.h does not declare"
+        );
+    }
+    // Every entry point of the sources is exported (abi.rs checks they are all in the header).
+    let declared: usize = [
+        include_str!("../src/lib.rs"),
+        include_str!("../src/context_api.rs"),
+        include_str!("../src/renderer_api.rs"),
+        include_str!("../src/frame_api.rs"),
+    ]
+    .iter()
+    .map(|src| src.matches("extern \"C\" fn skin_").count())
+    .sum();
+    assert_eq!(exported.len(), declared, "{exported:?}");
+    let glslang_in_archive = nm(&["-g", "--defined-only"], &lib)
+        .lines()
+        .filter(|l| l.to_ascii_lowercase().contains("glslang"))
+        .count();
+    println!(
+        "libskin_capi.so exports {} symbols, all skin_*; libskin_capi.a defines {glslang_in_archive} \
+         global glslang symbols (link the .so next to an engine's own glslang)",
+        exported.len()
+    );
+}
