@@ -110,7 +110,8 @@ fn reference_scene(d: &Dump) -> Scene {
         .as_vec3();
     scene.lights = vec![Light::Directional {
         direction: dir.into(),
-        irradiance: [3.14159265; 3],
+        // engine.c's 3.14159265f, the same f32.
+        irradiance: [std::f32::consts::PI; 3],
     }];
     scene.environment = Environment {
         source: EnvironmentSource::Constant([0.02, 0.02, 0.03]),

@@ -9,6 +9,9 @@
 //! Longer fuzz run: `SKIN_CAPI_FUZZ_CALLS=20000 SKIN_CAPI_FUZZ_SEED=7 cargo test -p skin-capi
 //! --release --test misuse -- --nocapture call_sequences`.
 
+// The table's bodies are blocks inside the macro's `unsafe { }`.
+#![allow(unused_braces)]
+
 mod common;
 
 use std::ffi::{c_char, CString};
@@ -63,12 +66,15 @@ fn recorded() -> SkinRecordedFrame {
     SkinRecordedFrame::default()
 }
 
+/// A case's call: the world, a live renderer and a destroyed one.
+type CaseFn = Box<dyn Fn(&World, *mut SkinRenderer, *mut SkinRenderer) -> SkinStatus>;
+
 /// One row of the table: what is called, the status it must return and what its message names.
 struct Case {
     name: &'static str,
     want: SkinStatus,
     needles: &'static [&'static str],
-    call: Box<dyn Fn(&World, *mut SkinRenderer, *mut SkinRenderer) -> SkinStatus>,
+    call: CaseFn,
 }
 
 macro_rules! case {

@@ -623,6 +623,8 @@ impl Context {
         Ok(ctx)
     }
 
+    // The parts of a context, gathered by its two constructors (own device, engine's device).
+    #[allow(clippy::too_many_arguments)]
     fn assemble(
         h: ExternalHandles,
         ownership: Ownership,
