@@ -11,6 +11,9 @@ use skin_vk::{Context, Image, ImageDesc};
 use super::expect_ok;
 
 pub struct World {
+    /// What the owner enabled, kept alive for [`World::handles`].
+    features: Box<vk::PhysicalDeviceVulkan13Features<'static>>,
+    extensions: Box<[*const std::ffi::c_char; 1]>,
     pub owner: Context,
     pub ctx: *mut SkinContext,
     pub image: Image,
@@ -56,10 +59,12 @@ specular = false
 impl World {
     pub fn new(name: &str) -> World {
         let owner = skin_vk::testing::test_context(name);
-        let features = vk::PhysicalDeviceVulkan13Features::default()
-            .synchronization2(true)
-            .dynamic_rendering(true);
-        let extensions = [ash::khr::push_descriptor::NAME.as_ptr()];
+        let features = Box::new(
+            vk::PhysicalDeviceVulkan13Features::default()
+                .synchronization2(true)
+                .dynamic_rendering(true),
+        );
+        let extensions = Box::new([ash::khr::push_descriptor::NAME.as_ptr()]);
         let handles = SkinExternalHandles {
             get_instance_proc_addr: Some(owner.entry().static_fn().get_instance_proc_addr),
             instance: owner.instance().handle(),
@@ -71,7 +76,7 @@ impl World {
             enabled_device_extensions: extensions.as_ptr(),
             enabled_device_extension_count: 1,
             debug_utils_enabled: 1,
-            enabled_features: (&features as *const vk::PhysicalDeviceVulkan13Features).cast(),
+            enabled_features: (&*features as *const vk::PhysicalDeviceVulkan13Features).cast(),
             ..Default::default()
         };
         let mut ctx = ptr::null_mut();
@@ -108,11 +113,32 @@ impl World {
             (pool, cmd)
         };
         World {
+            features,
+            extensions,
             owner,
             ctx,
             image,
             pool,
             cmd,
+        }
+    }
+
+    /// The engine's handles and what it enabled, as the world's context was made with.
+    pub fn handles(&self) -> SkinExternalHandles {
+        let o = &self.owner;
+        SkinExternalHandles {
+            get_instance_proc_addr: Some(o.entry().static_fn().get_instance_proc_addr),
+            instance: o.instance().handle(),
+            instance_api_version: vk::API_VERSION_1_3,
+            physical_device: o.physical_device(),
+            device: o.device().handle(),
+            queue: o.queue(),
+            queue_family: o.queue_family(),
+            enabled_device_extensions: self.extensions.as_ptr(),
+            enabled_device_extension_count: 1,
+            debug_utils_enabled: 1,
+            enabled_features: (&*self.features as *const vk::PhysicalDeviceVulkan13Features).cast(),
+            ..Default::default()
         }
     }
 
