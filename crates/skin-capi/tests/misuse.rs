@@ -923,6 +923,12 @@ fn every_entry_point_refuses_bad_arguments_with_its_documented_status() {
     unsafe {
         expect_ok(skin_renderer_wait_submitted(r));
         expect_ok(skin_renderer_destroy(r));
+        // None of the failed creates above (19 cases) left a device object behind (issue 13 item 3,
+        // at the ABI; these fail before the device is used, the device-side paths are
+        // tests/render_errors.rs's failed_creation_frees_every_object_it_made).
+        let mut counters = SkinContextCounters::default();
+        expect_ok(skin_context_get_counters(world.ctx, &mut counters));
+        assert_eq!(counters.live_objects, 0, "objects left by failed creates");
     }
     world.finish();
 }
