@@ -67,7 +67,7 @@ fn textures_and_environments_from_memory_render_as_their_constants() {
         mix: 0.5,
         ..Default::default()
     };
-    let texels = vec![128u8; 4 * 4 * 4];
+    let texels = [128u8; 4 * 4 * 4];
     let albedo = SkinTextureDesc {
         texels: texels.as_ptr().cast(),
         texels_size: texels.len(),
