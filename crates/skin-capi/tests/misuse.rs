@@ -1310,3 +1310,84 @@ fn call_sequences() {
     let _ = TARGET_SIZE;
     world.finish();
 }
+
+/// `skin_renderer_submit` with the engine's semaphores: frame 0 signals a binary semaphore that
+/// frame 1 waits on, frame 1 signals a second one that frame 2 waits on. Validation reports a wait
+/// on a binary semaphore with no signal pending, so the signals really were submitted. (The test
+/// context does not enable timelineSemaphore, so timeline values are not exercised here.)
+#[test]
+fn submit_waits_on_and_signals_the_engines_semaphores() {
+    let world = World::new("capi submit semaphores");
+    let d = world.owner.device();
+    // SAFETY: plain object creation on the engine's device.
+    let (binary, second) = unsafe {
+        (
+            d.create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
+                .unwrap(),
+            d.create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
+                .unwrap(),
+        )
+    };
+    let r = world.renderer();
+    let t = world.target();
+    let all = vk::PipelineStageFlags2::ALL_COMMANDS.as_raw();
+    let signal_binary = [SkinSemaphoreSubmit {
+        semaphore: binary,
+        value: 0,
+        stage_mask: all,
+    }];
+    let wait_binary = [SkinSemaphoreSubmit {
+        semaphore: binary,
+        value: 0,
+        stage_mask: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT.as_raw(),
+    }];
+    let signal_second = [SkinSemaphoreSubmit {
+        semaphore: second,
+        value: 0,
+        stage_mask: all,
+    }];
+    let wait_second = [SkinSemaphoreSubmit {
+        semaphore: second,
+        value: 0,
+        stage_mask: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT.as_raw(),
+    }];
+    let mut out = SkinRecordedFrame::default();
+    // SAFETY: live handles and locals.
+    unsafe {
+        let s0 = SkinSubmitInfo {
+            signal_count: 1,
+            signals: signal_binary.as_ptr(),
+            ..Default::default()
+        };
+        expect_ok(skin_renderer_submit(r, &t, 0, &s0, &mut out));
+        assert_eq!((out.frame, out.slot), (0, 0));
+        let s1 = SkinSubmitInfo {
+            wait_count: 1,
+            waits: wait_binary.as_ptr(),
+            signal_count: 1,
+            signals: signal_second.as_ptr(),
+            ..Default::default()
+        };
+        expect_ok(skin_renderer_submit(r, &t, 1, &s1, &mut out));
+        assert_eq!((out.frame, out.slot), (1, 1));
+        let s2 = SkinSubmitInfo {
+            wait_count: 1,
+            waits: wait_second.as_ptr(),
+            ..Default::default()
+        };
+        expect_ok(skin_renderer_submit(r, &t, 2, &s2, &mut out));
+        expect_ok(skin_renderer_wait_submitted(r));
+        let mut timings = SkinFrameTimings::default();
+        expect_ok(skin_renderer_frame_timings(
+            r,
+            &mut timings,
+            ptr::null_mut(),
+            0,
+        ));
+        assert_eq!((timings.available, timings.frame), (1, 2), "{timings:?}");
+        expect_ok(skin_renderer_destroy(r));
+        d.destroy_semaphore(binary, None);
+        d.destroy_semaphore(second, None);
+    }
+    world.finish();
+}
