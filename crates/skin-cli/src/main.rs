@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod cmd_accuracy;
 mod cmd_bench;
 mod cmd_compare;
 mod cmd_profile;
@@ -27,6 +28,8 @@ enum Command {
     Render(cmd_render::Args),
     /// Compare a render with a reference: RMSE, relative, max and 99th-percentile error, FLIP.
     Compare(cmd_compare::Args),
+    /// Accuracy table: real-time variants against the brute-force reference, with GPU times.
+    Accuracy(cmd_accuracy::Args),
     /// Benchmark: fps over resolution x lighting configurations, per-pass GPU times, floors.
     Bench(cmd_bench::Args),
 }
@@ -38,6 +41,7 @@ fn main() -> std::process::ExitCode {
         Command::Render(args) => cmd_render::run(args),
         Command::Compare(args) => cmd_compare::run(args),
         Command::Bench(args) => cmd_bench::run(args),
+        Command::Accuracy(args) => cmd_accuracy::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -1,0 +1,284 @@
+//! skin-accuracy: how wrong is each approximation of the real-time path?
+//!
+//! Each [`Variant`] is the scene rendered in real time with one approximation changed (fewer or more
+//! Gaussians, stretch correction, seam handling, translucent shadow maps off), measured against the
+//! brute-force reference of the same scene ([`skin_reference`]: the surface integral of the exact
+//! profile the renderer fits, 3D distances over the whole mesh) with the metrics of
+//! [`skin_compare`] over the lit pixels, and timed on the device (median of the per-pass GPU times
+//! over a few frames after a warm-up frame). A row is only as right as the reference: at the default
+//! quality its image is within 0.013 % RMSE of one with 4x the points (skin-reference README), far
+//! below the differences measured here.
+//!
+//! ```text
+//! let reference = reference_image(&scene, 1.0)?;
+//! for v in Variant::texture_space() {
+//!     let row = measure(&ctx, &scene, &v, &reference, 3)?;
+//! }
+//! ```
+
+use serde::Serialize;
+use skin_compare::{compare, CompareOptions, LinearImage, Mask, Metrics};
+use skin_reference::{Reference, ReferenceSettings};
+use skin_render::material::ProfileSource;
+use skin_render::renderer::{FrameOptions, Renderer};
+use skin_render::scene::Scene;
+use skin_vk::Context;
+
+/// Errors; each names the scene or the variant.
+#[derive(Debug, thiserror::Error)]
+pub enum AccuracyError {
+    #[error("{scene}: reference: {source}")]
+    Reference {
+        scene: String,
+        source: skin_reference::ReferenceError,
+    },
+    #[error("{scene}, variant {variant}: {source}")]
+    Render {
+        scene: String,
+        variant: String,
+        source: skin_render::renderer::RenderError,
+    },
+    #[error("{scene}, variant {variant}: {source}")]
+    Compare {
+        scene: String,
+        variant: String,
+        source: skin_compare::CompareError,
+    },
+    #[error(
+        "{scene}, variant {variant}: the material is a fixed table of Gaussians; a Gaussian count \
+         needs a physical material (a preset such as skin1, or sigma_a / sigma_s_prime / eta)"
+    )]
+    FixedGaussians { scene: String, variant: String },
+}
+
+/// What a variant changes in the scene.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Change {
+    /// The scene as it is.
+    None,
+    /// Fit the physical profile with this many Gaussians.
+    Gaussians(usize),
+    Stretch(bool),
+    Seams(bool),
+    Tsm(bool),
+}
+
+/// One row of the accuracy table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Variant {
+    pub name: &'static str,
+    pub change: Change,
+}
+
+impl Variant {
+    /// The scene's own settings, then each texture-space approximation turned off in turn.
+    pub fn texture_space() -> Vec<Variant> {
+        vec![
+            Variant {
+                name: "texture space (scene settings)",
+                change: Change::None,
+            },
+            Variant {
+                name: "stretch off",
+                change: Change::Stretch(false),
+            },
+            Variant {
+                name: "seams off",
+                change: Change::Seams(false),
+            },
+            Variant {
+                name: "TSM off",
+                change: Change::Tsm(false),
+            },
+        ]
+    }
+
+    /// 4, 6 and 8 Gaussians (needs a physical material).
+    pub fn gaussian_counts() -> Vec<Variant> {
+        [(4, "4 Gaussians"), (6, "6 Gaussians"), (8, "8 Gaussians")]
+            .into_iter()
+            .map(|(k, name)| Variant {
+                name,
+                change: Change::Gaussians(k),
+            })
+            .collect()
+    }
+
+    /// The scene with this variant's change.
+    pub fn apply(&self, scene: &Scene) -> Result<Scene, AccuracyError> {
+        let mut s = scene.clone();
+        match self.change {
+            Change::None => {}
+            Change::Stretch(on) => s.render.stretch = on,
+            Change::Seams(on) => s.render.seams = on,
+            Change::Tsm(on) => s.render.tsm = on,
+            Change::Gaussians(k) => match &mut s.material.profile {
+                ProfileSource::Preset {
+                    name,
+                    gaussian_count,
+                } if is_physical_preset(name) => *gaussian_count = k,
+                ProfileSource::Physical { gaussian_count, .. } => *gaussian_count = k,
+                _ => {
+                    return Err(AccuracyError::FixedGaussians {
+                        scene: scene.label.clone(),
+                        variant: self.name.into(),
+                    })
+                }
+            },
+        }
+        Ok(s)
+    }
+}
+
+/// A preset with a physical layer stack (not a published table of Gaussians).
+fn is_physical_preset(name: &str) -> bool {
+    matches!(
+        skin_profile::presets::material(name),
+        Ok(skin_profile::presets::Material::Physical(_))
+    )
+}
+
+/// The reference image of `scene` (animation frame 0) at `quality`, with a progress bar when
+/// `progress`.
+pub fn reference_image(
+    scene: &Scene,
+    quality: f32,
+    progress: bool,
+) -> Result<LinearImage, AccuracyError> {
+    let err = |source| AccuracyError::Reference {
+        scene: scene.label.clone(),
+        source,
+    };
+    let settings = ReferenceSettings {
+        quality,
+        progress,
+        ..Default::default()
+    };
+    let reference = Reference::new(scene, 0, &settings).map_err(err)?;
+    let frame = reference.render(progress);
+    LinearImage::new(
+        frame.width,
+        frame.height,
+        frame.rgba,
+        format!("{} (reference)", scene.label),
+    )
+    .map_err(|source| AccuracyError::Compare {
+        scene: scene.label.clone(),
+        variant: "reference".into(),
+        source,
+    })
+}
+
+/// A variant measured against the reference.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    pub variant: Variant,
+    /// Over the lit pixels ([`Mask::Lit`]); FLIP after the Reinhard tone curve at exposure 0.
+    pub metrics: Metrics,
+    /// Median over the timed frames of the sum of the passes' GPU times, ms.
+    pub frame_ms: f64,
+    /// The real-time image itself, for pictures.
+    #[serde(skip)]
+    pub image: LinearImage,
+}
+
+/// Renders `variant` of `scene` on `ctx` (one warm-up frame, then `timed_frames`, the last read
+/// back) and measures it against `reference`. Everything the renderer made is destroyed before it
+/// returns, on success or error.
+pub fn measure(
+    ctx: &Context,
+    scene: &Scene,
+    variant: &Variant,
+    reference: &LinearImage,
+    timed_frames: usize,
+) -> Result<Row, AccuracyError> {
+    let scene_v = variant.apply(scene)?;
+    let render_err = |source| AccuracyError::Render {
+        scene: scene.label.clone(),
+        variant: variant.name.into(),
+        source,
+    };
+    let mut renderer = Renderer::new(ctx, &scene_v).map_err(render_err)?;
+    let frames = timed_frames.max(1);
+    let mut totals = Vec::with_capacity(frames);
+    let mut last = None;
+    let result = (|| {
+        for i in 0..=frames {
+            let readback = i == frames;
+            let out = renderer.render(
+                ctx,
+                0,
+                FrameOptions {
+                    readback,
+                    dump_passes: false,
+                },
+            )?;
+            if i > 0 {
+                totals.push(out.pass_ms.iter().map(|(_, ms)| ms).sum::<f64>());
+            }
+            if readback {
+                last = Some(out);
+            }
+        }
+        Ok(())
+    })();
+    renderer.destroy(ctx);
+    result.map_err(render_err)?;
+    let out = last.expect("the last frame is read back");
+    let compare_err = |source| AccuracyError::Compare {
+        scene: scene.label.clone(),
+        variant: variant.name.into(),
+        source,
+    };
+    let image =
+        LinearImage::new(out.width, out.height, out.image, variant.name).map_err(compare_err)?;
+    let options = CompareOptions {
+        mask: Mask::Lit,
+        ..Default::default()
+    };
+    let c = compare(reference, &image, &options).map_err(compare_err)?;
+    Ok(Row {
+        variant: *variant,
+        metrics: c.metrics,
+        frame_ms: median(&mut totals),
+        image,
+    })
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
+/// The rows as a Markdown table (RMSE, relative RMSE, mean relative error, max, 99th percentile,
+/// FLIP mean, frame time).
+pub fn markdown_table(rows: &[Row]) -> String {
+    let mut s = String::from(
+        "| variant | RMSE | mean rel. error | max error | 99th pct. | FLIP mean | FLIP 99th pct. | GPU ms / frame |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let m = &r.metrics;
+        s += &format!(
+            "| {} | {:.5} | {:.2} % | {:.4} | {:.4} | {:.4} | {:.4} | {:.1} |\n",
+            r.variant.name,
+            m.rmse,
+            100.0 * m.mean_relative_error,
+            m.max_error,
+            m.p99_error,
+            m.flip_mean,
+            m.flip_p99,
+            r.frame_ms
+        );
+    }
+    s
+}

@@ -1,0 +1,281 @@
+//! The orderings users rely on (issue 9), each measured against the brute-force reference of the
+//! same scene (RMSE over the lit pixels), with specular off so that only the diffusion
+//! approximations differ:
+//!
+//! - more Gaussians are never worse (skin1's Monte Carlo profile fitted with 4, 6, 8);
+//! - stretch correction beats none on a stretched mapping (a plane whose v axis covers a quarter
+//!   of the texture, under a checkerboard albedo with mix = 1);
+//! - seam handling beats none on the head scan, seen where its UV seams are (under the chin);
+//! - translucent shadow maps beat none on a back-lit ear and do not make a front-lit face worse.
+//!
+//! "Within noise" is the reference's own error: at quality 1 it is within 0.013 % RMSE of one with
+//! 4x the points (skin-reference README); every margin below is far larger and is stated with the
+//! numbers measured when it was set. Every real-time render runs on a validated context that must
+//! finish with no validation message and no leaked object.
+
+use std::path::Path;
+
+use skin_accuracy::{measure, reference_image, Change, Row, Variant};
+use skin_render::Scene;
+
+fn scene(toml: &str, base: &Path, label: &str) -> Scene {
+    Scene::from_toml_str(toml, base, label).unwrap_or_else(|e| panic!("{label}: {e}"))
+}
+
+fn assets() -> std::path::PathBuf {
+    skin_render::scene::default_scene_dir()
+}
+
+/// Every variant of `variants` against one reference of `scene`, on one validated context.
+fn rows(label: &str, scene: &Scene, variants: &[Variant]) -> Vec<Row> {
+    let reference = reference_image(scene, 1.0, false).unwrap_or_else(|e| panic!("{e}"));
+    rows_against(label, scene, variants, &reference)
+}
+
+fn rows_against(
+    label: &str,
+    scene: &Scene,
+    variants: &[Variant],
+    reference: &skin_compare::LinearImage,
+) -> Vec<Row> {
+    let ctx = skin_vk::testing::test_context(label);
+    let rows: Vec<Row> = variants
+        .iter()
+        .map(|v| measure(&ctx, scene, v, reference, 1).unwrap_or_else(|e| panic!("{e}")))
+        .collect();
+    ctx.finish()
+        .unwrap_or_else(|e| panic!("{label}: validation messages or leaks: {e}"));
+    for r in &rows {
+        eprintln!(
+            "{label}: {:<32} RMSE {:.6}  mean rel {:.3} %  max {:.4}  FLIP {:.4}",
+            r.variant.name,
+            r.metrics.rmse,
+            100.0 * r.metrics.mean_relative_error,
+            r.metrics.max_error,
+            r.metrics.flip_mean
+        );
+    }
+    rows
+}
+
+fn variant(name: &'static str, change: Change) -> Variant {
+    Variant { name, change }
+}
+
+#[test]
+fn more_gaussians_are_never_worse() {
+    // The head scan with skin1 (its shipped Monte Carlo profile, fitted from 0.01 mm), 96 x 96.
+    let s = scene(
+        r#"
+        [camera]   # the default scene's, at 96 x 96 (a section is replaced whole)
+        position = [-270.0, 10.0, 470.0]
+        target = [5.0, -20.0, 0.0]
+        fov_y_deg = 27.0
+        width = 96
+        height = 96
+        [material]
+        preset = "skin1"
+        [render]
+        specular = false
+        irradiance_size = 512
+        shadow_size = 1024
+        "#,
+        &assets(),
+        "head scan, skin1",
+    );
+    let r = rows("gaussians", &s, &Variant::gaussian_counts());
+    let rmse: Vec<f64> = r.iter().map(|r| r.metrics.rmse).collect();
+    // Measured: 0.013044, 0.012008, 0.011947 (4, 6, 8). "Never worse" within 1 % (the reference's
+    // noise is 0.013 %).
+    assert!(rmse[1] <= rmse[0] * 1.01, "6 vs 4 Gaussians: {rmse:?}");
+    assert!(rmse[2] <= rmse[1] * 1.01, "8 vs 6 Gaussians: {rmse:?}");
+}
+
+#[test]
+fn stretch_correction_beats_none_on_a_stretched_mapping() {
+    let dir = std::env::temp_dir().join(format!("skin-accuracy-stretch-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A 16 x 16 checkerboard of black and white over the whole texture: on the plane each cell is
+    // 2.5 mm along u and 10 mm along v (v covers only a quarter of the texture).
+    let img = image::RgbImage::from_fn(256, 256, |x, y| {
+        let on = ((x / 16) + (y / 16)) % 2 == 0;
+        image::Rgb(if on { [230, 230, 230] } else { [20, 20, 20] })
+    });
+    img.save(dir.join("checker.png")).unwrap();
+    let s = scene(
+        r#"
+        [camera]
+        position = [0.0, 0.0, 100.0]
+        target = [0.0, 0.0, 0.0]
+        fov_y_deg = 16.0
+        width = 96
+        height = 96
+        [[light]]
+        kind = "directional"
+        direction = [0.0, 0.0, -1.0]
+        irradiance = [1.0, 1.0, 1.0]
+        [environment]
+        constant = [0.0, 0.0, 0.0]
+        [mesh]
+        primitive = "plane"
+        size = [40.0, 40.0]
+        uv_scale = [1.0, 0.25]
+        segments = 8
+        [material]
+        preset = "deon-skin"
+        albedo_map = "checker.png"
+        mix = 1.0
+        [render]
+        specular = false
+        irradiance_size = 512
+        shadow_size = 256
+        tsm = false
+        "#,
+        &dir,
+        "stretched plane",
+    );
+    let r = rows(
+        "stretch",
+        &s,
+        &[
+            variant("stretch on", Change::Stretch(true)),
+            variant("stretch off", Change::Stretch(false)),
+        ],
+    );
+    let (on, off) = (r[0].metrics.rmse, r[1].metrics.rmse);
+    // Measured 0.003535 on vs 0.011261 off.
+    assert!(on < 0.8 * off, "stretch on {on} vs off {off}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn seam_handling_beats_none_on_the_head_scan() {
+    // Looking up at the chin and the neck, where the scan's UV islands meet.
+    let s = scene(
+        r#"
+        [camera]
+        position = [0.0, -260.0, 260.0]
+        target = [0.0, -80.0, 20.0]
+        fov_y_deg = 30.0
+        width = 96
+        height = 96
+        [[light]]
+        kind = "point"
+        position = [0.0, -400.0, 400.0]
+        intensity = [300000.0, 300000.0, 300000.0]
+        [environment]
+        constant = [0.0, 0.0, 0.0]
+        [render]
+        specular = false
+        irradiance_size = 512
+        shadow_size = 1024
+        tsm = false
+        "#,
+        &assets(),
+        "head scan, chin",
+    );
+    let reference = reference_image(&s, 1.0, false).unwrap_or_else(|e| panic!("{e}"));
+    let r = rows_against(
+        "seams",
+        &s,
+        &[
+            variant("seams on", Change::Seams(true)),
+            variant("seams off", Change::Seams(false)),
+        ],
+        &reference,
+    );
+    // Seam handling changes few pixels (eyelids, nostrils, ears: 0.0013 at most at 256 x 256), so
+    // judge it where it acts: the pixels whose luminance it changes by more than 2e-5 (0.04 % of the
+    // lit mean).
+    let (on, off) = (&r[0].image, &r[1].image);
+    let changed: Vec<bool> = (0..on.pixel_count())
+        .map(|i| (on.luminance(i) - off.luminance(i)).abs() > 2e-5)
+        .collect();
+    let n = changed.iter().filter(|&&c| c).count();
+    let m_on = skin_compare::metrics::pixel_metrics(&reference, on, &changed);
+    let m_off = skin_compare::metrics::pixel_metrics(&reference, off, &changed);
+    eprintln!(
+        "seams: over the {n} pixels they change: RMSE on {:.6}, off {:.6}",
+        m_on.rmse, m_off.rmse
+    );
+    // Measured at 96 x 96: 63 pixels, RMSE 0.010992 on vs 0.011100 off (over all lit pixels
+    // 0.005254 vs 0.005257): this UV layout's islands are well padded, so seams matter little.
+    assert!(
+        n >= 10,
+        "seam handling should change some pixels here ({n})"
+    );
+    assert!(
+        m_on.rmse < m_off.rmse,
+        "seams on {} vs off {}",
+        m_on.rmse,
+        m_off.rmse
+    );
+}
+
+#[test]
+fn tsm_beats_none_on_a_back_lit_ear_and_keeps_a_front_lit_face() {
+    // The procedural head's right ear flap (3 mm), lit only from behind.
+    let ear = scene(
+        r#"
+        [camera]
+        position = [330.0, 10.0, 170.0]
+        target = [80.0, 0.0, -10.0]
+        fov_y_deg = 22.0
+        width = 96
+        height = 96
+        [[light]]
+        kind = "point"
+        position = [170.0, 60.0, -420.0]
+        intensity = [700000.0, 700000.0, 700000.0]
+        [environment]
+        constant = [0.0, 0.0, 0.0]
+        [mesh]
+        primitive = "head"
+        [material]
+        preset = "deon-skin"
+        albedo_procedural = true
+        [render]
+        specular = false
+        irradiance_size = 512
+        shadow_size = 1024
+        "#,
+        &assets(),
+        "procedural head, back-lit ear",
+    );
+    let both = [
+        variant("TSM on", Change::Tsm(true)),
+        variant("TSM off", Change::Tsm(false)),
+    ];
+    let r = rows("tsm ear", &ear, &both);
+    let (on, off) = (r[0].metrics.rmse, r[1].metrics.rmse);
+    // Measured 0.01730 vs 0.01851 (ratio 0.935): the real-time ear is darker than the reference
+    // either way (skin-reference README, "Thin regions").
+    assert!(on < 0.97 * off, "back-lit ear: TSM on {on} vs off {off}");
+
+    // The head scan's face under its key light only (in front).
+    let face = scene(
+        r#"
+        [camera]   # the default scene's, at 96 x 96 (a section is replaced whole)
+        position = [-270.0, 10.0, 470.0]
+        target = [5.0, -20.0, 0.0]
+        fov_y_deg = 27.0
+        width = 96
+        height = 96
+        [[light]]
+        kind = "point"
+        position = [250.0, 350.0, 500.0]
+        intensity = [400000.0, 385000.0, 370000.0]
+        [render]
+        specular = false
+        irradiance_size = 512
+        shadow_size = 1024
+        "#,
+        &assets(),
+        "head scan, front-lit",
+    );
+    let r = rows("tsm face", &face, &both);
+    let (on, off) = (r[0].metrics.rmse, r[1].metrics.rmse);
+    // Before the TSM fixes of issue 13 item 16: 0.003900 on vs 0.003664 off (the terminator specks
+    // made the face 6.4 % worse).
+    assert!(on <= 1.02 * off, "front-lit face: TSM on {on} vs off {off}");
+}
