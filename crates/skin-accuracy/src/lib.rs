@@ -36,7 +36,7 @@ pub enum AccuracyError {
     Render {
         scene: String,
         variant: String,
-        source: skin_render::renderer::RenderError,
+        source: Box<skin_render::renderer::RenderError>,
     },
     #[error("{scene}, variant {variant}: {source}")]
     Compare {
@@ -197,7 +197,7 @@ pub fn measure(
     let render_err = |source| AccuracyError::Render {
         scene: scene.label.clone(),
         variant: variant.name.into(),
-        source,
+        source: Box::new(source),
     };
     let mut renderer = Renderer::new(ctx, &scene_v).map_err(render_err)?;
     let frames = timed_frames.max(1);
