@@ -30,7 +30,7 @@ pub enum AccuracyError {
     #[error("{scene}: reference: {source}")]
     Reference {
         scene: String,
-        source: skin_reference::ReferenceError,
+        source: Box<skin_reference::ReferenceError>,
     },
     #[error("{scene}, variant {variant}: {source}")]
     Render {
@@ -42,7 +42,7 @@ pub enum AccuracyError {
     Compare {
         scene: String,
         variant: String,
-        source: skin_compare::CompareError,
+        source: Box<skin_compare::CompareError>,
     },
     #[error(
         "{scene}, variant {variant}: the material is a fixed table of Gaussians; a Gaussian count \
@@ -148,7 +148,7 @@ pub fn reference_image(
 ) -> Result<LinearImage, AccuracyError> {
     let err = |source| AccuracyError::Reference {
         scene: scene.label.clone(),
-        source,
+        source: Box::new(source),
     };
     let settings = ReferenceSettings {
         quality,
@@ -166,7 +166,7 @@ pub fn reference_image(
     .map_err(|source| AccuracyError::Compare {
         scene: scene.label.clone(),
         variant: "reference".into(),
-        source,
+        source: Box::new(source),
     })
 }
 
@@ -229,7 +229,7 @@ pub fn measure(
     let compare_err = |source| AccuracyError::Compare {
         scene: scene.label.clone(),
         variant: variant.name.into(),
-        source,
+        source: Box::new(source),
     };
     let image =
         LinearImage::new(out.width, out.height, out.image, variant.name).map_err(compare_err)?;
