@@ -64,7 +64,12 @@ fn variant(name: &'static str, change: Change) -> Variant {
 
 #[test]
 fn more_gaussians_are_never_worse() {
-    // The head scan with skin1 (its shipped Monte Carlo profile, fitted from 0.01 mm), 96 x 96.
+    // The head scan with skin1 (its shipped Monte Carlo profile, fitted from 0.01 mm), 96 x 96,
+    // TSM off: the ordering is about the profile fit. With TSM on it reverses (0.010275, 0.010410,
+    // 0.010614 for 4, 6, 8): the thin-region slab law is fitted onto the same variances, and the
+    // reference carries light through thin regions by the 3D-distance model instead
+    // (skin-reference README, "Where the 3D-distance model is right"), so there the two disagree
+    // on the physics, not on the fit.
     let s = scene(
         r#"
         [camera]   # the default scene's, at 96 x 96 (a section is replaced whole)
@@ -77,6 +82,7 @@ fn more_gaussians_are_never_worse() {
         preset = "skin1"
         [render]
         specular = false
+        tsm = false
         irradiance_size = 512
         shadow_size = 1024
         "#,
@@ -85,8 +91,8 @@ fn more_gaussians_are_never_worse() {
     );
     let r = rows("gaussians", &s, &Variant::gaussian_counts());
     let rmse: Vec<f64> = r.iter().map(|r| r.metrics.rmse).collect();
-    // Measured: 0.013044, 0.012008, 0.011947 (4, 6, 8). "Never worse" within 1 % (the reference's
-    // noise is 0.013 %).
+    // Measured: 0.011804, 0.011440, 0.011252 (4, 6, 8). "Never worse" within 1 % (the
+    // reference's noise is 0.013 %).
     assert!(rmse[1] <= rmse[0] * 1.01, "6 vs 4 Gaussians: {rmse:?}");
     assert!(rmse[2] <= rmse[1] * 1.01, "8 vs 6 Gaussians: {rmse:?}");
 }
@@ -143,7 +149,7 @@ fn stretch_correction_beats_none_on_a_stretched_mapping() {
         ],
     );
     let (on, off) = (r[0].metrics.rmse, r[1].metrics.rmse);
-    // Measured 0.003535 on vs 0.011261 off.
+    // Measured 0.003418 on vs 0.011356 off.
     assert!(on < 0.8 * off, "stretch on {on} vs off {off}");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -198,8 +204,8 @@ fn seam_handling_beats_none_on_the_head_scan() {
         "seams: over the {n} pixels they change: RMSE on {:.6}, off {:.6}",
         m_on.rmse, m_off.rmse
     );
-    // Measured at 96 x 96: 63 pixels, RMSE 0.010992 on vs 0.011100 off (over all lit pixels
-    // 0.005254 vs 0.005257): this UV layout's islands are well padded, so seams matter little.
+    // Measured at 96 x 96: 27 pixels, RMSE 0.012635 on vs 0.012702 off (over all lit pixels
+    // 0.004905 vs 0.004906): this UV layout's islands are well padded, so seams matter little.
     assert!(
         n >= 10,
         "seam handling should change some pixels here ({n})"
@@ -248,7 +254,7 @@ fn tsm_beats_none_on_a_back_lit_ear_and_keeps_a_front_lit_face() {
     ];
     let r = rows("tsm ear", &ear, &both);
     let (on, off) = (r[0].metrics.rmse, r[1].metrics.rmse);
-    // Measured 0.01730 vs 0.01851 (ratio 0.935): the real-time ear is darker than the reference
+    // Measured 0.017262 vs 0.018152 (ratio 0.951): the real-time ear is darker than the reference
     // either way (skin-reference README, "Thin regions").
     assert!(on < 0.97 * off, "back-lit ear: TSM on {on} vs off {off}");
 
@@ -276,6 +282,6 @@ fn tsm_beats_none_on_a_back_lit_ear_and_keeps_a_front_lit_face() {
     let r = rows("tsm face", &face, &both);
     let (on, off) = (r[0].metrics.rmse, r[1].metrics.rmse);
     // Before the TSM fixes of issue 13 item 16: 0.003900 on vs 0.003664 off (the terminator specks
-    // made the face 6.4 % worse).
+    // made the face 6.4 % worse); after them 0.003618 both.
     assert!(on <= 1.02 * off, "front-lit face: TSM on {on} vs off {off}");
 }
