@@ -468,7 +468,8 @@ impl TrackedImage {
             .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
             .image(image.raw)
             .subresource_range(image.full_range());
-        let moved = ctx.submit_and_wait(|cmd| {
+        let label = format!("{} initial layout", desc.name);
+        let moved = ctx.submit_and_wait_labelled(&label, |cmd| {
             let barriers = [barrier];
             let dep = vk::DependencyInfo::default().image_memory_barriers(&barriers);
             // SAFETY: `cmd` is recording; the image is new and unused (layout UNDEFINED).

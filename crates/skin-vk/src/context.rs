@@ -91,6 +91,8 @@ pub struct DeviceInfo {
     pub max_sampler_anisotropy: f32,
     /// `VK_EXT_conservative_rasterization` is enabled (pipelines may ask for it).
     pub conservative_raster: bool,
+    /// Size of each memory heap (`VkPhysicalDeviceMemoryProperties`), bytes.
+    pub memory_heap_bytes: Vec<u64>,
 }
 
 impl DeviceInfo {
@@ -168,6 +170,9 @@ pub struct Context {
     messages: Arc<MessageSink>,
     pub(crate) allocator: ManuallyDrop<Mutex<Allocator>>,
     pub(crate) allocations: AtomicU64,
+    /// Live allocations and their bytes (`memory.rs`).
+    pub(crate) memory: crate::memory::LiveMemory,
+    pub(crate) faults: crate::faults::Faults,
     pub(crate) wait_counters: crate::counters::WaitCounters,
     live: Mutex<HashMap<(ObjectKind, u64), String>>,
     /// Serialises `vkQueueSubmit2` and `vkQueueWaitIdle` (the queue must be externally
@@ -332,6 +337,7 @@ fn query_info(
         instance.get_physical_device_properties2(pd, &mut p2);
         let props = p2.properties;
         let families = instance.get_physical_device_queue_family_properties(pd);
+        let memory = instance.get_physical_device_memory_properties(pd);
         let limits = props.limits;
         DeviceInfo {
             name: c_name(&props.device_name),
@@ -353,6 +359,11 @@ fn query_info(
             max_compute_work_group_size: limits.max_compute_work_group_size,
             max_sampler_anisotropy: limits.max_sampler_anisotropy,
             conservative_raster,
+            memory_heap_bytes: memory
+                .memory_heaps_as_slice()
+                .iter()
+                .map(|h| h.size)
+                .collect(),
         }
     }
 }
@@ -655,6 +666,8 @@ impl Context {
             messages,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             allocations: AtomicU64::new(0),
+            memory: Default::default(),
+            faults: Default::default(),
             wait_counters: Default::default(),
             live: Mutex::new(HashMap::new()),
             queue_lock,

@@ -1,6 +1,7 @@
 use ash::vk;
 
 use crate::context::ValidationMessage;
+use crate::memory::format_bytes;
 
 /// Errors from the device layer. Messages name the object, parameter or layer involved.
 #[derive(Debug, thiserror::Error)]
@@ -18,9 +19,16 @@ pub enum VkError {
     InstanceExtensionMissing(&'static str),
     #[error("no suitable Vulkan device for selector {selector}: {reasons}")]
     NoSuitableDevice { selector: String, reasons: String },
-    #[error("{call} failed: {result}")]
+    #[error("{call} failed: {result:?} ({result})")]
     Vk {
         call: &'static str,
+        result: vk::Result,
+    },
+    #[error("{call} for {object:?} failed: {result:?} ({result})")]
+    Call {
+        call: &'static str,
+        /// The debug name of the object being created, or of the work submitted.
+        object: String,
         result: vk::Result,
     },
     #[error("GPU memory allocation for {name:?} failed: {source}")]
@@ -28,6 +36,21 @@ pub enum VkError {
         name: String,
         #[source]
         source: gpu_allocator::AllocationError,
+    },
+    #[error(
+        "GPU memory allocation for {name:?} failed: out of device memory: {} asked, {} of the \
+         device's {} in use",
+        format_bytes(*size),
+        format_bytes(*in_use),
+        format_bytes(*heap)
+    )]
+    DeviceMemoryFull {
+        name: String,
+        size: u64,
+        /// Bytes of live allocations before this one.
+        in_use: u64,
+        /// The device's memory (the sum of its heaps).
+        heap: u64,
     },
     #[error("invalid parameter {param}: {reason}")]
     InvalidParameter { param: &'static str, reason: String },
@@ -66,13 +89,21 @@ fn finish_message(leaked: &[String], messages: &[ValidationMessage]) -> String {
     s
 }
 
-/// Attach the name of the failing call to a `vk::Result`.
+/// Attach the name of the failing call (and of the object it was creating) to a `vk::Result`.
 pub(crate) trait VkResultExt<T> {
     fn call(self, call: &'static str) -> Result<T, VkError>;
+    fn for_object(self, call: &'static str, object: &str) -> Result<T, VkError>;
 }
 
 impl<T> VkResultExt<T> for Result<T, vk::Result> {
     fn call(self, call: &'static str) -> Result<T, VkError> {
         self.map_err(|result| VkError::Vk { call, result })
+    }
+    fn for_object(self, call: &'static str, object: &str) -> Result<T, VkError> {
+        self.map_err(|result| VkError::Call {
+            call,
+            object: object.to_owned(),
+            result,
+        })
     }
 }

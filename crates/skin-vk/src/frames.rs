@@ -14,6 +14,7 @@ use gpu_allocator::MemoryLocation;
 use crate::context::{Context, ObjectKind};
 use crate::counters::BlockingWait;
 use crate::error::{VkError, VkResultExt};
+use crate::faults::FaultKind;
 use crate::resources::{Buffer, BufferDesc};
 use crate::timer::GpuTimer;
 
@@ -36,15 +37,17 @@ impl FrameEnd {
             usage: vk::BufferUsageFlags::TRANSFER_DST,
             location: MemoryLocation::GpuToCpu,
         })?;
-        // SAFETY: a default (unsignalled, host-visible state) event on the live device.
-        let event = unsafe {
-            ctx.device()
-                .create_event(&vk::EventCreateInfo::default(), None)
-        }
-        .call("vkCreateEvent");
+        let event_name = format!("{name} done");
+        let event = ctx.create("vkCreateEvent", &event_name, || {
+            // SAFETY: a default (unsignalled, host-visible state) event on the live device.
+            unsafe {
+                ctx.device()
+                    .create_event(&vk::EventCreateInfo::default(), None)
+            }
+        });
         match event {
             Ok(event) => {
-                ctx.track(ObjectKind::Event, event, &format!("{name} done"));
+                ctx.track(ObjectKind::Event, event, &event_name);
                 Ok(FrameEnd { event, results })
             }
             Err(e) => {
@@ -128,6 +131,8 @@ impl FrameEnd {
 }
 
 struct Slot {
+    /// `{ring name} slot {i}`: names its objects and its submission's errors.
+    name: String,
     pool: vk::CommandPool,
     cmd: vk::CommandBuffer,
     /// Signalled by the slot's last submission; created signalled.
@@ -168,26 +173,36 @@ impl FrameRing {
         let info = vk::CommandPoolCreateInfo::default()
             .flags(vk::CommandPoolCreateFlags::TRANSIENT)
             .queue_family_index(ctx.queue_family());
-        // SAFETY: valid create info for the context's queue family.
-        let pool = unsafe { d.create_command_pool(&info, None) }.call("vkCreateCommandPool")?;
-        ctx.track(ObjectKind::CommandPool, pool, &format!("{name} pool"));
+        let pool_name = format!("{name} pool");
+        let pool = ctx.create("vkCreateCommandPool", &pool_name, || {
+            // SAFETY: valid create info for the context's queue family.
+            unsafe { d.create_command_pool(&info, None) }
+        })?;
+        ctx.track(ObjectKind::CommandPool, pool, &pool_name);
         let alloc = vk::CommandBufferAllocateInfo::default()
             .command_pool(pool)
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(1);
         let fence_info = vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED);
-        // SAFETY: `pool` is live; the fence create info is valid.
-        let made = unsafe { d.allocate_command_buffers(&alloc) }
-            .call("vkAllocateCommandBuffers")
+        let fence_name = format!("{name} fence");
+        let made = ctx
+            .create("vkAllocateCommandBuffers", &format!("{name} cmd"), || {
+                // SAFETY: `pool` is live and used by this slot only.
+                unsafe { d.allocate_command_buffers(&alloc) }
+            })
             .and_then(|cmds| {
-                let fence = unsafe { d.create_fence(&fence_info, None) }.call("vkCreateFence")?;
+                let fence = ctx.create("vkCreateFence", &fence_name, || {
+                    // SAFETY: valid fence create info.
+                    unsafe { d.create_fence(&fence_info, None) }
+                })?;
                 Ok((cmds[0], fence))
             });
         match made {
             Ok((cmd, fence)) => {
                 ctx.set_name(cmd, &format!("{name} cmd"));
-                ctx.track(ObjectKind::Fence, fence, &format!("{name} fence"));
+                ctx.track(ObjectKind::Fence, fence, &fence_name);
                 Ok(Slot {
+                    name: name.to_owned(),
                     pool,
                     cmd,
                     fence,
@@ -271,8 +286,9 @@ impl FrameRing {
                 reason: format!("slot {slot} is not recording (begin it first)"),
             });
         }
-        let (cmd, fence) = (s.cmd, s.fence);
         self.slots[slot].recording = false;
+        let s = &self.slots[slot];
+        let (cmd, fence, name) = (s.cmd, s.fence, s.name.as_str());
         let d = ctx.device();
         let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
         let submit = [vk::SubmitInfo2::default()
@@ -283,12 +299,15 @@ impl FrameRing {
         // submission is pending on it, so it may be reset.
         unsafe { d.end_command_buffer(cmd) }.call("vkEndCommandBuffer")?;
         unsafe { d.reset_fences(&[fence]) }.call("vkResetFences")?;
-        let submitted = {
-            let _queue = ctx.lock_queue();
-            // SAFETY: the queue is externally synchronised by the context's queue lock; `cmd` is
-            // executable; the fence is unsignalled.
-            unsafe { d.queue_submit2(ctx.queue(), &submit, fence) }.call("vkQueueSubmit2")
-        };
+        let submitted = ctx
+            .fault_point(FaultKind::Submit, "vkQueueSubmit2", name)
+            .and_then(|()| {
+                let _queue = ctx.lock_queue();
+                // SAFETY: the queue is externally synchronised by the context's queue lock; `cmd`
+                // is executable; the fence is unsignalled.
+                unsafe { d.queue_submit2(ctx.queue(), &submit, fence) }
+            })
+            .for_object("vkQueueSubmit2", name);
         if submitted.is_err() {
             // Nothing will signal the fence: signal it with an empty submission so that the next
             // `begin` does not wait forever.

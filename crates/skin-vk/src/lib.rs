@@ -7,6 +7,9 @@
 //!   through the context is still alive (named by its debug name).
 //! * Memory through `gpu-allocator`; images, buffers, samplers from descriptor values; staging
 //!   upload and readback; pipelines with push descriptors; timestamp queries ([`GpuTimer`]).
+//! * Device memory held to the device's heaps, live allocations and bytes
+//!   ([`Context::memory_usage`]); fault injection for tests of error paths
+//!   ([`Context::arm_faults`]: fail the Nth allocation, object creation or submission).
 
 pub use ash;
 pub use ash::vk;
@@ -15,8 +18,10 @@ pub use gpu_allocator::MemoryLocation;
 mod context;
 mod counters;
 mod error;
+mod faults;
 mod format;
 mod frames;
+mod memory;
 mod pipeline;
 mod queue_lock;
 mod resources;
@@ -31,8 +36,10 @@ pub use context::{
 };
 pub use counters::{BlockingWait, Counters};
 pub use error::VkError;
+pub use faults::{FaultKind, FaultLog, FaultPlan, FaultPoint};
 pub use format::{format_texel_bytes, has_stencil, image_aspects, is_depth_format, view_aspect};
 pub use frames::{FrameEnd, FrameRing};
+pub use memory::{format_bytes, MemoryUsage};
 pub use pipeline::{
     ComputePipelineDesc, DescriptorBinding, DescriptorKind, GraphicsPipelineDesc, Pipeline,
 };

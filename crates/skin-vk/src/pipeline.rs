@@ -5,7 +5,8 @@ use std::ffi::CStr;
 use ash::vk;
 
 use crate::context::{Context, ObjectKind};
-use crate::error::{VkError, VkResultExt};
+use crate::error::VkError;
+use crate::faults::FaultKind;
 use crate::format::has_stencil;
 
 /// One binding of descriptor set 0; `count` > 1 for arrays (`sampler2D tsm[4]`).
@@ -95,9 +96,10 @@ impl Context {
             });
         }
         let info = vk::ShaderModuleCreateInfo::default().code(spirv);
-        // SAFETY: `spirv` starts with the SPIR-V magic; the layer validates the rest.
-        let m = unsafe { self.device.create_shader_module(&info, None) }
-            .call("vkCreateShaderModule")?;
+        let m = self.create("vkCreateShaderModule", name, || {
+            // SAFETY: `spirv` starts with the SPIR-V magic; the layer validates the rest.
+            unsafe { self.device.create_shader_module(&info, None) }
+        })?;
         self.set_name(m, name);
         Ok(m)
     }
@@ -142,9 +144,11 @@ impl Context {
         let set_info = vk::DescriptorSetLayoutCreateInfo::default()
             .flags(vk::DescriptorSetLayoutCreateFlags::PUSH_DESCRIPTOR_KHR)
             .bindings(&vk_bindings);
-        // SAFETY: valid create info; push descriptors are enabled on this device.
-        let set_layout = unsafe { self.device.create_descriptor_set_layout(&set_info, None) }
-            .call("vkCreateDescriptorSetLayout")?;
+        let set_layout_name = format!("{name} set layout");
+        let set_layout = self.create("vkCreateDescriptorSetLayout", &set_layout_name, || {
+            // SAFETY: valid create info; push descriptors are enabled on this device.
+            unsafe { self.device.create_descriptor_set_layout(&set_info, None) }
+        })?;
         let set_layouts = [set_layout];
         let ranges = [vk::PushConstantRange {
             stage_flags: stages,
@@ -155,28 +159,25 @@ impl Context {
         if push_constant_bytes > 0 {
             layout_info = layout_info.push_constant_ranges(&ranges);
         }
-        // SAFETY: valid create info referencing the live set layout.
-        match unsafe { self.device.create_pipeline_layout(&layout_info, None) } {
+        let layout_name = format!("{name} layout");
+        let layout = self.create("vkCreatePipelineLayout", &layout_name, || {
+            // SAFETY: valid create info referencing the live set layout.
+            unsafe { self.device.create_pipeline_layout(&layout_info, None) }
+        });
+        match layout {
             Ok(layout) => {
                 self.track(
                     ObjectKind::DescriptorSetLayout,
                     set_layout,
-                    &format!("{name} set layout"),
+                    &set_layout_name,
                 );
-                self.track(
-                    ObjectKind::PipelineLayout,
-                    layout,
-                    &format!("{name} layout"),
-                );
+                self.track(ObjectKind::PipelineLayout, layout, &layout_name);
                 Ok((set_layout, layout))
             }
-            Err(result) => {
+            Err(e) => {
                 // SAFETY: unused set layout.
                 unsafe { self.device.destroy_descriptor_set_layout(set_layout, None) };
-                Err(VkError::Vk {
-                    call: "vkCreatePipelineLayout",
-                    result,
-                })
+                Err(e)
             }
         }
     }
@@ -216,7 +217,11 @@ impl Context {
             }
             Err((_, result)) => {
                 self.destroy_layouts(set_layout, layout);
-                Err(VkError::Vk { call, result })
+                Err(VkError::Call {
+                    call,
+                    object: name.to_owned(),
+                    result,
+                })
             }
         }
     }
@@ -241,10 +246,14 @@ impl Context {
                     .name(ENTRY),
             )
             .layout(layout)];
-        // SAFETY: valid create info; module and layout are live.
-        let r = unsafe {
-            self.device
-                .create_compute_pipelines(vk::PipelineCache::null(), &info, None)
+        let call = "vkCreateComputePipelines";
+        let r = match self.fault_point(FaultKind::Object, call, d.name) {
+            Err(e) => Err((Vec::new(), e)),
+            // SAFETY: valid create info; module and layout are live.
+            Ok(()) => unsafe {
+                self.device
+                    .create_compute_pipelines(vk::PipelineCache::null(), &info, None)
+            },
         };
         // SAFETY: modules are not needed after pipeline creation.
         unsafe { self.device.destroy_shader_module(module, None) };
@@ -255,7 +264,7 @@ impl Context {
             set_layout,
             vk::PipelineBindPoint::COMPUTE,
             stages,
-            "vkCreateComputePipelines",
+            call,
         )
     }
 
@@ -377,11 +386,15 @@ impl Context {
             .dynamic_state(&dynamic)
             .layout(layout)
             .push_next(&mut rendering)];
-        // SAFETY: every pointer in `info` references locals alive across the call; dynamic
-        // rendering is enabled so no render pass is needed.
-        let r = unsafe {
-            self.device
-                .create_graphics_pipelines(vk::PipelineCache::null(), &info, None)
+        let call = "vkCreateGraphicsPipelines";
+        let r = match self.fault_point(FaultKind::Object, call, d.name) {
+            Err(e) => Err((Vec::new(), e)),
+            // SAFETY: every pointer in `info` references locals alive across the call; dynamic
+            // rendering is enabled so no render pass is needed.
+            Ok(()) => unsafe {
+                self.device
+                    .create_graphics_pipelines(vk::PipelineCache::null(), &info, None)
+            },
         };
         destroy_modules();
         self.pipeline_created(
@@ -391,7 +404,7 @@ impl Context {
             set_layout,
             vk::PipelineBindPoint::GRAPHICS,
             stages,
-            "vkCreateGraphicsPipelines",
+            call,
         )
     }
 

@@ -1,7 +1,7 @@
 //! Images, buffers and samplers created from descriptor values.
 
 use ash::vk;
-use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::vulkan::Allocation;
 use gpu_allocator::MemoryLocation;
 
 use crate::context::{Context, ObjectKind};
@@ -148,38 +148,6 @@ fn invalid(param: &'static str, reason: impl Into<String>) -> VkError {
 }
 
 impl Context {
-    fn allocate(
-        &self,
-        name: &str,
-        requirements: vk::MemoryRequirements,
-        location: MemoryLocation,
-        linear: bool,
-    ) -> Result<Allocation, VkError> {
-        let a = self
-            .allocator()
-            .allocate(&AllocationCreateDesc {
-                name,
-                requirements,
-                location,
-                linear,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            })
-            .map_err(|source| VkError::Alloc {
-                name: name.to_owned(),
-                source,
-            })?;
-        self.allocations
-            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        Ok(a)
-    }
-
-    fn free(&self, allocation: Option<Allocation>) {
-        if let Some(a) = allocation {
-            // Freeing only fails for a foreign allocation, which cannot happen here.
-            let _ = self.allocator().free(a);
-        }
-    }
-
     /// Create a 2D optimal-tiling image, bind memory and create its full view (both named;
     /// no view for transfer-only usage).
     pub fn create_image(&self, desc: &ImageDesc) -> Result<Image, VkError> {
@@ -238,23 +206,11 @@ impl Context {
                 })
             }
         }
-        let info = vk::ImageCreateInfo::default()
-            .image_type(vk::ImageType::TYPE_2D)
-            .format(desc.format)
-            .extent(vk::Extent3D {
-                width: desc.width,
-                height: desc.height,
-                depth: 1,
-            })
-            .mip_levels(desc.mip_levels)
-            .array_layers(1)
-            .samples(vk::SampleCountFlags::TYPE_1)
-            .tiling(vk::ImageTiling::OPTIMAL)
-            .usage(desc.usage)
-            .sharing_mode(vk::SharingMode::EXCLUSIVE)
-            .initial_layout(vk::ImageLayout::UNDEFINED);
-        // SAFETY: `info` is valid (checked against the format properties above).
-        let raw = unsafe { self.device.create_image(&info, None) }.call("vkCreateImage")?;
+        let info = image_create_info(desc);
+        let raw = self.create("vkCreateImage", &desc.name, || {
+            // SAFETY: `info` is valid (checked against the format properties above).
+            unsafe { self.device.create_image(&info, None) }
+        })?;
         // SAFETY: `raw` is a live image of this device.
         let req = unsafe { self.device.get_image_memory_requirements(raw) };
         let allocation = match self.allocate(&desc.name, req, MemoryLocation::GpuOnly, false) {
@@ -297,8 +253,10 @@ impl Context {
                 .view_type(vk::ImageViewType::TYPE_2D)
                 .format(desc.format)
                 .subresource_range(image.view_range());
-            // SAFETY: `raw` is bound; the range is within the image.
-            unsafe { self.device.create_image_view(&view_info, None) }.call("vkCreateImageView")
+            self.create("vkCreateImageView", &format!("{} view", desc.name), || {
+                // SAFETY: `raw` is bound; the range is within the image.
+                unsafe { self.device.create_image_view(&view_info, None) }
+            })
         });
         match view {
             Ok(v) => image.view = v,
@@ -354,8 +312,10 @@ impl Context {
             .size(desc.size)
             .usage(desc.usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE);
-        // SAFETY: `info` is valid (non-zero size and usage).
-        let raw = unsafe { self.device.create_buffer(&info, None) }.call("vkCreateBuffer")?;
+        let raw = self.create("vkCreateBuffer", &desc.name, || {
+            // SAFETY: `info` is valid (non-zero size and usage).
+            unsafe { self.device.create_buffer(&info, None) }
+        })?;
         // SAFETY: live buffer of this device.
         let req = unsafe { self.device.get_buffer_memory_requirements(raw) };
         let allocation = match self.allocate(&desc.name, req, desc.location, true) {
@@ -414,8 +374,10 @@ impl Context {
         if let Some(op) = desc.compare {
             info = info.compare_enable(true).compare_op(op);
         }
-        // SAFETY: `info` is a valid sampler description.
-        let raw = unsafe { self.device.create_sampler(&info, None) }.call("vkCreateSampler")?;
+        let raw = self.create("vkCreateSampler", &desc.name, || {
+            // SAFETY: `info` is a valid sampler description.
+            unsafe { self.device.create_sampler(&info, None) }
+        })?;
         self.track(ObjectKind::Sampler, raw, &desc.name);
         Ok(Sampler { raw })
     }
@@ -425,4 +387,24 @@ impl Context {
         // SAFETY: caller guarantees no pending GPU use.
         unsafe { self.device.destroy_sampler(s.raw, None) };
     }
+}
+
+/// The create info of a [`Context::create_image`] image: 2D, one layer, one sample, optimal
+/// tiling, exclusive, starting UNDEFINED.
+pub(crate) fn image_create_info(desc: &ImageDesc) -> vk::ImageCreateInfo<'static> {
+    vk::ImageCreateInfo::default()
+        .image_type(vk::ImageType::TYPE_2D)
+        .format(desc.format)
+        .extent(vk::Extent3D {
+            width: desc.width,
+            height: desc.height,
+            depth: 1,
+        })
+        .mip_levels(desc.mip_levels)
+        .array_layers(1)
+        .samples(vk::SampleCountFlags::TYPE_1)
+        .tiling(vk::ImageTiling::OPTIMAL)
+        .usage(desc.usage)
+        .sharing_mode(vk::SharingMode::EXCLUSIVE)
+        .initial_layout(vk::ImageLayout::UNDEFINED)
 }

@@ -53,5 +53,5 @@ pub fn submit_and_wait_failing<R>(
     record: impl FnOnce(ash::vk::CommandBuffer) -> R,
     failure: ash::vk::Result,
 ) -> Result<R, crate::VkError> {
-    ctx.submit_and_wait_with(record, |_, _| Err(failure))
+    ctx.submit_and_wait_with("submit_and_wait", record, |_, _| Err(failure))
 }

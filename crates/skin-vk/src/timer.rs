@@ -34,9 +34,10 @@ impl GpuTimer {
         let info = vk::QueryPoolCreateInfo::default()
             .query_type(vk::QueryType::TIMESTAMP)
             .query_count(max_scopes * 2);
-        // SAFETY: valid create info.
-        let pool =
-            unsafe { ctx.device().create_query_pool(&info, None) }.call("vkCreateQueryPool")?;
+        let pool = ctx.create("vkCreateQueryPool", "GpuTimer queries", || {
+            // SAFETY: valid create info.
+            unsafe { ctx.device().create_query_pool(&info, None) }
+        })?;
         ctx.track(ObjectKind::QueryPool, pool, "GpuTimer queries");
         Ok(GpuTimer {
             pool,

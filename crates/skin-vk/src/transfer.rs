@@ -10,6 +10,7 @@ use gpu_allocator::MemoryLocation;
 use crate::context::Context;
 use crate::counters::BlockingWait;
 use crate::error::{VkError, VkResultExt};
+use crate::faults::FaultKind;
 use crate::format::{
     copy_texel_bytes, decode_rgba_f32, format_texel_bytes, image_aspects, view_aspect,
 };
@@ -84,15 +85,27 @@ impl Context {
         &self,
         record: impl FnOnce(vk::CommandBuffer) -> R,
     ) -> Result<R, VkError> {
-        self.submit_and_wait_with(record, |d, fence| {
+        self.submit_and_wait_labelled("submit_and_wait", record)
+    }
+
+    /// [`Context::submit_and_wait`] whose command pool, command buffer, fence and errors are
+    /// named after `label` (what the work is for: `"albedo upload"`).
+    pub fn submit_and_wait_labelled<R>(
+        &self,
+        label: &str,
+        record: impl FnOnce(vk::CommandBuffer) -> R,
+    ) -> Result<R, VkError> {
+        self.submit_and_wait_with(label, record, |d, fence| {
             // SAFETY: `fence` is ours and was just submitted.
             unsafe { d.wait_for_fences(&[fence], true, u64::MAX) }
         })
     }
 
-    /// [`Context::submit_and_wait`] with the fence wait given (tests inject a failing one).
+    /// [`Context::submit_and_wait_labelled`] with the fence wait given (tests inject a failing
+    /// one).
     pub(crate) fn submit_and_wait_with<R>(
         &self,
+        label: &str,
         record: impl FnOnce(vk::CommandBuffer) -> R,
         wait: impl FnOnce(&ash::Device, vk::Fence) -> Result<(), vk::Result>,
     ) -> Result<R, VkError> {
@@ -100,21 +113,25 @@ impl Context {
         let pool_info = vk::CommandPoolCreateInfo::default()
             .flags(vk::CommandPoolCreateFlags::TRANSIENT)
             .queue_family_index(self.queue_family);
-        // SAFETY: valid create info for our queue family.
-        let pool =
-            unsafe { d.create_command_pool(&pool_info, None) }.call("vkCreateCommandPool")?;
+        let pool_name = format!("{label} pool");
+        let pool = self.create("vkCreateCommandPool", &pool_name, || {
+            // SAFETY: valid create info for our queue family.
+            unsafe { d.create_command_pool(&pool_info, None) }
+        })?;
         let mut fence = vk::Fence::null();
         let mut submit_attempted = false;
         let result = (|| {
-            self.set_name(pool, "submit_and_wait pool");
+            self.set_name(pool, &pool_name);
             let alloc = vk::CommandBufferAllocateInfo::default()
                 .command_pool(pool)
                 .level(vk::CommandBufferLevel::PRIMARY)
                 .command_buffer_count(1);
-            // SAFETY: `pool` is live and used only by this call.
-            let cmd =
-                unsafe { d.allocate_command_buffers(&alloc) }.call("vkAllocateCommandBuffers")?[0];
-            self.set_name(cmd, "submit_and_wait cmd");
+            let cmd_name = format!("{label} cmd");
+            let cmd = self.create("vkAllocateCommandBuffers", &cmd_name, || {
+                // SAFETY: `pool` is live and used only by this call.
+                unsafe { d.allocate_command_buffers(&alloc) }
+            })?[0];
+            self.set_name(cmd, &cmd_name);
             let begin = vk::CommandBufferBeginInfo::default()
                 .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
             // SAFETY: fresh command buffer in the initial state.
@@ -122,19 +139,23 @@ impl Context {
             let value = record(cmd);
             // SAFETY: `cmd` is recording.
             unsafe { d.end_command_buffer(cmd) }.call("vkEndCommandBuffer")?;
-            // SAFETY: default fence create info.
-            fence = unsafe { d.create_fence(&vk::FenceCreateInfo::default(), None) }
-                .call("vkCreateFence")?;
-            self.set_name(fence, "submit_and_wait fence");
+            let fence_name = format!("{label} fence");
+            fence = self.create("vkCreateFence", &fence_name, || {
+                // SAFETY: default fence create info.
+                unsafe { d.create_fence(&vk::FenceCreateInfo::default(), None) }
+            })?;
+            self.set_name(fence, &fence_name);
             let cmd_infos = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
             let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmd_infos)];
             submit_attempted = true;
-            {
-                let _queue = self.lock_queue();
-                // SAFETY: the queue is externally synchronised by `queue_lock`; `cmd` is
-                // executable; `fence` is unsignalled.
-                unsafe { d.queue_submit2(self.queue, &submit, fence) }.call("vkQueueSubmit2")?;
-            }
+            self.fault_point(FaultKind::Submit, "vkQueueSubmit2", label)
+                .and_then(|()| {
+                    let _queue = self.lock_queue();
+                    // SAFETY: the queue is externally synchronised by `queue_lock`; `cmd` is
+                    // executable; `fence` is unsignalled.
+                    unsafe { d.queue_submit2(self.queue, &submit, fence) }
+                })
+                .for_object("vkQueueSubmit2", label)?;
             self.count_wait(BlockingWait::OneShotFence);
             wait(d, fence).call("vkWaitForFences")?;
             Ok(value)
@@ -205,7 +226,7 @@ impl Context {
             }
         };
         let (dst_stage, dst_access) = buffer_read_scope(usage);
-        let r = self.submit_and_wait(|cmd| {
+        let r = self.submit_and_wait_labelled(&format!("{name} upload"), |cmd| {
             let region = [vk::BufferCopy::default().size(bytes.len() as u64)];
             let barrier = [vk::BufferMemoryBarrier2::default()
                 .src_stage_mask(vk::PipelineStageFlags2::COPY)
@@ -251,7 +272,7 @@ impl Context {
         // unified-memory devices, but is read through a copy like on any other device.)
         if buffer.desc.location != MemoryLocation::GpuOnly && buffer.mapped_slice().is_some() {
             // Make the device writes visible to the host, then read the mapping.
-            self.submit_and_wait(|cmd| {
+            self.submit_and_wait_labelled(&format!("{} readback", buffer.desc.name), |cmd| {
                 let barrier = [vk::MemoryBarrier2::default()
                     .src_stage_mask(stage)
                     .src_access_mask(access)
@@ -286,7 +307,7 @@ impl Context {
             usage: vk::BufferUsageFlags::TRANSFER_DST,
             location: MemoryLocation::GpuToCpu,
         })?;
-        let r = self.submit_and_wait(|cmd| {
+        let r = self.submit_and_wait_labelled(&format!("{} readback", buffer.desc.name), |cmd| {
             let before = [vk::BufferMemoryBarrier2::default()
                 .src_stage_mask(stage)
                 .src_access_mask(access)
@@ -389,7 +410,7 @@ impl Context {
             base_array_layer: 0,
             layer_count: 1,
         };
-        let r = self.submit_and_wait(|cmd| {
+        let r = self.submit_and_wait_labelled(&format!("{} upload", desc.name), |cmd| {
             let d = &self.device;
             let barrier = |b: &[vk::ImageMemoryBarrier2]| {
                 // SAFETY: `cmd` is recording; barriers reference our live image.
@@ -554,7 +575,7 @@ impl Context {
             stage: vk::PipelineStageFlags2::COPY,
             access: vk::AccessFlags2::TRANSFER_READ,
         };
-        let r = self.submit_and_wait(|cmd| {
+        let r = self.submit_and_wait_labelled(&format!("{} readback", desc.name), |cmd| {
             let d = &self.device;
             let to_copy = [image_barrier(image, state, copy_src, range)];
             // The copy only read the image: returning needs an execution dependency (and the
