@@ -366,3 +366,83 @@ fn a_failed_frame_that_needed_new_resources_leaves_the_renderer_usable() {
         .expect("failed frames leaked objects or raised validation messages");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The largest settings in range on a device too small for them: irradiance 8192² (each
+/// texture-space image RGBA16F, 512 MiB) with 8 Gaussians (8 blurred copies and their
+/// temporaries) and 4 lights. The frame's texture-space images (irradiance, stretch, TSM term,
+/// each Gaussian's blur and its temporary) need several times what lavapipe reports (one 2 GiB
+/// heap); lavapipe would hand out host memory past it (it overcommits), skin-vk's heap guard
+/// refuses the first allocation past the heap instead. The
+/// frame fails with an error naming the image, the size asked and the device's memory; the
+/// renderer keeps none of the frame's images (each later frame fails the same way, nothing
+/// accumulates), and once it is destroyed no object, allocation or validation message remains.
+#[test]
+fn settings_too_large_for_the_device_memory_are_a_clear_error() {
+    let dir = temp_dir("faults-exhaustion");
+    let lights: String = (0..4)
+        .map(|i| {
+            format!(
+                "[[light]]\nkind = \"point\"\nposition = [{}.0, 40.0, 300.0]\nintensity = [20000.0, 20000.0, 20000.0]\n",
+                -90 + 60 * i
+            )
+        })
+        .collect();
+    let text = format!(
+        "[camera]\nposition = [0.0, 0.0, 150.0]\ntarget = [0.0, 0.0, 0.0]\nwidth = 32\nheight = 32\n\
+         {lights}[mesh]\nprimitive = \"plane\"\nsize = [80.0, 80.0]\nsegments = 2\n\
+         [material]\npreset = \"skin1\"\ngaussian_count = 8\n\
+         [render]\nirradiance_size = 8192\nshadow_size = 64\n"
+    );
+    let s = scene(&text, &dir, "exhaustion.toml");
+    let ctx = skin_vk::testing::test_context("render_faults_exhaustion");
+    let heap = ctx.memory_usage().heap_bytes;
+    eprintln!(
+        "device heaps: {:?} (sum {})",
+        ctx.device_info().memory_heap_bytes,
+        skin_vk::format_bytes(heap)
+    );
+    let texel_image = skin_vk::ImageDesc::new(
+        "probe",
+        8192,
+        8192,
+        skin_vk::vk::Format::R16G16B16A16_SFLOAT,
+        skin_vk::vk::ImageUsageFlags::SAMPLED | skin_vk::vk::ImageUsageFlags::STORAGE,
+    );
+    let per_image = ctx.image_memory_bytes(&texel_image);
+    assert_eq!(per_image, 8192 * 8192 * 8, "an RGBA16F 8192² image");
+    let before = snapshot(&ctx);
+    let mut r = Renderer::new(&ctx, &s).expect("creation (texture-space images are per frame)");
+    let created = snapshot(&ctx);
+    let message = match r.render(&ctx, 0, READBACK) {
+        Ok(_) => panic!("a frame needing more than {heap} bytes succeeded"),
+        Err(e) => e.to_string(),
+    };
+    eprintln!("8192² irradiance, 8 Gaussians, 4 lights: {message}");
+    for needle in [
+        "out of device memory",
+        "512.0 MiB asked",
+        "of the device's 2.00 GiB",
+    ] {
+        assert!(message.contains(needle), "{message:?} lacks {needle:?}");
+    }
+    assert!(
+        message.contains("creating transient `"),
+        "the error names the image: {message}"
+    );
+    // The failed frame destroyed the transients it had made: the renderer holds what it held
+    // after creation, and the next frame (the other slot) fails the same way, at the same image.
+    assert_clean(&ctx, created, "after the failed frame");
+    for frame in 1..3 {
+        let again = match r.render(&ctx, frame, READBACK) {
+            Ok(_) => panic!("frame {frame} succeeded"),
+            Err(e) => e.to_string(),
+        };
+        assert_eq!(again, message, "frame {frame}");
+        assert_clean(&ctx, created, &format!("after failed frame {frame}"));
+    }
+    r.destroy(&ctx);
+    assert_clean(&ctx, before, "after destroying the renderer");
+    ctx.finish()
+        .expect("the exhausted frame leaked objects or raised validation messages");
+    let _ = std::fs::remove_dir_all(&dir);
+}

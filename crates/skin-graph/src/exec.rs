@@ -441,7 +441,10 @@ pub fn execute(
     // Transients for this frame, taken from (or created into) the pool.
     pool.begin_frame();
     let mut transients: Vec<Transient> = Vec::with_capacity(plan.resources.len());
+    // Which of them this execution created (not taken from the pool).
+    let mut fresh: Vec<bool> = Vec::with_capacity(plan.resources.len());
     for r in plan.resources.iter() {
+        let created_before = pool.created();
         let t = if !r.needs_allocation() {
             Ok(Transient::None)
         } else {
@@ -455,10 +458,20 @@ pub fn execute(
             }
         };
         match t {
-            Ok(t) => transients.push(t),
+            Ok(t) => {
+                transients.push(t);
+                fresh.push(pool.created() > created_before);
+            }
             Err(e) => {
-                for t in transients {
-                    pool.give_back(t);
+                // The frame fails before recording anything: the pool returns to its state before
+                // it (what it created is destroyed, so that a frame too large for the device's
+                // memory does not keep the part it got; what it took goes back).
+                for (t, fresh) in transients.into_iter().zip(fresh) {
+                    if fresh {
+                        pool.destroy_unused(ctx, t);
+                    } else {
+                        pool.give_back(t);
+                    }
                 }
                 return Err(e);
             }

@@ -207,6 +207,17 @@ impl TransientPool {
         }
     }
 
+    /// Destroy a transient no GPU work has used (created by an execution that failed before
+    /// recording).
+    pub(crate) fn destroy_unused(&mut self, ctx: &Context, t: Transient) {
+        match t {
+            Transient::Image(i) => ctx.destroy_image(i),
+            Transient::Buffer(b) => ctx.destroy_buffer(b),
+            Transient::None => return,
+        }
+        self.destroyed += 1;
+    }
+
     /// Destroy what the last `max_unused_frames` executions did not use. Called at the end of
     /// `execute`: those objects were last used by earlier executions, finished by the
     /// pool's contract. Allocates nothing (empty keys keep their vectors for the next use).

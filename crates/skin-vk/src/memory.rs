@@ -4,8 +4,10 @@
 //! **The heap guard.** An allocation that would take the bytes in use past the sum of the
 //! device's memory heaps is refused with [`VkError::DeviceMemoryFull`] before the driver is
 //! asked. A GPU's driver refuses it anyway (`VK_ERROR_OUT_OF_DEVICE_MEMORY`); a driver that
-//! overcommits does not: lavapipe reports one 2 GiB heap and hands out host memory far past it,
-//! until the operating system kills the process. With the guard every device behaves like its
+//! overcommits does not: lavapipe (Mesa 22.3) reports one 2 GiB heap and granted five 1 GiB
+//! `vkAllocateMemory` calls in a row (measured, validation on and silent), host memory that a
+//! frame then writes, so a setting too large for the machine ends with the operating system
+//! killing the process instead of an error. With the guard every device behaves like its
 //! `VkPhysicalDeviceMemoryProperties` say.
 
 use std::sync::atomic::{AtomicU64, Ordering};
