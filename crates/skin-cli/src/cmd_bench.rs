@@ -686,33 +686,7 @@ fn pipelined_frames(
     plan: &Plan,
 ) -> anyhow::Result<Pipelined> {
     let n = renderer.frames_in_flight();
-    let (w, h) = (scene.camera.width, scene.camera.height);
-    let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
-    let mut images = Vec::new();
-    for i in 0..n {
-        let desc = ImageDesc::new(format!("bench target {i}"), w, h, RGBA16F, usage);
-        match ctx.create_image(&desc) {
-            Ok(img) => images.push(img),
-            Err(e) => {
-                images.into_iter().for_each(|i| ctx.destroy_image(i));
-                return Err(e.into());
-            }
-        }
-    }
-    let mut targets: Vec<FrameTarget> = images
-        .iter()
-        .map(|img| {
-            FrameTarget::new(
-                img.raw,
-                img.view,
-                RGBA16F,
-                img.extent(),
-                usage,
-                ImageState::UNDEFINED,
-                ImageState::TRANSFER_SRC,
-            )
-        })
-        .collect();
+    let (images, mut targets) = frame_targets(ctx, n, scene.camera.width, scene.camera.height)?;
     let result = (|| -> anyhow::Result<Pipelined> {
         let (mut record, mut interval) = (Vec::new(), Vec::new());
         let mut before = ctx.counters();
@@ -756,6 +730,43 @@ fn pipelined_frames(
     let p = result?;
     drained?;
     Ok(p)
+}
+
+/// `n` RGBA16F images of `w` x `h` to render into (colour attachment, transfer source) and
+/// their frame targets, starting undefined and left in `TRANSFER_SRC`.
+pub(crate) fn frame_targets(
+    ctx: &Context,
+    n: usize,
+    w: u32,
+    h: u32,
+) -> anyhow::Result<(Vec<skin_vk::Image>, Vec<FrameTarget>)> {
+    let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+    let mut images = Vec::new();
+    for i in 0..n {
+        let desc = ImageDesc::new(format!("bench target {i}"), w, h, RGBA16F, usage);
+        match ctx.create_image(&desc) {
+            Ok(img) => images.push(img),
+            Err(e) => {
+                images.into_iter().for_each(|i| ctx.destroy_image(i));
+                return Err(e.into());
+            }
+        }
+    }
+    let targets = images
+        .iter()
+        .map(|img| {
+            FrameTarget::new(
+                img.raw,
+                img.view,
+                RGBA16F,
+                img.extent(),
+                usage,
+                ImageState::UNDEFINED,
+                ImageState::TRANSFER_SRC,
+            )
+        })
+        .collect();
+    Ok((images, targets))
 }
 
 fn scaling(
@@ -819,7 +830,7 @@ fn scaling(
     }))
 }
 
-fn load_average() -> String {
+pub(crate) fn load_average() -> String {
     std::fs::read_to_string("/proc/loadavg")
         .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
         .unwrap_or_else(|_| "unknown".into())

@@ -9,6 +9,7 @@ mod cmd_compare;
 mod cmd_profile;
 mod cmd_proof;
 mod cmd_render;
+mod cmd_soak;
 mod render_reference;
 
 #[derive(Parser)]
@@ -32,6 +33,9 @@ enum Command {
     Accuracy(cmd_accuracy::Args),
     /// Benchmark: fps over resolution x lighting configurations, per-pass GPU times, floors.
     Bench(cmd_bench::Args),
+    /// Soak: N frames through the per-frame API (moving camera, deforming mesh); fails if host
+    /// or device memory, live objects or frame time grow after the warm-up.
+    Soak(cmd_soak::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -42,6 +46,7 @@ fn main() -> std::process::ExitCode {
         Command::Compare(args) => cmd_compare::run(args),
         Command::Bench(args) => cmd_bench::run(args),
         Command::Accuracy(args) => cmd_accuracy::run(args),
+        Command::Soak(args) => cmd_soak::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
