@@ -110,7 +110,8 @@ fn failed_creation_frees_every_object_it_made() {
     let live_before = ctx.live_object_count();
     // The loader now refuses a map over 16384 px per side from its header (skin-io), before any
     // device object exists, so on a device whose limit is 16384 this case no longer reaches the
-    // device; failures after device objects exist are covered by allocation-failure injection.
+    // device. Failures after device objects exist are render_faults.rs: every allocation, object
+    // creation and submission of renderer creation fails in turn there.
     let too_wide = format!("{}x1", max + 1);
     let cases = [
         (
