@@ -23,9 +23,9 @@ use skin_render::bench::{
 use skin_render::harness::median_timings;
 use skin_render::renderer::{FrameOptions, FrameTarget, ImageState, Renderer};
 use skin_render::Scene;
-use skin_vk::{vk, BlockingWait, Context, ContextDesc, ImageDesc, Validation};
+use skin_vk::{vk, BlockingWait, Context, ImageDesc};
 
-use crate::cmd_render::{device_selector, load_scene};
+use crate::cmd_render::{load_scene, open_context};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -326,17 +326,7 @@ impl Plan {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let plan = Plan::from_args(&args)?;
-    skin_vk::testing::ensure_xdg_runtime_dir();
-    let ctx = Context::new(&ContextDesc {
-        app_name: "skin bench".into(),
-        validation: if args.validate {
-            Validation::Sync
-        } else {
-            Validation::Off
-        },
-        device: device_selector(&args.device),
-    })
-    .context("creating the Vulkan context")?;
+    let ctx = open_context("skin bench", args.validate, &args.device)?;
     let result = bench_all(&ctx, &plan, &args);
     // Tear down even when a frame failed, so leaks and validation messages are reported once.
     let finished = ctx.finish().context("Vulkan teardown");

@@ -74,6 +74,26 @@ pub fn device_selector(device: &Option<String>) -> DeviceSelector {
     }
 }
 
+/// The Vulkan context of a command: the device `--device` selects, with the Khronos validation
+/// layer and synchronization validation when `validate`.
+pub fn open_context(
+    app_name: &str,
+    validate: bool,
+    device: &Option<String>,
+) -> anyhow::Result<Context> {
+    skin_vk::testing::ensure_xdg_runtime_dir();
+    Context::new(&ContextDesc {
+        app_name: app_name.into(),
+        validation: if validate {
+            Validation::Sync
+        } else {
+            Validation::Off
+        },
+        device: device_selector(device),
+    })
+    .context("creating the Vulkan context")
+}
+
 /// The scene the common flags describe, with size overrides applied and checked.
 pub fn load_scene(
     scene: &Option<PathBuf>,
@@ -146,15 +166,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         };
         return crate::render_reference::run(&scene, args.frames - 1, args.reference_quality, &out);
     }
-    let ctx = Context::new(&ContextDesc {
-        app_name: "skin render".into(),
-        validation: if args.validate {
-            Validation::Sync
-        } else {
-            Validation::Off
-        },
-        device: device_selector(&args.device),
-    })?;
+    let ctx = open_context("skin render", args.validate, &args.device)?;
     eprintln!(
         "device: {} ({})",
         ctx.device_info().name,

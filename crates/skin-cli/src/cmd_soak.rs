@@ -25,10 +25,10 @@ use skin_render::mesh::Deformation;
 use skin_render::renderer::{ImageState, Renderer};
 use skin_render::scene::Camera;
 use skin_render::{Mesh, Scene};
-use skin_vk::{format_bytes, Context, ContextDesc, Validation};
+use skin_vk::{format_bytes, Context};
 
 use crate::cmd_bench::{frame_targets, load_average};
-use crate::cmd_render::{device_selector, load_scene};
+use crate::cmd_render::{load_scene, open_context};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -171,17 +171,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     scene.render.shadow_size = args.shadow_size;
     scene.animation = None;
 
-    skin_vk::testing::ensure_xdg_runtime_dir();
-    let ctx = Context::new(&ContextDesc {
-        app_name: "skin soak".into(),
-        validation: if args.validate {
-            Validation::Sync
-        } else {
-            Validation::Off
-        },
-        device: device_selector(&args.device),
-    })
-    .context("creating the Vulkan context")?;
+    let ctx = open_context("skin soak", args.validate, &args.device)?;
     let result = soak(&ctx, &scene, &args, warmup, every);
     // Tear down even when a frame failed, so leaks and validation messages are reported once.
     let finished = ctx.finish().context("Vulkan teardown after the soak");
