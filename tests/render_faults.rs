@@ -317,7 +317,7 @@ fn a_failed_frame_that_needed_new_resources_leaves_the_renderer_usable() {
     );
     for object in [
         "albedo",
-        "tsm1",
+        "tsm1_depth",
         "blur5",
         "final_depth",
         "final",
@@ -368,7 +368,7 @@ fn a_failed_frame_that_needed_new_resources_leaves_the_renderer_usable() {
 }
 
 /// The largest settings in range on a device too small for them: irradiance 8192² (each
-/// texture-space image RGBA16F, 512 MiB) with 8 Gaussians (8 blurred copies and their
+/// texture-space image 512 MiB in RGBA16F, the TSM term 1 GiB in RGBA32F) with 8 Gaussians (8 blurred copies and their
 /// temporaries) and 4 lights. The frame's texture-space images (irradiance, stretch, TSM term,
 /// each Gaussian's blur and its temporary) need several times what lavapipe reports (one 2 GiB
 /// heap); lavapipe would hand out host memory past it (it overcommits), skin-vk's heap guard
@@ -418,11 +418,14 @@ fn settings_too_large_for_the_device_memory_are_a_clear_error() {
         Err(e) => e.to_string(),
     };
     eprintln!("8192² irradiance, 8 Gaussians, 4 lights: {message}");
-    for needle in [
-        "out of device memory",
-        "512.0 MiB asked",
-        "of the device's 2.00 GiB",
-    ] {
+    // The image that fails first is 512 MiB (RGBA16F) or 1 GiB (the TSM term, RGBA32F).
+    assert!(
+        ["512.0 MiB asked, ", "1.00 GiB asked, "]
+            .iter()
+            .any(|a| message.contains(a)),
+        "{message:?} lacks the size asked"
+    );
+    for needle in ["out of device memory", "of the device's 2.00 GiB in use"] {
         assert!(message.contains(needle), "{message:?} lacks {needle:?}");
     }
     assert!(

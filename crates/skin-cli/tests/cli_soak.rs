@@ -93,7 +93,8 @@ fn a_short_soak_under_validation_holds_memory_and_objects_flat() {
 }
 
 /// A 64 KiB buffer kept at each of the 4 samples after the warm-up: the soak fails and names
-/// the device allocations (58 + 4 on the default scene, about 7 %) and the live objects.
+/// the device allocations (4 more than the renderer's 75 on the default scene: 5 %) and the
+/// live objects.
 #[test]
 fn a_leak_fails_the_soak_with_a_message_naming_what_grew() {
     let out = skin(&[
