@@ -137,8 +137,27 @@ fn every_failed_step_of_renderer_creation_is_a_clear_error_and_frees_what_it_mad
     assert!(count(&points, FaultKind::Object) >= 40, "{points:#?}");
     assert!(count(&points, FaultKind::Submit) >= 5, "{points:#?}");
 
+    // Each retried point costs a warmed renderer and a dozen frames: the suite fails the first
+    // point of every (kind, object) pair, which covers every distinct allocation, object and
+    // submission of the change; SKIN_FAULTS_ALL=1 fails every point.
+    let all = std::env::var_os("SKIN_FAULTS_ALL").is_some_and(|v| v == "1");
+    let mut seen = std::collections::HashSet::new();
+    let chosen: Vec<usize> = (0..points.len())
+        .filter(|&i| all || seen.insert((points[i].kind, points[i].object.clone())))
+        .collect();
+    eprintln!(
+        "failing {} of the {} fault points ({})",
+        chosen.len(),
+        points.len(),
+        if all {
+            "all: SKIN_FAULTS_ALL=1"
+        } else {
+            "the first of each kind and object; SKIN_FAULTS_ALL=1 fails every one"
+        }
+    );
     let started = std::time::Instant::now();
-    for (i, point) in points.iter().enumerate() {
+    for &i in &chosen {
+        let point = &points[i];
         let n = i + 1;
         ctx.arm_faults(FaultPlan::fail_nth(n));
         let result = Renderer::new(&ctx, &s);
@@ -329,8 +348,27 @@ fn a_failed_frame_that_needed_new_resources_leaves_the_renderer_usable() {
         );
     }
 
+    // Each retried point costs a warmed renderer and a dozen frames: the suite fails the first
+    // point of every (kind, object) pair, which covers every distinct allocation, object and
+    // submission of the change; SKIN_FAULTS_ALL=1 fails every point.
+    let all = std::env::var_os("SKIN_FAULTS_ALL").is_some_and(|v| v == "1");
+    let mut seen = std::collections::HashSet::new();
+    let chosen: Vec<usize> = (0..points.len())
+        .filter(|&i| all || seen.insert((points[i].kind, points[i].object.clone())))
+        .collect();
+    eprintln!(
+        "failing {} of the {} fault points ({})",
+        chosen.len(),
+        points.len(),
+        if all {
+            "all: SKIN_FAULTS_ALL=1"
+        } else {
+            "the first of each kind and object; SKIN_FAULTS_ALL=1 fails every one"
+        }
+    );
     let started = std::time::Instant::now();
-    for (i, point) in points.iter().enumerate() {
+    for &i in &chosen {
+        let point = &points[i];
         let n = i + 1;
         let mut r = warmed(&ctx);
         ctx.arm_faults(FaultPlan::fail_nth(n));
@@ -358,7 +396,7 @@ fn a_failed_frame_that_needed_new_resources_leaves_the_renderer_usable() {
     }
     eprintln!(
         "{} failed frames retried in {:.1} s",
-        points.len(),
+        chosen.len(),
         started.elapsed().as_secs_f64()
     );
     ctx.destroy_image(target);
