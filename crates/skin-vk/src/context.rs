@@ -45,6 +45,20 @@ pub struct ContextDesc {
     pub device: DeviceSelector,
 }
 
+/// Extensions beyond the ones the renderer needs, for [`Context::with_extensions`]: what a
+/// window needs to present (the surface extensions its platform asks for on the instance,
+/// `VK_KHR_swapchain` on the device). A device that lacks one of `device` is unsuitable.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ExtraExtensions<'a> {
+    pub instance: &'a [&'a CStr],
+    pub device: &'a [&'a CStr],
+}
+
+impl ExtraExtensions<'_> {
+    /// What presenting to a window needs besides the platform's surface extensions.
+    pub const SWAPCHAIN: &'static [&'static CStr] = &[ash::khr::swapchain::NAME];
+}
+
 /// Who destroys the instance and device.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Ownership {
@@ -147,6 +161,11 @@ pub(crate) enum ObjectKind {
     CommandPool,
     Fence,
     Event,
+    Semaphore,
+    /// After the image views of its images.
+    Swapchain,
+    /// After the swapchains made for it.
+    Surface,
 }
 
 type MessageSink = Mutex<Vec<ValidationMessage>>;
@@ -273,6 +292,7 @@ fn evaluate(
     instance: &ash::Instance,
     index: usize,
     pd: vk::PhysicalDevice,
+    extra_device_extensions: &[&CStr],
 ) -> Result<Candidate, String> {
     // SAFETY: `pd` came from this instance's enumeration; the out-structs live on the stack.
     unsafe {
@@ -293,6 +313,9 @@ fn evaluate(
         };
         if !has(ash::khr::push_descriptor::NAME) {
             return Err(format!("{name}: no VK_KHR_push_descriptor"));
+        }
+        if let Some(missing) = extra_device_extensions.iter().find(|e| !has(e)) {
+            return Err(format!("{name}: no {}", missing.to_string_lossy()));
         }
         let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
         let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
@@ -372,6 +395,16 @@ impl Context {
     /// Create an instance and device. With `Validation::On`/`Sync` the Khronos layer must be
     /// installed ([`VkError::LayerMissing`] otherwise: tests never run silently unvalidated).
     pub fn new(desc: &ContextDesc) -> Result<Context, VkError> {
+        Self::with_extensions(desc, &ExtraExtensions::default())
+    }
+
+    /// As [`Context::new`], also enabling `extra` (for example what presenting to a window
+    /// needs). A missing instance extension is [`VkError::ExtensionMissing`]; a device without
+    /// one of `extra.device` is not chosen ([`VkError::NoSuitableDevice`] names it).
+    pub fn with_extensions(
+        desc: &ContextDesc,
+        extra: &ExtraExtensions<'_>,
+    ) -> Result<Context, VkError> {
         // SAFETY: loading libvulkan runs its initialisers; the loader is trusted system code.
         let entry = unsafe { ash::Entry::load()? };
         // SAFETY: plain global queries on a loaded entry.
@@ -409,6 +442,16 @@ impl Context {
         if validate && !has_debug_utils {
             return Err(VkError::InstanceExtensionMissing("VK_EXT_debug_utils"));
         }
+        let available = |want: &CStr| {
+            exts.iter()
+                .any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == want))
+        };
+        if let Some(missing) = extra.instance.iter().find(|e| !available(e)) {
+            return Err(VkError::ExtensionMissing {
+                scope: "instance",
+                name: missing.to_string_lossy().into_owned(),
+            });
+        }
 
         let messages: Arc<MessageSink> = Arc::new(Mutex::new(Vec::new()));
         let app_name = CString::new(desc.app_name.replace('\0', "")).unwrap_or_default();
@@ -421,11 +464,12 @@ impl Context {
         } else {
             vec![]
         };
-        let ext_ptrs = if has_debug_utils {
+        let mut ext_ptrs = if has_debug_utils {
             vec![ash::ext::debug_utils::NAME.as_ptr()]
         } else {
             vec![]
         };
+        ext_ptrs.extend(extra.instance.iter().map(|e| e.as_ptr()));
         let enabled_features = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
         let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(
             if desc.validation == Validation::Sync {
@@ -453,6 +497,7 @@ impl Context {
             entry.clone(),
             instance.clone(),
             desc,
+            extra.device,
             messages.clone(),
             has_debug_utils,
         );
@@ -476,6 +521,7 @@ impl Context {
         entry: ash::Entry,
         instance: ash::Instance,
         desc: &ContextDesc,
+        extra_device_extensions: &[&CStr],
         messages: Arc<MessageSink>,
         has_debug_utils: bool,
     ) -> Result<Context, (VkError, vk::DebugUtilsMessengerEXT)> {
@@ -507,7 +553,7 @@ impl Context {
         let mut reasons = Vec::new();
         let mut candidates = Vec::new();
         for (i, &pd) in pds.iter().enumerate() {
-            match evaluate(&instance, i, pd) {
+            match evaluate(&instance, i, pd, extra_device_extensions) {
                 Ok(c) => candidates.push(c),
                 Err(r) => reasons.push(format!("[{i}] {r}")),
             }
@@ -571,6 +617,7 @@ impl Context {
         if chosen.conservative {
             ext_ptrs.push(ash::ext::conservative_rasterization::NAME.as_ptr());
         }
+        ext_ptrs.extend(extra_device_extensions.iter().map(|e| e.as_ptr()));
         let priorities = [1.0f32];
         let queue_info = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(chosen.family)
@@ -827,6 +874,18 @@ impl Context {
             .insert((kind, handle.as_raw()), name.to_owned());
     }
 
+    /// Record a created object under `name` without a debug-utils name (instance objects such
+    /// as surfaces: naming one through the device crashes some drivers, lavapipe's included).
+    pub(crate) fn track_unnamed<H: vk::Handle + Copy>(
+        &self,
+        kind: ObjectKind,
+        handle: H,
+        name: &str,
+    ) {
+        self.live_lock()
+            .insert((kind, handle.as_raw()), name.to_owned());
+    }
+
     pub(crate) fn untrack<H: vk::Handle>(&self, kind: ObjectKind, handle: H) {
         self.live_lock().remove(&(kind, handle.as_raw()));
     }
@@ -895,6 +954,15 @@ impl Context {
                     }
                     ObjectKind::Fence => d.destroy_fence(vk::Fence::from_raw(*raw), None),
                     ObjectKind::Event => d.destroy_event(vk::Event::from_raw(*raw), None),
+                    ObjectKind::Semaphore => {
+                        d.destroy_semaphore(vk::Semaphore::from_raw(*raw), None)
+                    }
+                    ObjectKind::Swapchain => ash::khr::swapchain::Device::new(&self.instance, d)
+                        .destroy_swapchain(vk::SwapchainKHR::from_raw(*raw), None),
+                    ObjectKind::Surface => {
+                        ash::khr::surface::Instance::new(&self.entry, &self.instance)
+                            .destroy_surface(vk::SurfaceKHR::from_raw(*raw), None)
+                    }
                 }
             }
         }

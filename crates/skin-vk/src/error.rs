@@ -17,6 +17,8 @@ pub enum VkError {
     LayerMissing { layer: &'static str },
     #[error("instance extension {0} is not available")]
     InstanceExtensionMissing(&'static str),
+    #[error("{scope} extension {name} is not available")]
+    ExtensionMissing { scope: &'static str, name: String },
     #[error("no suitable Vulkan device for selector {selector}: {reasons}")]
     NoSuitableDevice { selector: String, reasons: String },
     #[error("{call} failed: {result:?} ({result})")]

@@ -10,6 +10,8 @@
 //! * Device memory held to the device's heaps, live allocations and bytes
 //!   ([`Context::memory_usage`]); fault injection for tests of error paths
 //!   ([`Context::arm_faults`]: fail the Nth allocation, object creation or submission).
+//! * Presenting to a window ([`Surface`], [`Swapchain`]), with the extensions it needs enabled
+//!   through [`Context::with_extensions`].
 
 pub use ash;
 pub use ash::vk;
@@ -24,6 +26,7 @@ mod frames;
 mod memory;
 mod pipeline;
 mod queue_lock;
+mod present;
 mod resources;
 mod state;
 pub mod testing;
@@ -31,8 +34,8 @@ mod timer;
 mod transfer;
 
 pub use context::{
-    Context, ContextDesc, DeviceInfo, DeviceSelector, ExternalHandles, Ownership, Severity,
-    Validation, ValidationMessage,
+    Context, ContextDesc, DeviceInfo, DeviceSelector, ExternalHandles, ExtraExtensions, Ownership,
+    Severity, Validation, ValidationMessage,
 };
 pub use counters::{BlockingWait, Counters};
 pub use error::VkError;
@@ -44,6 +47,7 @@ pub use pipeline::{
     ComputePipelineDesc, DescriptorBinding, DescriptorKind, GraphicsPipelineDesc, Pipeline,
 };
 pub use queue_lock::{shared_queue_lock, QueueLock};
+pub use present::{Acquired, Presented, Surface, Swapchain, SwapchainDesc, SwapchainImage};
 pub use resources::{Buffer, BufferDesc, Image, ImageDesc, Sampler, SamplerDesc};
 pub use state::ImageState;
 pub use timer::GpuTimer;
