@@ -282,6 +282,21 @@ impl FrameState {
         self.mean_texels_per_mm = mean_texels_per_mm(&self.mesh, self.scene.render.irradiance_size);
     }
 
+    /// The distances from light `index` (as a TSM stores them, `light_distance` in `frame.glsl`)
+    /// of the near and the far side of the mesh's bounding sphere; (0, 1) without that light.
+    pub fn light_depth_range(&self, index: usize) -> (f32, f32) {
+        let centre = Vec3::from(self.bounds.center());
+        let radius = self.bounds.radius().max(1e-3);
+        let d = match self.scene.lights.get(index) {
+            Some(Light::Point { position, .. }) => (Vec3::from(*position) - centre).length(),
+            Some(Light::Directional { direction, .. }) => {
+                centre.dot(Vec3::from(*direction).normalize())
+            }
+            None => return (0.0, 1.0),
+        };
+        (d - radius, d + radius)
+    }
+
     /// The frame's uniform block (`frame.glsl`) for a target of `extent` (its aspect ratio
     /// replaces the camera's).
     pub fn uniforms(&self, extent: vk::Extent2D) -> FrameUniforms {

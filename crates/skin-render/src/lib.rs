@@ -6,6 +6,7 @@
 
 pub mod bench;
 pub mod cpu_reference;
+pub mod display;
 pub mod environment;
 pub mod formats;
 mod frame_slots;

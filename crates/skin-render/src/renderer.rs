@@ -7,7 +7,10 @@
 //! 3. `seams` (seams on): `dilate` the irradiance into the empty texels around the UV islands;
 //! 4. `blur_chain`: per Gaussian after the first `blur{i}_u/v`, the stretch map blurred along;
 //! 5. `final_pass`: weighted sum, TSM transmission, albedo^(1-mix), specular; linear radiance,
-//!    into the frame's [`FrameTarget`].
+//!    into the frame's [`FrameTarget`];
+//! 6. with a display set ([`Renderer::set_display`], for viewers): the final pass renders into a
+//!    transient image and `display` draws it, or an intermediate, into the target through an
+//!    exposure and a tone curve.
 //!
 //! Every barrier comes from `skin_graph`, the target's included. Per-frame state (camera, lights,
 //! environment, material, toggles, vertices) is set between frames; frames are recorded into a
@@ -58,10 +61,11 @@
 
 use std::time::Instant;
 
-use skin_graph::{execute, GraphCache, Handle, Image as GraphImage, RenderGraph};
+use skin_graph::{execute, GraphCache, Handle, Image as GraphImage, ImageInfo, RenderGraph};
 use skin_shaders::interface::MAX_GAUSSIANS;
 use skin_vk::{vk, Buffer, Context, FrameRing, Image, ImageDesc, Sampler, SamplerDesc};
 
+pub use crate::display::{display_sources, Display};
 pub use crate::frame_slots::FrameTimings;
 pub use crate::frame_state::{MaterialScalars, RenderToggles};
 pub use crate::target::FrameTarget;
@@ -74,7 +78,8 @@ use crate::material::{MaterialDesc, ProfileSource, ResolvedMaterial};
 use crate::material_textures::{self, MapTexels, TextureTexels, Textures};
 use crate::mesh::Mesh;
 use crate::passes::{
-    blur_chain, dump, final_pass, irradiance, seams, shadow, FrameInputs, Pipelines, RGBA16F,
+    blur_chain, display, dump, final_pass, irradiance, seams, shadow, FrameInputs, Pipelines,
+    RGBA16F, RGBA32F,
 };
 use crate::scene::{Camera, Environment, EnvironmentSource, Light, Scene};
 
@@ -250,6 +255,8 @@ pub struct Renderer {
     output: TrackedImage,
     cache: GraphCache,
     last_graph: String,
+    /// How recorded frames reach their target (`None`: linear radiance, no display pass).
+    display: Option<Display>,
 }
 
 impl Renderer {
@@ -345,6 +352,7 @@ impl Renderer {
             output,
             cache: GraphCache::new(),
             last_graph: String::new(),
+            display: None,
         })
     }
 
@@ -374,6 +382,41 @@ impl Renderer {
     /// Text dump of the last compiled frame graph (passes, resources, barriers).
     pub fn graph_dump(&self) -> &str {
         &self.last_graph
+    }
+
+    /// Show frames through a display ([`Display`]: the final image or an intermediate, an
+    /// exposure, a tone curve) instead of writing linear radiance into the target; `None` goes
+    /// back to radiance. Applies to recorded and submitted frames; [`Renderer::render`] always
+    /// reads back radiance. A display's own pipeline is built for each target format when first
+    /// used. An unknown source is an error; a source the frame loses later (a light or a
+    /// Gaussian removed) shows `final`.
+    pub fn set_display(&mut self, display: Option<Display>) -> Result<(), RenderError> {
+        if let Some(d) = &display {
+            crate::display::check(d)?;
+            let sources = self.display_sources();
+            if !sources.contains(&d.source) {
+                return Err(RenderError::Unsupported(format!(
+                    "display source {:?}: the frame's images are {}",
+                    d.source,
+                    sources.join(", ")
+                )));
+            }
+        }
+        self.display = display;
+        Ok(())
+    }
+
+    /// The display as set ([`Renderer::set_display`]).
+    pub fn display(&self) -> Option<&Display> {
+        self.display.as_ref()
+    }
+
+    /// What a display can show now ([`display_sources`] for the current lights and Gaussians).
+    pub fn display_sources(&self) -> Vec<String> {
+        display_sources(
+            self.state.scene.lights.len(),
+            self.state.material.gaussians.len(),
+        )
     }
 
     /// The render toggles as currently set.
@@ -748,7 +791,11 @@ impl Renderer {
             ImageState::TRANSFER_SRC,
             ImageState::TRANSFER_SRC,
         );
-        let recorded = self.submit_frame(ctx, &target, frame, &[], &[], dumps)?;
+        // The readback is radiance whatever a viewer shows (set_display's contract).
+        let display = self.display.take();
+        let recorded = self.submit_frame(ctx, &target, frame, &[], &[], dumps);
+        self.display = display;
+        let recorded = recorded?;
         let submitted = Instant::now();
         self.ring.wait(ctx, recorded.slot)?;
         let submit_wait_ms = submitted.elapsed().as_secs_f64() * 1e3;
@@ -820,11 +867,19 @@ impl Renderer {
         let started = Instant::now();
         target.check(ctx)?;
         let seams = self.state.scene.render.seams;
+        let with_display = self.display.is_some();
         let pipelines = &mut self.res.pipelines;
-        if pipelines.for_frame(seams, target.format).is_none() {
+        if pipelines
+            .for_frame(seams, target.format, with_display)
+            .is_none()
+        {
             target.check_device_support(ctx)?;
             pipelines.ensure_uv(ctx, seams)?;
-            pipelines.ensure_final(ctx, target.format)?;
+            if with_display {
+                pipelines.ensure_display(ctx, target.format)?;
+            } else {
+                pipelines.ensure_final(ctx, target.format)?;
+            }
         }
         let slot_index = self.slots.claim(ctx, frame)?;
 
@@ -838,7 +893,7 @@ impl Renderer {
         let res = &self.res;
         let pipelines = res
             .pipelines
-            .for_frame(seams, target.format)
+            .for_frame(seams, target.format, with_display)
             .ok_or_else(|| {
                 RenderError::Unsupported(format!(
                     "no pipelines for seams = {seams} and a {:?} target",
@@ -858,7 +913,19 @@ impl Renderer {
         };
         let target_image = target.as_image();
         let mut rg = RenderGraph::new();
-        declare_frame(&mut rg, inputs, state, &target_image, target, dumps);
+        let display = self.display.as_ref().map(|d| FrameDisplay {
+            source: d.source.clone(),
+            plans: display_plans(d, state, target),
+        });
+        declare_frame(
+            &mut rg,
+            inputs,
+            state,
+            &target_image,
+            target,
+            display.as_ref(),
+            dumps,
+        );
         // A compile error is a bug in declare_frame, not bad input.
         let compiled = rg.compile_cached(&mut self.cache)?;
         let graph_cache_hit = self.cache.last_was_hit();
@@ -927,15 +994,42 @@ fn output_image(ctx: &Context, camera: &Camera) -> Result<TrackedImage, RenderEr
     )?)
 }
 
+/// The display of a recorded frame: its source and the display pass's plan for each kind of
+/// source (the final image at the target's size, or a square intermediate).
+struct FrameDisplay {
+    source: String,
+    plans: DisplayPlans,
+}
+
+struct DisplayPlans {
+    /// The final image, 1:1.
+    final_: display::Plan,
+    /// An RGBA16F intermediate (irradiance, stretch maps, blurs).
+    texture: display::Plan,
+    /// An RGBA32F intermediate (translucent shadow maps, tsm_term).
+    shadow_map: display::Plan,
+}
+
+fn display_plans(d: &Display, state: &FrameState, target: &FrameTarget) -> DisplayPlans {
+    let r = &state.scene.render;
+    let plan = |size| crate::display::plan(d, state, target.format, target.extent, size);
+    DisplayPlans {
+        final_: plan(None),
+        texture: plan(Some((r.irradiance_size, RGBA16F))),
+        shadow_map: plan(Some((r.shadow_size, RGBA32F))),
+    }
+}
+
 /// Declares one frame: the passes of the paper in order (see the module docs), the target
-/// imported in its initial state and exported in its final one, then the copies for
-/// `--dump-passes`.
+/// imported in its initial state and exported in its final one (written by the final pass, or
+/// with a display by the display pass), then the copies for `--dump-passes`.
 fn declare_frame<'r>(
     rg: &mut RenderGraph<'r>,
     f: FrameInputs<'r>,
     state: &FrameState,
     target_image: &'r Image,
     target: &FrameTarget,
+    display: Option<&FrameDisplay>,
     dumps: &'r [(String, Image)],
 ) {
     let scene = &state.scene;
@@ -957,16 +1051,6 @@ fn declare_frame<'r>(
         mean_texels_per_mm: state.mean_texels_per_mm(),
     };
     let chain = blur_chain::declare(rg, f, &chain_settings, irradiance, lit.stretch);
-    let mut out = rg.import_image(target_image, target.initial);
-    let final_inputs = final_pass::Inputs {
-        chain: &chain.textures,
-        tsm: &tsm,
-        tsm_term: lit.tsm_term,
-        stretch: &chain.stretch,
-    };
-    let size = (target.extent.width, target.extent.height);
-    final_pass::declare(rg, f, &final_inputs, &mut out, size, target.clear);
-    rg.export_image(out, target.final_state);
 
     // The intermediates by the names `--dump-passes` writes them under.
     let mut named: Vec<(String, Handle<GraphImage>)> = Vec::new();
@@ -975,5 +1059,33 @@ fn declare_frame<'r>(
     named.push(("irradiance".into(), irradiance));
     named.push(("tsm_term".into(), lit.tsm_term));
     named.extend(chain.named());
+
+    let mut out = rg.import_image(target_image, target.initial);
+    let final_inputs = final_pass::Inputs {
+        chain: &chain.textures,
+        tsm: &tsm,
+        tsm_term: lit.tsm_term,
+        stretch: &chain.stretch,
+    };
+    let size = (target.extent.width, target.extent.height);
+    match display {
+        None => final_pass::declare(rg, f, &final_inputs, &mut out, size, target.clear),
+        Some(d) => {
+            // The final image as a transient; when another image is shown, nothing reads it
+            // and the graph culls the final pass.
+            let info = ImageInfo::new("radiance", size.0, size.1, RGBA16F);
+            let mut radiance = rg.create_image(info);
+            final_pass::declare(rg, f, &final_inputs, &mut radiance, size, Some([0.0; 4]));
+            let shown = named.iter().find(|(name, _)| *name == d.source);
+            let (source, plan) = match shown {
+                // tsm{i} and tsm_term are RGBA32F.
+                Some((name, h)) if name.starts_with("tsm") => (*h, d.plans.shadow_map),
+                Some((_, h)) => (*h, d.plans.texture),
+                None => (radiance, d.plans.final_),
+            };
+            display::declare(rg, f, source, &mut out, plan);
+        }
+    }
+    rg.export_image(out, target.final_state);
     dump::declare(rg, dumps, &named);
 }

@@ -105,6 +105,14 @@ pub const FINAL: Program = Program {
     ],
     push_constant_bytes: 0,
 };
+/// The viewer's display pass (`skin_render::display`): one image of the frame through exposure,
+/// a tone curve and the sRGB encoding into the target.
+pub const DISPLAY: Program = Program {
+    name: "display",
+    modules: &["display.vert", "display.frag"],
+    bindings: &[b(0, S, 1)],
+    push_constant_bytes: std::mem::size_of::<DisplayPush>() as u32,
+};
 pub const PROOF_MESH: Program = Program {
     name: "proof-mesh",
     modules: &["proof/mesh.vert", "proof/mesh.frag"],
@@ -127,6 +135,7 @@ pub const PROGRAMS: &[Program] = &[
     DILATE,
     COPY,
     FINAL,
+    DISPLAY,
     PROOF_MESH,
     PROOF_COMPOSITE,
 ];
@@ -165,6 +174,27 @@ pub struct BlurPush {
     pub flags: u32,
 }
 pub use crate::constants::{BLUR_COVERAGE, BLUR_DENSE, BLUR_USE_STRETCH};
+
+/// `display.frag` push constants.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DisplayPush {
+    /// rgb: per-channel multiplier (exposure included).
+    pub scale: [f32; 4],
+    /// rgb: added after the scale (exposure included).
+    pub offset: [f32; 4],
+    /// Where the image goes, in target pixels: x, y of its top-left corner, width, height.
+    pub rect: [f32; 4],
+    /// [`DISPLAY_TONEMAP_NONE`], `_CLAMP`, `_REINHARD` or `_ACES`.
+    pub tonemap: u32,
+    /// 1: the shader applies the sRGB encoding (UNORM targets).
+    pub encode_srgb: u32,
+    pub pad: [u32; 2],
+}
+pub const DISPLAY_TONEMAP_NONE: u32 = 0;
+pub const DISPLAY_TONEMAP_CLAMP: u32 = 1;
+pub const DISPLAY_TONEMAP_REINHARD: u32 = 2;
+pub const DISPLAY_TONEMAP_ACES: u32 = 3;
 
 /// `proof/mesh.*` push constants.
 #[repr(C)]
@@ -208,11 +238,12 @@ pub struct FrameUniforms {
     pub environment_sh: [[f32; 4]; 9],
 }
 
-// SAFETY: all four are repr(C) aggregates of f32/u32 with sizes that are multiples of 4 and no padding
+// SAFETY: all five are repr(C) aggregates of f32/u32 with sizes that are multiples of 4 and no padding
 // (every field is 4-byte aligned and the structs end on a 4-byte boundary).
 unsafe impl Pod for ShadowPush {}
 unsafe impl Pod for BlurPush {}
 unsafe impl Pod for ProofMeshPush {}
+unsafe impl Pod for DisplayPush {}
 unsafe impl Pod for FrameUniforms {}
 
 /// Size of `Frame` in std140, which [`FrameUniforms`] must match.

@@ -9,11 +9,13 @@
 //! | [`blur_chain`] | `blur{i}_{u,v}` | the stretch-corrected separable Gaussian chain, blurring the stretch map and thickness along |
 //! | [`final_pass`] | `final` | weighted sum, TSM transmission, albedo^(1-mix), specular |
 //! | [`dump`] | `dump {name}` | copies of intermediates for `--dump-passes` (tools, not the paper) |
+//! | [`display`] | `display` | an image of the frame through exposure and a tone curve into the target (the viewer, not the paper) |
 //!
 //! [`FrameInputs`] is everything a pass reads that is not a graph resource: pipelines, samplers,
 //! textures, the mesh buffers and the frame's uniforms.
 
 pub(crate) mod blur_chain;
+pub(crate) mod display;
 pub(crate) mod dump;
 pub(crate) mod final_pass;
 pub(crate) mod irradiance;
@@ -52,8 +54,9 @@ pub(crate) struct UvPipelines {
 }
 
 /// Every pipeline the frame may use. The texture-space raster passes exist once per
-/// conservative-raster setting (seams on / off) and the final pass once per target colour format;
-/// each variant is built when first needed and kept, so toggling back costs nothing.
+/// conservative-raster setting (seams on / off), the final pass and the display pass once per
+/// target colour format; each variant is built when first needed and kept, so toggling back
+/// costs nothing.
 pub(crate) struct Pipelines {
     shadow: Pipeline,
     blur: Pipeline,
@@ -61,6 +64,7 @@ pub(crate) struct Pipelines {
     /// Index 0: seams off; 1: seams on (conservative raster).
     uv: [Option<UvPipelines>; 2],
     final_: Vec<(vk::Format, Pipeline)>,
+    display: Vec<(vk::Format, Pipeline)>,
 }
 
 /// The pipelines of one frame (seams setting and target format chosen).
@@ -71,6 +75,8 @@ pub(crate) struct FramePipelines<'r> {
     pub blur: &'r Pipeline,
     pub dilate: &'r Pipeline,
     pub final_: &'r Pipeline,
+    /// With a display: the display pass's (the final pass then renders RGBA16F).
+    pub display: Option<&'r Pipeline>,
 }
 
 impl Pipelines {
@@ -88,6 +94,7 @@ impl Pipelines {
             dilate,
             uv: [None, None],
             final_: Vec::new(),
+            display: Vec::new(),
         };
         let more = p
             .ensure_uv(ctx, seams)
@@ -120,17 +127,43 @@ impl Pipelines {
         Ok(())
     }
 
-    /// The pipelines of a frame, `None` unless [`Pipelines::ensure_uv`] and
-    /// [`Pipelines::ensure_final`] made them.
-    pub fn for_frame(&self, seams: bool, format: vk::Format) -> Option<FramePipelines<'_>> {
+    /// Build the display pass's pipeline for a `format` target unless it exists.
+    pub fn ensure_display(
+        &mut self,
+        ctx: &Context,
+        format: vk::Format,
+    ) -> Result<(), HarnessError> {
+        if !self.display.iter().any(|(f, _)| *f == format) {
+            let pipeline = display::pipeline(ctx, format)?;
+            self.display.push((format, pipeline));
+        }
+        Ok(())
+    }
+
+    /// The pipelines of a frame into a `format` target, `None` unless [`Pipelines::ensure_uv`]
+    /// and [`Pipelines::ensure_final`] (or, with a display, [`Pipelines::ensure_display`]) made
+    /// them.
+    pub fn for_frame(
+        &self,
+        seams: bool,
+        format: vk::Format,
+        with_display: bool,
+    ) -> Option<FramePipelines<'_>> {
         let uv = self.uv[usize::from(seams)].as_ref()?;
-        let final_ = self.final_.iter().find(|(f, _)| *f == format)?;
+        let (final_format, display) = if with_display {
+            let display = self.display.iter().find(|(f, _)| *f == format)?;
+            (RGBA16F, Some(&display.1))
+        } else {
+            (format, None)
+        };
+        let final_ = self.final_.iter().find(|(f, _)| *f == final_format)?;
         Some(FramePipelines {
             shadow: &self.shadow,
             irradiance: &uv.irradiance,
             blur: &self.blur,
             dilate: &self.dilate,
             final_: &final_.1,
+            display,
         })
     }
 
@@ -141,7 +174,7 @@ impl Pipelines {
         for uv in self.uv.into_iter().flatten() {
             ctx.destroy_pipeline(uv.irradiance);
         }
-        for (_, p) in self.final_ {
+        for (_, p) in self.final_.into_iter().chain(self.display) {
             ctx.destroy_pipeline(p);
         }
     }
