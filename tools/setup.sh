@@ -4,9 +4,12 @@
 # layer, glslang/SPIRV-Tools (spirv-val for the shader tests), cmake/ninja/python3 for shaderc's
 # build-from-source, and g++ (shaderc, and nv-flip's bundled C++ FLIP for skin-compare). Rust comes from rustup when cargo is missing. Then glslang/shaderc is built from
 # source once per machine into ~/.cache/skin-shaderc (tools/shaderc-lib), which every checkout links.
+# `skin view` and its test (crates/skin-cli/tests/cli_view.rs): Xvfb, a virtual X server, and the X11
+# libraries winit loads at run time (libX11, libX11-xcb, libXcursor, libXi, libxkbcommon-x11).
 set -euo pipefail
 pkgs=(mesa-vulkan-drivers libvulkan1 libvulkan-dev vulkan-validationlayers vulkan-tools
-      cmake ninja-build python3 g++ glslang-tools spirv-tools pkg-config git ca-certificates curl)
+      cmake ninja-build python3 g++ glslang-tools spirv-tools pkg-config git ca-certificates curl
+      xvfb libx11-6 libx11-xcb1 libxcursor1 libxi6 libxkbcommon-x11-0)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

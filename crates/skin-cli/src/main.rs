@@ -10,6 +10,7 @@ mod cmd_profile;
 mod cmd_proof;
 mod cmd_render;
 mod cmd_soak;
+mod cmd_view;
 mod render_reference;
 
 #[derive(Parser)]
@@ -36,6 +37,8 @@ enum Command {
     /// Soak: N frames through the per-frame API (moving camera, deforming mesh); fails if host
     /// or device memory, live objects or frame time grow after the warm-up.
     Soak(cmd_soak::Args),
+    /// Look at it: the renderer in a window; mouse and keys change the view (--help lists them).
+    View(cmd_view::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -47,6 +50,7 @@ fn main() -> std::process::ExitCode {
         Command::Bench(args) => cmd_bench::run(args),
         Command::Accuracy(args) => cmd_accuracy::run(args),
         Command::Soak(args) => cmd_soak::run(args),
+        Command::View(args) => cmd_view::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
