@@ -424,7 +424,8 @@ impl Controls {
     }
 }
 
-fn profile_name(p: &ProfileSource) -> String {
+/// A material profile by the name the title and messages use.
+pub(crate) fn profile_name(p: &ProfileSource) -> String {
     match p {
         ProfileSource::DeonSkin => "deon-skin".into(),
         ProfileSource::Preset { name, .. } => name.clone(),

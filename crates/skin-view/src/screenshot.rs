@@ -13,7 +13,9 @@ use std::path::Path;
 use skin_graph::{execute, BufferState, BufferWrite, ImageRead, RenderGraph, TransientPool};
 use skin_io::{srgb8_to_linear, Precision, StagedWrites, Tonemap};
 use skin_render::renderer::{FrameTarget, ImageState};
-use skin_vk::{vk, Buffer, BufferDesc, Context, Image, ImageDesc, MemoryLocation};
+use skin_vk::{
+    mip0_copy_region, vk, Buffer, BufferDesc, Context, Image, ImageDesc, MemoryLocation,
+};
 
 use crate::ViewError;
 
@@ -68,18 +70,7 @@ impl ScreenshotBuffer {
             .write(&mut dst, BufferWrite::TransferDst);
         let (width, height) = (self.width, self.height);
         pass.record(move |pc| {
-            let region = vk::BufferImageCopy::default()
-                .image_subresource(vk::ImageSubresourceLayers {
-                    aspect_mask: vk::ImageAspectFlags::COLOR,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                })
-                .image_extent(vk::Extent3D {
-                    width,
-                    height,
-                    depth: 1,
-                });
+            let region = mip0_copy_region(vk::ImageAspectFlags::COLOR, width, height);
             // SAFETY: the pass's barrier put the image in TRANSFER_SRC_OPTIMAL and the buffer
             // holds exactly its 4-byte texels.
             unsafe {

@@ -4,10 +4,9 @@
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
-use skin_render::material::ProfileSource;
 use skin_render::renderer::{FrameTimings, Renderer};
 
-use crate::controls::{curve_name, Controls};
+use crate::controls::{curve_name, profile_name, Controls};
 
 /// Frames per second over the last second of presented frames.
 #[derive(Default)]
@@ -85,12 +84,7 @@ pub fn title(controls: &Controls, renderer: &Renderer, fps: f64) -> String {
             format!("no {name}")
         }
     };
-    let material = match &renderer.scene().material.profile {
-        ProfileSource::DeonSkin => "deon-skin".to_string(),
-        ProfileSource::Preset { name, .. } => name.clone(),
-        ProfileSource::Physical { .. } => "physical".into(),
-        ProfileSource::Table(_) => "table".into(),
-    };
+    let material = profile_name(&renderer.scene().material.profile);
     let mut s = format!("skin view: {} | {fps:.1} fps | ", d.source,);
     match renderer.last_completed_timings() {
         Some(timings) => s += &timings_text(timings),

@@ -51,6 +51,7 @@ pub use present::{Acquired, Presented, Surface, Swapchain, SwapchainDesc, Swapch
 pub use resources::{Buffer, BufferDesc, Image, ImageDesc, Sampler, SamplerDesc};
 pub use state::ImageState;
 pub use timer::GpuTimer;
+pub use transfer::mip0_copy_region;
 
 #[cfg(test)]
 mod send_sync {

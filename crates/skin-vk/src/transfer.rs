@@ -636,7 +636,11 @@ impl Context {
 }
 
 /// The whole of mip 0 of a 2D image, tightly packed in a buffer at offset 0.
-fn mip0_copy_region(aspect: vk::ImageAspectFlags, width: u32, height: u32) -> vk::BufferImageCopy {
+pub fn mip0_copy_region(
+    aspect: vk::ImageAspectFlags,
+    width: u32,
+    height: u32,
+) -> vk::BufferImageCopy {
     vk::BufferImageCopy::default()
         .image_subresource(vk::ImageSubresourceLayers {
             aspect_mask: aspect,
