@@ -26,7 +26,9 @@ use skin_vk::vk;
 
 use crate::frame_state::FrameState;
 use crate::passes::display::Plan;
+use crate::passes::{RGBA16F, RGBA32F};
 use crate::renderer::RenderError;
+use crate::target::FrameTarget;
 
 /// Thickness shown as 1 in the `tsm_term` and stretch views (mm).
 pub const TSM_TERM_THICKNESS_MM: f32 = 10.0;
@@ -104,7 +106,7 @@ pub(crate) fn plan(
         Some((_, format)) => {
             let side = w.min(h);
             let rect = [(w - side) * 0.5, (h - side) * 0.5, side, side];
-            (rect, format != vk::Format::R32G32B32A32_SFLOAT)
+            (rect, format != RGBA32F)
         }
     };
     Plan {
@@ -121,6 +123,39 @@ pub(crate) fn plan(
             pad: [0; 2],
         },
         linear,
+    }
+}
+
+/// The display of one recorded frame: what it shows and the display pass's plan for each kind
+/// of image that can be (the final image at the target's size, a square RGBA16F intermediate:
+/// irradiance, blurs, stretch maps; a square RGBA32F one: translucent shadow maps, tsm_term).
+pub(crate) struct FrameDisplay {
+    pub source: String,
+    final_: Plan,
+    half: Plan,
+    float: Plan,
+}
+
+impl FrameDisplay {
+    pub fn new(display: &Display, state: &FrameState, target: &FrameTarget) -> FrameDisplay {
+        let r = &state.scene.render;
+        let plan = |size| plan(display, state, target.format, target.extent, size);
+        FrameDisplay {
+            source: display.source.clone(),
+            final_: plan(None),
+            half: plan(Some((r.irradiance_size, RGBA16F))),
+            float: plan(Some((r.shadow_size, RGBA32F))),
+        }
+    }
+
+    /// The plan for the intermediate `name` (`None`: the final image).
+    pub fn plan_for(&self, name: Option<&str>) -> Plan {
+        match name {
+            None => self.final_,
+            // tsm{i} and tsm_term are RGBA32F.
+            Some(n) if n.starts_with("tsm") => self.float,
+            Some(_) => self.half,
+        }
     }
 }
 

@@ -65,6 +65,7 @@ use skin_graph::{execute, GraphCache, Handle, Image as GraphImage, ImageInfo, Re
 use skin_shaders::interface::MAX_GAUSSIANS;
 use skin_vk::{vk, Buffer, Context, FrameRing, Image, ImageDesc, Sampler, SamplerDesc};
 
+use crate::display::FrameDisplay;
 pub use crate::display::{display_sources, Display};
 pub use crate::frame_slots::FrameTimings;
 pub use crate::frame_state::{MaterialScalars, RenderToggles};
@@ -79,7 +80,7 @@ use crate::material_textures::{self, MapTexels, TextureTexels, Textures};
 use crate::mesh::Mesh;
 use crate::passes::{
     blur_chain, display, dump, final_pass, irradiance, seams, shadow, FrameInputs, Pipelines,
-    RGBA16F, RGBA32F,
+    RGBA16F,
 };
 use crate::scene::{Camera, Environment, EnvironmentSource, Light, Scene};
 
@@ -913,10 +914,10 @@ impl Renderer {
         };
         let target_image = target.as_image();
         let mut rg = RenderGraph::new();
-        let display = self.display.as_ref().map(|d| FrameDisplay {
-            source: d.source.clone(),
-            plans: display_plans(d, state, target),
-        });
+        let display = self
+            .display
+            .as_ref()
+            .map(|d| FrameDisplay::new(d, state, target));
         declare_frame(
             &mut rg,
             inputs,
@@ -994,32 +995,6 @@ fn output_image(ctx: &Context, camera: &Camera) -> Result<TrackedImage, RenderEr
     )?)
 }
 
-/// The display of a recorded frame: its source and the display pass's plan for each kind of
-/// source (the final image at the target's size, or a square intermediate).
-struct FrameDisplay {
-    source: String,
-    plans: DisplayPlans,
-}
-
-struct DisplayPlans {
-    /// The final image, 1:1.
-    final_: display::Plan,
-    /// An RGBA16F intermediate (irradiance, stretch maps, blurs).
-    texture: display::Plan,
-    /// An RGBA32F intermediate (translucent shadow maps, tsm_term).
-    shadow_map: display::Plan,
-}
-
-fn display_plans(d: &Display, state: &FrameState, target: &FrameTarget) -> DisplayPlans {
-    let r = &state.scene.render;
-    let plan = |size| crate::display::plan(d, state, target.format, target.extent, size);
-    DisplayPlans {
-        final_: plan(None),
-        texture: plan(Some((r.irradiance_size, RGBA16F))),
-        shadow_map: plan(Some((r.shadow_size, RGBA32F))),
-    }
-}
-
 /// Declares one frame: the passes of the paper in order (see the module docs), the target
 /// imported in its initial state and exported in its final one (written by the final pass, or
 /// with a display by the display pass), then the copies for `--dump-passes`.
@@ -1078,10 +1053,8 @@ fn declare_frame<'r>(
             final_pass::declare(rg, f, &final_inputs, &mut radiance, size, Some([0.0; 4]));
             let shown = named.iter().find(|(name, _)| *name == d.source);
             let (source, plan) = match shown {
-                // tsm{i} and tsm_term are RGBA32F.
-                Some((name, h)) if name.starts_with("tsm") => (*h, d.plans.shadow_map),
-                Some((_, h)) => (*h, d.plans.texture),
-                None => (radiance, d.plans.final_),
+                Some((name, h)) => (*h, d.plan_for(Some(name))),
+                None => (radiance, d.plan_for(None)),
             };
             display::declare(rg, f, source, &mut out, plan);
         }
