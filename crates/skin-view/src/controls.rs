@@ -133,7 +133,7 @@ pub const KEYS: &[(&str, Action, &str)] = &[
     (
         "v",
         Action::NextView,
-        "next image: irradiance, stretch, blur1.., tsm0.., tsm_term, final",
+        "next image: irradiance, stretch, blur1.., stretch1.., tsm0.., tsm_term, final",
     ),
     ("V", Action::PreviousView, "previous image"),
     ("f", Action::FinalView, "the final image"),
