@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context as _};
-use skin_render::material::AlbedoSource;
+use skin_render::material::{AlbedoSource, MapSource};
 use skin_render::scene::MeshSource;
 use skin_render::Scene;
 use skin_view::{DeviceOptions, Script, ViewOptions};
@@ -159,8 +159,8 @@ fn use_head_scan(scene: &mut Scene, dir: &Path) -> anyhow::Result<()> {
         Some(p) => AlbedoSource::Map(p),
         None => AlbedoSource::Constant([0.8, 0.6, 0.5]),
     };
-    m.normal_map = map("Infinite-Level_02_Tangent_SmoothUV.jpg");
-    m.specular_map = map("Map-SPEC.jpg");
+    m.normal_map = map("Infinite-Level_02_Tangent_SmoothUV.jpg").map(MapSource::File);
+    m.specular_map = map("Map-SPEC.jpg").map(MapSource::File);
     if m.specular_map.is_none() {
         // The default's rho_s is the chapter's 0.18 over the map's mean; without the map, 0.18.
         m.rho_s = 0.18;

@@ -25,8 +25,8 @@ mod format;
 mod frames;
 mod memory;
 mod pipeline;
-mod queue_lock;
 mod present;
+mod queue_lock;
 mod resources;
 mod state;
 pub mod testing;
@@ -46,8 +46,8 @@ pub use memory::{format_bytes, MemoryUsage};
 pub use pipeline::{
     ComputePipelineDesc, DescriptorBinding, DescriptorKind, GraphicsPipelineDesc, Pipeline,
 };
-pub use queue_lock::{shared_queue_lock, QueueLock};
 pub use present::{Acquired, Presented, Surface, Swapchain, SwapchainDesc, SwapchainImage};
+pub use queue_lock::{shared_queue_lock, QueueLock};
 pub use resources::{Buffer, BufferDesc, Image, ImageDesc, Sampler, SamplerDesc};
 pub use state::ImageState;
 pub use timer::GpuTimer;

@@ -235,7 +235,7 @@ impl Swapchain {
         surface: &Surface,
         window: vk::Extent2D,
     ) -> Result<(), VkError> {
-        let _queue = ctx.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
+        let _queue = ctx.lock_queue();
         ctx.count_wait(BlockingWait::QueueWaitIdle);
         // SAFETY: the queue is externally synchronised by the context's queue lock.
         unsafe { ctx.device().queue_wait_idle(ctx.queue()) }.call("vkQueueWaitIdle")?;
@@ -305,7 +305,7 @@ impl Swapchain {
             .wait_semaphores(&waits)
             .swapchains(&chains)
             .image_indices(&indices);
-        let _queue = ctx.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
+        let _queue = ctx.lock_queue();
         // SAFETY: the queue is externally synchronised by the context's queue lock; the image
         // was acquired from this swapchain and a submitted frame signals `rendered`.
         match unsafe { self.loader.queue_present(ctx.queue(), &info) } {
@@ -323,7 +323,7 @@ impl Swapchain {
     /// (before the surface).
     pub fn destroy(mut self, ctx: &Context) {
         {
-            let _queue = ctx.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
+            let _queue = ctx.lock_queue();
             ctx.count_wait(BlockingWait::QueueWaitIdle);
             // SAFETY: the queue is externally synchronised by the context's queue lock.
             let _ = unsafe { ctx.device().queue_wait_idle(ctx.queue()) };
