@@ -6,6 +6,7 @@
 
 mod common;
 
+use std::f64::consts::PI;
 use std::ffi::CString;
 use std::ptr;
 
@@ -26,13 +27,14 @@ fn render_with(
     ctx: *mut SkinContext,
     material: &SkinMaterialDesc,
     env: &SkinEnvironmentDesc,
+    light_count: i32,
 ) -> Vec<f32> {
     let toml = CString::new(PLANE_SCENE).unwrap();
     let info = SkinRendererCreateInfo {
         scene_toml: toml.as_ptr(),
         material,
         environment: env,
-        light_count: -1,
+        light_count,
         ..Default::default()
     };
     let mut r = ptr::null_mut();
@@ -44,6 +46,7 @@ fn render_with(
     rgba
 }
 
+/// max |a - b| over the peak of `b`, all four channels (the alpha channel's 1.0 is the peak here).
 fn max_rel_diff(a: &[f32], b: &[f32]) -> f64 {
     let peak = b.iter().map(|v| v.abs() as f64).fold(0.0, f64::max);
     a.iter()
@@ -101,9 +104,9 @@ fn textures_and_environments_from_memory_render_as_their_constants() {
         map: &env_map,
         ..constant_env
     };
-    let constant = render_with(ctx, &base, &constant_env);
-    let from_map = render_with(ctx, &mapped, &constant_env);
-    let from_env_texels = render_with(ctx, &base, &mapped_env);
+    let constant = render_with(ctx, &base, &constant_env, -1);
+    let from_map = render_with(ctx, &mapped, &constant_env, -1);
+    let from_env_texels = render_with(ctx, &base, &mapped_env, -1);
     let dark = render_with(
         ctx,
         &base,
@@ -111,12 +114,61 @@ fn textures_and_environments_from_memory_render_as_their_constants() {
             constant: [0.0; 3],
             ..constant_env
         },
+        -1,
+    );
+    // The environment's share, against an independent number. The plane faces the light (E = pi
+    // at normal incidence, so E / pi = 1) and sees the whole sky of the constant environment L = 0.25
+    // (irradiance pi L, unoccluded); specular is off (PLANE_SCENE), so neither term loses energy
+    // to rho_dt. Every pixel is Rd albedo (E + pi L) / pi, and Rd and the albedo cancel in
+    // with / without environment = 1 + pi L / E = 1.25: the environment is 20 % of the total.
+    // (The colleague's 2.4e-2 was max |with - without| over the peak of all four channels, and the
+    // peak is the alpha channel's 1.0, not the colour: Rd_R albedo L = 0.44 * 0.216 * 0.25 = 0.024.
+    // That number was right for what it measured; the renderer has no missing factor.)
+    let want = 1.0 + PI * env_l as f64 / PLANE_E;
+    let worst_env = (0..64 * 64)
+        .flat_map(|p| (0..3).map(move |c| p * 4 + c))
+        .map(|i| (constant[i] as f64 / dark[i] as f64 - want).abs() / want)
+        .fold(0.0, f64::max);
+    let c = (32 * 64 + 32) * 4;
+    println!(
+        "environment L = {env_l}: centre {:?} with, {:?} without (alpha {}); with / without = {:.5} \
+         (want {want}); worst pixel {worst_env:.2e} off",
+        &constant[c..c + 3],
+        &dark[c..c + 3],
+        constant[c + 3],
+        constant[c] as f64 / dark[c] as f64,
+    );
+    // Measured 1.24952 at the centre, worst pixel 3.8e-4 off (half-float readback); limit 1e-3.
+    assert!(
+        worst_env <= 1e-3,
+        "with / without the environment is {worst_env} off {want}"
     );
     let env_effect = max_rel_diff(&dark, &constant);
-    // Measured 2.4e-2 of the peak (less than Rd L would give: see the capi report).
+    // The environment alone on a white plane, no lights: E = pi L from the whole upper hemisphere,
+    // so the exitance is Rd E / pi = Rd L (Rd the closed-form total, as `plane_expected` uses).
+    // (The dipole, named: a physical medium's default model is photon beam diffusion, whose Rd
+    // is not the closed form's.)
+    let dipole = CString::new("dipole").unwrap();
+    let white = SkinMaterialDesc {
+        albedo: [1.0; 3],
+        profile_model: dipole.as_ptr(),
+        ..base
+    };
+    let env_only = render_with(ctx, &white, &constant_env, 0);
+    let rd_l = plane_expected().map(|v| v / (PLANE_E / PI) * env_l as f64);
+    let worst_env_only = (0..64 * 64)
+        .flat_map(|p| (0..3).map(move |c| (p, c)))
+        .map(|(p, c)| (env_only[p * 4 + c] as f64 - rd_l[c]).abs() / rd_l[c])
+        .fold(0.0, f64::max);
+    println!(
+        "environment only, white: centre {:?} vs Rd L = {rd_l:.5?}; worst pixel {worst_env_only:.2e} off",
+        &env_only[c..c + 3]
+    );
+    // Measured: worst pixel 1.5e-3 off (the Gaussian fit is 0.1-0.2 % off the profile's shape; the
+    // weights are scaled to the closed-form Rd); limit 4e-3.
     assert!(
-        env_effect > 0.01,
-        "the environment changes the image: {env_effect}"
+        worst_env_only <= 4e-3,
+        "environment only: {worst_env_only} off Rd L"
     );
     let d_albedo = max_rel_diff(&from_map, &constant);
     let d_env = max_rel_diff(&from_env_texels, &constant);
