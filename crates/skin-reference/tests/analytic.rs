@@ -170,6 +170,61 @@ fn flat_plane_shows_rd_e_over_pi() {
     }
 }
 
+/// A white skin1 plane (dipole) with no lights under a constant environment of radiance L: the sky
+/// above it gives E = int L cos dw = pi L everywhere (unoccluded: a plane sees only the upper
+/// hemisphere), so with specular off (no entry or exit rho_dt) it shows Rd E / pi = Rd L, less the
+/// 0.1 % of the profile beyond r_max (the same bound as under a directional light).
+#[test]
+fn constant_environment_alone_shows_rd_l() {
+    let l_env = 0.25f32;
+    let text = format!(
+        r#"
+        light = []
+        [camera]
+        position = [0.0, 0.0, 100.0]
+        target = [0.0, 0.0, 0.0]
+        width = 16
+        height = 16
+        [environment]
+        constant = [{l_env}, {l_env}, {l_env}]
+        [mesh]
+        primitive = "plane"
+        size = [60.0, 60.0]
+        segments = 8
+        [material]
+        preset = "skin1"
+        profile = "dipole"
+        albedo = [1.0, 1.0, 1.0]
+        mix = 0.5
+        [render]
+        specular = false
+        "#
+    );
+    let r = reference(&scene(&text, ".".as_ref(), "skin1-env"), 1.0);
+    let rd = skin_profile::dipole::total_reflectance(&skin1());
+    let within = ring_energy(&*exact_profile("skin1"), 0.0, r.profile.r_max);
+    let (mut worst, mut worst_truncated) = (0.0f64, 0.0f64);
+    for (x, y) in [(0.0, 0.0), (3.3, -1.7), (-4.1, 2.9)] {
+        let (l, _) = r.radiance_at(&point_below(&r, x, y, 10.0));
+        for c in 0..3 {
+            let want = rd[c] * l_env as f64;
+            let ratio = l[c] as f64 / want;
+            let truncated = l[c] as f64 / (within[c] * l_env as f64);
+            eprintln!(
+                "environment only ({x}, {y}) channel {c}: L {:.6} vs Rd L_env {want:.6}: ratio {ratio:.6}; vs the energy within r_max: {truncated:.6}",
+                l[c]
+            );
+            worst = worst.max((ratio - 1.0).abs());
+            worst_truncated = worst_truncated.max((truncated - 1.0).abs());
+        }
+    }
+    eprintln!("environment only: worst |L / (Rd L_env) - 1| = {worst:.2e}, against the energy within r_max {worst_truncated:.2e}");
+    // The limits of the directional plane above: a missing pi (or SH band-0 constant) would be a
+    // factor of 3 off, the cos = 2/3 rho_dt applied with specular off 3 to 8 %.
+    assert!(worst < 1.2e-3, "worst |ratio - 1| = {worst}");
+    assert!(worst_truncated < 2e-4, "{worst_truncated}");
+}
+
 /// Energy of R beyond a line at distance x >= 0, truncated at r_max:
 /// int_0^theta_max 2 theta r R(r) (x sin(theta) / cos^2(theta)) d theta with r = x / cos(theta).
 fn beyond_line(r: &dyn Fn(f64) -> Rgb, x: f64, r_max: f64) -> Rgb {
