@@ -107,13 +107,26 @@ pub struct ResolvedMaterial {
     /// Where the fit's error integral starts (0, or 0.05 mm for transport profiles).
     pub fit_r_min_mm: f32,
     /// Cosine-weighted hemispherical mean of the renderer's rho_dt for this material's rho_s and
-    /// roughness, 2 int rho_dt(mu) mu dmu: with specular on, the final pass's exit factor
-    /// rho_dt(N.V) / pi sends Rd * rho_dt_mean of the light out, not Rd (crate README of
+    /// roughness, 2 int rho_dt(mu) mu dmu: the final pass divides its exit factor rho_dt(N.V) by
+    /// it, so that the exit factor shapes the exitance over directions without removing any of
+    /// it (Rd already counts only the light that got out; `shaders/final.frag`, crate README of
     /// skin-profile, "From a photon entering to radiance leaving").
     pub rho_dt_mean: f32,
 }
 
 impl ResolvedMaterial {
+    /// `(1 - rho_dt_mean) / rho_s` (0 without specular): the share of diffuse light the specular
+    /// lobe turns back, per unit rho_s, the final pass's `frame.environment.w`. A texel whose
+    /// specular map scales rho_s to s normalises its exit factor by `1 - s * this`: exact at
+    /// s = 0 and s = rho_s, and for every s where rho_dt is not clamped (rho_s <= 1 / pi).
+    pub fn exit_lobe_albedo(&self) -> f32 {
+        if self.rho_s > 0.0 {
+            (1.0 - self.rho_dt_mean) / self.rho_s
+        } else {
+            0.0
+        }
+    }
+
     /// Variance increments of the blur chain, mm^2: texture i is blurred from texture i-1 with
     /// `v_i - v_(i-1)` (Gaussians compose by adding variances); the first texture is the irradiance
     /// itself, so the list has `gaussians.len() - 1` entries.
@@ -382,17 +395,19 @@ fn no_slab_law() -> MaterialError {
 }
 
 /// 2 int_0^1 rho_dt(mu) mu dmu for the renderer's specular model (Kelemen / Szirmay-Kalos, F0 =
-/// 0.028, Beckmann m, weight rho_s): 1 - rho_s 2 int (int f_r cos) mu dmu, by 16-point
-/// Gauss-Legendre in mu.
+/// 0.028, Beckmann m, weight rho_s), with the shaders' clamp: 2 int max(0, 1 - rho_s a(mu)) mu dmu,
+/// a the lobe's albedo ([`crate::tables::specular_albedo`]). With t = mu^2 (2 mu dmu = dt) this is
+/// the plain mean over t, by the midpoint rule at 64 points (a is smooth in t; where rho_s > 1 / pi
+/// the clamp puts a kink in it near grazing).
 pub fn rho_dt_mean(rho_s: f32, roughness: f32) -> f32 {
-    let (x, w) = skin_profile::hankel::gauss_legendre(16);
-    let mut mean = 0.0;
-    for (xi, wi) in x.iter().zip(&w) {
-        let mu = 0.5 * (xi + 1.0);
-        let albedo = crate::tables::specular_albedo(mu, roughness as f64, 0.028, 64, 64);
-        mean += 0.5 * wi * 2.0 * mu * albedo;
+    const N: usize = 64;
+    let mut sum = 0.0;
+    for i in 0..N {
+        let mu = ((i as f64 + 0.5) / N as f64).sqrt();
+        let albedo = crate::tables::specular_albedo(mu, roughness as f64, crate::tables::SKIN_F0, 64, 64);
+        sum += (1.0 - rho_s as f64 * albedo).max(0.0);
     }
-    1.0 - rho_s * mean as f32
+    (sum / N as f64) as f32
 }
 
 fn to_f32(g: &[Gaussian]) -> Vec<(f32, [f32; 3])> {

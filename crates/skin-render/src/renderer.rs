@@ -473,10 +473,14 @@ impl Renderer {
         self.state.set_environment(environment)
     }
 
-    /// rho_s, roughness and mix (uniforms only).
+    /// rho_s, roughness and mix (uniforms only; a new rho_s or roughness recomputes the exit
+    /// factor's mean, `ResolvedMaterial::rho_dt_mean`, about 64 x 2048 BRDF evaluations).
     pub fn set_material_scalars(&mut self, s: MaterialScalars) -> Result<(), RenderError> {
         check_scalars(&s)?;
         let (m, d) = (&mut self.state.material, &mut self.state.scene.material);
+        if (m.rho_s, m.roughness) != (s.rho_s, s.roughness) {
+            m.rho_dt_mean = crate::material::rho_dt_mean(s.rho_s, s.roughness);
+        }
         (m.rho_s, m.roughness, m.mix) = (s.rho_s, s.roughness, s.mix);
         (d.rho_s, d.roughness, d.mix) = (s.rho_s, s.roughness, s.mix);
         Ok(())

@@ -191,6 +191,20 @@ pub fn diffuse_transmission(rho_dt: &Table2D, n_dot: f32, m: f32, rho_s: f32) ->
     (1.0 - rho_s * (1.0 - rho_dt.lookup(n_dot, m))).max(0.0)
 }
 
+/// The final pass's exit factor (`shaders/final.frag`): [`diffuse_transmission`] at N.V divided by
+/// its cosine-weighted hemispherical mean `1 - rho_s * lobe_mean_albedo`
+/// ([`crate::material::ResolvedMaterial::exit_lobe_albedo`]), so that it shapes the exitance over
+/// directions and sends all of it out: the profile's Rd already counts only the light that left.
+pub fn exit_transmission(
+    rho_dt: &Table2D,
+    n_dot_v: f32,
+    m: f32,
+    rho_s: f32,
+    lobe_mean_albedo: f32,
+) -> f32 {
+    diffuse_transmission(rho_dt, n_dot_v, m, rho_s) / (1.0 - rho_s * lobe_mean_albedo).max(1e-3)
+}
+
 fn check_size(table: &'static str, size: u32) -> Result<(), TableError> {
     if (2..=4096).contains(&size) {
         Ok(())

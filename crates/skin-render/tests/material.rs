@@ -212,6 +212,24 @@ fn rho_dt_mean_of_the_specular_model() {
     let m = rho_dt_mean(0.18, 0.3);
     eprintln!("rho_dt mean (rho_s 0.18, m 0.3) = {m}");
     assert!(m > 0.9 && m < 1.0, "{m}");
+    // Against 2 int max(0, 1 - rho_s a(mu)) mu dmu by a 400-point midpoint rule in mu itself (not
+    // in mu^2 as the renderer's), on a finer albedo grid; rho_s 1 clamps near grazing.
+    let a = |mu: f64| skin_render::tables::specular_albedo(mu, 0.3, 0.028, 96, 192);
+    for rho_s in [0.18f32, 1.0] {
+        let n = 400;
+        let direct: f64 = (0..n)
+            .map(|i| {
+                let mu = (i as f64 + 0.5) / n as f64;
+                2.0 * mu * (1.0 - rho_s as f64 * a(mu)).max(0.0) / n as f64
+            })
+            .sum();
+        let got = rho_dt_mean(rho_s, 0.3) as f64;
+        eprintln!("rho_dt mean (rho_s {rho_s}, m 0.3): {got:.6} vs {direct:.6} by mu");
+        assert!((got / direct - 1.0).abs() < 1e-3, "rho_s {rho_s}: {got} vs {direct}");
+    }
+    // Below rho_s = 1 / pi nothing is clamped and the mean is linear in rho_s.
+    let (m18, m30) = (rho_dt_mean(0.18, 0.3), rho_dt_mean(0.3, 0.3));
+    assert!(((1.0 - m30) / 0.3 - (1.0 - m18) / 0.18).abs() < 1e-5, "{m18} {m30}");
 }
 
 #[test]
