@@ -1,7 +1,8 @@
 #version 460
 // Final pass (GPU Gems 3 ch. 14.4.4 and 14.5): the weighted sum of the Gaussian-blurred irradiance
 // textures per channel, light through thin regions from the translucent shadow maps, albedo^(1-mix),
-// rho_dt on the way out, and the Kelemen / Szirmay-Kalos specular. Output: linear radiance.
+// rho_dt on the way out (normalised: see main()), and the Kelemen / Szirmay-Kalos specular. Output:
+// linear radiance.
 #include "frame.glsl"
 #include "lighting.glsl"
 layout(set = 0, binding = 1) uniform sampler2D blurred[MAX_GAUSSIANS]; // [0] irradiance, [i] after Gaussian i+1
@@ -62,7 +63,21 @@ void main() {
     float rho_s = frame.material.x * texture(specular_map, tex).r;
     vec3 radiance = diffuse / PI;
     if (frame.flags.z > 0.5) {
-        radiance *= rho_dt(rho_dt_table, dot(n, v), m, rho_s);
+        // Exit (ch. 14.3.2; the seed's S_d = (1/pi) rho_dt(x_i, w_i) R(r) rho_dt(x_o, w_o), Donner &
+        // Jensen 2005). `diffuse` is already the exitance M: the profile's Rd = sum_i w_i counts the
+        // flux that LEFT through the boundary per unit flux that entered (the dipole's and
+        // multipole's boundary condition A, the Monte Carlo's photons counted as they cross out,
+        // skin-profile README "From a photon entering to radiance leaving"), so the exit loss is
+        // integrated over directions in it already; what the lobe turns back on the way out stays
+        // in the skin and is part of that internal reflection. rho_dt(N.V) as it stands would
+        // send M 2 int rho_dt(mu) mu dmu out, not M (0.973 M for rho_s 0.18, m 0.3): the boundary
+        // twice. So rho_dt(N.V) is kept as the angular shape only, divided by its cosine-weighted
+        // mean <rho_dt> = 2 int rho_dt(mu) mu dmu = 1 - rho_s (1 - <table>), so that
+        // int L cos dw = M exactly (a plane under uniform light sends Rd E_in out, E_in the light
+        // the entry factor let in). frame.environment.w is (1 - <rho_dt>) / rho_s of the
+        // material's rho_s (exact for this texel's rho_s wherever rho_dt is not clamped).
+        float exit_mean = max(1.0 - rho_s * frame.environment.w, 1e-3);
+        radiance *= rho_dt(rho_dt_table, dot(n, v), m, rho_s) / exit_mean;
         for (int i = 0; i < int(frame.counts.x); ++i) {
             Light l = frame.lights[i];
             vec3 to_light;

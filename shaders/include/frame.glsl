@@ -16,7 +16,7 @@ struct Light {
 layout(std140, set = 0, binding = 0) uniform Frame {
     mat4 view_proj;       // camera
     vec4 camera_pos;      // xyz mm
-    vec4 environment;     // rgb: mean environment radiance
+    vec4 environment;     // rgb: mean environment radiance; w: the specular lobe's share of diffuse light per unit rho_s, (1 - <rho_dt>) / rho_s (final.frag)
     vec4 material;        // x: rho_s, y: Beckmann roughness m, z: mix, w: Fresnel F0
     vec4 flags;           // x: tsm, y: stretch, z: specular, w: seams (1 = on)
     vec4 counts;          // x: lights, y: gaussians, z: irradiance size (texels), w: mean texels per mm (stretch off)

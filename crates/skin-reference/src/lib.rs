@@ -8,8 +8,8 @@
 //!    over every point within the 99.9 % radius of the material's exact profile R(r) ([`profile`]),
 //!    3D distances, the whole mesh (so thin regions transmit and UV seams do not exist), refined
 //!    adaptively near x_o where the profile is sharply peaked ([`scatter`]).
-//! 3. That exitance goes through the real-time final pass's albedo^(1 - mix), exit rho_dt and
-//!    specular ([`shading::Shading::outgoing`]) to linear radiance.
+//! 3. That exitance goes through the real-time final pass's albedo^(1 - mix), exit rho_dt (over its
+//!    cosine-weighted mean) and specular ([`shading::Shading::outgoing`]) to linear radiance.
 //!
 //! ```text
 //! let reference = Reference::new(&scene, frame, &ReferenceSettings::default())?;

@@ -1,7 +1,7 @@
 //! The real-time passes' shading, evaluated exactly at any point of the mesh: the irradiance of
 //! `shaders/irradiance.frag` (lights, shadows, environment SH, normal map, entry rho_dt,
-//! albedo^mix) and the output of `shaders/final.frag` (albedo^(1 - mix), exit rho_dt, the
-//! Kelemen / Szirmay-Kalos specular). The differences from the GPU, each on purpose:
+//! albedo^mix) and the output of `shaders/final.frag` (albedo^(1 - mix), exit rho_dt over its
+//! cosine-weighted mean, the Kelemen / Szirmay-Kalos specular). The differences from the GPU, each on purpose:
 //!
 //! - shadows are exact ray casts against the mesh (no shadow map, bias or PCF); a shadow ray
 //!   starts [`Shading::ray_offset`] off the triangle on the light's side of its plane;
@@ -188,6 +188,8 @@ pub struct Shading {
     pub specular_map: Texture,
     pub rho_dt: Table2D,
     pub rho_s: f32,
+    /// `(1 - rho_dt_mean) / rho_s`: the exit factor's normalisation (`frame.environment.w`).
+    pub exit_lobe_albedo: f32,
     /// Beckmann roughness m.
     pub roughness: f32,
     pub mix: f32,
@@ -236,6 +238,7 @@ impl Shading {
             specular_map: linear_map(&material.specular_map, [1.0; 4])?,
             rho_dt: tables::rho_dt_table(64)?,
             rho_s: material.rho_s,
+            exit_lobe_albedo: material.exit_lobe_albedo(),
             roughness: material.roughness,
             mix: material.mix,
             specular: scene.render.specular,
@@ -342,7 +345,8 @@ impl Shading {
     }
 
     /// final.frag: the scattered exitance (sum R E A, W/mm^2) times albedo^(1 - mix) / pi and the
-    /// exit rho_dt, plus rho_s times the Kelemen / Szirmay-Kalos specular of every visible light.
+    /// exit rho_dt over its cosine-weighted mean (the angular shape only: the exitance already
+    /// counts only the light that got out), plus rho_s times the Kelemen / Szirmay-Kalos specular of every visible light.
     /// Linear radiance seen from `eye`.
     pub fn outgoing(
         &self,
@@ -359,7 +363,13 @@ impl Shading {
         let n = self.shading_normal(p);
         let v = (eye - p.position).normalize_or_zero();
         let rho_s = self.rho_s * self.specular_map.sample(p.tex)[0];
-        radiance *= self.transmission(rho_s, n.dot(v));
+        radiance *= tables::exit_transmission(
+            &self.rho_dt,
+            n.dot(v).clamp(0.0, 1.0),
+            self.roughness,
+            rho_s,
+            self.exit_lobe_albedo,
+        );
         for light in &self.lights {
             let (e0, to_light, distance) = Self::light_at(light, p.position);
             let s = kelemen_specular(n, to_light, v, self.roughness);

@@ -299,8 +299,9 @@ pub fn tsm_transmittance(d: f64, gaussians: &[(f32, [f32; 3])]) -> [f64; 3] {
 }
 
 /// Radiance leaving a flat, uniformly lit diffusing surface: `albedo rd E / pi` per channel. Valid
-/// where E varies slowly over the profile's width (far from edges); multiply by the two
-/// [`crate::tables::diffuse_transmission`] factors (N.L, N.V) when the specular term is on.
+/// where E varies slowly over the profile's width (far from edges); with the specular term on,
+/// multiply by the entry factor [`crate::tables::diffuse_transmission`] at N.L and the exit factor
+/// [`crate::tables::exit_transmission`] at N.V (normalised: its cosine-weighted mean is 1).
 pub fn plane_radiance(albedo: [f32; 3], rd: [f32; 3], irradiance: [f64; 3]) -> [f64; 3] {
     [0, 1, 2].map(|c| albedo[c] as f64 * rd[c] as f64 * irradiance[c] / std::f64::consts::PI)
 }

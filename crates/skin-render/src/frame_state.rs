@@ -319,11 +319,11 @@ impl FrameState {
             ..Default::default()
         };
         let mean = self.environment_sh[0].map(|c| c * 0.282_094_8); // L_00 Y_00
-        u.environment = [mean[0], mean[1], mean[2], 0.0];
+        let m = &self.material;
+        u.environment = [mean[0], mean[1], mean[2], m.exit_lobe_albedo()];
         for (slot, c) in u.environment_sh.iter_mut().zip(&self.environment_sh) {
             *slot = [c[0], c[1], c[2], 0.0];
         }
-        let m = &self.material;
         u.material = [m.rho_s, m.roughness, m.mix, SKIN_F0];
         let r = &scene.render;
         let on = |b: bool| if b { 1.0 } else { 0.0 };

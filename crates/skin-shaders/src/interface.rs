@@ -223,7 +223,8 @@ pub struct LightUniform {
 pub struct FrameUniforms {
     pub view_proj: [[f32; 4]; 4],
     pub camera_pos: [f32; 4],
-    /// rgb: mean environment radiance.
+    /// rgb: mean environment radiance; w: `(1 - rho_dt_mean) / rho_s`, the exit factor's
+    /// normalisation (`ResolvedMaterial::exit_lobe_albedo`, `final.frag`).
     pub environment: [f32; 4],
     /// x: rho_s, y: Beckmann roughness m, z: mix, w: Fresnel F0.
     pub material: [f32; 4],

@@ -2,8 +2,9 @@
 //! the blur chain, sum_i w_i texture_i (each Gaussian's weights per channel), plus light through
 //! thin regions from the translucent shadow maps (the blurred texture i read at the far side's
 //! (u, v), weighted by w_i(d) of [`crate::transmission`], d the thickness blurred like texture
-//! i), times albedo^(1-mix) and the energy the specular lobe leaves (1 - rho_s rho_dt(N.V)),
-//! plus the Kelemen / Szirmay-Kalos specular (REFERENCE.md s. 3).
+//! i), times albedo^(1-mix) and the exit factor, the energy the specular lobe leaves
+//! 1 - rho_s (1 - rho_dt(N.V)) over its cosine-weighted mean (the angular shape only: the sum is
+//! already the exitance, [`crate::tables::exit_transmission`]), plus the Kelemen / Szirmay-Kalos specular (REFERENCE.md s. 3).
 //! Linear radiance, depth-tested against a transient depth image.
 
 use skin_graph::{
