@@ -56,6 +56,22 @@ pub fn render(label: &str, scene: &Scene, frames: &[u32]) -> Rendered {
     }
 }
 
+/// `2 int_0^1 max(0, 1 - rho_s a(mu)) mu dmu`, a the Kelemen / Szirmay-Kalos lobe's albedo
+/// (`skin_render::tables::specular_albedo`, F0 = 0.028): the cosine-weighted mean of the diffuse
+/// transmission factor, by the midpoint rule at 1000 points of t = mu^2 (2 mu dmu = dt), finer
+/// than the renderer's own (`skin_render::material::rho_dt_mean`, 64 points).
+pub fn exit_factor_mean(rho_s: f64, m: f64) -> f64 {
+    use skin_render::tables::{specular_albedo, SKIN_F0};
+    const N: usize = 1000;
+    (0..N)
+        .map(|i| {
+            let mu = ((i as f64 + 0.5) / N as f64).sqrt();
+            (1.0 - rho_s * specular_albedo(mu, m, SKIN_F0, 96, 192)).max(0.0)
+        })
+        .sum::<f64>()
+        / N as f64
+}
+
 /// A dumped intermediate (`"irradiance"`, `"blur3"`, `"stretch"`, `"final"`, ...) as an image.
 pub fn dump(out: &FrameOutput, name: &str) -> RgbaImage {
     let (_, w, h, data) = out

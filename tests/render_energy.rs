@@ -164,3 +164,116 @@ fn environment_map_lights_the_plane_with_its_analytic_irradiance() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The exit factor sends all of the exitance out (`shaders/final.frag`): a white skin1 plane
+/// (closed-form dipole Rd), specular on (rho_s 0.3, below 1 / pi, so rho_dt is never clamped;
+/// m 0.3), under a uniform environment of radiance L_env and nothing else (so the image holds no
+/// specular). The light that entered is E_in = pi L_env t(2/3) (the irradiance pass's entry factor
+/// t(mu) = 1 - rho_s a(mu) for an environment, a the lobe's albedo), so the plane's exitance is
+/// M = Rd E_in. Seen from direction mu it shows L(mu) = M t(mu) / (pi <t>), <t> = 2 int t mu dmu,
+/// and its outgoing flux pi int_0^1 L(sqrt(s)) ds (s = mu^2) is M: checked per view, and in total
+/// by Gauss-Legendre in s over the rendered views (the rule's own error on the exact integrand is
+/// printed). The chapter's unnormalised exit factor sends <t> M out.
+#[test]
+fn exit_factor_sends_all_of_the_exitance_out() {
+    use skin_render::renderer::{FrameOptions, Renderer};
+    use skin_render::tables::{specular_albedo, SKIN_F0};
+    use std::f64::consts::PI;
+    let (rho_s, m, l_env, dist) = (0.3f64, 0.3f64, 1.0f64, 2000.0f64);
+    let text = format!(
+        r#"
+        light = []
+        [environment]
+        constant = [{l_env}, {l_env}, {l_env}]
+        [camera]
+        position = [0.0, 0.0, {dist}]
+        target = [0.0, 0.0, 0.0]
+        up = [0.0, 0.0, 1.0]
+        fov_y_deg = 0.5
+        width = 32
+        height = 32
+        [mesh]
+        primitive = "plane"
+        size = [200.0, 200.0]
+        segments = 4
+        [material]
+        sigma_a = [0.032, 0.17, 0.48]
+        sigma_s_prime = [0.74, 0.88, 1.01]
+        eta = 1.3
+        profile = "dipole"
+        albedo = [1.0, 1.0, 1.0]
+        mix = 0.5
+        rho_s = {rho_s}
+        roughness = {m}
+        [render]
+        irradiance_size = 256
+        shadow_size = 256
+        tsm = false
+        specular = true
+        "#
+    );
+    let s = scene(&text, Path::new("."), "energy-exit");
+    let t = |mu: f64| (1.0 - rho_s * specular_albedo(mu, m, SKIN_F0, 96, 192)).max(0.0);
+    let mean = skin_tests::exit_factor_mean(rho_s, m);
+    let rd = closed_form_rd();
+    let exitance = rd.map(|rd| rd * PI * l_env * t(2.0 / 3.0));
+
+    // Views at the Gauss-Legendre nodes of s = mu^2 on [0, 1]; one renderer, the camera moved.
+    let (nodes, weights) = skin_profile::hankel::gauss_legendre(6);
+    let ctx = skin_vk::testing::test_context("energy_exit");
+    let mut renderer = Renderer::new(&ctx, &s).expect("Renderer::new");
+    let (mut flux, mut rule, mut worst_view) = ([0.0f64; 3], 0.0f64, 0.0f64);
+    for (k, (x, w)) in nodes.iter().zip(&weights).enumerate() {
+        let (s_k, w_k) = (0.5 * (x + 1.0), 0.5 * w);
+        let mu = s_k.sqrt();
+        let sin = (1.0 - mu * mu).sqrt();
+        let mut cam = s.camera.clone();
+        cam.position = [0.0, (-dist * sin) as f32, (dist * mu) as f32];
+        renderer.set_camera(&cam).expect("camera");
+        let out = renderer
+            .render(
+                &ctx,
+                k as u32,
+                FrameOptions {
+                    readback: true,
+                    dump_passes: false,
+                },
+            )
+            .expect("render");
+        let img = final_image(&out);
+        let mut got = [0.0f64; 3];
+        for y in 8..24 {
+            for x in 8..24 {
+                for (c, g) in got.iter_mut().enumerate() {
+                    *g += img.get(x, y)[c] as f64 / 256.0;
+                }
+            }
+        }
+        let shape = t(mu) / mean;
+        for c in 0..3 {
+            let want = exitance[c] * shape / PI;
+            worst_view = worst_view.max((got[c] / want - 1.0).abs());
+            flux[c] += PI * w_k * got[c];
+        }
+        rule += w_k * shape;
+        eprintln!(
+            "exit factor: N.V = {mu:.3}: radiance {got:.5?} vs M t(mu) / (pi <t>) = {:.5?}",
+            exitance.map(|e| e * shape / PI)
+        );
+    }
+    let renderer_mean = renderer.material().rho_dt_mean;
+    renderer.destroy(&ctx);
+    ctx.finish().expect("validation messages or leaks");
+    let ratio = [0, 1, 2].map(|c| flux[c] / exitance[c]);
+    eprintln!(
+        "exit factor: <t> = {mean:.5} (renderer's rho_dt_mean {:.5}); outgoing flux / (Rd E_in) = \
+         {ratio:.5?} (the 6-point rule on the exact integrand: {rule:.5}); worst view {:.3} %",
+        renderer_mean,
+        100.0 * worst_view
+    );
+    for (c, r) in ratio.iter().enumerate() {
+        assert!((r - 1.0).abs() < 1e-2, "channel {c}: flux / (Rd E_in) = {r}");
+    }
+    assert!(worst_view < 1e-2, "worst view {worst_view}");
+    assert!(1.0 - mean > 0.03, "<t> = {mean}: the test must see the difference");
+}

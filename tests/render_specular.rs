@@ -17,15 +17,18 @@
 //!    (the table's hardest peak), 0.2 and 0.3.
 //! 2. Both rho_dt factors. A white plane of d'Eon's skin (weights summing to 1, so Rd = 1) under
 //!    a directional light at 60 degrees, seen at 70 degrees, rho_s = 1 so the factors are large:
-//!    L = E cos(theta_L) [(1 - rho_s a(L)) (1 - rho_s a(V)) Rd / pi + rho_s f_r(L, V)], with a the
-//!    specular albedo. Without the factor on the way out the image is 1 / (1 - a(V)) too bright.
+//!    L = E cos(theta_L) [t(L) t(V) / <t> Rd / pi + rho_s f_r(L, V)], with t(mu) =
+//!    max(0, 1 - rho_s a(mu)), a the specular albedo, and <t> = 2 int t(mu) mu dmu its
+//!    cosine-weighted mean: the exit factor is the angular shape only, since Rd already counts only
+//!    the light that left (`shaders/final.frag`). Without the exit factor the image is <t> / t(V)
+//!    off; with it unnormalised (the chapter's form, the renderer before), 1 / <t> too dark.
 
 use std::f64::consts::PI;
 use std::path::Path;
 
 use glam::DVec3;
 use skin_render::tables::{ks_specular_brdf, specular_albedo, SKIN_F0};
-use skin_tests::{final_image, pixel_on_plane_z0, render, scene};
+use skin_tests::{exit_factor_mean, final_image, pixel_on_plane_z0, render, scene};
 
 fn normalise(v: DVec3) -> [f64; 3] {
     v.normalize().to_array()
@@ -188,9 +191,11 @@ fn diffuse_light_pays_for_the_specular_on_the_way_in_and_out() {
         .collect();
     let a = |mu: f64| specular_albedo(mu, m, SKIN_F0, 256, 512);
     let factor = |mu: f64| (1.0 - rho_s * a(mu)).max(0.0);
+    let mean = exit_factor_mean(rho_s, m);
     let (cam, l) = (&s.camera, [theta_l.sin(), 0.0, theta_l.cos()]);
     let eye = DVec3::from(eye);
-    let (mut worst, mut worst_without_exit) = (0.0f64, f64::INFINITY);
+    let (mut worst, mut worst_without_exit, mut worst_unnormalised) =
+        (0.0f64, f64::INFINITY, f64::INFINITY);
     let (mut sum_got, mut sum_want, mut n) = (0.0, 0.0, 0.0);
     for y in 8..img.height - 8 {
         for x in 8..img.width - 8 {
@@ -198,7 +203,7 @@ fn diffuse_light_pays_for_the_specular_on_the_way_in_and_out() {
             let v = normalise(eye - p);
             let e = e0 * l[2];
             let specular = e * rho_s * ks_specular_brdf(l, v, m, SKIN_F0);
-            let diffuse = e * factor(l[2]) * factor(v[2]) / PI;
+            let diffuse = e * factor(l[2]) * factor(v[2]) / mean / PI;
             let texel = img.get(x, y);
             for (c, &rd_c) in rd.iter().enumerate() {
                 let want = diffuse * rd_c + specular;
@@ -206,6 +211,8 @@ fn diffuse_light_pays_for_the_specular_on_the_way_in_and_out() {
                 worst = worst.max((got / want - 1.0).abs());
                 let without = e * factor(l[2]) * rd_c / PI + specular;
                 worst_without_exit = worst_without_exit.min((got / without - 1.0).abs());
+                let unnormalised = diffuse * mean * rd_c + specular;
+                worst_unnormalised = worst_unnormalised.min((got / unnormalised - 1.0).abs());
                 sum_got += got;
                 sum_want += want;
                 n += 1.0;
@@ -213,9 +220,10 @@ fn diffuse_light_pays_for_the_specular_on_the_way_in_and_out() {
         }
     }
     eprintln!(
-        "rho_dt both ways: N.L = {:.3}, N.V = {:.3}: factors {:.4} in, {:.4} out (rho_s = {rho_s}, \
-         m = {m}); mean radiance {:.5} vs {:.5}; worst pixel {:.3} %; an image without the exit \
-         factor would be off by at least {:.1} %",
+        "rho_dt both ways: N.L = {:.3}, N.V = {:.3}: factors {:.4} in, {:.4} out over its mean \
+         {mean:.4} (rho_s = {rho_s}, m = {m}); mean radiance {:.5} vs {:.5}; worst pixel {:.3} %; \
+         an image without the exit factor would be off by at least {:.1} %, with it unnormalised \
+         by at least {:.1} %",
         l[2],
         theta_v.cos(),
         factor(l[2]),
@@ -223,7 +231,8 @@ fn diffuse_light_pays_for_the_specular_on_the_way_in_and_out() {
         sum_got / n,
         sum_want / n,
         100.0 * worst,
-        100.0 * worst_without_exit
+        100.0 * worst_without_exit,
+        100.0 * worst_unnormalised
     );
     assert!(
         factor(theta_v.cos()) < 0.9,
@@ -232,4 +241,5 @@ fn diffuse_light_pays_for_the_specular_on_the_way_in_and_out() {
     // Measured 0.37 %: the rho_dt table (32^2 texels, f16) against the exact albedo.
     assert!(worst < 1e-2, "worst pixel {worst}");
     assert!(worst_without_exit > 10.0 * worst);
+    assert!(worst_unnormalised > 10.0 * worst);
 }
