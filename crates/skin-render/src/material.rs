@@ -404,7 +404,8 @@ pub fn rho_dt_mean(rho_s: f32, roughness: f32) -> f32 {
     let mut sum = 0.0;
     for i in 0..N {
         let mu = ((i as f64 + 0.5) / N as f64).sqrt();
-        let albedo = crate::tables::specular_albedo(mu, roughness as f64, crate::tables::SKIN_F0, 64, 64);
+        let albedo =
+            crate::tables::specular_albedo(mu, roughness as f64, crate::tables::SKIN_F0, 64, 64);
         sum += (1.0 - rho_s as f64 * albedo).max(0.0);
     }
     (sum / N as f64) as f32

@@ -225,11 +225,17 @@ fn rho_dt_mean_of_the_specular_model() {
             .sum();
         let got = rho_dt_mean(rho_s, 0.3) as f64;
         eprintln!("rho_dt mean (rho_s {rho_s}, m 0.3): {got:.6} vs {direct:.6} by mu");
-        assert!((got / direct - 1.0).abs() < 1e-3, "rho_s {rho_s}: {got} vs {direct}");
+        assert!(
+            (got / direct - 1.0).abs() < 1e-3,
+            "rho_s {rho_s}: {got} vs {direct}"
+        );
     }
     // Below rho_s = 1 / pi nothing is clamped and the mean is linear in rho_s.
     let (m18, m30) = (rho_dt_mean(0.18, 0.3), rho_dt_mean(0.3, 0.3));
-    assert!(((1.0 - m30) / 0.3 - (1.0 - m18) / 0.18).abs() < 1e-5, "{m18} {m30}");
+    assert!(
+        ((1.0 - m30) / 0.3 - (1.0 - m18) / 0.18).abs() < 1e-5,
+        "{m18} {m30}"
+    );
 }
 
 #[test]
