@@ -179,17 +179,19 @@ fn exit_factor_sends_all_of_the_exitance_out() {
     use skin_render::renderer::{FrameOptions, Renderer};
     use skin_render::tables::{specular_albedo, SKIN_F0};
     use std::f64::consts::PI;
-    let (rho_s, m, l_env, dist) = (0.3f64, 0.3f64, 1.0f64, 2000.0f64);
+    let (rho_s, m, l_env, dist) = (0.3f64, 0.3f64, 1.0f64, 1000.0f64);
+    // The scene's camera (at 60 degrees; up = +z must not be the view direction), moved per view.
+    let (y0, z0) = (-dist * 0.75f64.sqrt(), dist * 0.5);
     let text = format!(
         r#"
         light = []
         [environment]
         constant = [{l_env}, {l_env}, {l_env}]
         [camera]
-        position = [0.0, 0.0, {dist}]
+        position = [0.0, {y0}, {z0}]
         target = [0.0, 0.0, 0.0]
         up = [0.0, 0.0, 1.0]
-        fov_y_deg = 0.5
+        fov_y_deg = 1.0
         width = 32
         height = 32
         [mesh]
@@ -271,9 +273,17 @@ fn exit_factor_sends_all_of_the_exitance_out() {
         renderer_mean,
         100.0 * worst_view
     );
+    // Measured 0.999 06, 0.999 45, 0.999 92 (the rule's own +0.08 % and the f16 image) and 0.244 %;
+    // the unnormalised factor sent <t> = 95.5 % out.
     for (c, r) in ratio.iter().enumerate() {
-        assert!((r - 1.0).abs() < 1e-2, "channel {c}: flux / (Rd E_in) = {r}");
+        assert!(
+            (r - 1.0).abs() < 3e-3,
+            "channel {c}: flux / (Rd E_in) = {r}"
+        );
     }
-    assert!(worst_view < 1e-2, "worst view {worst_view}");
-    assert!(1.0 - mean > 0.03, "<t> = {mean}: the test must see the difference");
+    assert!(worst_view < 6e-3, "worst view {worst_view}");
+    assert!(
+        1.0 - mean > 0.03,
+        "<t> = {mean}: the test must see the difference"
+    );
 }

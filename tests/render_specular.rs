@@ -238,7 +238,8 @@ fn diffuse_light_pays_for_the_specular_on_the_way_in_and_out() {
         factor(theta_v.cos()) < 0.9,
         "the exit factor must be large enough to see"
     );
-    // Measured 0.37 %: the rho_dt table (32^2 texels, f16) against the exact albedo.
+    // Measured 0.42 %: the rho_dt table (32^2 texels, f16) against the exact albedo; the
+    // unnormalised exit factor is at least 16.9 % off, none at all 13.1 %.
     assert!(worst < 1e-2, "worst pixel {worst}");
     assert!(worst_without_exit > 10.0 * worst);
     assert!(worst_unnormalised > 10.0 * worst);
