@@ -126,6 +126,46 @@ pub const PROOF_COMPOSITE: Program = Program {
     push_constant_bytes: 0,
 };
 
+// The screen-space method (`[render] method = "screen"`, Jimenez et al. 2015): the lit diffuse with
+// its view depth, the separable blur along x then y, and the final pass. Each binds the screen
+// block ([`ScreenUniforms`], `shaders/include/screen.glsl`) last.
+pub const SCREEN_LIT: Program = Program {
+    name: "screen-lit",
+    modules: &["camera.vert", "screen_lit.frag"],
+    bindings: &[
+        b(0, U, 1),
+        b(1, S, MAX_LIGHTS as u32),
+        b(2, S, 1),
+        b(3, S, 1),
+        b(4, S, 1),
+        b(5, S, 1),
+        b(6, U, 1),
+    ],
+    push_constant_bytes: 0,
+};
+pub const SCREEN_BLUR: Program = Program {
+    name: "screen-blur",
+    modules: &["screen_blur.comp"],
+    bindings: &[b(0, S, 1), b(1, S, 1), b(2, I, 1), b(3, U, 1)],
+    push_constant_bytes: std::mem::size_of::<ScreenBlurPush>() as u32,
+};
+pub const SCREEN_FINAL: Program = Program {
+    name: "screen-final",
+    modules: &["camera.vert", "screen_final.frag"],
+    bindings: &[
+        b(0, U, 1),
+        b(1, S, 1),
+        b(2, S, 1),
+        b(3, S, 1),
+        b(4, S, 1),
+        b(5, S, 1),
+        b(6, S, 1),
+        b(7, S, MAX_LIGHTS as u32),
+        b(8, U, 1),
+    ],
+    push_constant_bytes: 0,
+};
+
 /// Every program, for the interface test and for pipeline creation.
 pub const PROGRAMS: &[Program] = &[
     SHADOW,
@@ -138,6 +178,9 @@ pub const PROGRAMS: &[Program] = &[
     DISPLAY,
     PROOF_MESH,
     PROOF_COMPOSITE,
+    SCREEN_LIT,
+    SCREEN_BLUR,
+    SCREEN_FINAL,
 ];
 
 /// Plain-old-data values that go to the GPU byte for byte.
@@ -240,6 +283,60 @@ pub struct FrameUniforms {
 }
 
 // SAFETY: all five are repr(C) aggregates of f32/u32 with sizes that are multiples of 4 and no padding
+/// Taps on each side of the centre of the screen-space kernel (`SCREEN_SIDE_TAPS` in
+/// `screen.glsl`): 2 x 12 + 1 = 25 taps per pass, Jimenez et al.'s highest quality.
+pub const SCREEN_SIDE_TAPS: usize = 12;
+
+/// `screen_blur.comp` push constants.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ScreenBlurPush {
+    /// 0: along x (the first pass), 1: along y.
+    pub axis: u32,
+}
+
+/// The screen-space method's block (`screen.glsl`, std140): the separable kernel of the frame's
+/// material and what turns millimetres into pixels.
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct ScreenUniforms {
+    /// x: focal length in pixels, target height / (2 tan(fov_y / 2)) (pixels per mm at a view
+    /// depth of 1 mm); y: Gaussians in the kernel; z: 1 if thin-region transmission is on.
+    pub params: [f32; 4],
+    /// rgb: the profile's total diffuse reflectance Rd (sum of the Gaussians' weights).
+    pub rd: [f32; 4],
+    /// 1 / (2 v_i) of Gaussian i (mm^-2), four per vec4.
+    pub inv_two_variance: [[f32; 4]; MAX_GAUSSIANS / 4],
+    /// Tap k: rgb its weight (normalised: the centre plus both sides sum to 1 per channel), a its
+    /// offset in mm along the surface (tap 0 is the centre; taps k >= 1 are at +-offset).
+    pub taps: [[f32; 4]; SCREEN_SIDE_TAPS + 1],
+    /// `[k * MAX_GAUSSIANS + i]`: rgb the share of Gaussian i in tap k's weight (sums to 1 over i).
+    pub shares: [[f32; 4]; (SCREEN_SIDE_TAPS + 1) * MAX_GAUSSIANS],
+}
+
+impl Default for ScreenUniforms {
+    fn default() -> Self {
+        ScreenUniforms {
+            params: [0.0; 4],
+            rd: [0.0; 4],
+            inv_two_variance: [[0.0; 4]; MAX_GAUSSIANS / 4],
+            taps: [[0.0; 4]; SCREEN_SIDE_TAPS + 1],
+            shares: [[0.0; 4]; (SCREEN_SIDE_TAPS + 1) * MAX_GAUSSIANS],
+        }
+    }
+}
+
+/// Size of `Screen` in std140, which [`ScreenUniforms`] must match.
+pub const SCREEN_UNIFORMS_STD140_BYTES: usize =
+    16 * (2 + MAX_GAUSSIANS / 4 + (SCREEN_SIDE_TAPS + 1) + (SCREEN_SIDE_TAPS + 1) * MAX_GAUSSIANS);
+const _: () = assert!(std::mem::size_of::<ScreenUniforms>() == SCREEN_UNIFORMS_STD140_BYTES);
+const _: () = assert!(MAX_GAUSSIANS % 4 == 0);
+
+// SAFETY: both are repr(C) aggregates of f32/u32 with no padding (4-byte fields, 4-byte aligned).
+unsafe impl Pod for ScreenBlurPush {}
+unsafe impl Pod for ScreenUniforms {}
+
+// SAFETY: all four are repr(C) aggregates of f32/u32 with sizes that are multiples of 4 and no padding
 // (every field is 4-byte aligned and the structs end on a 4-byte boundary).
 unsafe impl Pod for ShadowPush {}
 unsafe impl Pod for BlurPush {}
