@@ -20,6 +20,7 @@ pub mod proof;
 pub mod renderer;
 pub mod scene;
 pub mod scene_check;
+pub mod screen_kernel;
 pub mod tables;
 mod target;
 pub mod texels;
