@@ -50,7 +50,8 @@ pub struct Args {
     /// Exposure of the PNG preview, in stops.
     #[arg(long, default_value_t = 0.0)]
     exposure: f32,
-    /// Override [render] method: texture-space diffusion on the GPU, or the brute-force CPU reference.
+    /// Override [render] method: texture-space diffusion on the GPU, separable screen-space
+    /// scattering on the GPU (Jimenez et al. 2015), or the brute-force CPU reference.
     #[arg(long, value_enum)]
     method: Option<Method>,
     /// Reference only: every resolution length is divided by this (1 = default; 2 = ~4x the points).
@@ -61,6 +62,7 @@ pub struct Args {
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum Method {
     Texture,
+    Screen,
     Reference,
 }
 
@@ -152,12 +154,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     print_warnings(&scene.geometry_warnings(&scene.mesh.build()?));
     match args.method {
         Some(Method::Texture) => scene.render.method = RenderMethod::Texture,
+        Some(Method::Screen) => scene.render.method = RenderMethod::Screen,
         Some(Method::Reference) => scene.render.method = RenderMethod::Reference,
         None => {}
     }
     if scene.render.method == RenderMethod::Reference {
         if args.dump_passes.is_some() || args.print_graph {
-            bail!("--dump-passes and --print-graph need method = \"texture\": the reference has no passes");
+            bail!("--dump-passes and --print-graph need method = \"texture\" or \"screen\": the reference has no passes");
         }
         let out = crate::render_reference::Output {
             exr: &args.out,

@@ -8,7 +8,7 @@
 //! are known to have finished.
 
 use skin_graph::TransientPool;
-use skin_shaders::interface::{FrameUniforms, Pod};
+use skin_shaders::interface::{FrameUniforms, Pod, ScreenUniforms};
 use skin_vk::{vk, Buffer, BufferDesc, Context, FrameEnd, GpuTimer, Image, MemoryLocation};
 
 use crate::mesh::{Mesh, Vertex};
@@ -34,6 +34,8 @@ pub struct FrameTimings {
 /// The device objects one frame in flight uses.
 pub(crate) struct FrameSlot {
     pub uniforms: Buffer,
+    /// The screen method's block (`screen.glsl`), written every frame like `uniforms`.
+    pub screen_uniforms: Buffer,
     pub vertices: Buffer,
     /// [`crate::frame_state::FrameState::mesh_generation`] of the vertices in `vertices`.
     mesh_generation: u64,
@@ -58,6 +60,18 @@ impl FrameSlot {
             std::mem::size_of::<FrameUniforms>(),
             vk::BufferUsageFlags::UNIFORM_BUFFER,
         ))?;
+        let screen_uniforms = ctx.create_buffer(&buffer(
+            format!("screen-uniforms {index}"),
+            std::mem::size_of::<ScreenUniforms>(),
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+        ));
+        let screen_uniforms = match screen_uniforms {
+            Ok(b) => b,
+            Err(e) => {
+                ctx.destroy_buffer(uniforms);
+                return Err(e.into());
+            }
+        };
         let vertices = ctx.create_buffer(&buffer(
             format!("vertices {index}"),
             vertex_count * std::mem::size_of::<Vertex>(),
@@ -67,6 +81,7 @@ impl FrameSlot {
             Ok(v) => v,
             Err(e) => {
                 ctx.destroy_buffer(uniforms);
+                ctx.destroy_buffer(screen_uniforms);
                 return Err(e.into());
             }
         };
@@ -82,6 +97,7 @@ impl FrameSlot {
         match timer {
             Ok((timer, end)) => Ok(FrameSlot {
                 uniforms,
+                screen_uniforms,
                 vertices,
                 mesh_generation: 0,
                 pool: TransientPool::new(),
@@ -91,6 +107,7 @@ impl FrameSlot {
             }),
             Err(e) => {
                 ctx.destroy_buffer(uniforms);
+                ctx.destroy_buffer(screen_uniforms);
                 ctx.destroy_buffer(vertices);
                 Err(e.into())
             }
@@ -99,8 +116,15 @@ impl FrameSlot {
 
     /// Write the frame's uniforms, and the vertices when the mesh changed since this slot last
     /// held them. The slot's previous frame must have finished (see [`FrameSlots::claim`]).
-    pub fn write(&mut self, uniforms: &FrameUniforms, mesh: &Mesh, generation: u64) {
+    pub fn write(
+        &mut self,
+        uniforms: &FrameUniforms,
+        screen: &ScreenUniforms,
+        mesh: &Mesh,
+        generation: u64,
+    ) {
         mapped(&mut self.uniforms).copy_from_slice(uniforms.as_bytes());
+        mapped(&mut self.screen_uniforms).copy_from_slice(screen.as_bytes());
         if self.mesh_generation != generation {
             let bytes = Vertex::slice_as_bytes(&mesh.vertices());
             mapped(&mut self.vertices)[..bytes.len()].copy_from_slice(&bytes);
@@ -129,6 +153,7 @@ impl FrameSlot {
 
     fn destroy(self, ctx: &Context) {
         ctx.destroy_buffer(self.uniforms);
+        ctx.destroy_buffer(self.screen_uniforms);
         ctx.destroy_buffer(self.vertices);
         self.pool.destroy(ctx);
         self.timer.destroy(ctx);

@@ -12,6 +12,10 @@
 //!    transient image and `display` draws it, or an intermediate, into the target through an
 //!    exposure and a tone curve.
 //!
+//! With `[render] method = "screen"` a frame is instead the screen-space method of Jimenez et al.
+//! 2015 ([`crate::passes::screen`]: `tsm{i}`, `screen_lit`, `screen_blur_x/y`, `screen_final`),
+//! with the same per-frame state, record path and targets.
+//!
 //! Every barrier comes from `skin_graph`, the target's included. Per-frame state (camera, lights,
 //! environment, material, toggles, vertices) is set between frames; frames are recorded into a
 //! caller's command buffer ([`Renderer::record`]), submitted on the library's queue
@@ -62,7 +66,7 @@
 use std::time::Instant;
 
 use skin_graph::{execute, GraphCache, Handle, Image as GraphImage, ImageInfo, RenderGraph};
-use skin_shaders::interface::MAX_GAUSSIANS;
+use skin_shaders::interface::{ScreenUniforms, MAX_GAUSSIANS};
 use skin_vk::{vk, Buffer, Context, FrameRing, Image, ImageDesc, Sampler, SamplerDesc};
 
 use crate::display::FrameDisplay;
@@ -78,11 +82,13 @@ use crate::harness::TrackedImage;
 use crate::material::{MaterialDesc, ProfileSource, ResolvedMaterial};
 use crate::material_textures::{self, MapTexels, TextureTexels, Textures};
 use crate::mesh::Mesh;
+use crate::passes::screen::{self, ScreenInputs};
 use crate::passes::{
     blur_chain, display, dump, final_pass, irradiance, seams, shadow, FrameInputs, Pipelines,
     RGBA16F,
 };
-use crate::scene::{Camera, Environment, EnvironmentSource, Light, Scene};
+use crate::scene::{Camera, Environment, EnvironmentSource, Light, RenderMethod, Scene};
+use crate::screen_kernel::{focal_length_px, ScreenKernel};
 
 /// The most frames in flight a renderer keeps resources for.
 pub const MAX_FRAMES_IN_FLIGHT: usize = 3;
@@ -684,6 +690,8 @@ impl Renderer {
                 shadow_size: scene.render.shadow_size,
                 irradiance_size: scene.render.irradiance_size,
                 gaussians: self.state.material.gaussians.len(),
+                screen: (scene.render.method == RenderMethod::Screen)
+                    .then_some((scene.camera.width, scene.camera.height)),
             };
             dump::create_targets(ctx, &layout)?
         } else {
@@ -873,6 +881,7 @@ impl Renderer {
         target.check(ctx)?;
         let seams = self.state.scene.render.seams;
         let with_display = self.display.is_some();
+        let screen = self.state.scene.render.method == RenderMethod::Screen;
         let pipelines = &mut self.res.pipelines;
         if pipelines
             .for_frame(seams, target.format, with_display)
@@ -886,12 +895,16 @@ impl Renderer {
                 pipelines.ensure_final(ctx, target.format)?;
             }
         }
+        if screen {
+            pipelines.screen.ensure(ctx, target.format)?;
+        }
         let slot_index = self.slots.claim(ctx, frame)?;
 
         let state = &self.state;
         let slot = self.slots.get_mut(slot_index);
         slot.write(
             &state.uniforms(target.extent),
+            &screen_uniforms(state, target.extent),
             &state.mesh,
             state.mesh_generation,
         );
@@ -922,15 +935,26 @@ impl Renderer {
             .display
             .as_ref()
             .map(|d| FrameDisplay::new(d, state, target));
-        declare_frame(
-            &mut rg,
-            inputs,
-            state,
-            &target_image,
-            target,
-            display.as_ref(),
-            dumps,
-        );
+        // A display (the viewer's tone-mapped view) applies to texture-space frames; a screen
+        // frame writes its radiance straight into the target.
+        match res.pipelines.screen.for_frame(target.format) {
+            Some(pipelines) if screen => {
+                let s = ScreenInputs {
+                    pipelines,
+                    uniforms: &slot.screen_uniforms,
+                };
+                screen::declare_frame(&mut rg, inputs, s, state, &target_image, target, dumps);
+            }
+            _ => declare_frame(
+                &mut rg,
+                inputs,
+                state,
+                &target_image,
+                target,
+                display.as_ref(),
+                dumps,
+            ),
+        }
         // A compile error is a bug in declare_frame, not bad input.
         let compiled = rg.compile_cached(&mut self.cache)?;
         let graph_cache_hit = self.cache.last_was_hit();
@@ -982,6 +1006,16 @@ fn check_gaussians(material: &ResolvedMaterial) -> Result<(), RenderError> {
         });
     }
     Ok(())
+}
+
+/// The screen method's block for a target of `extent` (written every frame, whichever the method:
+/// it is small).
+fn screen_uniforms(state: &FrameState, extent: vk::Extent2D) -> ScreenUniforms {
+    let scene = &state.scene;
+    ScreenKernel::new(&state.material.gaussians).uniforms(
+        focal_length_px(scene.camera.fov_y_deg, extent.height),
+        scene.render.tsm,
+    )
 }
 
 /// The readback image: RGBA16F at the camera's size, created in `TRANSFER_SRC` (the state every

@@ -18,7 +18,7 @@
 //! preset = "deon-skin"     # gaussian_count (2..=8), albedo | albedo_map | albedo_procedural,
 //!                          # normal_map, specular_map, rho_s, roughness, mix,
 //!                          # profile = "dipole" | "multipole" | "better-dipole" | "pbd" | "mc"
-//! [render]                 # method = "texture" | "reference"; irradiance_size, shadow_size
+//! [render]                 # method = "texture" | "screen" | "reference"; irradiance_size, shadow_size
 //!                          # (16..=8192), tsm, stretch, seams, specular
 //! [animation]              # optional: kind = "stretch" | "bend", amplitude, frames
 //! ```
@@ -263,6 +263,10 @@ pub enum RenderMethod {
     /// Texture-space diffusion on the GPU (the paper's method).
     #[default]
     Texture,
+    /// Separable screen-space subsurface scattering on the GPU (Jimenez et al. 2015): the lit
+    /// diffuse blurred in screen space by the same profile (`irradiance_size`, `stretch` and
+    /// `seams` do not apply; `tsm` switches its thin-region transmission).
+    Screen,
     /// The brute-force CPU reference of the `skin-reference` crate (the surface integral of the
     /// exact profile); the GPU renderer does not render it, `skin render` dispatches to that crate.
     Reference,
@@ -272,7 +276,7 @@ pub enum RenderMethod {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RenderSettings {
-    /// `method = "texture"` (default) or `"reference"`.
+    /// `method = "texture"` (default), `"screen"` or `"reference"`.
     pub method: RenderMethod,
     /// Irradiance (and blur chain) texture size, texels per side.
     pub irradiance_size: u32,

@@ -14,30 +14,38 @@ pub(crate) struct Layout {
     pub shadow_size: u32,
     pub irradiance_size: u32,
     pub gaussians: usize,
+    /// A screen-method frame at this target size: its images instead of the texture-space ones.
+    pub screen: Option<(u32, u32)>,
 }
 
 /// One copy target per intermediate, in the order the frame declares them: `tsm{i}`,
-/// `stretch`, `irradiance`, `tsm_term`, `blur{i}`, `stretch{i}`. On failure destroys those
-/// already made.
+/// `stretch`, `irradiance`, `tsm_term`, `blur{i}`, `stretch{i}` (a screen frame: `tsm{i}` and
+/// [`super::screen::DUMPS`]). On failure destroys those already made.
 pub(crate) fn create_targets(ctx: &Context, l: &Layout) -> Result<Vec<(String, Image)>, VkError> {
     let (n, s) = (l.irradiance_size, l.shadow_size);
-    let mut names: Vec<(String, u32, vk::Format)> = Vec::new();
+    let mut names: Vec<(String, (u32, u32), vk::Format)> = Vec::new();
     for i in 0..l.lights {
-        names.push((format!("tsm{i}"), s, RGBA32F));
+        names.push((format!("tsm{i}"), (s, s), RGBA32F));
     }
-    names.push(("stretch".into(), n, RGBA16F));
-    names.push(("irradiance".into(), n, RGBA16F));
-    names.push(("tsm_term".into(), n, RGBA32F));
-    for i in 1..l.gaussians {
-        names.push((format!("blur{i}"), n, RGBA16F));
-    }
-    for i in 1..l.gaussians {
-        names.push((format!("stretch{i}"), n, RGBA16F));
+    if let Some(size) = l.screen {
+        for (name, format) in super::screen::DUMPS {
+            names.push((name.into(), size, format));
+        }
+    } else {
+        names.push(("stretch".into(), (n, n), RGBA16F));
+        names.push(("irradiance".into(), (n, n), RGBA16F));
+        names.push(("tsm_term".into(), (n, n), RGBA32F));
+        for i in 1..l.gaussians {
+            names.push((format!("blur{i}"), (n, n), RGBA16F));
+        }
+        for i in 1..l.gaussians {
+            names.push((format!("stretch{i}"), (n, n), RGBA16F));
+        }
     }
     let usage = vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC;
     let mut out = Vec::new();
-    for (name, size, format) in names {
-        let desc = ImageDesc::new(format!("dump {name}"), size, size, format, usage);
+    for (name, (width, height), format) in names {
+        let desc = ImageDesc::new(format!("dump {name}"), width, height, format, usage);
         match ctx.create_image(&desc) {
             Ok(image) => out.push((name, image)),
             Err(e) => {

@@ -11,6 +11,10 @@
 //! | [`dump`] | `dump {name}` | copies of intermediates for `--dump-passes` (tools, not the paper) |
 //! | [`display`] | `display` | an image of the frame through exposure and a tone curve into the target (the viewer, not the paper) |
 //!
+//! The screen-space method (`[render] method = "screen"`, Jimenez et al. 2015) shares `shadow` and
+//! has its own passes: [`screen`] (its pipelines and frame), [`screen_lit`], [`screen_blur`],
+//! [`screen_final`].
+//!
 //! [`FrameInputs`] is everything a pass reads that is not a graph resource: pipelines, samplers,
 //! textures, the mesh buffers and the frame's uniforms.
 
@@ -19,6 +23,10 @@ pub(crate) mod display;
 pub(crate) mod dump;
 pub(crate) mod final_pass;
 pub(crate) mod irradiance;
+pub(crate) mod screen;
+pub(crate) mod screen_blur;
+pub(crate) mod screen_final;
+pub(crate) mod screen_lit;
 pub(crate) mod seams;
 pub(crate) mod shadow;
 
@@ -65,6 +73,8 @@ pub(crate) struct Pipelines {
     uv: [Option<UvPipelines>; 2],
     final_: Vec<(vk::Format, Pipeline)>,
     display: Vec<(vk::Format, Pipeline)>,
+    /// The screen method's, built when a frame first uses it.
+    pub screen: screen::ScreenPipelines,
 }
 
 /// The pipelines of one frame (seams setting and target format chosen).
@@ -95,6 +105,7 @@ impl Pipelines {
             uv: [None, None],
             final_: Vec::new(),
             display: Vec::new(),
+            screen: Default::default(),
         };
         let more = p
             .ensure_uv(ctx, seams)
@@ -177,6 +188,7 @@ impl Pipelines {
         for (_, p) in self.final_.into_iter().chain(self.display) {
             ctx.destroy_pipeline(p);
         }
+        self.screen.destroy(ctx);
     }
 }
 
