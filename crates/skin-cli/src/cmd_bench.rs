@@ -22,6 +22,7 @@ use skin_render::bench::{
 };
 use skin_render::harness::median_timings;
 use skin_render::renderer::{FrameOptions, FrameTarget, ImageState, Renderer};
+use skin_render::scene::RenderMethod;
 use skin_render::Scene;
 use skin_vk::{vk, BlockingWait, Context, ImageDesc};
 
@@ -36,6 +37,10 @@ pub struct Args {
     /// Lighting configuration (repeatable): env, 1light, 1light-tsm, 2light-tsm. Default: all four.
     #[arg(long = "config", value_name = "NAME")]
     configs: Vec<String>,
+    /// Rendering method (repeatable): texture (d'Eon et al. 2007), screen (Jimenez et al. 2015).
+    /// Default: both, timed in the same run; the screen method's columns are named `screen CONFIG`.
+    #[arg(long = "method", value_name = "NAME", value_enum)]
+    methods: Vec<BenchMethod>,
     /// Counted frames per cell (default 3; 1 with --quick).
     #[arg(long)]
     frames: Option<u32>,
@@ -59,6 +64,39 @@ pub struct Args {
     /// then not representative).
     #[arg(long)]
     validate: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum BenchMethod {
+    Texture,
+    Screen,
+}
+
+/// A column of the tables: a lighting configuration rendered with one method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Column {
+    config: LightConfig,
+    method: BenchMethod,
+}
+
+impl Column {
+    /// The configuration's name for texture space, `screen NAME` for the screen method.
+    fn name(self) -> &'static str {
+        match (self.method, self.config) {
+            (BenchMethod::Texture, c) => c.name(),
+            (BenchMethod::Screen, LightConfig::Env) => "screen env",
+            (BenchMethod::Screen, LightConfig::OneLight) => "screen 1light",
+            (BenchMethod::Screen, LightConfig::OneLightTsm) => "screen 1light-tsm",
+            (BenchMethod::Screen, LightConfig::TwoLightTsm) => "screen 2light-tsm",
+        }
+    }
+
+    fn render_method(self) -> RenderMethod {
+        match self.method {
+            BenchMethod::Texture => RenderMethod::Texture,
+            BenchMethod::Screen => RenderMethod::Screen,
+        }
+    }
 }
 
 const RGBA16F: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
@@ -136,7 +174,10 @@ struct SceneReport {
 #[derive(Serialize, Clone)]
 struct Cell {
     row: &'static str,
+    /// The column: the configuration's name, `screen NAME` for the screen method.
     config: &'static str,
+    /// `texture` or `screen`.
+    method: &'static str,
     width: u32,
     height: u32,
     irradiance_size: u32,
@@ -253,6 +294,7 @@ struct Plan {
     skipped: Vec<String>,
     rows: Vec<Resolution>,
     configs: Vec<LightConfig>,
+    methods: Vec<BenchMethod>,
     /// Irradiance sizes of the scaling sweep (at the first row, the last config).
     scaling: Vec<u32>,
     frames: u32,
@@ -282,6 +324,15 @@ impl Plan {
         if configs.is_empty() {
             configs = LightConfig::ALL.to_vec();
         }
+        let mut methods = Vec::new();
+        for &m in &args.methods {
+            if !methods.contains(&m) {
+                methods.push(m);
+            }
+        }
+        if methods.is_empty() {
+            methods = vec![BenchMethod::Texture, BenchMethod::Screen];
+        }
         let skipped = Vec::new();
         let scenes = match &args.scene {
             Some(path) => vec![(
@@ -300,6 +351,7 @@ impl Plan {
             skipped,
             rows,
             configs,
+            methods,
             scaling,
             frames,
             warmup,
@@ -311,13 +363,25 @@ impl Plan {
         *self.configs.last().expect("at least one config")
     }
 
+    /// The table's columns: every configuration with each method, texture space first.
+    fn columns(&self) -> Vec<Column> {
+        self.methods
+            .iter()
+            .flat_map(|&method| {
+                self.configs
+                    .iter()
+                    .map(move |&config| Column { config, method })
+            })
+            .collect()
+    }
+
     fn cell_count(&self) -> usize {
         let extra = self
             .scaling
             .iter()
             .filter(|&&s| s != self.rows[0].irradiance_size)
             .count();
-        self.scenes.len() * (self.rows.len() * self.configs.len() + extra)
+        self.scenes.len() * (self.rows.len() * self.columns().len() + extra)
     }
 }
 
@@ -435,7 +499,7 @@ fn bench_all(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<Report> 
     for (name, scene) in &plan.scenes {
         let mut cells = Vec::new();
         for row in &plan.rows {
-            for &config in &plan.configs {
+            for column in plan.columns() {
                 progress.step(
                     &format!(
                         "scene {name}, row {} ({}x{}, irradiance {}, shadow {}), config {}",
@@ -444,13 +508,13 @@ fn bench_all(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<Report> 
                         row.height,
                         row.irradiance_size,
                         row.shadow_size,
-                        config.name()
+                        column.name()
                     ),
                     plan,
                 );
                 let cell =
-                    bench_cell(ctx, scene, row, config, plan, &floors).with_context(|| {
-                        format!("scene {name}, row {}, {}", row.name, config.name())
+                    bench_cell(ctx, scene, row, column, plan, &floors).with_context(|| {
+                        format!("scene {name}, row {}, {}", row.name, column.name())
                     })?;
                 cells.push(cell);
             }
@@ -559,22 +623,25 @@ fn copy_floor(ctx: &Context, size: u32, plan: &Plan) -> anyhow::Result<CopyFloor
 }
 
 fn is_texture_space(pass: &str) -> bool {
-    !(pass.starts_with("tsm") || pass == "final")
+    !(pass.starts_with("tsm") || pass == "final" || pass.starts_with("screen"))
 }
 
+/// The texture-space blur passes (compared with the copy floor at the irradiance size; the
+/// screen method's blurs run at the target's size).
 fn is_blur(pass: &str) -> bool {
-    pass.contains("blur")
+    pass.contains("blur") && !pass.starts_with("screen")
 }
 
 fn bench_cell(
     ctx: &Context,
     scene: &Scene,
     row: &Resolution,
-    config: LightConfig,
+    column: Column,
     plan: &Plan,
     floors: &Floors,
 ) -> anyhow::Result<Cell> {
-    let configured = configure(scene, row, config)?;
+    let mut configured = configure(scene, row, column.config)?;
+    configured.render.method = column.render_method();
     let mut renderer = Renderer::new(ctx, &configured)?;
     let result = (|| -> anyhow::Result<Cell> {
         let options = FrameOptions::default();
@@ -623,7 +690,11 @@ fn bench_cell(
         let (wall_ms, gpu_ms) = (median(&wall), median(&gpu));
         Ok(Cell {
             row: row.name,
-            config: config.name(),
+            config: column.name(),
+            method: match column.method {
+                BenchMethod::Texture => "texture",
+                BenchMethod::Screen => "screen",
+            },
             width: row.width,
             height: row.height,
             irradiance_size: row.irradiance_size,
@@ -768,6 +839,10 @@ fn scaling(
     floors: &Floors,
     progress: &mut Progress,
 ) -> anyhow::Result<Option<Scaling>> {
+    // The sweep varies the irradiance size, which only texture space has.
+    if !plan.methods.contains(&BenchMethod::Texture) {
+        return Ok(None);
+    }
     let base = plan.rows[0];
     let config = plan.full_config();
     let mut points = Vec::new();
@@ -792,7 +867,11 @@ fn scaling(
                     ),
                     plan,
                 );
-                bench_cell(ctx, scene, &row, config, plan, floors)
+                let column = Column {
+                    config,
+                    method: BenchMethod::Texture,
+                };
+                bench_cell(ctx, scene, &row, column, plan, floors)
                     .with_context(|| format!("scene {name}, scaling at irradiance {size}"))?
             }
         };
@@ -889,9 +968,9 @@ fn print_scene(s: &SceneReport, plan: &Plan, floors: &Floors) {
         "== scene {} ({}, {} light(s)) ==",
         s.name, s.label, s.scene_lights
     );
-    let w = 12;
+    let w = 18;
     let mut head = format!("{:<30}", "row / metric");
-    for c in &plan.configs {
+    for c in plan.columns() {
         head += &format!("{:>w$}", c.name());
     }
     println!("{head}");
@@ -928,7 +1007,7 @@ fn print_scene(s: &SceneReport, plan: &Plan, floors: &Floors) {
         );
         for (label, f, prec) in metrics {
             let mut line = format!("  {label:<28}");
-            for c in &plan.configs {
+            for c in plan.columns() {
                 match s
                     .cells
                     .iter()
@@ -944,8 +1023,8 @@ fn print_scene(s: &SceneReport, plan: &Plan, floors: &Floors) {
 
     for row in &plan.rows {
         let cells: Vec<&Cell> = plan
-            .configs
-            .iter()
+            .columns()
+            .into_iter()
             .filter_map(|c| {
                 s.cells
                     .iter()

@@ -34,6 +34,21 @@ fn expected_passes(lights: usize) -> Vec<String> {
     p
 }
 
+/// Passes of one screen-method frame (passes/screen.rs): a shadow map per light, the lit diffuse,
+/// the x and y blurs, the final pass.
+fn expected_screen_passes(lights: usize) -> Vec<String> {
+    let mut p: Vec<String> = (0..lights).map(|i| format!("tsm{i}")).collect();
+    for s in [
+        "screen_lit",
+        "screen_blur_x",
+        "screen_blur_y",
+        "screen_final",
+    ] {
+        p.push(s.into());
+    }
+    p
+}
+
 #[test]
 fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_allocation() {
     let dir = std::env::temp_dir().join(format!("skin-cli-bench-{}", std::process::id()));
@@ -84,7 +99,20 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
         .iter()
         .map(|c| c["config"].as_str().unwrap())
         .collect();
-    assert_eq!(configs, ["env", "1light", "1light-tsm", "2light-tsm"]);
+    // Texture space, then the screen method in the same run.
+    assert_eq!(
+        configs,
+        [
+            "env",
+            "1light",
+            "1light-tsm",
+            "2light-tsm",
+            "screen env",
+            "screen 1light",
+            "screen 1light-tsm",
+            "screen 2light-tsm"
+        ]
+    );
 
     let copy = v["floors"]["copy"].as_array().unwrap();
     let floor_128 = copy
@@ -94,10 +122,13 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
     assert!(f(floor_128, "gpu_ms") > 0.0 && f(floor_128, "wall_ms") > 0.0);
     assert!(f(&v["floors"], "empty_frame_ms") > 0.0);
 
-    for (cell, (lights, tsm)) in cells
+    let lighting = [(0, false), (1, false), (1, true), (2, true)];
+    let columns = lighting
         .iter()
-        .zip([(0, false), (1, false), (1, true), (2, true)])
-    {
+        .map(|&l| ("texture", l))
+        .chain(lighting.iter().map(|&l| ("screen", l)));
+    for (cell, (method, (lights, tsm))) in cells.iter().zip(columns) {
+        assert_eq!(cell["method"].as_str(), Some(method), "{cell}");
         assert_eq!(
             (cell["lights"].as_u64(), cell["tsm"].as_bool()),
             (Some(lights), Some(tsm))
@@ -147,14 +178,18 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
             .iter()
             .map(|p| p["name"].as_str().unwrap().to_owned())
             .collect();
-        assert_eq!(names, expected_passes(lights as usize));
+        if method == "texture" {
+            assert_eq!(names, expected_passes(lights as usize));
+        } else {
+            assert_eq!(names, expected_screen_passes(lights as usize));
+        }
         // One counted frame: the frame's GPU time is the sum of its passes.
         let sum: f64 = passes.iter().map(|p| f(p, "ms")).sum();
         assert!((sum - f(cell, "gpu_ms")).abs() < 1e-9, "{sum} vs {cell}");
         for p in passes {
             assert!(f(p, "ms") > 0.0, "{p}");
             let name = p["name"].as_str().unwrap();
-            if name.contains("blur") {
+            if name.contains("blur") && method == "texture" {
                 let x = f(p, "x_copy_floor");
                 assert!(
                     (x * f(floor_128, "gpu_ms") - f(p, "ms")).abs() < 1e-9,
