@@ -89,7 +89,7 @@ fn flat_plane_returns_rd_e_over_pi() {
         err[2]
     );
     for (c, e) in err.iter().enumerate() {
-        assert!(*e < 0.005, "channel {c}: max rel. error {e}");
+        assert!(*e < 0.002, "channel {c}: max rel. error {e}");
     }
 }
 
@@ -424,7 +424,7 @@ fn back_lit_slab_transmits_e_t_over_pi() {
         let rel: Vec<f64> = (0..3).map(|c| got[c] / want[c] - 1.0).collect();
         eprintln!("screen slab d = {d} mm: front radiance / E {got:.5?} vs T(d) / pi {want:.5?}: {rel:+.4?}");
         for r in &rel {
-            assert!(r.abs() < 0.02, "d = {d}: {rel:?}");
+            assert!(r.abs() < 0.005, "d = {d}: {rel:?}");
         }
     }
     let (off, _) = slab_front(1.0, false);

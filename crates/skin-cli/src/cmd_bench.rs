@@ -1031,7 +1031,15 @@ fn print_scene(s: &SceneReport, plan: &Plan, floors: &Floors) {
                     .find(|x| x.row == row.name && x.config == c.name())
             })
             .collect();
-        let Some(full) = cells.last() else { continue };
+        // The fullest texture-space configuration (the copy floor's ratios are of its passes).
+        let Some(full) = cells
+            .iter()
+            .rev()
+            .find(|c| c.method == "texture")
+            .or(cells.last())
+        else {
+            continue;
+        };
         let floor = floors.copy.iter().find(|c| c.size == row.irradiance_size);
         println!();
         println!(
