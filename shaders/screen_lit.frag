@@ -22,14 +22,20 @@ layout(location = 3) in vec2 tex;
 layout(location = 0) out vec4 out_diffuse;   // rgb: (E + E_thin T(d) / Rd) albedo^mix; a: 1 (skin)
 layout(location = 1) out float out_depth;    // view depth, mm (0 where no skin was drawn)
 
+layout(set = 0, binding = 7) uniform sampler2D transmission; // row i: Gaussian i's weight over t = d / (d + d0)
+
 // Fraction of the light entering one side of a region of thickness d that leaves the other, per channel,
-// with the texture-space path's thin-slab model (final.frag): the profile at the 3D distance,
-// integrated over the exit face, int R(sqrt(r^2 + d^2)) 2 pi r dr = T(d) = sum_i w_i e^(-d^2 / 2 v_i).
-// (Jimenez et al. 2010 write e^(-d^2 / v_i), with their own variance convention.)
+// with the texture-space path's thin-region model (skin_render::transmission, read as final.frag reads
+// it): T(d) = sum_i w_i(d), the slab law of the material's T(r; d) for a physical material, the
+// semi-infinite profile at the 3D distance, sum_i w_i e^(-d^2 / 2 v_i), for a table of Gaussians.
+// (Jimenez et al. 2010 write e^(-d^2 / v_i) with their own variance convention.) The screen method blurs
+// the total with its one kernel, where texture space spreads each w_i(d) by Gaussian i.
 vec3 thin_region_transmittance(float d) {
+    vec2 n = vec2(textureSize(transmission, 0));
+    float x = (d / (d + TRANSMISSION_D0_MM) * (n.x - 1.0) + 0.5) / n.x;
     vec3 t = vec3(0.0);
     for (int i = 0; i < int(frame.counts.y); ++i) {
-        t += frame.gaussians[i].yzw * exp(-d * d / (2.0 * frame.gaussians[i].x));
+        t += texture(transmission, vec2(x, (float(i) + 0.5) / n.y)).rgb;
     }
     return t;
 }

@@ -18,7 +18,7 @@
 use std::f64::consts::PI;
 use std::path::Path;
 
-use skin_profile::{dipole, Medium};
+use skin_profile::{dipole, Boundary, Medium, Slab};
 use skin_render::cpu_reference::{edge_response, tsm_transmittance, RgbaImage};
 use skin_render::screen_kernel::{focal_length_px, ScreenKernel};
 use skin_shaders::interface::SCREEN_SIDE_TAPS;
@@ -367,7 +367,7 @@ fn kernel_width_in_mm_does_not_change_with_distance() {
 }
 
 /// Mean front-face radiance of a `thickness` mm slab lit only from behind, central quarter.
-fn slab_front(thickness: f32, tsm: bool) -> ([f64; 3], Vec<(f32, [f32; 3])>) {
+fn slab_front(preset: &str, thickness: f32, tsm: bool) -> ([f64; 3], Vec<(f32, [f32; 3])>) {
     let e0 = 10.0;
     let text = format!(
         r#"
@@ -389,7 +389,7 @@ fn slab_front(thickness: f32, tsm: bool) -> ([f64; 3], Vec<(f32, [f32; 3])>) {
         thickness = {thickness}
         segments = 4
         [material]
-        preset = "deon-skin"
+        preset = "{preset}"
         albedo = [1.0, 1.0, 1.0]
         [render]
         method = "screen"
@@ -398,7 +398,7 @@ fn slab_front(thickness: f32, tsm: bool) -> ([f64; 3], Vec<(f32, [f32; 3])>) {
         tsm = {tsm}
         "#
     );
-    let label = format!("screen_slab_d{thickness}_{tsm}");
+    let label = format!("screen_slab_{preset}_d{thickness}_{tsm}");
     let s = scene(&text, Path::new("."), &label);
     let r = render(&label, &s, &[0]);
     let img = final_image(&r.frames[0]);
@@ -418,7 +418,7 @@ fn slab_front(thickness: f32, tsm: bool) -> ([f64; 3], Vec<(f32, [f32; 3])>) {
 #[test]
 fn back_lit_slab_transmits_e_t_over_pi() {
     for d in [1.0f32, 2.0] {
-        let (got, g) = slab_front(d, true);
+        let (got, g) = slab_front("deon-skin", d, true);
         let t = tsm_transmittance(d as f64, &g);
         let want = t.map(|t| t / PI);
         let rel: Vec<f64> = (0..3).map(|c| got[c] / want[c] - 1.0).collect();
@@ -427,7 +427,32 @@ fn back_lit_slab_transmits_e_t_over_pi() {
             assert!(r.abs() < 0.005, "d = {d}: {rel:?}");
         }
     }
-    let (off, _) = slab_front(1.0, false);
+    let (off, _) = slab_front("deon-skin", 1.0, false);
     eprintln!("screen slab, tsm off: {off:?}");
     assert_eq!(off, [0.0; 3], "no light may cross with tsm off");
+}
+
+#[test]
+fn back_lit_physical_slab_follows_the_slab_law() {
+    // A physical material transmits by texture space's slab law (skin_render::transmission): T(d) =
+    // T_total(d) of a skin2 slab with its smooth boundary on both faces, from the profile crate's
+    // multipole (independent of the renderer's table), where the semi-infinite model is 22-77 % off.
+    let (_, sigma_s, sigma_a, eta) = skin_profile::presets::JENSEN_MEASURED[1];
+    let medium = Medium::new(sigma_a, sigma_s, eta).expect("skin2");
+    let mut worst = 0.0f64;
+    for d in [1.0f32, 3.0] {
+        let slab = Slab::new(
+            medium.clone(),
+            d as f64,
+            Boundary::Smooth { eta },
+            Boundary::Smooth { eta },
+        )
+        .expect("slab");
+        let want = slab.totals().1.map(|t| t / PI);
+        let (got, _) = slab_front("skin2", d, true);
+        let rel: Vec<f64> = (0..3).map(|c| got[c] / want[c] - 1.0).collect();
+        eprintln!("screen slab skin2 d = {d} mm: front radiance / E {got:.5?} vs T_total(d) / pi {want:.5?}: {rel:+.4?}");
+        worst = rel.iter().fold(worst, |w, r| w.max(r.abs()));
+    }
+    assert!(worst < 0.006, "max relative error {worst}");
 }

@@ -140,6 +140,7 @@ pub const SCREEN_LIT: Program = Program {
         b(4, S, 1),
         b(5, S, 1),
         b(6, U, 1),
+        b(7, S, 1),
     ],
     push_constant_bytes: 0,
 };

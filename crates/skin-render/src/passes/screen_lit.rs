@@ -2,7 +2,7 @@
 //! diffuse as the camera sees it, before scattering, with the texture-space irradiance pass's
 //! lighting (every light with its shadow, the environment as order-2 SH, the normal map, rho_dt,
 //! albedo^mix), plus the light through thin regions found from the shadow maps (Jimenez et al.
-//! 2010), and the view depth in mm that the blur sizes its kernel by.
+//! 2010; the thin-region weights of [`crate::transmission`], as texture space), and the view depth in mm that the blur sizes its kernel by.
 
 use skin_graph::{
     ColorLoad, DepthLoad, Handle, Image as GraphImage, ImageInfo, ImageRead, RenderGraph,
@@ -58,6 +58,7 @@ pub(crate) fn declare<'r>(
                 Descriptor::Sampled(t.specular.view, f.linear),
                 Descriptor::Sampled(t.rho_dt.view, f.linear),
                 Descriptor::Uniform(s.uniforms),
+                Descriptor::Sampled(t.transmission.view, f.linear),
             ],
         );
         f.draw_mesh(pc.ctx, pc.cmd);
