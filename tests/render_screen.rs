@@ -442,7 +442,7 @@ fn back_lit_physical_slab_follows_the_slab_law() {
     let mut worst = 0.0f64;
     for d in [1.0f32, 3.0] {
         let slab = Slab::new(
-            medium.clone(),
+            medium,
             d as f64,
             Boundary::Smooth { eta },
             Boundary::Smooth { eta },
