@@ -3,7 +3,8 @@
 //! Each [`Variant`] is the scene rendered in real time with one approximation changed (fewer or more
 //! Gaussians, stretch correction, seam handling, translucent shadow maps off), measured against the
 //! brute-force reference of the same scene ([`skin_reference`]: the surface integral of the exact
-//! profile the renderer fits, 3D distances over the whole mesh) with the metrics of
+//! profile the renderer fits, 3D distances over the whole mesh), and so is the screen-space
+//! method, with the metrics of
 //! [`skin_compare`] over the lit pixels, and timed on the device (median of the per-pass GPU times
 //! over a few frames after a warm-up frame). A row is only as right as the reference: at the default
 //! quality its image is within 0.013 % RMSE of one with 4x the points (skin-reference README), far
@@ -11,7 +12,7 @@
 //!
 //! ```text
 //! let reference = reference_image(&scene, 1.0)?;
-//! for v in Variant::texture_space() {
+//! for v in Variant::standard() {
 //!     let row = measure(&ctx, &scene, &v, &reference, 3)?;
 //! }
 //! ```
@@ -62,6 +63,8 @@ pub enum Change {
     Stretch(bool),
     Seams(bool),
     Tsm(bool),
+    /// The screen-space method (`[render] method = "screen"`, Jimenez et al. 2015) instead.
+    ScreenSpace,
 }
 
 /// One row of the accuracy table.
@@ -72,8 +75,9 @@ pub struct Variant {
 }
 
 impl Variant {
-    /// The scene's own settings, then each texture-space approximation turned off in turn.
-    pub fn texture_space() -> Vec<Variant> {
+    /// The scene's own settings, then each texture-space approximation turned off in turn, then the
+    /// screen-space method with the scene's settings.
+    pub fn standard() -> Vec<Variant> {
         vec![
             Variant {
                 name: "texture space (scene settings)",
@@ -90,6 +94,10 @@ impl Variant {
             Variant {
                 name: "TSM off",
                 change: Change::Tsm(false),
+            },
+            Variant {
+                name: "screen space (Jimenez et al. 2015)",
+                change: Change::ScreenSpace,
             },
         ]
     }
@@ -113,6 +121,7 @@ impl Variant {
             Change::Stretch(on) => s.render.stretch = on,
             Change::Seams(on) => s.render.seams = on,
             Change::Tsm(on) => s.render.tsm = on,
+            Change::ScreenSpace => s.render.method = skin_render::scene::RenderMethod::Screen,
             Change::Gaussians(k) => match &mut s.material.profile {
                 ProfileSource::Preset {
                     name,

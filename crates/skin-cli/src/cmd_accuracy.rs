@@ -1,5 +1,5 @@
 //! `skin accuracy`: the accuracy table of issue 9 for one scene. Each real-time variant (the scene's
-//! own settings, then stretch, seams and TSM off in turn; with `--gaussians PRESET`, that physical
+//! own settings, then stretch, seams and TSM off in turn, then the screen-space method; with `--gaussians PRESET`, that physical
 //! material fitted with 4, 6 and 8 Gaussians) against the brute-force reference, with its GPU time
 //! per frame. Prints a Markdown table (or JSON), and with `--pictures DIR` writes
 //! reference | variant | difference for each row.
@@ -87,7 +87,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let device = ctx.device_info().name.clone();
     let result = (|| -> anyhow::Result<Vec<Row>> {
         let mut rows = Vec::new();
-        let mut groups = vec![(scene.clone(), Variant::texture_space())];
+        let mut groups = vec![(scene.clone(), Variant::standard())];
         if let Some(s) = gaussian_scene {
             groups.push((s, Variant::gaussian_counts()));
         }
