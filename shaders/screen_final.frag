@@ -1,7 +1,7 @@
 #version 460
 // Screen-space method, pass 4: the skin as the camera sees it, as the texture-space final pass
 // (final.frag) does it but with the scattered light read from the blurred screen-space diffuse at this
-// pixel: Rd times the normalised blur, albedo^(1-mix), rho_dt on the way out, and the Kelemen /
+// pixel: Rd times the normalised blur, albedo^(1-mix), rho_dt on the way out (normalised, as final.frag), and the Kelemen /
 // Szirmay-Kalos specular. Output: linear radiance.
 #include "frame.glsl"
 #include "lighting.glsl"
@@ -32,7 +32,10 @@ void main() {
     float rho_s = frame.material.x * texture(specular_map, tex).r;
     vec3 radiance = diffuse / PI;
     if (frame.flags.z > 0.5) {
-        radiance *= rho_dt(rho_dt_table, dot(n, v), m, rho_s);
+        // Exit factor normalised by its cosine-weighted mean, as in final.frag (which has the
+        // argument): the profile's Rd already counts only the light that left.
+        float exit_mean = max(1.0 - rho_s * frame.environment.w, 1e-3);
+        radiance *= rho_dt(rho_dt_table, dot(n, v), m, rho_s) / exit_mean;
         for (int i = 0; i < int(frame.counts.x); ++i) {
             Light l = frame.lights[i];
             vec3 to_light;
