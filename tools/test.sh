@@ -3,7 +3,7 @@
 # Khronos validation layer and synchronization validation; any message fails them. A test that needs
 # something absent prints "SKIPPED: <test>: <why>" and is counted here (none does today: the head scan
 # is in assets/). The suite includes the bad-input corpus (15 to 55 s), a bounded fuzz run of
-# 1,000,000 cases (about 30 s), a 300-frame `skin soak` under sync validation (35 s on a loaded
+# 1,000,000 cases (79 s in .ci/run on 2 cores), a 300-frame `skin soak` under sync validation (35 s on a loaded
 # machine: crates/skin-cli/tests/cli_soak.rs) and the device fault injection of
 # tests/render_faults.rs (every allocation, creation and submission failed in turn: 2 to 3 min).
 # The last line totals every cargo test binary and the build-cache check (tools/check-build-cache.sh):
