@@ -18,7 +18,7 @@
 //! ```
 
 use serde::Serialize;
-use skin_compare::{compare, CompareOptions, LinearImage, Mask, Metrics};
+use skin_compare::{compare, CompareOptions, Comparison, LinearImage, Mask, Metrics};
 use skin_reference::{Reference, ReferenceSettings};
 use skin_render::material::ProfileSource;
 use skin_render::renderer::{FrameOptions, Renderer};
@@ -190,6 +190,9 @@ pub struct Row {
     /// The real-time image itself, for pictures.
     #[serde(skip)]
     pub image: LinearImage,
+    /// The per-pixel comparison the metrics came from (for [`Comparison::montage`]).
+    #[serde(skip)]
+    pub comparison: Comparison,
 }
 
 /// Renders `variant` of `scene` on `ctx` (one warm-up frame, then `timed_frames`, the last read
@@ -250,22 +253,10 @@ pub fn measure(
     Ok(Row {
         variant: *variant,
         metrics: c.metrics,
-        frame_ms: median(&mut totals),
+        frame_ms: skin_render::bench::median(&totals).unwrap_or(f64::NAN),
         image,
+        comparison: c,
     })
-}
-
-fn median(values: &mut [f64]) -> f64 {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    if n == 0 {
-        return f64::NAN;
-    }
-    if n % 2 == 1 {
-        values[n / 2]
-    } else {
-        0.5 * (values[n / 2 - 1] + values[n / 2])
-    }
 }
 
 /// The rows as a Markdown table (RMSE, relative RMSE, mean relative error, max, 99th percentile,

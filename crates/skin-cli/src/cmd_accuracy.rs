@@ -8,8 +8,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context as _};
 use skin_accuracy::{markdown_table, measure, reference_image, Row, Variant};
-use skin_compare::flip::display_rgb8;
-use skin_compare::{compare, side_by_side, write_rgb8_png, CompareOptions, Mask, RgbImage};
+use skin_compare::write_rgb8_png;
 use skin_render::material::ProfileSource;
 use skin_render::Scene;
 use skin_vk::{Context, ContextDesc, Validation};
@@ -155,18 +154,11 @@ fn write_picture(
     row: &Row,
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let options = CompareOptions {
-        mask: Mask::Lit,
-        ..Default::default()
-    };
-    let c = compare(reference, &row.image, &options)?;
-    let (w, h) = (c.width, c.height);
-    let panels = [
-        RgbImage::new(w, h, display_rgb8(reference, &options.flip)),
-        RgbImage::new(w, h, display_rgb8(&row.image, &options.flip)),
-        RgbImage::new(w, h, c.difference_rgb8(None).0),
-    ];
-    let m = side_by_side(&panels.iter().collect::<Vec<_>>(), 4);
+    let flip = skin_compare::FlipSettings::default();
+    let m = row
+        .comparison
+        .montage(reference, &row.image, &flip, None, None, 1)
+        .map_err(anyhow::Error::msg)?;
     let file: String = row
         .variant
         .name

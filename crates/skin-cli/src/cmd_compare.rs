@@ -4,11 +4,9 @@
 use std::path::PathBuf;
 
 use anyhow::bail;
-use skin_compare::flip::display_rgb8;
 use skin_compare::flip::{parse_tonemap, tonemap_name};
 use skin_compare::{
-    compare, side_by_side, write_rgb8_png, CompareOptions, Crop, FlipSettings, LinearImage, Mask,
-    RgbImage,
+    compare, write_rgb8_png, CompareOptions, Crop, FlipSettings, LinearImage, Mask,
 };
 
 #[derive(clap::Args)]
@@ -155,24 +153,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     if let Some(path) = &args.montage {
-        let (w, h) = (c.width, c.height);
-        let panels = [
-            RgbImage::new(w, h, display_rgb8(&reference, &options.flip)),
-            RgbImage::new(w, h, display_rgb8(&test, &options.flip)),
-            RgbImage::new(w, h, c.difference_rgb8(args.diff_scale).0),
-        ];
-        let crop = args.crop.unwrap_or(Crop {
-            x: 0,
-            y: 0,
-            width: w,
-            height: h,
-        });
-        let panels = panels
-            .iter()
-            .map(|p| p.crop_zoom(crop, args.zoom))
-            .collect::<Result<Vec<_>, _>>()
+        let m = c
+            .montage(
+                &reference,
+                &test,
+                &options.flip,
+                args.diff_scale,
+                args.crop,
+                args.zoom,
+            )
             .map_err(|e| anyhow::anyhow!("--crop: {e}"))?;
-        let m = side_by_side(&panels.iter().collect::<Vec<_>>(), 4);
         write_rgb8_png(path, m.width, m.height, &m.rgb)?;
         eprintln!("wrote {} (reference | test | difference)", path.display());
     }

@@ -188,6 +188,37 @@ impl Comparison {
         false_colour::difference_rgb8(&self.luminance_difference, &self.mask, scale)
     }
 
+    /// reference | test | difference side by side (4 grey pixels apart): the images through
+    /// `flip`'s exposure and tone curve, the difference as [`Comparison::difference_rgb8`] with
+    /// `scale`; each panel cropped to `crop` (None: whole) and enlarged `zoom` times. The images must
+    /// be the ones compared; an error names a crop outside them or a zoom of 0.
+    pub fn montage(
+        &self,
+        reference: &LinearImage,
+        test: &LinearImage,
+        flip: &FlipSettings,
+        scale: Option<f64>,
+        crop: Option<Crop>,
+        zoom: u32,
+    ) -> Result<RgbImage, String> {
+        let (w, h) = (self.width, self.height);
+        let crop = crop.unwrap_or(Crop {
+            x: 0,
+            y: 0,
+            width: w,
+            height: h,
+        });
+        let panels = [
+            RgbImage::new(w, h, flip::display_rgb8(reference, flip)),
+            RgbImage::new(w, h, flip::display_rgb8(test, flip)),
+            RgbImage::new(w, h, self.difference_rgb8(scale).0),
+        ]
+        .iter()
+        .map(|p| p.crop_zoom(crop, zoom))
+        .collect::<Result<Vec<_>, _>>()?;
+        Ok(side_by_side(&panels.iter().collect::<Vec<_>>(), 4))
+    }
+
     /// The FLIP error map through the magma colour map (FLIP's own visualisation).
     pub fn flip_rgb8(&self) -> Vec<u8> {
         magma_rgb8(&self.flip_map)
