@@ -1,6 +1,12 @@
 //! `skin bench`: frame rate of the skin renderer over resolution rows x lighting configurations
 //! (the paper's table, REFERENCE.md s. 4), per-pass GPU times, floors (a copy pass and an empty
-//! frame), the irradiance-size scaling exponent, CPU record time and a zero-allocation check.
+//! frame), the irradiance-size scaling exponent, CPU record time, device memory and a
+//! zero-allocation check; or, with `--compare A B`, two variants of the render settings
+//! interleaved frame by frame and their ratio B / A per pair.
+//!
+//! The copy floor runs inside every cell, after each of its frames, so each texture-space pass is
+//! judged by the ratio to the floor measured right after it (median and spread over the frames:
+//! `skin_render::bench::paired_ratio`), not by a floor measured at another time under other load.
 //!
 //! fps is from the wall time of `Renderer::render` (build, record, submit, wait, timestamp
 //! readback: what a user sees); the GPU time is the sum of the frame's timestamp scopes. Both are
@@ -18,7 +24,8 @@ use std::time::Instant;
 use anyhow::{bail, Context as _};
 use serde::Serialize;
 use skin_render::bench::{
-    self, configure, power_law_fit, CopyFloor, LightConfig, PowerFit, Resolution,
+    self, configure, paired_ratio, power_law_fit, CopyFloor, LightConfig, PowerFit, Resolution,
+    Spread, Variant,
 };
 use skin_render::harness::median_timings;
 use skin_render::renderer::{FrameOptions, FrameTarget, ImageState, Renderer};
@@ -41,7 +48,7 @@ pub struct Args {
     /// Default: both, timed in the same run; the screen method's columns are named `screen CONFIG`.
     #[arg(long = "method", value_name = "NAME", value_enum)]
     methods: Vec<BenchMethod>,
-    /// Counted frames per cell (default 3; 1 with --quick).
+    /// Counted frames per cell (default 5; 1 with --quick, 3 with --quick --compare).
     #[arg(long)]
     frames: Option<u32>,
     /// Warm-up frames per cell, not counted (default 2: frame 0 allocates the transients, frame 1
@@ -60,6 +67,12 @@ pub struct Args {
     /// Smoke run: one 128x128 row (irradiance and shadow 128), scaling 64..256, default scene only.
     #[arg(long)]
     quick: bool,
+    /// Instead of the table: two variants of the scene's render settings, rendered interleaved
+    /// (A, B, B, A, ...) at the first row with the fullest configuration, and their ratio B / A per
+    /// pair with its spread. Each is `key=value[,key=value...]` (keys tsm, stretch, seams,
+    /// specular: on/off; irradiance_size, shadow_size: texels) or `scene` for the scene as it is.
+    #[arg(long, num_args = 2, value_names = ["A", "B"])]
+    compare: Vec<String>,
     /// Run with the Khronos validation layer and synchronization validation (slow; timings are
     /// then not representative).
     #[arg(long)]
@@ -101,6 +114,30 @@ impl Column {
 
 const RGBA16F: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 
+/// Copy-floor runs after each frame of a cell (their median is that frame's floor sample): the
+/// floor costs a few % of a frame, so several runs per frame make it as well measured as the
+/// passes it judges.
+const FLOOR_RUNS_PER_FRAME: usize = 5;
+
+const MIB: f64 = 1024.0 * 1024.0;
+
+/// The build this binary is (from build.rs): cargo's profile family and opt-level.
+const BUILD_PROFILE: &str = env!("SKIN_BUILD_PROFILE");
+const BUILD_OPT_LEVEL: &str = env!("SKIN_BUILD_OPT_LEVEL");
+
+fn build_description() -> String {
+    format!(
+        "{} profile (skin crates at opt-level {BUILD_OPT_LEVEL}, debug assertions {}; see \
+         [profile.*] in Cargo.toml for the dependencies)",
+        if BUILD_PROFILE == "release" {
+            "release"
+        } else {
+            "dev"
+        },
+        if cfg!(debug_assertions) { "on" } else { "off" }
+    )
+}
+
 const FPS_SOURCE: &str = "fps = 1000 / median wall ms of Renderer::render (graph build + record + \
     submit + fence wait + timestamp readback); GPU ms = median of the sum of the frame's \
     timestamp scopes";
@@ -111,6 +148,7 @@ const FPS_SOURCE: &str = "fps = 1000 / median wall ms of Renderer::render (graph
 #[derive(Serialize)]
 struct Report {
     device: DeviceJson,
+    build: String,
     machine: Machine,
     frames: u32,
     warmup: u32,
@@ -193,7 +231,15 @@ struct Cell {
     submit_wait_ms: f64,
     /// Sum of the passes at irradiance size (irradiance with the stretch map, dilate, blurs), ms.
     texture_space_gpu_ms: f64,
+    /// Texture-space passes over the interleaved copy floor (per-frame ratio, median and spread).
+    texture_space_x_copy_floor: Spread,
+    /// The copy floor at this cell's irradiance size, run interleaved with its frames.
+    copy_floor: CellFloor,
     pass_ms: Vec<PassMs>,
+    /// Device memory the renderer holds after its warm-up frames (its own resources and the frame
+    /// graph's pooled transients): allocated bytes, and the memory blocks they occupy.
+    device_memory_bytes: u64,
+    device_memory_reserved_bytes: u64,
     allocations_before: u64,
     allocations_after: u64,
     allocation_growth: u64,
@@ -229,8 +275,21 @@ struct Pipelined {
 struct PassMs {
     name: String,
     ms: f64,
-    /// Blur passes: `ms` over the copy floor's GPU ms at this irradiance size.
+    /// Texture-space passes: median over the counted frames of this pass's GPU ms over the copy
+    /// floor's GPU ms run right after it (same irradiance size).
     x_copy_floor: Option<f64>,
+    /// Half the interquartile range of those per-frame ratios over their median.
+    x_copy_floor_spread: Option<f64>,
+}
+
+#[derive(Serialize, Clone)]
+struct CellFloor {
+    size: u32,
+    /// GPU ms of `copy.comp` at `size`: one sample per counted frame (the median of
+    /// `FLOOR_RUNS_PER_FRAME` runs right after that frame), and their spread.
+    gpu_ms: Spread,
+    gpu_ms_per_frame: Vec<f64>,
+    wall_ms: f64,
 }
 
 #[derive(Serialize)]
@@ -272,18 +331,11 @@ impl From<PowerFit> for FitJson {
     }
 }
 
+/// Floors measured once per run; the copy floor is measured per cell (`Cell::copy_floor`).
 #[derive(Serialize)]
 struct Floors {
-    copy: Vec<CopyFloorJson>,
     empty_frame_ms: f64,
     empty_frame_samples: Vec<f64>,
-}
-
-#[derive(Serialize, Clone, Copy)]
-struct CopyFloorJson {
-    size: u32,
-    gpu_ms: f64,
-    wall_ms: f64,
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -299,11 +351,19 @@ struct Plan {
     scaling: Vec<u32>,
     frames: u32,
     warmup: u32,
+    /// `--compare A B`.
+    compare: Option<(Variant, Variant)>,
 }
 
 impl Plan {
     fn from_args(args: &Args) -> anyhow::Result<Plan> {
-        let frames = args.frames.unwrap_or(if args.quick { 1 } else { 3 });
+        let frames = args
+            .frames
+            .unwrap_or(match (args.quick, args.compare.is_empty()) {
+                (true, true) => 1,
+                (true, false) => 3,
+                (false, _) => 5,
+            });
         if !(1..=10_000).contains(&frames) {
             bail!("--frames {frames} is out of range 1..=10000");
         }
@@ -334,6 +394,14 @@ impl Plan {
             methods = vec![BenchMethod::Texture, BenchMethod::Screen];
         }
         let skipped = Vec::new();
+        let compare = match args.compare.as_slice() {
+            [] => None,
+            [a, b] => Some((Variant::parse(a)?, Variant::parse(b)?)),
+            more => bail!(
+                "--compare takes two variants, A and B, once; got {}",
+                more.len()
+            ),
+        };
         let scenes = match &args.scene {
             Some(path) => vec![(
                 path.display().to_string(),
@@ -355,6 +423,7 @@ impl Plan {
             scaling,
             frames,
             warmup,
+            compare,
         })
     }
 
@@ -391,6 +460,12 @@ impl Plan {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let plan = Plan::from_args(&args)?;
     let ctx = open_context("skin bench", args.validate, &args.device)?;
+    if !args.compare.is_empty() {
+        let result = compare(&ctx, &plan, &args);
+        let finished = ctx.finish().context("Vulkan teardown");
+        result?;
+        return finished;
+    }
     let result = bench_all(&ctx, &plan, &args);
     // Tear down even when a frame failed, so leaks and validation messages are reported once.
     let finished = ctx.finish().context("Vulkan teardown");
@@ -463,20 +538,7 @@ fn bench_all(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<Report> 
         println!("!!!!!!!! {s}");
     }
 
-    // Floors first: every irradiance size that appears in a row or the sweep.
-    let mut sizes: Vec<u32> = plan
-        .rows
-        .iter()
-        .map(|r| r.irradiance_size)
-        .chain(plan.scaling.iter().copied())
-        .collect();
-    sizes.sort_unstable();
-    sizes.dedup();
-    let mut copy = Vec::new();
-    for &size in &sizes {
-        eprintln!("bench floor: copy.comp {size}x{size}");
-        copy.push(copy_floor(ctx, size, plan)?);
-    }
+    // The copy floor runs inside every cell, interleaved with its frames; the empty frame here.
     eprintln!("bench floor: empty frame");
     let mut empty = Vec::new();
     for i in 0..plan.warmup + plan.frames {
@@ -486,7 +548,6 @@ fn bench_all(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<Report> 
         }
     }
     let floors = Floors {
-        copy,
         empty_frame_ms: bench::median(&empty).unwrap_or(f64::NAN),
         empty_frame_samples: empty,
     };
@@ -512,14 +573,13 @@ fn bench_all(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<Report> 
                     ),
                     plan,
                 );
-                let cell =
-                    bench_cell(ctx, scene, row, column, plan, &floors).with_context(|| {
-                        format!("scene {name}, row {}, {}", row.name, column.name())
-                    })?;
+                let cell = bench_cell(ctx, scene, row, column, plan).with_context(|| {
+                    format!("scene {name}, row {}, {}", row.name, column.name())
+                })?;
                 cells.push(cell);
             }
         }
-        let scaling = scaling(ctx, name, scene, &cells, plan, &floors, &mut progress)?;
+        let scaling = scaling(ctx, name, scene, &cells, plan, &mut progress)?;
         let report = SceneReport {
             name: name.clone(),
             label: scene.label.clone(),
@@ -527,10 +587,10 @@ fn bench_all(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<Report> 
             cells,
             scaling,
         };
-        print_scene(&report, plan, &floors);
+        print_scene(&report, plan);
         scenes.push(report);
     }
-    print_floors(&floors, &scenes, plan);
+    print_floors(&floors, &scenes);
 
     // Table cells plus the sweep's own cells (reused points are already counted).
     let growth: u64 = scenes
@@ -549,6 +609,7 @@ fn bench_all(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<Report> 
     println!("load average at the end: {}", machine.load_average_end);
     let report = Report {
         device: report_device,
+        build: build_description(),
         machine,
         frames: plan.frames,
         warmup: plan.warmup,
@@ -596,30 +657,51 @@ fn bench_all(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<Report> 
     Ok(report)
 }
 
-fn copy_floor(ctx: &Context, size: u32, plan: &Plan) -> anyhow::Result<CopyFloorJson> {
-    let mut floor = CopyFloor::new(ctx, size)?;
-    let mut samples = Vec::new();
-    let mut result = Ok(());
-    for i in 0..plan.warmup + plan.frames {
-        match floor.run(ctx) {
-            Ok(s) if i >= plan.warmup => samples.push(s),
-            Ok(_) => {}
-            Err(e) => {
-                result = Err(e);
-                break;
+/// The copy floor at one size, run `FLOOR_RUNS_PER_FRAME` times after each frame of a cell.
+struct InterleavedFloor {
+    floor: CopyFloor,
+    gpu_per_frame: Vec<f64>,
+    wall: Vec<f64>,
+}
+
+impl InterleavedFloor {
+    fn new(ctx: &Context, size: u32) -> anyhow::Result<InterleavedFloor> {
+        Ok(InterleavedFloor {
+            floor: CopyFloor::new(ctx, size)?,
+            gpu_per_frame: Vec::new(),
+            wall: Vec::new(),
+        })
+    }
+
+    /// Runs the floor after a frame; `counted` keeps the median of the runs as its sample.
+    fn after_frame(&mut self, ctx: &Context, counted: bool) -> anyhow::Result<()> {
+        let mut gpu = Vec::with_capacity(FLOOR_RUNS_PER_FRAME);
+        for _ in 0..FLOOR_RUNS_PER_FRAME {
+            let s = self.floor.run(ctx)?;
+            gpu.push(s.gpu_ms);
+            if counted {
+                self.wall.push(s.wall_ms);
             }
         }
+        if counted {
+            self.gpu_per_frame
+                .push(bench::median(&gpu).unwrap_or(f64::NAN));
+        }
+        Ok(())
     }
-    floor.destroy(ctx);
-    result?;
-    let med = |f: fn(&bench::FloorSample) -> f64| {
-        bench::median(&samples.iter().map(f).collect::<Vec<_>>()).unwrap_or(f64::NAN)
-    };
-    Ok(CopyFloorJson {
-        size,
-        gpu_ms: med(|s| s.gpu_ms),
-        wall_ms: med(|s| s.wall_ms),
-    })
+
+    fn report(&self) -> anyhow::Result<CellFloor> {
+        Ok(CellFloor {
+            size: self.floor.size(),
+            gpu_ms: Spread::of(&self.gpu_per_frame).context("no copy-floor samples")?,
+            gpu_ms_per_frame: self.gpu_per_frame.clone(),
+            wall_ms: bench::median(&self.wall).unwrap_or(f64::NAN),
+        })
+    }
+
+    fn destroy(self, ctx: &Context) {
+        self.floor.destroy(ctx);
+    }
 }
 
 fn is_texture_space(pass: &str) -> bool {
@@ -638,16 +720,25 @@ fn bench_cell(
     row: &Resolution,
     column: Column,
     plan: &Plan,
-    floors: &Floors,
 ) -> anyhow::Result<Cell> {
     let mut configured = configure(scene, row, column.config)?;
     configured.render.method = column.render_method();
-    let mut renderer = Renderer::new(ctx, &configured)?;
+    let mut floor = InterleavedFloor::new(ctx, row.irradiance_size)?;
+    let memory_before = ctx.device_memory();
+    let mut renderer = match Renderer::new(ctx, &configured) {
+        Ok(r) => r,
+        Err(e) => {
+            floor.destroy(ctx);
+            return Err(e.into());
+        }
+    };
     let result = (|| -> anyhow::Result<Cell> {
         let options = FrameOptions::default();
         for f in 0..plan.warmup {
             renderer.render(ctx, f, options)?;
+            floor.after_frame(ctx, false)?;
         }
+        let memory = ctx.device_memory();
         let allocations_before = ctx.allocation_count();
         let (mut wall, mut gpu, mut record, mut submit, mut passes) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -656,6 +747,7 @@ fn bench_cell(
             let t = Instant::now();
             let out = renderer.render(ctx, plan.warmup + f, options)?;
             wall.push(t.elapsed().as_secs_f64() * 1e3);
+            floor.after_frame(ctx, true)?;
             gpu.push(out.pass_ms.iter().map(|(_, ms)| ms).sum::<f64>());
             record.push(out.cpu_record_ms);
             submit.push(out.submit_wait_ms);
@@ -665,19 +757,30 @@ fn bench_cell(
         let allocations_after = ctx.allocation_count();
         let pipelined = pipelined_frames(ctx, &mut renderer, &configured, plan)?;
         let median = |v: &[f64]| bench::median(v).unwrap_or(f64::NAN);
-        let floor = floors
-            .copy
-            .iter()
-            .find(|c| c.size == row.irradiance_size)
-            .map(|c| c.gpu_ms);
-        let pass_ms: Vec<PassMs> = median_timings(&passes)
-            .into_iter()
-            .map(|(name, ms)| PassMs {
-                x_copy_floor: floor.filter(|_| is_blur(&name)).map(|f| ms / f),
+        let copy_floor = floor.report()?;
+        let per_frame = |name: &str| -> Vec<f64> {
+            passes
+                .iter()
+                .map(|p| p.iter().filter(|(n, _)| n == name).map(|(_, ms)| ms).sum())
+                .collect()
+        };
+        let mut pass_ms = Vec::new();
+        for (name, ms) in median_timings(&passes) {
+            let x = if is_texture_space(&name) {
+                Some(paired_ratio(
+                    &per_frame(&name),
+                    &copy_floor.gpu_ms_per_frame,
+                )?)
+            } else {
+                None
+            };
+            pass_ms.push(PassMs {
+                x_copy_floor: x.map(|x| x.median),
+                x_copy_floor_spread: x.map(|x| x.relative_half_iqr()),
                 name,
                 ms,
-            })
-            .collect();
+            });
+        }
         let texture_space: Vec<f64> = passes
             .iter()
             .map(|p| {
@@ -709,7 +812,15 @@ fn bench_cell(
             cpu_record_ms: median(&record),
             submit_wait_ms: median(&submit),
             texture_space_gpu_ms: median(&texture_space),
+            texture_space_x_copy_floor: paired_ratio(&texture_space, &copy_floor.gpu_ms_per_frame)?,
+            copy_floor,
             pass_ms,
+            device_memory_bytes: memory
+                .allocated_bytes
+                .saturating_sub(memory_before.allocated_bytes),
+            device_memory_reserved_bytes: memory
+                .reserved_bytes
+                .saturating_sub(memory_before.reserved_bytes),
             allocations_before,
             allocations_after,
             allocation_growth: allocations_after - allocations_before,
@@ -720,6 +831,7 @@ fn bench_cell(
         })
     })();
     renderer.destroy(ctx);
+    floor.destroy(ctx);
     let cell = result?;
     let p = &cell.pipelined;
     if p.allocations_per_frame != 0.0 || p.blocking_calls_per_frame != 0.0 {
@@ -836,7 +948,6 @@ fn scaling(
     scene: &Scene,
     cells: &[Cell],
     plan: &Plan,
-    floors: &Floors,
     progress: &mut Progress,
 ) -> anyhow::Result<Option<Scaling>> {
     // The sweep varies the irradiance size, which only texture space has.
@@ -871,7 +982,7 @@ fn scaling(
                     config,
                     method: BenchMethod::Texture,
                 };
-                bench_cell(ctx, scene, &row, column, plan, floors)
+                bench_cell(ctx, scene, &row, column, plan)
                     .with_context(|| format!("scene {name}, scaling at irradiance {size}"))?
             }
         };
@@ -897,6 +1008,274 @@ fn scaling(
         texture_space_gpu: fit(|p| p.texture_space_gpu_ms)?,
         points,
     }))
+}
+
+// ---------------------------------------------------------------------------------------------
+// --compare A B
+
+#[derive(Serialize)]
+struct CompareReport {
+    device: DeviceJson,
+    build: String,
+    machine: Machine,
+    scene: String,
+    row: &'static str,
+    config: &'static str,
+    /// Counted pairs (A and B one frame each, in the order A B, B A, A B, ...) after the warm-up.
+    pairs: u32,
+    warmup: u32,
+    validation: bool,
+    a: VariantReport,
+    b: VariantReport,
+    /// B / A per pair: median and spread, for the frame and each pass both variants have.
+    ratios: Vec<CompareRatio>,
+}
+
+#[derive(Serialize)]
+struct VariantReport {
+    name: String,
+    wall_ms: Spread,
+    gpu_ms: Spread,
+    texture_space_gpu_ms: Spread,
+    pass_ms: Vec<PassMs>,
+    device_memory_bytes: u64,
+    allocation_growth: u64,
+    wall_ms_samples: Vec<f64>,
+    gpu_ms_samples: Vec<f64>,
+}
+
+#[derive(Serialize)]
+struct CompareRatio {
+    metric: String,
+    a_ms: f64,
+    b_ms: f64,
+    b_over_a: Spread,
+}
+
+/// Per-frame samples of one side of a comparison.
+#[derive(Default)]
+struct Samples {
+    wall: Vec<f64>,
+    gpu: Vec<f64>,
+    texture_space: Vec<f64>,
+    passes: Vec<Vec<(String, f64)>>,
+}
+
+impl Samples {
+    fn frame(&mut self, ctx: &Context, renderer: &mut Renderer, index: u32) -> anyhow::Result<()> {
+        let t = Instant::now();
+        let out = renderer.render(ctx, index, FrameOptions::default())?;
+        self.wall.push(t.elapsed().as_secs_f64() * 1e3);
+        self.gpu.push(out.pass_ms.iter().map(|(_, ms)| ms).sum());
+        self.texture_space.push(
+            out.pass_ms
+                .iter()
+                .filter(|(n, _)| is_texture_space(n))
+                .map(|(_, ms)| ms)
+                .sum(),
+        );
+        self.passes.push(out.pass_ms);
+        Ok(())
+    }
+
+    fn pass(&self, name: &str) -> Vec<f64> {
+        self.passes
+            .iter()
+            .map(|p| p.iter().filter(|(n, _)| n == name).map(|(_, ms)| ms).sum())
+            .collect()
+    }
+}
+
+/// `--compare A B`: both variants' renderers side by side, warmed up, then frames interleaved
+/// A B, B A, A B, ... (so neither side always runs first) and B / A per pair.
+fn compare(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<()> {
+    let (va, vb) = plan.compare.as_ref().expect("--compare given");
+    let (name, scene) = &plan.scenes[0];
+    let (row, config) = (plan.rows[0], plan.full_config());
+    let base = configure(scene, &row, config)?;
+    let info = ctx.device_info();
+    let device = DeviceJson {
+        name: info.name.clone(),
+        driver_name: info.driver_name.clone(),
+        driver_info: info.driver_info.clone(),
+        api_version: info.api_version_string(),
+        device_type: format!("{:?}", info.device_type),
+    };
+    let mut machine = Machine {
+        cpus: std::thread::available_parallelism().map_or(0, |n| n.get()),
+        cpu_model: cpu_model(),
+        load_average_start: load_average(),
+        load_average_end: String::new(),
+    };
+    println!("skin bench --compare");
+    println!(
+        "device: {} ({}, {}; Vulkan {}; {})",
+        device.name, device.driver_name, device.driver_info, device.api_version, device.device_type
+    );
+    println!(
+        "machine: {} CPUs, {}; load average at the start: {}",
+        machine.cpus, machine.cpu_model, machine.load_average_start
+    );
+    println!("build: {}", build_description());
+    if args.validate {
+        println!("!!!!!!!! validation layer + sync validation ON: timings are not representative");
+    }
+    println!(
+        "scene {name}, row {} (final {}x{}, irradiance {}, shadow {}), config {}; A = {}, B = {}",
+        row.name,
+        row.width,
+        row.height,
+        row.irradiance_size,
+        row.shadow_size,
+        config.name(),
+        va.name,
+        vb.name
+    );
+    println!(
+        "frames: {} warm-up each, then {} pairs interleaved A B, B A, ...; ratio = median over \
+         the pairs of B / A, ±half the interquartile range of the per-pair ratios",
+        plan.warmup, plan.frames
+    );
+
+    let mut renderers: Vec<(Renderer, u64)> = Vec::new();
+    let made = (|| -> anyhow::Result<()> {
+        for v in [va, vb] {
+            let before = ctx.device_memory();
+            let mut r = Renderer::new(ctx, &v.apply(&base))
+                .with_context(|| format!("variant {}", v.name))?;
+            let warm = (0..plan.warmup)
+                .try_for_each(|f| r.render(ctx, f, FrameOptions::default()).map(|_| ()));
+            let bytes = ctx
+                .device_memory()
+                .allocated_bytes
+                .saturating_sub(before.allocated_bytes);
+            renderers.push((r, bytes));
+            warm.with_context(|| format!("variant {}", v.name))?;
+        }
+        Ok(())
+    })();
+    let result = made.and_then(|()| {
+        let (mut a, mut b) = (Samples::default(), Samples::default());
+        let before = ctx.allocation_count();
+        for i in 0..plan.frames {
+            let index = plan.warmup + i;
+            eprintln!("bench --compare [{:>2}/{}]", i + 1, plan.frames);
+            let (first, second) = renderers.split_at_mut(1);
+            let (ra, rb) = (&mut first[0].0, &mut second[0].0);
+            if i % 2 == 0 {
+                a.frame(ctx, ra, index)?;
+                b.frame(ctx, rb, index)?;
+            } else {
+                b.frame(ctx, rb, index)?;
+                a.frame(ctx, ra, index)?;
+            }
+        }
+        Ok((a, b, ctx.allocation_count() - before))
+    });
+    let memory: Vec<u64> = renderers.iter().map(|(_, m)| *m).collect();
+    for (r, _) in renderers {
+        r.destroy(ctx);
+    }
+    let (a, b, growth) = result?;
+
+    let mut ratios = Vec::new();
+    let mut push = |metric: String, xa: &[f64], xb: &[f64]| -> anyhow::Result<()> {
+        ratios.push(CompareRatio {
+            a_ms: bench::median(xa).unwrap_or(f64::NAN),
+            b_ms: bench::median(xb).unwrap_or(f64::NAN),
+            b_over_a: paired_ratio(xb, xa).with_context(|| metric.clone())?,
+            metric,
+        });
+        Ok(())
+    };
+    push("wall".into(), &a.wall, &b.wall)?;
+    push("GPU (sum of passes)".into(), &a.gpu, &b.gpu)?;
+    push("texture space".into(), &a.texture_space, &b.texture_space)?;
+    let names: Vec<String> = a.passes[0].iter().map(|(n, _)| n.clone()).collect();
+    for n in &names {
+        if b.passes[0].iter().any(|(m, _)| m == n) {
+            push(n.clone(), &a.pass(n), &b.pass(n))?;
+        }
+    }
+    println!(
+        "  {:<22} {:>12} {:>12} {:>16}",
+        "metric", "A ms", "B ms", "B / A"
+    );
+    for r in &ratios {
+        println!(
+            "  {:<22} {:>12.3} {:>12.3} {:>16}",
+            r.metric,
+            r.a_ms,
+            r.b_ms,
+            r.b_over_a.display(3)
+        );
+    }
+    let only: Vec<String> = [(&a, &b, "A"), (&b, &a, "B")]
+        .iter()
+        .flat_map(|(x, y, side)| {
+            x.passes[0]
+                .iter()
+                .filter(|(n, _)| !y.passes[0].iter().any(|(m, _)| m == n))
+                .map(move |(n, ms)| format!("{n} ({side} only, {ms:.3} ms)"))
+        })
+        .collect();
+    if !only.is_empty() {
+        println!("  passes in one variant only: {}", only.join(", "));
+    }
+    println!(
+        "  {:<22} {:>12.1} {:>12.1} {:>16.3}",
+        "device memory MiB",
+        memory[0] as f64 / MIB,
+        memory[1] as f64 / MIB,
+        memory[1] as f64 / memory[0] as f64
+    );
+    machine.load_average_end = load_average();
+    println!("load average at the end: {}", machine.load_average_end);
+    let side = |v: &Variant, s: Samples, bytes: u64| -> anyhow::Result<VariantReport> {
+        let spread = |x: &[f64]| Spread::of(x).context("no samples");
+        Ok(VariantReport {
+            name: v.name.clone(),
+            wall_ms: spread(&s.wall)?,
+            gpu_ms: spread(&s.gpu)?,
+            texture_space_gpu_ms: spread(&s.texture_space)?,
+            pass_ms: median_timings(&s.passes)
+                .into_iter()
+                .map(|(name, ms)| PassMs {
+                    name,
+                    ms,
+                    x_copy_floor: None,
+                    x_copy_floor_spread: None,
+                })
+                .collect(),
+            device_memory_bytes: bytes,
+            allocation_growth: growth,
+            wall_ms_samples: s.wall,
+            gpu_ms_samples: s.gpu,
+        })
+    };
+    let report = CompareReport {
+        device,
+        build: build_description(),
+        machine,
+        scene: name.clone(),
+        row: row.name,
+        config: config.name(),
+        pairs: plan.frames,
+        warmup: plan.warmup,
+        validation: args.validate,
+        a: side(va, a, memory[0])?,
+        b: side(vb, b, memory[1])?,
+        ratios,
+    };
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&report)?;
+        skin_io::write_atomic(path, text.as_bytes()).context("--json")?;
+        println!("wrote {}", path.display());
+    }
+    if growth != 0 {
+        bail!("steady-state frames allocated GPU memory: {growth} allocation(s) during the counted pairs");
+    }
+    Ok(())
 }
 
 pub(crate) fn load_average() -> String {
@@ -930,6 +1309,13 @@ fn print_header(device: &DeviceJson, machine: &Machine, plan: &Plan, args: &Args
         "machine: {} CPUs, {}; load average at the start: {}",
         machine.cpus, machine.cpu_model, machine.load_average_start
     );
+    println!("build: {}", build_description());
+    if BUILD_PROFILE != "release" {
+        println!(
+            "!!!!!!!! not a release build: the renderer's CPU side (recording) is slower than \
+             it ships; `cargo build --release -p skin-cli` for numbers to publish"
+        );
+    }
     if args.validate {
         println!("!!!!!!!! validation layer + sync validation ON: timings are not representative");
     }
@@ -955,6 +1341,12 @@ fn print_header(device: &DeviceJson, machine: &Machine, plan: &Plan, args: &Args
         plan.frames, plan.warmup
     );
     println!(
+        "floors: after every frame of a cell (warm-up included), {FLOOR_RUNS_PER_FRAME} runs of \
+         copy.comp at the cell's irradiance size (their median is that frame's floor); x floor = \
+         median over the frames of pass ms / that frame's floor, ±half the interquartile range \
+         of those ratios"
+    );
+    println!(
         "pipelined: then per cell 2 warm-up + {} counted frames through Renderer::submit with 2 \
          frames in flight (no wait for the frame just submitted); record CPU ms = median CPU time \
          to record a frame; allocations and blocking calls per steady-state frame must be 0",
@@ -962,7 +1354,7 @@ fn print_header(device: &DeviceJson, machine: &Machine, plan: &Plan, args: &Args
     );
 }
 
-fn print_scene(s: &SceneReport, plan: &Plan, floors: &Floors) {
+fn print_scene(s: &SceneReport, plan: &Plan) {
     println!();
     println!(
         "== scene {} ({}, {} light(s)) ==",
@@ -975,13 +1367,24 @@ fn print_scene(s: &SceneReport, plan: &Plan, floors: &Floors) {
     }
     println!("{head}");
     type Metric = (&'static str, fn(&Cell) -> f64, usize);
-    let metrics: [Metric; 11] = [
+    let metrics: [Metric; 14] = [
         ("fps (wall, primary)", |c| c.fps_wall, 2),
         ("wall ms / frame", |c| c.wall_ms, 1),
         ("GPU ms / frame (timestamps)", |c| c.gpu_ms, 1),
         ("fps (GPU)", |c| c.fps_gpu, 2),
         ("CPU build+record ms", |c| c.cpu_record_ms, 3),
         ("submit+wait ms", |c| c.submit_wait_ms, 1),
+        ("copy floor GPU ms", |c| c.copy_floor.gpu_ms.median, 3),
+        (
+            "tex-space x copy floor",
+            |c| c.texture_space_x_copy_floor.median,
+            1,
+        ),
+        (
+            "device memory MiB",
+            |c| c.device_memory_bytes as f64 / MIB,
+            1,
+        ),
         ("pipelined fps (2 in flight)", |c| c.pipelined.fps, 2),
         ("pipelined record CPU ms", |c| c.pipelined.record_cpu_ms, 3),
         (
@@ -1040,23 +1443,23 @@ fn print_scene(s: &SceneReport, plan: &Plan, floors: &Floors) {
         else {
             continue;
         };
-        let floor = floors.copy.iter().find(|c| c.size == row.irradiance_size);
         println!();
         println!(
-            "GPU ms per pass, median of {} frame(s): scene {}, row {}{}",
+            "GPU ms per pass, median of {} frame(s): scene {}, row {}; x floor = {} pass / the \
+             copy floor run after it ({}x{}: {} ms)",
             plan.frames,
             s.name,
             row.name,
-            floor.map_or(String::new(), |f| format!(
-                "; x floor = {} pass / copy floor {:.3} ms ({}x{})",
-                full.config, f.gpu_ms, f.size, f.size
-            ))
+            full.config,
+            full.copy_floor.size,
+            full.copy_floor.size,
+            full.copy_floor.gpu_ms.display(3)
         );
         let mut head = format!("  {:<18}", "pass");
         for c in &cells {
             head += &format!("{:>w$}", c.config);
         }
-        head += &format!("{:>9}", "x floor");
+        head += &format!("{:>18}", "x floor");
         println!("{head}");
         // Pass order of the fullest configuration, then any pass only others have.
         let mut names: Vec<&str> = full.pass_ms.iter().map(|p| p.name.as_str()).collect();
@@ -1075,16 +1478,24 @@ fn print_scene(s: &SceneReport, plan: &Plan, floors: &Floors) {
                     None => line += &format!("{:>w$}", "-"),
                 }
             }
-            if let Some(x) = full
-                .pass_ms
-                .iter()
-                .find(|p| p.name == name)
-                .and_then(|p| p.x_copy_floor)
-            {
-                line += &format!("{:>8.2}x", x);
+            if let Some(p) = full.pass_ms.iter().find(|p| p.name == name) {
+                if let (Some(x), Some(spread)) = (p.x_copy_floor, p.x_copy_floor_spread) {
+                    line += &format!("{:>10.2}x ±{:>4.1}%", x, 100.0 * spread);
+                }
             }
             println!("{line}");
         }
+        let mut line = format!("  {:<18}", "texture space");
+        for c in &cells {
+            line += &format!("{:>w$.3}", c.texture_space_gpu_ms);
+        }
+        let x = &full.texture_space_x_copy_floor;
+        line += &format!(
+            "{:>10.2}x ±{:>4.1}%",
+            x.median,
+            100.0 * x.relative_half_iqr()
+        );
+        println!("{line}");
         let mut line = format!("  {:<18}", "total");
         for c in &cells {
             line += &format!("{:>w$.3}", c.gpu_ms);
@@ -1121,51 +1532,56 @@ fn print_scene(s: &SceneReport, plan: &Plan, floors: &Floors) {
     }
 }
 
-fn print_floors(floors: &Floors, scenes: &[SceneReport], plan: &Plan) {
+fn print_floors(floors: &Floors, scenes: &[SceneReport]) {
     println!();
-    println!(
-        "floors (same device, same run; median of {} after {} warm-up):",
-        plan.frames, plan.warmup
-    );
-    for c in &floors.copy {
-        println!(
-            "  copy.comp {0}x{0} RGBA16F, read one + write one (one-pass graph): GPU {1:.3} ms, wall {2:.3} ms",
-            c.size, c.gpu_ms, c.wall_ms
-        );
-    }
+    println!("floors (same device, same run; copy floor: median ±half the IQR over the frames):");
     println!(
         "  empty frame (submit + fence of an empty command buffer): wall {:.3} ms",
         floors.empty_frame_ms
     );
     for s in scenes {
+        let sweep = s
+            .scaling
+            .iter()
+            .flat_map(|sc| &sc.points)
+            .filter(|p| !p.from_table)
+            .count();
         for c in &s.cells {
-            if c.config != plan.full_config().name() {
-                continue;
-            }
-            let Some(floor) = floors.copy.iter().find(|f| f.size == c.irradiance_size) else {
-                continue;
-            };
-            let blurs: Vec<&PassMs> = c.pass_ms.iter().filter(|p| is_blur(&p.name)).collect();
-            let xs: Vec<f64> = blurs.iter().filter_map(|p| p.x_copy_floor).collect();
-            if let (Some(lo), Some(hi)) = (
+            let f = &c.copy_floor;
+            let xs: Vec<f64> = c
+                .pass_ms
+                .iter()
+                .filter(|p| is_blur(&p.name))
+                .filter_map(|p| p.x_copy_floor)
+                .collect();
+            let blurs = match (
                 xs.iter().copied().reduce(f64::min),
                 xs.iter().copied().reduce(f64::max),
             ) {
-                println!(
-                    "  scene {}, row {}, irradiance {}, {}: {} blur passes at {:.2}x..{:.2}x the copy floor \
-                     (sum {:.1} ms vs {} x floor = {:.1} ms)",
-                    s.name,
-                    c.row,
-                    c.irradiance_size,
-                    c.config,
-                    blurs.len(),
-                    lo,
-                    hi,
-                    blurs.iter().map(|p| p.ms).sum::<f64>(),
-                    blurs.len(),
-                    blurs.len() as f64 * floor.gpu_ms,
-                );
-            }
+                (Some(lo), Some(hi)) => {
+                    format!("; {} blur passes at {lo:.2}x..{hi:.2}x", xs.len())
+                }
+                _ => String::new(),
+            };
+            println!(
+                "  scene {}, row {}, {}: copy.comp {}x{} GPU {} ms (wall {:.3} ms, {} frame samples \
+                 of {FLOOR_RUNS_PER_FRAME} runs){blurs}; texture space {}x the floor",
+                s.name,
+                c.row,
+                c.config,
+                f.size,
+                f.size,
+                f.gpu_ms.display(3),
+                f.wall_ms,
+                f.gpu_ms.samples,
+                c.texture_space_x_copy_floor.display(2),
+            );
+        }
+        if sweep > 0 {
+            println!(
+                "  scene {}: the {sweep} scaling cell(s) measure their own floors (in the JSON)",
+                s.name
+            );
         }
     }
 }
@@ -1293,18 +1709,20 @@ fn chart_svg(report: &Report) -> String {
         }
     }
     let full = report.configs.last().map_or("", |c| c.name);
-    for f in &report.floors.copy {
+    for row in &report.rows {
         if let Some(c) = report
             .scenes
             .iter()
             .flat_map(|s| &s.cells)
-            .find(|c| c.irradiance_size == f.size && c.config == full)
+            .find(|c| c.row == row.name && c.config == full)
         {
+            let f = &c.copy_floor;
+            let (size, floor_ms) = (f.size, f.gpu_ms.median);
             let n = c.pass_ms.iter().filter(|p| is_blur(&p.name)).count();
             bars.push(Bar {
-                label: format!("floor: {n} x copy {0}x{0}", f.size),
-                segments: vec![("copy floor".into(), n as f64 * f.gpu_ms)],
-                note: format!("{:.1} ms = {n} x {:.2} ms", n as f64 * f.gpu_ms, f.gpu_ms),
+                label: format!("floor: {n} x copy {size}x{size}"),
+                segments: vec![("copy floor".into(), n as f64 * floor_ms)],
+                note: format!("{:.1} ms = {n} x {floor_ms:.2} ms", n as f64 * floor_ms),
             });
         }
     }

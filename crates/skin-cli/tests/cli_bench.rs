@@ -74,6 +74,10 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
     assert!(stderr.contains("bench [ 1/"), "no progress line:\n{stderr}");
     for needle in [
         "fps (wall, primary)",
+        "build: ",
+        "copy floor GPU ms",
+        "tex-space x copy floor",
+        "device memory MiB",
         "GPU ms per pass",
         "x floor",
         "fitted exponent",
@@ -114,12 +118,11 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
         ]
     );
 
-    let copy = v["floors"]["copy"].as_array().unwrap();
-    let floor_128 = copy
-        .iter()
-        .find(|c| c["size"] == 128)
-        .expect("copy floor at 128");
-    assert!(f(floor_128, "gpu_ms") > 0.0 && f(floor_128, "wall_ms") > 0.0);
+    let build = v["build"].as_str().unwrap();
+    assert!(
+        build.contains("profile") && build.contains("opt-level"),
+        "{build}"
+    );
     assert!(f(&v["floors"], "empty_frame_ms") > 0.0);
 
     let lighting = [(0, false), (1, false), (1, true), (2, true)];
@@ -142,6 +145,32 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
             (Some(128), Some(128), Some(128))
         );
         assert_eq!(cell["allocation_growth"], 0, "{cell}");
+        // The copy floor ran interleaved with the cell's frames: one counted frame, so one
+        // sample (the median of the runs after it) and no spread.
+        let floor = &cell["copy_floor"];
+        assert_eq!(floor["size"], 128, "{cell}");
+        let per_frame: Vec<f64> = floor["gpu_ms_per_frame"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert_eq!(per_frame.len(), 1, "{cell}");
+        let g = &floor["gpu_ms"];
+        assert_eq!(g["samples"], 1, "{cell}");
+        for q in ["median", "q1", "q3", "min", "max"] {
+            assert_eq!(f(g, q), per_frame[0], "{q} in {cell}");
+        }
+        assert!(
+            per_frame[0] > 0.0 && f(floor, "wall_ms") > per_frame[0],
+            "{cell}"
+        );
+        let ts = &cell["texture_space_x_copy_floor"];
+        assert!(
+            (f(ts, "median") * per_frame[0] - f(cell, "texture_space_gpu_ms")).abs() < 1e-9,
+            "{cell}"
+        );
+        assert!(f(cell, "device_memory_bytes") > 0.0, "{cell}");
         // The engine path: frames in flight, no allocation and no blocking call per frame.
         let p = &cell["pipelined"];
         assert_eq!(p["frames_in_flight"], 2, "{cell}");
@@ -189,14 +218,14 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
         for p in passes {
             assert!(f(p, "ms") > 0.0, "{p}");
             let name = p["name"].as_str().unwrap();
-            if name.contains("blur") && method == "texture" {
-                let x = f(p, "x_copy_floor");
-                assert!(
-                    (x * f(floor_128, "gpu_ms") - f(p, "ms")).abs() < 1e-9,
-                    "{p}"
-                );
-            } else {
+            // Texture-space passes against the copy floor run right after the frame (the screen
+            // method's passes run at the target's size: no copy-floor ratio).
+            if name.starts_with("tsm") || name == "final" || method == "screen" {
                 assert!(p["x_copy_floor"].is_null(), "{p}");
+            } else {
+                let x = f(p, "x_copy_floor");
+                assert!((x * per_frame[0] - f(p, "ms")).abs() < 1e-9, "{p}");
+                assert_eq!(f(p, "x_copy_floor_spread"), 0.0, "{p}");
             }
         }
     }
@@ -240,8 +269,89 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `--compare A B` on lavapipe under sync validation: both variants interleaved, B / A per pair
+/// recomputed here from the samples in the JSON, the pass only A has (seams off drops dilate).
+#[test]
+fn quick_compare_interleaves_two_variants_and_reports_their_paired_ratio() {
+    let dir = std::env::temp_dir().join(format!("skin-cli-compare-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let json = dir.join("compare.json");
+    let out = skin(&[
+        "bench",
+        "--quick",
+        "--validate",
+        "--compare",
+        "scene",
+        "seams=off",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stdout}\n{stderr}");
+    for needle in [
+        "B / A",
+        "A = scene, B = seams=off",
+        "dilate (A only",
+        "build: ",
+    ] {
+        assert!(
+            stdout.contains(needle),
+            "stdout lacks {needle:?}:\n{stdout}"
+        );
+    }
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["pairs"], 3, "--quick --compare counts 3 pairs");
+    let samples = |side: &str, key: &str| -> Vec<f64> {
+        v[side][key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let (a, b) = (
+        samples("a", "gpu_ms_samples"),
+        samples("b", "gpu_ms_samples"),
+    );
+    assert_eq!((a.len(), b.len()), (3, 3));
+    let mut r: Vec<f64> = a.iter().zip(&b).map(|(x, y)| y / x).collect();
+    r.sort_by(f64::total_cmp);
+    let gpu = v["ratios"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["metric"] == "GPU (sum of passes)")
+        .expect("GPU ratio");
+    let q = &gpu["b_over_a"];
+    // Three pairs: the median is the middle ratio, the quartiles halfway to the outer ones.
+    assert!((f(q, "median") - r[1]).abs() < 1e-12, "{gpu}");
+    assert!((f(q, "q1") - 0.5 * (r[0] + r[1])).abs() < 1e-12, "{gpu}");
+    assert!((f(q, "q3") - 0.5 * (r[1] + r[2])).abs() < 1e-12, "{gpu}");
+    let metrics: Vec<&str> = v["ratios"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["metric"].as_str().unwrap())
+        .collect();
+    assert!(
+        metrics.contains(&"blur1_u") && !metrics.contains(&"dilate"),
+        "{metrics:?}"
+    );
+    assert_eq!(v["a"]["allocation_growth"], 0);
+    assert!(f(&v["a"], "device_memory_bytes") > 0.0 && f(&v["b"], "device_memory_bytes") > 0.0);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn bench_rejects_bad_flags_naming_them() {
+    let out = skin(&["bench", "--quick", "--compare", "seams=maybe", "scene"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--compare") && err.contains("seams=maybe"),
+        "{err}"
+    );
     let out = skin(&["bench", "--config", "3light", "--quick"]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);

@@ -168,6 +168,112 @@ pub fn configure(
     Ok(out)
 }
 
+/// One side of `skin bench --compare A B`: render settings changed on top of the benched scene,
+/// written `key=value[,key=value...]` (or `scene` for the scene as it is). Keys: the `[render]`
+/// switches `tsm`, `stretch`, `seams`, `specular` (`on`/`off`/`true`/`false`) and sizes
+/// `irradiance_size`, `shadow_size` (texels).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Variant {
+    /// The text it was parsed from (how it is named in the output).
+    pub name: String,
+    pub settings: Vec<(VariantKey, u32)>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VariantKey {
+    Tsm,
+    Stretch,
+    Seams,
+    Specular,
+    IrradianceSize,
+    ShadowSize,
+}
+
+impl VariantKey {
+    const ALL: [(&'static str, VariantKey); 6] = [
+        ("tsm", VariantKey::Tsm),
+        ("stretch", VariantKey::Stretch),
+        ("seams", VariantKey::Seams),
+        ("specular", VariantKey::Specular),
+        ("irradiance_size", VariantKey::IrradianceSize),
+        ("shadow_size", VariantKey::ShadowSize),
+    ];
+
+    fn is_switch(self) -> bool {
+        !matches!(self, VariantKey::IrradianceSize | VariantKey::ShadowSize)
+    }
+}
+
+impl Variant {
+    pub fn parse(text: &str) -> Result<Variant, BenchError> {
+        let bad = |reason: String| BenchError::InvalidParameter {
+            param: "--compare",
+            reason: format!("{text:?}: {reason}"),
+        };
+        let mut settings = Vec::new();
+        if text.trim() != "scene" {
+            for item in text.split(',') {
+                let (k, v) = item
+                    .split_once('=')
+                    .ok_or_else(|| bad(format!("{item:?} is not key=value (or \"scene\")")))?;
+                let (k, v) = (k.trim(), v.trim());
+                let key = VariantKey::ALL
+                    .iter()
+                    .find(|(name, _)| *name == k)
+                    .map(|(_, key)| *key)
+                    .ok_or_else(|| {
+                        let keys: Vec<&str> = VariantKey::ALL.iter().map(|(n, _)| *n).collect();
+                        bad(format!(
+                            "unknown key {k:?} (expected one of {})",
+                            keys.join(", ")
+                        ))
+                    })?;
+                let value = if key.is_switch() {
+                    match v {
+                        "on" | "true" => 1,
+                        "off" | "false" => 0,
+                        _ => {
+                            return Err(bad(format!(
+                                "{k} = {v:?}: expected on, off, true or false"
+                            )))
+                        }
+                    }
+                } else {
+                    match v.parse::<u32>() {
+                        Ok(n) if (16..=8192).contains(&n) => n,
+                        _ => return Err(bad(format!("{k} = {v:?}: expected texels in 16..=8192"))),
+                    }
+                };
+                if settings.iter().any(|(seen, _)| *seen == key) {
+                    return Err(bad(format!("{k} is given twice")));
+                }
+                settings.push((key, value));
+            }
+        }
+        Ok(Variant {
+            name: text.trim().to_owned(),
+            settings,
+        })
+    }
+
+    /// `scene` with this variant's settings.
+    pub fn apply(&self, scene: &Scene) -> Scene {
+        let mut out = scene.clone();
+        let r = &mut out.render;
+        for &(key, v) in &self.settings {
+            match key {
+                VariantKey::Tsm => r.tsm = v != 0,
+                VariantKey::Stretch => r.stretch = v != 0,
+                VariantKey::Seams => r.seams = v != 0,
+                VariantKey::Specular => r.specular = v != 0,
+                VariantKey::IrradianceSize => r.irradiance_size = v,
+                VariantKey::ShadowSize => r.shadow_size = v,
+            }
+        }
+        out
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Statistics
 
@@ -184,6 +290,81 @@ pub fn median(values: &[f64]) -> Option<f64> {
     } else {
         0.5 * (v[n / 2 - 1] + v[n / 2])
     })
+}
+
+/// Median and quartiles of a set of samples: how a timing is reported (the median) and how far
+/// it is to be trusted (the interquartile range).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Spread {
+    pub median: f64,
+    /// First and third quartiles (linear interpolation between order statistics, the common
+    /// "type 7" definition: position `q (n - 1)` in the sorted samples).
+    pub q1: f64,
+    pub q3: f64,
+    pub min: f64,
+    pub max: f64,
+    pub samples: usize,
+}
+
+impl Spread {
+    /// `None` when empty or any value is NaN.
+    pub fn of(values: &[f64]) -> Option<Spread> {
+        let median = median(values)?;
+        let mut v = values.to_vec();
+        v.sort_by(f64::total_cmp);
+        let at = |q: f64| {
+            let pos = q * (v.len() - 1) as f64;
+            let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
+            v[lo] + (pos - lo as f64) * (v[hi] - v[lo])
+        };
+        Some(Spread {
+            median,
+            q1: at(0.25),
+            q3: at(0.75),
+            min: v[0],
+            max: v[v.len() - 1],
+            samples: v.len(),
+        })
+    }
+
+    /// Half the interquartile range over the median (0.02 = the middle half of the samples lies
+    /// within about +-2 % of the median); NaN for a zero median.
+    pub fn relative_half_iqr(&self) -> f64 {
+        0.5 * (self.q3 - self.q1) / self.median
+    }
+
+    /// `median ±P %` (P = [`Spread::relative_half_iqr`] in percent), `prec` decimals.
+    pub fn display(&self, prec: usize) -> String {
+        format!(
+            "{:.prec$} ±{:.1}%",
+            self.median,
+            100.0 * self.relative_half_iqr()
+        )
+    }
+}
+
+/// The ratio of two interleaved measurements: `a[i] / b[i]` for each pair measured back to back
+/// (a pass and the floor run right after it, variant B and variant A of the same frame), and their
+/// [`Spread`]. Pairing cancels what drifts between pairs (other load on a shared CPU, clocks),
+/// which a ratio of two separate medians would not. Errors name the problem: unequal lengths, no
+/// pairs, a non-positive or non-finite sample.
+pub fn paired_ratio(a: &[f64], b: &[f64]) -> Result<Spread, BenchError> {
+    let bad = |reason: String| BenchError::InvalidParameter {
+        param: "paired samples",
+        reason,
+    };
+    if a.len() != b.len() || a.is_empty() {
+        return Err(bad(format!(
+            "a ratio of interleaved samples needs equally many (>= 1) of each, got {} and {}",
+            a.len(),
+            b.len()
+        )));
+    }
+    if let Some(x) = a.iter().chain(b).find(|x| !(x.is_finite() && **x > 0.0)) {
+        return Err(bad(format!("sample {x} is not a positive finite time")));
+    }
+    let ratios: Vec<f64> = a.iter().zip(b).map(|(x, y)| x / y).collect();
+    Ok(Spread::of(&ratios).expect("non-empty, no NaN"))
 }
 
 /// `y = coefficient * x^exponent`, fitted by least squares on `(ln x, ln y)`.
@@ -437,6 +618,82 @@ mod tests {
         assert_eq!(median(&[4.0, 1.0]), Some(2.5));
         assert_eq!(median(&[]), None);
         assert_eq!(median(&[1.0, f64::NAN]), None);
+    }
+
+    #[test]
+    fn spread_quartiles_match_the_type_7_definition() {
+        // numpy.percentile([1, 2, 3, 4, 5], [25, 75]) = [2, 4]; of [1, 2, 3, 4]: [1.75, 3.25].
+        let s = Spread::of(&[5.0, 1.0, 4.0, 2.0, 3.0]).unwrap();
+        assert_eq!(
+            (s.median, s.q1, s.q3, s.min, s.max, s.samples),
+            (3.0, 2.0, 4.0, 1.0, 5.0, 5)
+        );
+        assert!((s.relative_half_iqr() - 1.0 / 3.0).abs() < 1e-15);
+        let s = Spread::of(&[4.0, 3.0, 2.0, 1.0]).unwrap();
+        assert_eq!((s.median, s.q1, s.q3), (2.5, 1.75, 3.25));
+        let one = Spread::of(&[7.0]).unwrap();
+        assert_eq!((one.q1, one.q3, one.relative_half_iqr()), (7.0, 7.0, 0.0));
+        assert!(Spread::of(&[]).is_none() && Spread::of(&[1.0, f64::NAN]).is_none());
+        assert_eq!(
+            Spread::of(&[1.0, 2.0, 3.0, 4.0, 5.0]).unwrap().display(2),
+            "3.00 ±33.3%"
+        );
+    }
+
+    #[test]
+    fn paired_ratio_cancels_a_drift_that_separate_medians_do_not() {
+        // A load that drifts 1x..4x over the run scales both members of each pair: the pass takes
+        // 5.5 units of floor whatever the load. Measured in separate halves of the run (the pass
+        // under the first half's load, the floor under the second's), the ratio of medians is off
+        // by the drift; the interleaved pairs give 5.5 exactly, with no spread.
+        let load: Vec<f64> = (0..8).map(|i| 1.0 + 3.0 * i as f64 / 7.0).collect();
+        let floor: Vec<f64> = load.iter().map(|l| 2.0 * l).collect();
+        let pass: Vec<f64> = floor.iter().map(|f| 5.5 * f).collect();
+        let r = paired_ratio(&pass, &floor).unwrap();
+        assert!(
+            (r.median - 5.5).abs() < 1e-12 && r.relative_half_iqr().abs() < 1e-12,
+            "{r:?}"
+        );
+        let separate = median(&pass[..4]).unwrap() / median(&floor[4..]).unwrap();
+        assert!((separate - 5.5).abs() > 1.0, "{separate}");
+        // Independent pairs: the ratio's quartiles are those of the per-pair ratios (1, 2, 3, 4).
+        let r = paired_ratio(&[1.0, 4.0, 9.0, 16.0], &[1.0, 2.0, 3.0, 4.0]).unwrap();
+        assert_eq!((r.median, r.q1, r.q3), (2.5, 1.75, 3.25));
+    }
+
+    #[test]
+    fn paired_ratio_rejects_unpaired_or_bad_samples_naming_them() {
+        for (a, b) in [
+            (vec![1.0, 2.0], vec![1.0]),
+            (vec![], vec![]),
+            (vec![1.0], vec![0.0]),
+            (vec![f64::NAN], vec![1.0]),
+        ] {
+            let e = paired_ratio(&a, &b).unwrap_err().to_string();
+            assert!(e.contains("paired samples"), "{e}");
+        }
+    }
+
+    #[test]
+    fn variants_parse_apply_and_reject_bad_text_naming_it() {
+        let scene = Scene::default_scene().unwrap();
+        assert!(scene.render.seams && scene.render.stretch);
+        let v = Variant::parse("seams=off, stretch=false,irradiance_size=512").unwrap();
+        let s = v.apply(&scene);
+        assert!(!s.render.seams && !s.render.stretch && s.render.irradiance_size == 512);
+        assert_eq!(s.render.tsm, scene.render.tsm);
+        assert_eq!(s.lights, scene.lights);
+        assert_eq!(Variant::parse("scene").unwrap().apply(&scene), scene);
+        for (text, needle) in [
+            ("seams", "key=value"),
+            ("blur=on", "unknown key \"blur\""),
+            ("seams=maybe", "on, off"),
+            ("irradiance_size=8", "16..=8192"),
+            ("tsm=on,tsm=off", "twice"),
+        ] {
+            let e = Variant::parse(text).unwrap_err().to_string();
+            assert!(e.contains("--compare") && e.contains(needle), "{text}: {e}");
+        }
     }
 
     #[test]

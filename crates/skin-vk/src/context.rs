@@ -844,6 +844,16 @@ impl Context {
         self.allocations.load(Ordering::Relaxed)
     }
 
+    /// Device memory held through this context's allocator now: bytes of the live allocations
+    /// and of the memory blocks they are carved from (gpu-allocator's report).
+    pub fn device_memory(&self) -> DeviceMemory {
+        let report = self.allocator().generate_report();
+        DeviceMemory {
+            allocated_bytes: report.total_allocated_bytes,
+            reserved_bytes: report.total_capacity_bytes,
+        }
+    }
+
     /// Number of tracked objects (images, views, buffers, samplers, pipelines, layouts, query
     /// pools) currently alive.
     pub fn live_object_count(&self) -> usize {
@@ -1019,4 +1029,13 @@ impl Drop for Context {
             eprintln!("!!!!!!!! skin-vk: unchecked validation message: {m}");
         }
     }
+}
+
+/// What [`Context::device_memory`] reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct DeviceMemory {
+    /// Sum of the sizes of the live allocations (images, buffers), bytes.
+    pub allocated_bytes: u64,
+    /// Sum of the sizes of the `vkAllocateMemory` blocks held (allocated plus free space), bytes.
+    pub reserved_bytes: u64,
 }

@@ -34,8 +34,8 @@ mod timer;
 mod transfer;
 
 pub use context::{
-    Context, ContextDesc, DeviceInfo, DeviceSelector, ExternalHandles, ExtraExtensions, Ownership,
-    Severity, Validation, ValidationMessage,
+    Context, ContextDesc, DeviceInfo, DeviceMemory, DeviceSelector, ExternalHandles,
+    ExtraExtensions, Ownership, Severity, Validation, ValidationMessage,
 };
 pub use counters::{BlockingWait, Counters};
 pub use error::VkError;
