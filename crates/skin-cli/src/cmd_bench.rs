@@ -231,8 +231,9 @@ struct Cell {
     submit_wait_ms: f64,
     /// Sum of the passes at irradiance size (irradiance with the stretch map, dilate, blurs), ms.
     texture_space_gpu_ms: f64,
-    /// Texture-space passes over the interleaved copy floor (per-frame ratio, median and spread).
-    texture_space_x_copy_floor: Spread,
+    /// Texture-space passes over the interleaved copy floor (per-frame ratio, median and spread);
+    /// `None` for the screen method, which has no texture-space pass.
+    texture_space_x_copy_floor: Option<Spread>,
     /// The copy floor at this cell's irradiance size, run interleaved with its frames.
     copy_floor: CellFloor,
     pass_ms: Vec<PassMs>,
@@ -812,7 +813,12 @@ fn bench_cell(
             cpu_record_ms: median(&record),
             submit_wait_ms: median(&submit),
             texture_space_gpu_ms: median(&texture_space),
-            texture_space_x_copy_floor: paired_ratio(&texture_space, &copy_floor.gpu_ms_per_frame)?,
+            texture_space_x_copy_floor: match column.method {
+                BenchMethod::Texture => {
+                    Some(paired_ratio(&texture_space, &copy_floor.gpu_ms_per_frame)?)
+                }
+                BenchMethod::Screen => None,
+            },
             copy_floor,
             pass_ms,
             device_memory_bytes: memory
@@ -1377,7 +1383,7 @@ fn print_scene(s: &SceneReport, plan: &Plan) {
         ("copy floor GPU ms", |c| c.copy_floor.gpu_ms.median, 3),
         (
             "tex-space x copy floor",
-            |c| c.texture_space_x_copy_floor.median,
+            |c| c.texture_space_x_copy_floor.map_or(f64::NAN, |x| x.median),
             1,
         ),
         (
@@ -1416,6 +1422,7 @@ fn print_scene(s: &SceneReport, plan: &Plan) {
                     .iter()
                     .find(|x| x.row == row.name && x.config == c.name())
                 {
+                    Some(cell) if f(cell).is_nan() => line += &format!("{:>w$}", "-"),
                     Some(cell) => line += &format!("{:>w$.prec$}", f(cell)),
                     None => line += &format!("{:>w$}", "-"),
                 }
@@ -1489,12 +1496,13 @@ fn print_scene(s: &SceneReport, plan: &Plan) {
         for c in &cells {
             line += &format!("{:>w$.3}", c.texture_space_gpu_ms);
         }
-        let x = &full.texture_space_x_copy_floor;
-        line += &format!(
-            "{:>10.2}x ±{:>4.1}%",
-            x.median,
-            100.0 * x.relative_half_iqr()
-        );
+        if let Some(x) = &full.texture_space_x_copy_floor {
+            line += &format!(
+                "{:>10.2}x ±{:>4.1}%",
+                x.median,
+                100.0 * x.relative_half_iqr()
+            );
+        }
         println!("{line}");
         let mut line = format!("  {:<18}", "total");
         for c in &cells {
@@ -1574,7 +1582,8 @@ fn print_floors(floors: &Floors, scenes: &[SceneReport]) {
                 f.gpu_ms.display(3),
                 f.wall_ms,
                 f.gpu_ms.samples,
-                c.texture_space_x_copy_floor.display(2),
+                c.texture_space_x_copy_floor
+                    .map_or("-".into(), |x| x.display(2)),
             );
         }
         if sweep > 0 {

@@ -166,10 +166,17 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
             "{cell}"
         );
         let ts = &cell["texture_space_x_copy_floor"];
-        assert!(
-            (f(ts, "median") * per_frame[0] - f(cell, "texture_space_gpu_ms")).abs() < 1e-9,
-            "{cell}"
-        );
+        if method == "texture" {
+            assert!(
+                (f(ts, "median") * per_frame[0] - f(cell, "texture_space_gpu_ms")).abs() < 1e-9,
+                "{cell}"
+            );
+        } else {
+            assert!(
+                ts.is_null(),
+                "the screen method has no texture space: {cell}"
+            );
+        }
         assert!(f(cell, "device_memory_bytes") > 0.0, "{cell}");
         // The engine path: frames in flight, no allocation and no blocking call per frame.
         let p = &cell["pipelined"];
