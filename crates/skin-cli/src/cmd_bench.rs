@@ -413,7 +413,8 @@ impl Plan {
         let (rows, scaling) = if args.quick {
             (vec![bench::QUICK], vec![64, 128, 256])
         } else {
-            (vec![bench::PAPER, bench::HIGH], vec![256, 512, 1024, 2048])
+            // Issue 12's target range for texture-space time ~ texels^b.
+            (vec![bench::PAPER, bench::HIGH], vec![512, 1024, 2048])
         };
         Ok(Plan {
             scenes,

@@ -11,10 +11,13 @@
 //! 4. [`merge_uses`]: per pass, one use per resource; several reads of one resource (a uniform
 //!    read by the vertex and the fragment stage, a depth image tested read-only and sampled)
 //!    become one use with the union of their stages and accesses.
-//! 5. [`dependencies`]: which earlier passes each pass must wait for (RAW, WAR, WAW).
-//! 6. [`lifetimes_and_usage`]: first and last use of each resource; usage flags inferred from
+//! 5. [`lifetimes_and_usage`]: first and last use of each resource; usage flags inferred from
 //!    the declared uses and export layouts.
-//! 7. [`plan_barriers`]: one batched barrier per pass plus a final batch for exports, with exact
+//! 6. [`alias_transients`]: transient images of one description whose lifetimes do not overlap
+//!    share a device image ([`PhysicalImage`]; `crate::alias`).
+//! 7. [`dependencies`]: which earlier passes each pass must wait for (RAW, WAR, WAW, and a
+//!    transient taking over an image waits for the passes that used the previous occupant).
+//! 8. [`plan_barriers`]: one batched barrier per pass plus a final batch for exports, with exact
 //!    stages, accesses and layouts.
 
 use std::collections::{HashMap, HashSet};
@@ -23,6 +26,7 @@ use ash::vk;
 use skin_vk::{image_aspects, ImageState};
 
 use crate::access::{usage_for_layout, Access, BufferState, UseInfo, WRITE_ACCESSES};
+use crate::alias::{alias_transients, PhysicalImage};
 use crate::decl::{
     BufferInfo, BufferOrigin, ExportState, GraphDecl, ImageInfo, ImageOrigin, LoadKind, PassData,
     ResourceDecl, Structure,
@@ -151,6 +155,10 @@ pub struct PlannedResource {
     pub first_use: Option<usize>,
     pub last_use: Option<usize>,
     pub final_state: FinalState,
+    /// Allocated transient images: the index in [`Plan::images`] of the device image it lives in.
+    pub physical: Option<u32>,
+    /// The transient whose device image this one takes over (its contents are discarded).
+    pub alias_of: Option<u32>,
 }
 
 impl PlannedResource {
@@ -178,6 +186,8 @@ pub struct Plan {
     pub culled: Vec<CulledPass>,
     /// Recorded after the last pass: moves exports into their requested states.
     pub final_barriers: BarrierBatch,
+    /// The device images behind the transient images (fewer than them where lifetimes allow).
+    pub images: Vec<PhysicalImage>,
 }
 
 impl Plan {
@@ -207,6 +217,32 @@ impl Plan {
     pub fn resource<K>(&self, handle: Handle<K>) -> Option<&PlannedResource> {
         self.resources.get(handle.id as usize)
     }
+    /// Texel bytes of the transient images as allocated (aliased).
+    pub fn transient_image_bytes(&self) -> u64 {
+        self.images.iter().map(PhysicalImage::bytes).sum()
+    }
+    /// Texel bytes the transient images would take with one device image each.
+    pub fn unaliased_transient_image_bytes(&self) -> u64 {
+        self.resources
+            .iter()
+            .filter(|r| r.needs_allocation())
+            .map(|r| match &r.kind {
+                PlannedKind::Image { info, .. } => crate::alias::image_bytes(info),
+                PlannedKind::Buffer { .. } => 0,
+            })
+            .sum()
+    }
+    /// Texel bytes of the imported images the live passes use.
+    pub fn imported_image_bytes(&self) -> u64 {
+        self.resources
+            .iter()
+            .filter(|r| r.imported && r.first_use.is_some())
+            .map(|r| match &r.kind {
+                PlannedKind::Image { info, .. } => crate::alias::image_bytes(info),
+                PlannedKind::Buffer { .. } => 0,
+            })
+            .sum()
+    }
     /// Total number of barriers (all batches).
     pub fn barrier_count(&self) -> usize {
         self.passes.iter().map(|p| p.barriers.len()).sum::<usize>() + self.final_barriers.len()
@@ -220,8 +256,9 @@ pub fn compile(decl: &GraphDecl) -> Result<Plan, GraphError> {
     let live = cull(s);
     let order: Vec<usize> = (0..s.passes.len()).filter(|&i| live[i]).collect();
     let merged = merge_uses(s, &order);
-    let depends_on = dependencies(s.resources.len(), &merged);
     let mut resources = lifetimes_and_usage(s, &order)?;
+    let images = alias_transients(&mut resources, !s.no_aliasing);
+    let depends_on = dependencies(&merged, &resources);
     let (barriers, final_barriers) = plan_barriers(s, &merged, &mut resources);
 
     let passes = order
@@ -256,6 +293,7 @@ pub fn compile(decl: &GraphDecl) -> Result<Plan, GraphError> {
         passes,
         culled,
         final_barriers,
+        images,
     })
 }
 
@@ -466,17 +504,26 @@ fn merge_uses(s: &Structure, order: &[usize]) -> Vec<Vec<MergedUse>> {
         .collect()
 }
 
-/// Step 5: for each live pass, the earlier live passes it waits for: the writer of what it reads
+/// Step 7: for each live pass, the earlier live passes it waits for: the writer of what it reads
 /// (RAW), the previous writer of what it writes (WAW) and the readers of the version it
-/// overwrites (WAR).
-fn dependencies(resource_count: usize, merged: &[Vec<MergedUse>]) -> Vec<Vec<usize>> {
+/// overwrites (WAR); at the first use of a transient that takes over an image, every pass that
+/// used the previous occupant (the same hazards on the same memory).
+fn dependencies(merged: &[Vec<MergedUse>], resources: &[PlannedResource]) -> Vec<Vec<usize>> {
+    let resource_count = resources.len();
     let mut last_writer: Vec<Option<usize>> = vec![None; resource_count];
     let mut readers: Vec<Vec<usize>> = vec![Vec::new(); resource_count];
+    let mut users: Vec<Vec<usize>> = vec![Vec::new(); resource_count];
     let mut deps = Vec::with_capacity(merged.len());
     for (pos, uses) in merged.iter().enumerate() {
         let mut d = Vec::new();
         for u in uses {
             let r = u.resource as usize;
+            if resources[r].first_use == Some(pos) {
+                if let Some(previous) = resources[r].alias_of {
+                    d.extend_from_slice(&users[previous as usize]);
+                }
+            }
+            users[r].push(pos);
             d.extend(last_writer[r]);
             if u.info.is_write {
                 d.append(&mut readers[r]);
@@ -569,6 +616,8 @@ fn lifetimes_and_usage(s: &Structure, order: &[usize]) -> Result<Vec<PlannedReso
                 first_use: first[r],
                 last_use: last[r],
                 final_state: FinalState::Discarded,
+                physical: None,
+                alias_of: None,
             })
         })
         .collect::<Result<Vec<_>, _>>()
@@ -656,6 +705,16 @@ impl Track {
         } else {
             t.pending_write = Some((stage, writes));
         }
+        t
+    }
+
+    /// A transient taking over the image of `previous` after its last use: the contents are
+    /// discarded (`UNDEFINED`), and the first use waits for the previous occupant's unread write
+    /// (WAW) or for its readers (WAR).
+    fn taking_over(previous: &Track) -> Track {
+        let mut t = Track::transient();
+        t.pending_write = previous.pending_write;
+        t.readers = previous.readers;
         t
     }
 
@@ -771,7 +830,7 @@ fn push_dep(batch: &mut BarrierBatch, resource: u32, r: &PlannedResource, d: Dep
     }
 }
 
-/// Step 7: one barrier batch per live pass, then the exports' final batch.
+/// Step 8: one barrier batch per live pass, then the exports' final batch.
 fn plan_barriers(
     s: &Structure,
     merged: &[Vec<MergedUse>],
@@ -793,10 +852,15 @@ fn plan_barriers(
         })
         .collect();
     let mut batches = Vec::with_capacity(merged.len());
-    for uses in merged {
+    for (pos, uses) in merged.iter().enumerate() {
         let mut batch = BarrierBatch::default();
         for u in uses {
             let r = u.resource as usize;
+            if resources[r].first_use == Some(pos) {
+                if let Some(previous) = resources[r].alias_of {
+                    tracks[r] = Track::taking_over(&tracks[previous as usize]);
+                }
+            }
             if let Some(d) = plan_use(&mut tracks[r], &u.info, u.is_image) {
                 push_dep(&mut batch, u.resource, &resources[r], d);
             }

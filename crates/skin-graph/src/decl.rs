@@ -185,6 +185,8 @@ pub(crate) struct Structure {
     pub resources: Vec<ResourceDecl>,
     pub passes: Vec<PassData>,
     pub exports: Vec<ExportDecl>,
+    /// Give every transient image its own device image (`GraphDecl::set_aliasing(false)`).
+    pub no_aliasing: bool,
 }
 
 /// Per-frame values that do not change the plan.
@@ -284,6 +286,12 @@ impl GraphDecl {
         self.clears.push(PassClears::default());
         let index = self.structure.passes.len() - 1;
         PassDecl { graph: self, index }
+    }
+
+    /// Whether transient images with disjoint lifetimes may share a device image (default: yes;
+    /// see `crate::alias`). Off, every transient gets its own: for comparing the two.
+    pub fn set_aliasing(&mut self, on: bool) {
+        self.structure.no_aliasing = !on;
     }
 
     /// Hash of everything that decides the plan: passes, their uses (with versions), resource

@@ -75,7 +75,12 @@ fn fmt_use(f: &mut fmt::Formatter<'_>, plan: &Plan, u: &PlannedUse) -> fmt::Resu
     }
 }
 
-fn fmt_resource(f: &mut fmt::Formatter<'_>, i: usize, r: &PlannedResource) -> fmt::Result {
+fn fmt_resource(
+    f: &mut fmt::Formatter<'_>,
+    plan: &Plan,
+    i: usize,
+    r: &PlannedResource,
+) -> fmt::Result {
     let origin = if r.imported { "imported" } else { "transient" };
     match &r.kind {
         PlannedKind::Image { info, usage, .. } => write!(
@@ -93,6 +98,12 @@ fn fmt_resource(f: &mut fmt::Formatter<'_>, i: usize, r: &PlannedResource) -> fm
     match (r.first_use, r.last_use) {
         (Some(a), Some(b)) => write!(f, "; used by passes {a}..={b}")?,
         _ => write!(f, "; unused")?,
+    }
+    if let Some(p) = r.physical {
+        write!(f, "; image {p}")?;
+    }
+    if let Some(prev) = r.alias_of {
+        write!(f, " (after {})", plan.resources[prev as usize].name)?;
     }
     match r.final_state {
         FinalState::Image(s) => writeln!(
@@ -119,8 +130,19 @@ impl fmt::Display for Plan {
         )?;
         writeln!(f, "resources:")?;
         for (i, r) in self.resources.iter().enumerate() {
-            fmt_resource(f, i, r)?;
+            fmt_resource(f, self, i, r)?;
         }
+        const MIB: f64 = 1024.0 * 1024.0;
+        writeln!(
+            f,
+            "transient images: {} device image(s) for {} transient(s), {:.1} MiB ({:.1} MiB \
+             unaliased); imported images {:.1} MiB",
+            self.images.len(),
+            self.images.iter().map(|p| p.members.len()).sum::<usize>(),
+            self.transient_image_bytes() as f64 / MIB,
+            self.unaliased_transient_image_bytes() as f64 / MIB,
+            self.imported_image_bytes() as f64 / MIB
+        )?;
         writeln!(f, "passes:")?;
         for (pos, p) in self.passes.iter().enumerate() {
             let deps: Vec<String> = p.depends_on.iter().map(|d| d.to_string()).collect();

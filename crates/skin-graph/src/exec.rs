@@ -116,6 +116,11 @@ impl<'r> RenderGraph<'r> {
         }
     }
 
+    /// Whether transient images with disjoint lifetimes may share a device image (default: yes).
+    pub fn set_aliasing(&mut self, on: bool) {
+        self.decl.set_aliasing(on);
+    }
+
     /// The device-free declaration (for hashing, dumping, or compiling without a device).
     pub fn decl(&self) -> &GraphDecl {
         &self.decl
@@ -419,6 +424,12 @@ fn record_batch(
     unsafe { ctx.device().cmd_pipeline_barrier2(cmd, &dep) };
 }
 
+/// A transient `execute` takes from the pool.
+enum Wanted<'a> {
+    Image(&'a ImageInfo, vk::ImageUsageFlags),
+    Buffer(&'a BufferInfo, vk::BufferUsageFlags),
+}
+
 /// Record a compiled graph into `cmd`: transients from `pool`, then for each live pass (in a
 /// debug label and, with `timer`, a timestamp scope named by the pass) its barrier batch and its
 /// closure; then the exports' final batch. Culled passes' closures are dropped unrun. Last,
@@ -438,23 +449,32 @@ pub fn execute(
         clears,
     } = graph;
 
-    // Transients for this frame, taken from (or created into) the pool.
+    // Transients for this frame, taken from (or created into) the pool: one image per physical
+    // image of the plan (shared by the transients aliased to it), one buffer per transient buffer.
     pool.begin_frame();
-    let mut transients: Vec<Transient> = Vec::with_capacity(plan.resources.len());
+    let buffers_needed = plan
+        .resources
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.needs_allocation() && matches!(r.kind, PlannedKind::Buffer { .. }));
+    let wanted: Vec<(Option<usize>, Wanted<'_>)> = plan
+        .images
+        .iter()
+        .map(|p| (None, Wanted::Image(&p.info, p.usage)))
+        .chain(buffers_needed.map(|(r, res)| match &res.kind {
+            PlannedKind::Buffer { info, usage } => (Some(r), Wanted::Buffer(info, *usage)),
+            PlannedKind::Image { .. } => unreachable!("filtered to buffers"),
+        }))
+        .collect();
+    let mut transients: Vec<Transient> = Vec::with_capacity(wanted.len());
     // Which of them this execution created (not taken from the pool).
-    let mut fresh: Vec<bool> = Vec::with_capacity(plan.resources.len());
-    for r in plan.resources.iter() {
+    let mut fresh: Vec<bool> = Vec::with_capacity(wanted.len());
+    for (_, w) in &wanted {
         let created_before = pool.created();
-        let t = if !r.needs_allocation() {
-            Ok(Transient::None)
-        } else {
-            match &r.kind {
-                PlannedKind::Image { info, usage, .. } => {
-                    pool.take_image(ctx, info, *usage).map(Transient::Image)
-                }
-                PlannedKind::Buffer { info, usage } => {
-                    pool.take_buffer(ctx, info, *usage).map(Transient::Buffer)
-                }
+        let t = match w {
+            Wanted::Image(info, usage) => pool.take_image(ctx, info, *usage).map(Transient::Image),
+            Wanted::Buffer(info, usage) => {
+                pool.take_buffer(ctx, info, *usage).map(Transient::Buffer)
             }
         };
         match t {
@@ -477,22 +497,33 @@ pub fn execute(
             }
         }
     }
+    // Per resource: the transient behind it (images through their physical image).
+    let mut slot_of: Vec<Option<usize>> = plan
+        .resources
+        .iter()
+        .map(|r| r.physical.map(|p| p as usize))
+        .collect();
+    for (i, (r, _)) in wanted.iter().enumerate() {
+        if let Some(r) = r {
+            slot_of[*r] = Some(i);
+        }
+    }
 
     {
-        let images: Vec<Option<&skin_vk::Image>> = transients
+        let images: Vec<Option<&skin_vk::Image>> = slot_of
             .iter()
             .zip(&bound)
-            .map(|(t, b)| match (t, b) {
-                (Transient::Image(i), _) => Some(i),
+            .map(|(slot, b)| match (slot.map(|i| &transients[i]), b) {
+                (Some(Transient::Image(i)), _) => Some(i),
                 (_, Bound::Image(i)) => Some(*i),
                 _ => None,
             })
             .collect();
-        let buffers: Vec<Option<&skin_vk::Buffer>> = transients
+        let buffers: Vec<Option<&skin_vk::Buffer>> = slot_of
             .iter()
             .zip(&bound)
-            .map(|(t, b)| match (t, b) {
-                (Transient::Buffer(x), _) => Some(x),
+            .map(|(slot, b)| match (slot.map(|i| &transients[i]), b) {
+                (Some(Transient::Buffer(x)), _) => Some(x),
                 (_, Bound::Buffer(x)) => Some(*x),
                 _ => None,
             })

@@ -45,7 +45,6 @@ struct Pooled<T> {
 
 /// A transient taken from the pool for one execution.
 pub(crate) enum Transient {
-    None,
     Image(skin_vk::Image),
     Buffer(skin_vk::Buffer),
 }
@@ -203,7 +202,6 @@ impl TransientPool {
                     .or_default()
                     .push(Pooled { item, last_used });
             }
-            Transient::None => {}
         }
     }
 
@@ -213,7 +211,6 @@ impl TransientPool {
         match t {
             Transient::Image(i) => ctx.destroy_image(i),
             Transient::Buffer(b) => ctx.destroy_buffer(b),
-            Transient::None => return,
         }
         self.destroyed += 1;
     }

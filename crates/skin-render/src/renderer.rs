@@ -189,6 +189,18 @@ pub struct FrameOptions {
     pub dump_passes: bool,
 }
 
+/// Image memory of a compiled frame graph: texel bytes over all mip levels, without the
+/// driver's alignment (the device memory the renderer holds is `Context::device_memory`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct GraphMemory {
+    /// Transient images as allocated (aliased where lifetimes allow).
+    pub transient_bytes: u64,
+    /// The same transients with a device image each.
+    pub unaliased_transient_bytes: u64,
+    /// Imported images the frame uses (the target).
+    pub imported_bytes: u64,
+}
+
 /// How a renderer is built.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RendererOptions {
@@ -262,6 +274,10 @@ pub struct Renderer {
     output: TrackedImage,
     cache: GraphCache,
     last_graph: String,
+    /// Image memory of the last compiled frame graph.
+    graph_memory: GraphMemory,
+    /// Transient images with disjoint lifetimes share device images (the default).
+    aliasing: bool,
     /// How recorded frames reach their target (`None`: linear radiance, no display pass).
     display: Option<Display>,
 }
@@ -359,6 +375,8 @@ impl Renderer {
             output,
             cache: GraphCache::new(),
             last_graph: String::new(),
+            graph_memory: GraphMemory::default(),
+            aliasing: true,
             display: None,
         })
     }
@@ -389,6 +407,18 @@ impl Renderer {
     /// Text dump of the last compiled frame graph (passes, resources, barriers).
     pub fn graph_dump(&self) -> &str {
         &self.last_graph
+    }
+
+    /// Texel bytes of the images of the last compiled frame graph.
+    pub fn graph_memory(&self) -> GraphMemory {
+        self.graph_memory
+    }
+
+    /// Whether the frame graph's transient images with disjoint lifetimes share device images
+    /// (default on; `skin_graph::RenderGraph::set_aliasing`). Off, every transient has its own:
+    /// the same pictures with more memory, for comparing the two.
+    pub fn set_transient_aliasing(&mut self, on: bool) {
+        self.aliasing = on;
     }
 
     /// Show frames through a display ([`Display`]: the final image or an intermediate, an
@@ -931,6 +961,7 @@ impl Renderer {
         };
         let target_image = target.as_image();
         let mut rg = RenderGraph::new();
+        rg.set_aliasing(self.aliasing);
         let display = self
             .display
             .as_ref()
@@ -961,6 +992,12 @@ impl Renderer {
         if !graph_cache_hit || self.last_graph.is_empty() {
             self.last_graph = compiled.to_string();
         }
+        let plan = compiled.plan();
+        self.graph_memory = GraphMemory {
+            transient_bytes: plan.transient_image_bytes(),
+            unaliased_transient_bytes: plan.unaliased_transient_image_bytes(),
+            imported_bytes: plan.imported_image_bytes(),
+        };
         execute(compiled, ctx, cmd, &mut slot.pool, Some(&mut slot.timer))?;
         slot.end_frame(ctx, cmd);
         self.slots.recorded(slot_index, frame);

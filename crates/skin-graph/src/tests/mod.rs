@@ -902,6 +902,7 @@ fn skin_frame_plan_uses_exact_flags() {
     assert_eq!(stretch_barriers, 2); // its first-use transition + the RAW before blur0_u
 }
 
+mod alias;
 mod depth;
 mod imported;
 mod multi_stage;
