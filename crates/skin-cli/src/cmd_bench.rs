@@ -67,6 +67,15 @@ pub struct Args {
     /// Smoke run: one 128x128 row (irradiance and shadow 128), scaling 64..256, default scene only.
     #[arg(long)]
     quick: bool,
+    /// Resolution row (repeatable): paper (1024x1024, irradiance and shadow maps 1024), high
+    /// (1920x1080, 2048). Default: both (`--quick`: its own 128 row).
+    #[arg(
+        long = "row",
+        value_name = "NAME",
+        value_enum,
+        conflicts_with = "quick"
+    )]
+    rows: Vec<BenchRow>,
     /// Instead of the table: two variants of the scene's render settings, rendered interleaved
     /// (A, B, B, A, ...) at the first row with the fullest configuration, and their ratio B / A per
     /// pair with its spread. Each is `key=value[,key=value...]` (keys tsm, stretch, seams,
@@ -77,6 +86,12 @@ pub struct Args {
     /// then not representative).
     #[arg(long)]
     validate: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum BenchRow {
+    Paper,
+    High,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -236,11 +251,18 @@ struct Cell {
     texture_space_x_copy_floor: Option<Spread>,
     /// The copy floor at this cell's irradiance size, run interleaved with its frames.
     copy_floor: CellFloor,
+    /// The raster floor, run interleaved with the cell's frames.
+    raster_floor: RasterFloor,
     pass_ms: Vec<PassMs>,
     /// Device memory the renderer holds after its warm-up frames (its own resources and the frame
     /// graph's pooled transients): allocated bytes, and the memory blocks they occupy.
     device_memory_bytes: u64,
     device_memory_reserved_bytes: u64,
+    /// Texel bytes of the frame graph's images (`Renderer::graph_memory`): transients as
+    /// allocated (aliased where lifetimes allow) plus the imported target.
+    graph_image_bytes: u64,
+    /// The graph's transients with one device image each, plus the target.
+    graph_image_unaliased_bytes: u64,
     allocations_before: u64,
     allocations_after: u64,
     allocation_growth: u64,
@@ -281,6 +303,38 @@ struct PassMs {
     x_copy_floor: Option<f64>,
     /// Half the interquartile range of those per-frame ratios over their median.
     x_copy_floor_spread: Option<f64>,
+    /// The camera-space mesh passes (`final`, `screen_final`): median over the counted frames of
+    /// this pass's GPU ms over the raster floor's run right after that frame.
+    x_raster_floor: Option<f64>,
+    x_raster_floor_spread: Option<f64>,
+}
+
+/// The raster floor of a cell (`Renderer::set_raster_floor`): one floor frame after every frame
+/// of the cell, its `raster_floor` pass timed.
+#[derive(Serialize, Clone)]
+struct RasterFloor {
+    /// GPU ms of the pass, one sample per counted frame, and their spread.
+    gpu_ms: Spread,
+    gpu_ms_per_frame: Vec<f64>,
+}
+
+/// Runs the raster floor frame after a frame of `renderer`; its pass's GPU ms.
+fn raster_floor_ms(ctx: &Context, renderer: &mut Renderer, frame: u32) -> anyhow::Result<f64> {
+    renderer.set_raster_floor(true);
+    let out = renderer.render(ctx, frame, FrameOptions::default());
+    renderer.set_raster_floor(false);
+    let out = out.context("the raster floor frame")?;
+    out.pass_ms
+        .iter()
+        .find(|(name, _)| name == "raster_floor")
+        .map(|(_, ms)| *ms)
+        .context("no timestamp scope named raster_floor")
+}
+
+/// The passes that rasterise the mesh from the camera into the target (judged against the
+/// raster floor).
+fn is_camera_mesh_pass(pass: &str) -> bool {
+    pass == "final" || pass == "screen_final"
 }
 
 #[derive(Serialize, Clone)]
@@ -413,8 +467,21 @@ impl Plan {
         let (rows, scaling) = if args.quick {
             (vec![bench::QUICK], vec![64, 128, 256])
         } else {
+            let mut rows = Vec::new();
+            for r in &args.rows {
+                let row = match r {
+                    BenchRow::Paper => bench::PAPER,
+                    BenchRow::High => bench::HIGH,
+                };
+                if !rows.contains(&row) {
+                    rows.push(row);
+                }
+            }
+            if rows.is_empty() {
+                rows = vec![bench::PAPER, bench::HIGH];
+            }
             // Issue 12's target range for texture-space time ~ texels^b.
-            (vec![bench::PAPER, bench::HIGH], vec![512, 1024, 2048])
+            (rows, vec![512, 1024, 2048])
         };
         Ok(Plan {
             scenes,
@@ -736,12 +803,16 @@ fn bench_cell(
     };
     let result = (|| -> anyhow::Result<Cell> {
         let options = FrameOptions::default();
+        let mut graph = renderer.graph_memory();
         for f in 0..plan.warmup {
             renderer.render(ctx, f, options)?;
+            graph = renderer.graph_memory();
             floor.after_frame(ctx, false)?;
+            raster_floor_ms(ctx, &mut renderer, f)?;
         }
         let memory = ctx.device_memory();
         let allocations_before = ctx.allocation_count();
+        let mut raster = Vec::new();
         let (mut wall, mut gpu, mut record, mut submit, mut passes) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let mut hits = 0;
@@ -750,6 +821,7 @@ fn bench_cell(
             let out = renderer.render(ctx, plan.warmup + f, options)?;
             wall.push(t.elapsed().as_secs_f64() * 1e3);
             floor.after_frame(ctx, true)?;
+            raster.push(raster_floor_ms(ctx, &mut renderer, plan.warmup + f)?);
             gpu.push(out.pass_ms.iter().map(|(_, ms)| ms).sum::<f64>());
             record.push(out.cpu_record_ms);
             submit.push(out.submit_wait_ms);
@@ -776,9 +848,16 @@ fn bench_cell(
             } else {
                 None
             };
+            let xr = if is_camera_mesh_pass(&name) {
+                Some(paired_ratio(&per_frame(&name), &raster)?)
+            } else {
+                None
+            };
             pass_ms.push(PassMs {
                 x_copy_floor: x.map(|x| x.median),
                 x_copy_floor_spread: x.map(|x| x.relative_half_iqr()),
+                x_raster_floor: xr.map(|x| x.median),
+                x_raster_floor_spread: xr.map(|x| x.relative_half_iqr()),
                 name,
                 ms,
             });
@@ -821,10 +900,16 @@ fn bench_cell(
                 BenchMethod::Screen => None,
             },
             copy_floor,
+            raster_floor: RasterFloor {
+                gpu_ms: Spread::of(&raster).context("no raster-floor samples")?,
+                gpu_ms_per_frame: raster,
+            },
             pass_ms,
             device_memory_bytes: memory
                 .allocated_bytes
                 .saturating_sub(memory_before.allocated_bytes),
+            graph_image_bytes: graph.transient_bytes + graph.imported_bytes,
+            graph_image_unaliased_bytes: graph.unaliased_transient_bytes + graph.imported_bytes,
             device_memory_reserved_bytes: memory
                 .reserved_bytes
                 .saturating_sub(memory_before.reserved_bytes),
@@ -1252,6 +1337,8 @@ fn compare(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<()> {
                     ms,
                     x_copy_floor: None,
                     x_copy_floor_spread: None,
+                    x_raster_floor: None,
+                    x_raster_floor_spread: None,
                 })
                 .collect(),
             device_memory_bytes: bytes,
@@ -1351,7 +1438,9 @@ fn print_header(device: &DeviceJson, machine: &Machine, plan: &Plan, args: &Args
         "floors: after every frame of a cell (warm-up included), {FLOOR_RUNS_PER_FRAME} runs of \
          copy.comp at the cell's irradiance size (their median is that frame's floor); x floor = \
          median over the frames of pass ms / that frame's floor, ±half the interquartile range \
-         of those ratios"
+         of those ratios; raster floor: after every frame, one frame of the raster floor (the \
+         mesh from the camera into the same target with a depth test, one texture fetch per \
+         fragment), the floor of final / screen_final, judged the same way"
     );
     println!(
         "pipelined: then per cell 2 warm-up + {} counted frames through Renderer::submit with 2 \
@@ -1374,7 +1463,7 @@ fn print_scene(s: &SceneReport, plan: &Plan) {
     }
     println!("{head}");
     type Metric = (&'static str, fn(&Cell) -> f64, usize);
-    let metrics: [Metric; 14] = [
+    let metrics: [Metric; 18] = [
         ("fps (wall, primary)", |c| c.fps_wall, 2),
         ("wall ms / frame", |c| c.wall_ms, 1),
         ("GPU ms / frame (timestamps)", |c| c.gpu_ms, 1),
@@ -1382,6 +1471,17 @@ fn print_scene(s: &SceneReport, plan: &Plan) {
         ("CPU build+record ms", |c| c.cpu_record_ms, 3),
         ("submit+wait ms", |c| c.submit_wait_ms, 1),
         ("copy floor GPU ms", |c| c.copy_floor.gpu_ms.median, 3),
+        ("raster floor GPU ms", |c| c.raster_floor.gpu_ms.median, 3),
+        (
+            "final x raster floor",
+            |c| {
+                c.pass_ms
+                    .iter()
+                    .find_map(|p| p.x_raster_floor)
+                    .unwrap_or(f64::NAN)
+            },
+            2,
+        ),
         (
             "tex-space x copy floor",
             |c| c.texture_space_x_copy_floor.map_or(f64::NAN, |x| x.median),
@@ -1390,6 +1490,12 @@ fn print_scene(s: &SceneReport, plan: &Plan) {
         (
             "device memory MiB",
             |c| c.device_memory_bytes as f64 / MIB,
+            1,
+        ),
+        ("graph images MiB", |c| c.graph_image_bytes as f64 / MIB, 1),
+        (
+            "graph images unaliased MiB",
+            |c| c.graph_image_unaliased_bytes as f64 / MIB,
             1,
         ),
         ("pipelined fps (2 in flight)", |c| c.pipelined.fps, 2),
@@ -1454,14 +1560,15 @@ fn print_scene(s: &SceneReport, plan: &Plan) {
         println!();
         println!(
             "GPU ms per pass, median of {} frame(s): scene {}, row {}; x floor = {} pass / the \
-             copy floor run after it ({}x{}: {} ms)",
+             copy floor run after it ({}x{}: {} ms), final / the raster floor run after it ({} ms)",
             plan.frames,
             s.name,
             row.name,
             full.config,
             full.copy_floor.size,
             full.copy_floor.size,
-            full.copy_floor.gpu_ms.display(3)
+            full.copy_floor.gpu_ms.display(3),
+            full.raster_floor.gpu_ms.display(3)
         );
         let mut head = format!("  {:<18}", "pass");
         for c in &cells {
@@ -1490,12 +1597,18 @@ fn print_scene(s: &SceneReport, plan: &Plan) {
                 if let (Some(x), Some(spread)) = (p.x_copy_floor, p.x_copy_floor_spread) {
                     line += &format!("{:>10.2}x ±{:>4.1}%", x, 100.0 * spread);
                 }
+                if let (Some(x), Some(spread)) = (p.x_raster_floor, p.x_raster_floor_spread) {
+                    line += &format!("{:>10.2}x ±{:>4.1}% (raster)", x, 100.0 * spread);
+                }
             }
             println!("{line}");
         }
         let mut line = format!("  {:<18}", "texture space");
         for c in &cells {
-            line += &format!("{:>w$.3}", c.texture_space_gpu_ms);
+            match c.texture_space_x_copy_floor {
+                Some(_) => line += &format!("{:>w$.3}", c.texture_space_gpu_ms),
+                None => line += &format!("{:>w$}", "-"),
+            }
         }
         if let Some(x) = &full.texture_space_x_copy_floor {
             line += &format!(
@@ -1538,6 +1651,12 @@ fn print_scene(s: &SceneReport, plan: &Plan) {
             sc.texture_space_gpu.exponent,
             sc.texture_space_gpu.r_squared
         );
+        if let (Some(lo), Some(hi)) = (sc.points.first(), sc.points.last()) {
+            println!(
+                "  texture-space time ~ texels^{:.3} between {}² and {}² (issue 12's target: b >= 0.95)",
+                sc.texture_space_gpu.exponent, lo.irradiance_size, hi.irradiance_size
+            );
+        }
     }
 }
 
@@ -1586,6 +1705,24 @@ fn print_floors(floors: &Floors, scenes: &[SceneReport]) {
                 c.texture_space_x_copy_floor
                     .map_or("-".into(), |x| x.display(2)),
             );
+            let final_x = c
+                .pass_ms
+                .iter()
+                .find(|p| is_camera_mesh_pass(&p.name))
+                .and_then(|p| Some((p.name.as_str(), p.x_raster_floor?, p.x_raster_floor_spread?)));
+            if let Some((name, x, spread)) = final_x {
+                println!(
+                    "  scene {}, row {}, {}: raster floor {}x{} GPU {} ms; {name} {x:.2}x ±{:.1}% \
+                     the floor",
+                    s.name,
+                    c.row,
+                    c.config,
+                    c.width,
+                    c.height,
+                    c.raster_floor.gpu_ms.display(3),
+                    100.0 * spread
+                );
+            }
         }
         if sweep > 0 {
             println!(

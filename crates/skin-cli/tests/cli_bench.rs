@@ -76,6 +76,10 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
         "fps (wall, primary)",
         "build: ",
         "copy floor GPU ms",
+        "raster floor GPU ms",
+        "final x raster floor",
+        "graph images MiB",
+        "texture-space time ~ texels^",
         "tex-space x copy floor",
         "device memory MiB",
         "GPU ms per pass",
@@ -178,6 +182,24 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
             );
         }
         assert!(f(cell, "device_memory_bytes") > 0.0, "{cell}");
+        // The graph's images: the target (128² RGBA16F) and the transients, aliased in texture
+        // space (the blur temporaries of one description share images), never more than
+        // unaliased.
+        let (graph, unaliased) = (
+            f(cell, "graph_image_bytes"),
+            f(cell, "graph_image_unaliased_bytes"),
+        );
+        assert!(graph > 128.0 * 128.0 * 8.0 && graph <= unaliased, "{cell}");
+        if method == "texture" {
+            assert!(graph < unaliased, "{cell}");
+        }
+        // The raster floor ran after the counted frame: one sample, no spread.
+        let raster = &cell["raster_floor"];
+        let raster_per_frame = raster["gpu_ms_per_frame"].as_array().unwrap();
+        assert_eq!(raster_per_frame.len(), 1, "{cell}");
+        let raster_ms = raster_per_frame[0].as_f64().unwrap();
+        assert!(raster_ms > 0.0, "{cell}");
+        assert_eq!(f(&raster["gpu_ms"], "median"), raster_ms, "{cell}");
         // The engine path: frames in flight, no allocation and no blocking call per frame.
         let p = &cell["pipelined"];
         assert_eq!(p["frames_in_flight"], 2, "{cell}");
@@ -227,6 +249,15 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
             let name = p["name"].as_str().unwrap();
             // Texture-space passes against the copy floor run right after the frame (the screen
             // method's passes run at the target's size: no copy-floor ratio).
+            // The final pass (either method's) against the raster floor run after the frame:
+            // x_raster_floor is what the JSON's ms say.
+            if name == "final" || name == "screen_final" {
+                let x = f(p, "x_raster_floor");
+                assert!((x * raster_ms - f(p, "ms")).abs() < 1e-9, "{p} vs {raster}");
+                assert_eq!(f(p, "x_raster_floor_spread"), 0.0, "{p}");
+            } else {
+                assert!(p["x_raster_floor"].is_null(), "{p}");
+            }
             if name.starts_with("tsm") || name == "final" || method == "screen" {
                 assert!(p["x_copy_floor"].is_null(), "{p}");
             } else {

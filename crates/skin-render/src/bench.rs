@@ -6,16 +6,24 @@
 //! - [`CopyFloor`]: `copy.comp` through a one-pass render graph, reading one RGBA16F texture of the
 //!   irradiance size and writing one. A blur pass reads (at least) as much and writes as much, so
 //!   this is the bandwidth floor of one blur pass.
+//! - the raster floor ([`declare_raster_floor`], a frame of its own through
+//!   `Renderer::set_raster_floor`): the mesh drawn from the camera into the frame's target with
+//!   a depth test, one texture fetch per fragment. The final pass rasterises the same mesh into
+//!   the same target, so this is its floor; what it costs above it is its shading.
 //! - [`empty_frame_ms`]: `Context::submit_and_wait` of an empty command buffer (command pool,
 //!   fence, submit, wait): the submission overhead every frame pays.
 
 use std::time::Instant;
 
-use skin_graph::{ImageRead, ImageState, ImageWrite, RenderGraph, TransientPool};
-use skin_shaders::interface::COPY;
+use skin_graph::{
+    ColorLoad, DepthLoad, ImageInfo, ImageRead, ImageState, ImageWrite, RenderGraph, TransientPool,
+};
+use skin_shaders::interface::{COPY, RASTER_FLOOR};
 use skin_vk::{vk, Context, GpuTimer, Image, ImageDesc, Pipeline, Sampler};
 
 use crate::harness::{self, Descriptor, HarnessError};
+use crate::passes::{camera_targets, FrameInputs, DEPTH};
+use crate::renderer::FrameTarget;
 use crate::scene::Scene;
 
 const RGBA16F: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
@@ -425,6 +433,49 @@ pub fn empty_frame_ms(ctx: &Context) -> Result<f64, BenchError> {
     let t = Instant::now();
     ctx.submit_and_wait(|_cmd| ())?;
     Ok(t.elapsed().as_secs_f64() * 1e3)
+}
+
+/// The raster floor's pipeline for a colour target of `format` (`camera.vert` +
+/// `raster_floor.frag`, the final pass's raster state).
+pub(crate) fn raster_floor_pipeline(
+    ctx: &Context,
+    format: vk::Format,
+) -> Result<Pipeline, HarnessError> {
+    harness::graphics_pipeline(ctx, &RASTER_FLOOR, &camera_targets(&[format]))
+}
+
+/// The raster floor as a whole frame: the pass `raster_floor` draws the mesh from the camera into
+/// `target` (cleared) with a depth test against a transient depth image, like the final pass,
+/// and samples one texture (the albedo map) per fragment.
+pub(crate) fn declare_raster_floor<'r>(
+    rg: &mut RenderGraph<'r>,
+    f: FrameInputs<'r>,
+    pipeline: &'r Pipeline,
+    target_image: &'r Image,
+    target: &FrameTarget,
+) {
+    let (w, h) = (target.extent.width, target.extent.height);
+    let mut out = rg.import_image(target_image, target.initial);
+    let mut depth = rg.create_image(ImageInfo::new("raster_floor_depth", w, h, DEPTH));
+    let mut pass = rg.add_pass("raster_floor");
+    pass.color_attachment(&mut out, ColorLoad::Clear([0.0; 4]))
+        .depth_attachment(&mut depth, DepthLoad::Clear(1.0));
+    pass.record(move |pc| {
+        pc.begin_rendering();
+        harness::bind(pc.ctx, pc.cmd, pipeline);
+        harness::push_descriptors(
+            pc.ctx,
+            pc.cmd,
+            pipeline,
+            &[
+                Descriptor::Uniform(f.uniforms),
+                Descriptor::Sampled(f.textures.albedo.view, f.linear),
+            ],
+        );
+        f.draw_mesh(pc.ctx, pc.cmd);
+        pc.end_rendering();
+    });
+    rg.export_image(out, target.final_state);
 }
 
 /// One run of the copy floor.

@@ -67,7 +67,7 @@ use std::time::Instant;
 
 use skin_graph::{execute, GraphCache, Handle, Image as GraphImage, ImageInfo, RenderGraph};
 use skin_shaders::interface::{ScreenUniforms, MAX_GAUSSIANS};
-use skin_vk::{vk, Buffer, Context, FrameRing, Image, ImageDesc, Sampler, SamplerDesc};
+use skin_vk::{vk, Buffer, Context, FrameRing, Image, ImageDesc, Pipeline, Sampler, SamplerDesc};
 
 use crate::display::FrameDisplay;
 pub use crate::display::{display_sources, Display};
@@ -278,6 +278,10 @@ pub struct Renderer {
     graph_memory: GraphMemory,
     /// Transient images with disjoint lifetimes share device images (the default).
     aliasing: bool,
+    /// Frames are the bench's raster floor instead ([`Renderer::set_raster_floor`]).
+    raster_floor: bool,
+    /// Its pipelines, per target format, built when first used.
+    raster_floor_pipelines: Vec<(vk::Format, Pipeline)>,
     /// How recorded frames reach their target (`None`: linear radiance, no display pass).
     display: Option<Display>,
 }
@@ -377,6 +381,8 @@ impl Renderer {
             last_graph: String::new(),
             graph_memory: GraphMemory::default(),
             aliasing: true,
+            raster_floor: false,
+            raster_floor_pipelines: Vec::new(),
             display: None,
         })
     }
@@ -419,6 +425,14 @@ impl Renderer {
     /// the same pictures with more memory, for comparing the two.
     pub fn set_transient_aliasing(&mut self, on: bool) {
         self.aliasing = on;
+    }
+
+    /// Record the bench's raster floor instead of the frame (`skin bench`; see
+    /// [`crate::bench::declare_raster_floor`]): the mesh drawn from the camera into the same
+    /// target with a depth test, one texture fetch per fragment, timed as the pass
+    /// `raster_floor`. Off again, frames are the scene's.
+    pub fn set_raster_floor(&mut self, on: bool) {
+        self.raster_floor = on;
     }
 
     /// Show frames through a display ([`Display`]: the final image or an intermediate, an
@@ -810,6 +824,9 @@ impl Renderer {
     /// frames recorded into a caller's command buffers must have finished.
     pub fn destroy(self, ctx: &Context) {
         self.ring.destroy(ctx);
+        for (_, p) in self.raster_floor_pipelines {
+            ctx.destroy_pipeline(p);
+        }
         self.slots.destroy(ctx);
         self.output.destroy(ctx);
         self.res.destroy(ctx);
@@ -928,6 +945,15 @@ impl Renderer {
         if screen {
             pipelines.screen.ensure(ctx, target.format)?;
         }
+        if self.raster_floor
+            && !self
+                .raster_floor_pipelines
+                .iter()
+                .any(|(f, _)| *f == target.format)
+        {
+            let p = crate::bench::raster_floor_pipeline(ctx, target.format)?;
+            self.raster_floor_pipelines.push((target.format, p));
+        }
         let slot_index = self.slots.claim(ctx, frame)?;
 
         let state = &self.state;
@@ -968,7 +994,21 @@ impl Renderer {
             .map(|d| FrameDisplay::new(d, state, target));
         // A display (the viewer's tone-mapped view) applies to texture-space frames; a screen
         // frame writes its radiance straight into the target.
+        let raster_floor = self
+            .raster_floor_pipelines
+            .iter()
+            .find(|(f, _)| self.raster_floor && *f == target.format);
         match res.pipelines.screen.for_frame(target.format) {
+            _ if raster_floor.is_some() => {
+                let (_, pipeline) = raster_floor.expect("checked");
+                crate::bench::declare_raster_floor(
+                    &mut rg,
+                    inputs,
+                    pipeline,
+                    &target_image,
+                    target,
+                );
+            }
             Some(pipelines) if screen => {
                 let s = ScreenInputs {
                     pipelines,

@@ -105,6 +105,14 @@ pub const FINAL: Program = Program {
     ],
     push_constant_bytes: 0,
 };
+/// The bench's raster floor of the final pass (`skin_render::bench`): the mesh from the camera,
+/// one sampled texture.
+pub const RASTER_FLOOR: Program = Program {
+    name: "raster-floor",
+    modules: &["camera.vert", "raster_floor.frag"],
+    bindings: &[b(0, U, 1), b(1, S, 1)],
+    push_constant_bytes: 0,
+};
 /// The viewer's display pass (`skin_render::display`): one image of the frame through exposure,
 /// a tone curve and the sRGB encoding into the target.
 pub const DISPLAY: Program = Program {
@@ -176,6 +184,7 @@ pub const PROGRAMS: &[Program] = &[
     DILATE,
     COPY,
     FINAL,
+    RASTER_FLOOR,
     DISPLAY,
     PROOF_MESH,
     PROOF_COMPOSITE,
