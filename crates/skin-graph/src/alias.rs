@@ -20,12 +20,14 @@ use crate::compile::{PlannedKind, PlannedResource};
 use crate::decl::ImageInfo;
 
 /// One device image of a compiled graph, behind one or more transients (`members`, in order of
-/// first use; each takes the image over from the one before it).
+/// first use; each takes the image over from the one before it). With aliasing on, its usage is
+/// the union over every transient of its description in the graph (so the pool's keys do not
+/// depend on how members are grouped).
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct PhysicalImage {
     /// The description; its name is the first member's.
     pub info: ImageInfo,
-    /// The union of the members' inferred usages.
+    /// At least the union of the members' inferred usages (see above).
     pub usage: vk::ImageUsageFlags,
     /// Resource ids of the transients it holds.
     pub members: Vec<u32>,
@@ -112,6 +114,22 @@ pub(crate) fn alias_transients(
             }
         };
         resources[r].physical = Some(slot as u32);
+    }
+    if share {
+        // One usage per description: the union over every transient of it. A graph whose shape
+        // changes (a Gaussian fewer, seams off) then asks the pool for the images it already
+        // holds, instead of new ones for each new grouping of members' usages.
+        let union_of = |k| {
+            images
+                .iter()
+                .filter(|p| key(&p.info) == k)
+                .fold(vk::ImageUsageFlags::empty(), |u, p| u | p.usage)
+        };
+        let unions: Vec<vk::ImageUsageFlags> =
+            images.iter().map(|p| union_of(key(&p.info))).collect();
+        for (p, u) in images.iter_mut().zip(unions) {
+            p.usage = u;
+        }
     }
     images
 }
