@@ -178,8 +178,9 @@ pub fn configure(
 
 /// One side of `skin bench --compare A B`: render settings changed on top of the benched scene,
 /// written `key=value[,key=value...]` (or `scene` for the scene as it is). Keys: the `[render]`
-/// switches `tsm`, `stretch`, `seams`, `specular` (`on`/`off`/`true`/`false`) and sizes
-/// `irradiance_size`, `shadow_size` (texels).
+/// switches `tsm`, `stretch`, `seams`, `specular` (`on`/`off`/`true`/`false`), sizes
+/// `irradiance_size`, `shadow_size` (texels), and the renderer's `aliasing` of the frame graph's
+/// transients (`Renderer::set_transient_aliasing`; not a scene setting).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Variant {
     /// The text it was parsed from (how it is named in the output).
@@ -195,16 +196,18 @@ pub enum VariantKey {
     Specular,
     IrradianceSize,
     ShadowSize,
+    Aliasing,
 }
 
 impl VariantKey {
-    const ALL: [(&'static str, VariantKey); 6] = [
+    const ALL: [(&'static str, VariantKey); 7] = [
         ("tsm", VariantKey::Tsm),
         ("stretch", VariantKey::Stretch),
         ("seams", VariantKey::Seams),
         ("specular", VariantKey::Specular),
         ("irradiance_size", VariantKey::IrradianceSize),
         ("shadow_size", VariantKey::ShadowSize),
+        ("aliasing", VariantKey::Aliasing),
     ];
 
     fn is_switch(self) -> bool {
@@ -276,9 +279,18 @@ impl Variant {
                 VariantKey::Specular => r.specular = v != 0,
                 VariantKey::IrradianceSize => r.irradiance_size = v,
                 VariantKey::ShadowSize => r.shadow_size = v,
+                VariantKey::Aliasing => {}
             }
         }
         out
+    }
+
+    /// Whether the renderer aliases the frame graph's transients (default on).
+    pub fn aliasing(&self) -> bool {
+        self.settings
+            .iter()
+            .find(|(key, _)| *key == VariantKey::Aliasing)
+            .is_none_or(|&(_, v)| v != 0)
     }
 }
 
@@ -735,6 +747,10 @@ mod tests {
         assert_eq!(s.render.tsm, scene.render.tsm);
         assert_eq!(s.lights, scene.lights);
         assert_eq!(Variant::parse("scene").unwrap().apply(&scene), scene);
+        // aliasing is the renderer's, not the scene's.
+        let off = Variant::parse("aliasing=off").unwrap();
+        assert!(!off.aliasing() && Variant::parse("scene").unwrap().aliasing());
+        assert_eq!(off.apply(&scene), scene);
         for (text, needle) in [
             ("seams", "key=value"),
             ("blur=on", "unknown key \"blur\""),
