@@ -24,6 +24,7 @@ pub mod screen_kernel;
 pub mod tables;
 mod target;
 pub mod texels;
+pub mod texture_gutter;
 pub mod transmission;
 
 pub use material::{MaterialError, ResolvedMaterial};

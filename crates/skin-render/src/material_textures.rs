@@ -1,7 +1,9 @@
 //! The material's textures on the device: albedo, normal and specular maps (with full mip chains,
 //! since the final pass minifies them), the Beckmann and rho_dt lookup tables ([`crate::tables`])
 //! and a black texture for unused slots. Files are read into [`TextureTexels`] first, so that a
-//! bad file is reported before any device object exists.
+//! bad file is reported before any device object exists. Maps read from files have their gutters
+//! (texels outside every UV triangle of the mesh) filled from the islands next to them
+//! ([`crate::texture_gutter`]); texels given in memory and the procedural albedo are used as given.
 
 use std::sync::Arc;
 
@@ -12,6 +14,7 @@ use crate::harness;
 use crate::material::{
     AlbedoSource, MapSource, MaterialDesc, ResolvedMaterial, TexelFormat, TexelImage,
 };
+use crate::mesh::Mesh;
 use crate::renderer::RenderError;
 use crate::tables::{self, Table2D};
 use crate::transmission::{transmission_texels, TransmissionTexels};
@@ -38,16 +41,18 @@ pub(crate) struct TextureTexels {
 }
 
 impl TextureTexels {
-    /// Reads the material's maps (errors name the file) and computes the tables, the
-    /// thin-region weights from `desc` resolved as `material`.
+    /// Reads the material's maps (errors name the file; gutters dilated over `mesh`'s UV
+    /// triangles) and computes the tables, the thin-region weights from `desc` resolved as
+    /// `material`.
     pub fn load(
         desc: &MaterialDesc,
         material: &ResolvedMaterial,
+        mesh: &Mesh,
     ) -> Result<TextureTexels, RenderError> {
         Ok(TextureTexels {
-            albedo: albedo_texels(&material.albedo)?,
-            normal: normal_texels(&material.normal_map)?,
-            specular: specular_texels(&material.specular_map)?,
+            albedo: albedo_texels(&material.albedo, mesh)?,
+            normal: normal_texels(&material.normal_map, mesh)?,
+            specular: specular_texels(&material.specular_map, mesh)?,
             beckmann: tables::beckmann_table(tables::BECKMANN_WIDTH, tables::BECKMANN_HEIGHT)?,
             rho_dt: tables::rho_dt_table(tables::RHO_DT_SIZE)?,
             transmission: transmission_texels(desc, material)?,
@@ -55,11 +60,19 @@ impl TextureTexels {
     }
 }
 
-/// The albedo: an sRGB colour map, the procedural skin, or a constant.
-pub(crate) fn albedo_texels(albedo: &AlbedoSource) -> Result<MapTexels, RenderError> {
+/// A map file, its gutters dilated over `mesh`'s UV triangles.
+fn map_file(path: &std::path::Path, srgb: bool, mesh: &Mesh) -> Result<MapTexels, RenderError> {
+    let mut texture = skin_io::load_texture_rgba8(path, srgb)?;
+    crate::texture_gutter::dilate_gutters(&mut texture, mesh);
+    Ok(MapTexels::Image(texture))
+}
+
+/// The albedo: an sRGB colour map (gutters dilated over `mesh`), the procedural skin, or a
+/// constant.
+pub(crate) fn albedo_texels(albedo: &AlbedoSource, mesh: &Mesh) -> Result<MapTexels, RenderError> {
     Ok(match albedo {
         AlbedoSource::Constant(c) => MapTexels::Constant([c[0], c[1], c[2], 1.0]),
-        AlbedoSource::Map(path) => MapTexels::Image(skin_io::load_texture_rgba8(path, true)?),
+        AlbedoSource::Map(path) => map_file(path, true, mesh)?,
         AlbedoSource::ProceduralSkin => MapTexels::Image(crate::material::procedural_skin_albedo(
             PROCEDURAL_ALBEDO_SIZE,
         )?),
@@ -67,23 +80,34 @@ pub(crate) fn albedo_texels(albedo: &AlbedoSource) -> Result<MapTexels, RenderEr
     })
 }
 
-/// A linear map (a UNORM file, or texels in memory), or `default` without one.
-fn linear_texels(map: &Option<MapSource>, default: [f32; 4]) -> Result<MapTexels, RenderError> {
+/// A linear map (a UNORM file, gutters dilated over `mesh`, or texels in memory), or `default`
+/// without one.
+fn linear_texels(
+    map: &Option<MapSource>,
+    default: [f32; 4],
+    mesh: &Mesh,
+) -> Result<MapTexels, RenderError> {
     Ok(match map {
-        Some(MapSource::File(p)) => MapTexels::Image(skin_io::load_texture_rgba8(p, false)?),
+        Some(MapSource::File(p)) => map_file(p, false, mesh)?,
         Some(MapSource::Memory(texels)) => MapTexels::Memory(texels.clone()),
         None => MapTexels::Constant(default),
     })
 }
 
 /// The tangent-space normal map; without one the flat normal (0, 0, 1).
-pub(crate) fn normal_texels(map: &Option<MapSource>) -> Result<MapTexels, RenderError> {
-    linear_texels(map, [0.5, 0.5, 1.0, 1.0])
+pub(crate) fn normal_texels(
+    map: &Option<MapSource>,
+    mesh: &Mesh,
+) -> Result<MapTexels, RenderError> {
+    linear_texels(map, [0.5, 0.5, 1.0, 1.0], mesh)
 }
 
 /// The specular intensity map; without one 1 (rho_s as given).
-pub(crate) fn specular_texels(map: &Option<MapSource>) -> Result<MapTexels, RenderError> {
-    linear_texels(map, [1.0; 4])
+pub(crate) fn specular_texels(
+    map: &Option<MapSource>,
+    mesh: &Mesh,
+) -> Result<MapTexels, RenderError> {
+    linear_texels(map, [1.0; 4], mesh)
 }
 
 /// The material's textures and lookup tables (sampled by the irradiance and final passes).

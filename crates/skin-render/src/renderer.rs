@@ -313,7 +313,7 @@ impl Renderer {
         let mesh = scene.mesh_for_frame(&base_mesh, 0)?;
         // Everything that reads user files runs before any device object exists, so a bad file
         // returns its error without leaking pipelines or images.
-        let texels = TextureTexels::load(&scene.material, &material)?;
+        let texels = TextureTexels::load(&scene.material, &material, &base_mesh)?;
         let state = FrameState::new(scene, material, mesh)?;
 
         let pipelines = Pipelines::new(ctx, scene.render.seams)?;
@@ -563,13 +563,13 @@ impl Renderer {
         let old = &self.state.material;
         // Files first (no device object yet), then uploads (undone on failure), then the swap.
         let albedo = (material.albedo != old.albedo)
-            .then(|| material_textures::albedo_texels(&material.albedo))
+            .then(|| material_textures::albedo_texels(&material.albedo, &self.base_mesh))
             .transpose()?;
         let normal = (material.normal_map != old.normal_map)
-            .then(|| material_textures::normal_texels(&material.normal_map))
+            .then(|| material_textures::normal_texels(&material.normal_map, &self.base_mesh))
             .transpose()?;
         let specular = (material.specular_map != old.specular_map)
-            .then(|| material_textures::specular_texels(&material.specular_map))
+            .then(|| material_textures::specular_texels(&material.specular_map, &self.base_mesh))
             .transpose()?;
         // The thin-region weights follow the profile and its Gaussians.
         let profile_changed = desc.profile != self.state.scene.material.profile
