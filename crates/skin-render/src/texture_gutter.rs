@@ -2,24 +2,26 @@
 //! islands next to them, so that bilinear filtering and mip levels near an island's border read
 //! the island's colour instead of the map's (often black) background.
 //!
-//! A scanned head's colour map leaves black between its UV islands. The final pass samples the map
-//! bilinearly and through its mip chain, so a point just inside an island's border mixes in up to
-//! half a texel of gutter at level 0 and ever more at coarser levels: dark lines along nostrils,
-//! eyelids and ears. Painting tools "bleed" the islands outwards for this reason; this module does
+//! Many maps leave black (or another background) between their UV islands. The final pass samples
+//! the maps bilinearly and through their mip chains, so a point just inside an island's border
+//! mixes in up to half a texel of gutter at level 0 and ever more at coarser levels: dark lines
+//! along the seams. Painting tools "bleed" the islands outwards for this reason (the head scan's
+//! maps are padded so, apart from a few black patches of its specular map); this module does
 //! the same at load time, using the mesh's own UV triangles as the coverage mask:
 //!
 //! 1. Coverage: a texel is inside an island when its centre lies in (or on the edge of) a UV
 //!    triangle (the rasterisation rule of texture-space passes, [`uv_coverage`]).
 //! 2. Rings: [`DILATION_RINGS`] times, every uncovered texel next to covered ones (8-neighbourhood)
 //!    takes their mean, and counts as covered for the next ring (iterative dilation: sharp colour
-//!    continuation where bilinear and the first mip levels read).
+//!    continuation where bilinear and the first mip levels read). A texel already within
+//!    [`PAINTED_TOLERANCE`] of that mean is a painted padding and keeps its value.
 //! 3. Push-pull (Gortler et al., "The Lumigraph", SIGGRAPH 1996, section 3.2 "pull-push"): the
 //!    remaining gutter takes the coverage-weighted mean of the coarsest 2^k x 2^k block around it
 //!    that holds covered texels, so that no texel keeps the background and every mip level is a
 //!    mean of island colours.
 //!
 //! Means are taken in linear values (sRGB maps are decoded first), as the GPU averages its mips.
-//! Covered texels are never written: they stay bit-for-bit as loaded.
+//! Covered texels, and kept padding, are never written: they stay bit-for-bit as loaded.
 
 use skin_io::Texture;
 
@@ -29,11 +31,23 @@ use crate::mesh::Mesh;
 /// the border, mip level k reads 2^k; four rings keep levels 0 to 2 continuous with the island.
 pub const DILATION_RINGS: usize = 4;
 
+/// A ring texel within this (linear, every channel) of its covered neighbours' mean is a gutter
+/// already painted as the island's continuation (the head scan's maps are padded so: the colour
+/// map continues the skin past its seams) and is kept; a background (black, grey, anything else)
+/// differs by more and is replaced.
+pub const PAINTED_TOLERANCE: f32 = 0.1;
+
+/// One level of the push-pull pyramid: width, height, (weighted sum, weight) per texel.
+type PyramidLevel = (usize, usize, Vec<([f32; 4], f32)>);
+
 /// What [`dilate_gutters`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct GutterStats {
     /// Texels inside UV triangles (left unchanged).
     pub covered: usize,
+    /// Gutter texels of the rings already within [`PAINTED_TOLERANCE`] of their covered
+    /// neighbours' mean (a painted continuation of the island, kept as they are).
+    pub kept: usize,
     /// Texels filled by the rings of dilation.
     pub dilated: usize,
     /// Texels filled by push-pull.
@@ -96,6 +110,7 @@ pub fn dilate_gutters(texture: &mut Texture, mesh: &Mesh) -> GutterStats {
     let n_covered = covered.iter().filter(|c| **c).count();
     let mut stats = GutterStats {
         covered: n_covered,
+        kept: 0,
         dilated: 0,
         pushed: 0,
     };
@@ -122,7 +137,8 @@ pub fn dilate_gutters(texture: &mut Texture, mesh: &Mesh) -> GutterStats {
         .chunks_exact(4)
         .map(|p| std::array::from_fn(|c| decode(p[c], c)))
         .collect();
-    let original = covered.clone();
+    // Texels written back at the end: the rings' replaced texels and everything push-pull fills.
+    let mut filled = vec![false; w * h];
 
     // Rings of iterative dilation.
     for _ in 0..DILATION_RINGS {
@@ -143,23 +159,32 @@ pub fn dilate_gutters(texture: &mut Texture, mesh: &Mesh) -> GutterStats {
                     }
                 }
                 if n > 0 {
-                    ring.push((y * w + x, sum.map(|s| s / n as f32)));
+                    let mean = sum.map(|s| s / n as f32);
+                    let own = linear[y * w + x];
+                    // A gutter already painted as the island's continuation is kept.
+                    let painted = (0..4).all(|c| (own[c] - mean[c]).abs() <= PAINTED_TOLERANCE);
+                    ring.push((y * w + x, if painted { own } else { mean }, painted));
                 }
             }
         }
         if ring.is_empty() {
             break;
         }
-        stats.dilated += ring.len();
-        for (i, value) in ring {
-            linear[i] = value;
+        for (i, value, painted) in ring {
+            if painted {
+                stats.kept += 1;
+            } else {
+                stats.dilated += 1;
+                linear[i] = value;
+                filled[i] = true;
+            }
             covered[i] = true;
         }
     }
 
     // Push-pull for the rest: pull coverage-weighted sums up a pyramid of 2x2 blocks, then give
     // each uncovered texel the mean of its block at the finest level that has any coverage.
-    let mut levels: Vec<(usize, usize, Vec<([f32; 4], f32)>)> = vec![(
+    let mut levels: Vec<PyramidLevel> = vec![(
         w,
         h,
         linear
@@ -187,7 +212,7 @@ pub fn dilate_gutters(texture: &mut Texture, mesh: &Mesh) -> GutterStats {
             continue;
         }
         let (x, y) = (i % w, i / w);
-        let filled = levels
+        let fill = levels
             .iter()
             .enumerate()
             .skip(1)
@@ -195,17 +220,21 @@ pub fn dilate_gutters(texture: &mut Texture, mesh: &Mesh) -> GutterStats {
                 let (sum, wgt) = l[(y >> k) * lw + (x >> k)];
                 (wgt > 0.0).then(|| sum.map(|s| s / wgt))
             });
-        if let Some(value) = filled {
+        if let Some(value) = fill {
             linear[i] = value;
+            filled[i] = true;
             stats.pushed += 1;
         }
     }
 
-    for (i, p) in linear.iter().enumerate() {
-        if !original[i] {
-            for c in 0..4 {
-                texture.rgba8[i * 4 + c] = encode(p[c], c);
-            }
+    for ((p, out), _) in linear
+        .iter()
+        .zip(texture.rgba8.chunks_exact_mut(4))
+        .zip(&filled)
+        .filter(|(_, f)| **f)
+    {
+        for (c, o) in out.iter_mut().enumerate() {
+            *o = encode(p[c], c);
         }
     }
     stats

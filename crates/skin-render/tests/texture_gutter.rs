@@ -204,11 +204,14 @@ fn dilation_keeps_island_texels_and_continues_their_colour_across_the_border() {
         .count();
     assert_eq!(stats.covered, n_island);
     assert_eq!(
-        stats.covered + stats.dilated + stats.pushed,
+        stats.covered + stats.kept + stats.dilated + stats.pushed,
         (SIZE * SIZE) as usize,
         "every gutter texel is filled: {stats:?}"
     );
-    assert!(stats.dilated > 0 && stats.pushed > 0, "{stats:?}");
+    assert!(
+        stats.dilated > 0 && stats.pushed > 0 && stats.kept == 0,
+        "{stats:?}"
+    );
 
     // Island texels bit-for-bit.
     for i in 0..(SIZE * SIZE) as usize {
@@ -277,4 +280,41 @@ fn a_mesh_that_covers_the_whole_map_leaves_it_unchanged() {
     let stats = dilate_gutters(&mut after, &m);
     assert_eq!(stats.covered, (SIZE * SIZE) as usize);
     assert_eq!(after.rgba8, before.rgba8);
+}
+
+/// A gutter already painted as the island's continuation (here: two texels around the red square
+/// in a slightly different red, black beyond) is kept bit-for-bit; the black beyond is filled.
+#[test]
+fn a_painted_padding_is_kept() {
+    let padding = [210, 66, 44, 255];
+    let padded = |x: u32, y: u32| (6..26).contains(&x) && (6..26).contains(&y);
+    let mut before = texture();
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            if island(x, y).is_none() && padded(x, y) && x < 25 {
+                let i = 4 * (y * SIZE + x) as usize;
+                before.rgba8[i..i + 4].copy_from_slice(&padding);
+            }
+        }
+    }
+    let mut after = before.clone();
+    let stats = dilate_gutters(&mut after, &mesh());
+    eprintln!("painted padding: {stats:?}");
+    let mut kept = 0;
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let i = 4 * (y * SIZE + x) as usize;
+            if island(x, y).is_none() && padded(x, y) && x < 25 {
+                assert_eq!(after.rgba8[i..i + 4], padding, "padding texel ({x}, {y})");
+                kept += 1;
+            } else if island(x, y).is_none() {
+                assert_ne!(
+                    after.rgba8[i..i + 3],
+                    [0, 0, 0],
+                    "black texel ({x}, {y}) left"
+                );
+            }
+        }
+    }
+    assert_eq!(stats.kept, kept, "{stats:?}");
 }
