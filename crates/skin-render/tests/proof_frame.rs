@@ -77,6 +77,12 @@ fn max_rgb(a: &[f32]) -> f32 {
         .fold(0.0, f32::max)
 }
 
+fn min_rgb(a: &[f32]) -> f32 {
+    a.chunks_exact(4)
+        .flat_map(|p| p[..3].iter().copied())
+        .fold(f32::INFINITY, f32::min)
+}
+
 /// Spacing of f16 values at |v| (one unit in the last place).
 fn ulp16(v: f32) -> f32 {
     let v = v.abs().max(f32::from(f16::MIN_POSITIVE));
@@ -115,26 +121,37 @@ fn proof_frame_matches_cpu_replica_and_reaches_steady_state() {
     let v_cpu = replica_pass(&quantise_f16(&u_cpu), Axis::V, SIGMA);
     let v_err = max_rgb_diff(&v_cpu, &out.blurred) / peak;
     // A true Gaussian of variance sigma^2 per axis (what the 7-tap chain approximates).
+    // Its errors relative to the image's contrast (max - min over RGB), not its level.
     let g_cpu = gaussian_blur(&sharp, (SIGMA * SIGMA) as f64);
-    let g_err = max_rgb_diff(&g_cpu, &out.blurred) / peak;
-    let g_rms = rms_rgb_diff(&g_cpu, &out.blurred) / peak;
-    let sharp_rms = rms_rgb_diff(&g_cpu, &out.sharp) / peak;
+    let contrast = peak - min_rgb(&out.sharp);
+    let g_err = max_rgb_diff(&g_cpu, &out.blurred) / contrast;
+    let g_rms = rms_rgb_diff(&g_cpu, &out.blurred) / contrast;
+    let sharp_rms = rms_rgb_diff(&g_cpu, &out.sharp) / contrast;
     println!(
         "blur {SIZE}x{SIZE}, sigma {SIGMA} texels: max |GPU - replica| / max = U {u_err:.2e}, \
-         U+V {v_err:.2e}; GPU vs true Gaussian / max: max {g_err:.2e}, rms {g_rms:.2e} \
-         (unblurred image vs true Gaussian: rms {sharp_rms:.2e})"
+         U+V {v_err:.2e}; GPU vs true Gaussian / contrast ({contrast:.3}): max {g_err:.2e}, rms \
+         {g_rms:.2e} (unblurred image vs true Gaussian: rms {sharp_rms:.2e})"
     );
     assert!(u_err < REPLICA_TOL, "U pass vs replica: {u_err}");
     assert!(v_err < REPLICA_TOL, "U+V vs replica: {v_err}");
-    // Seven taps 0.96 sigma apart undersample hard edges (checker squares, the sphere's rim):
-    // at an edge the 7-tap response is a staircase of steps up to w_0 = 0.38 wide, smoothed only
-    // by the bilinear footprint, so single pixels differ from the true Gaussian by ~0.1-0.2 of
-    // the contrast. The RMS error must be far below the unblurred image's.
+    // Against the true Gaussian, relative to the image's contrast (0.88), measured on lavapipe:
+    // rms 1.06e-2 (the unblurred image: 9.27e-2), max 0.161. Seven taps 0.96 sigma apart
+    // undersample hard edges (checker squares, the sphere's rim): at an edge the 7-tap response is
+    // a staircase of steps up to w_0 = 0.38 wide, smoothed only by the bilinear footprint, so
+    // single pixels differ from the true Gaussian by ~0.16 of the contrast whatever the
+    // implementation; that bound stays at 0.25 (1.55x), the rms at 2.4x.
+    assert!(
+        g_rms < 0.025,
+        "7-tap chain vs true Gaussian: rms {g_rms} of the contrast"
+    );
     assert!(
         g_rms < 0.25 * sharp_rms,
-        "7-tap chain vs true Gaussian: rms {g_rms}"
+        "7-tap chain vs true Gaussian: rms {g_rms}, not far below the unblurred image's {sharp_rms}"
     );
-    assert!(g_err < 0.25, "7-tap chain vs true Gaussian: max {g_err}");
+    assert!(
+        g_err < 0.25,
+        "7-tap chain vs true Gaussian: max {g_err} of the contrast"
+    );
     assert!(out.blurred.chunks_exact(4).all(|p| p[3] == 1.0), "alpha");
 
     // Composite: one f32 multiply-add of f16 inputs, rounded once to f16.
