@@ -6,7 +6,7 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use common::{build_static_lib, plane_expected, scratch, CRATE, NATIVE_LIBS};
+use common::{build_static_lib, plane_expected, scratch, CRATE, NATIVE_LIBS, PLANE_TOL};
 
 #[test]
 fn the_header_compiles_as_strict_c_and_cpp() {
@@ -224,9 +224,10 @@ fn the_c_example_links_against_the_static_library_and_renders_the_plane() {
     assert_eq!(line("size "), vec![64.0, 64.0]);
     let centre = line("center ");
     let want = plane_expected();
-    for c in 0..3 {
-        let rel = (centre[c] - want[c]).abs() / want[c];
-        assert!(rel <= 0.02, "C centre {centre:?} vs Rd E/pi {want:?}");
+    let rel = [0, 1, 2].map(|c| (centre[c] - want[c]).abs() / want[c]);
+    println!("C centre {centre:?} vs Rd E/pi {want:?}: relative {rel:?}");
+    for r in rel {
+        assert!(r <= PLANE_TOL, "C centre {centre:?} vs Rd E/pi {want:?}");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

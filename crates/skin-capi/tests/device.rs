@@ -35,7 +35,7 @@ fn plane_under_a_directional_light_reflects_rd_e_over_pi() {
         info.graph_cache_hit, 0,
         "the first frame compiles its graph"
     );
-    let (centre, worst) = check_plane(w, h, &rgba, 0.02);
+    let (centre, worst) = check_plane(w, h, &rgba, PLANE_TOL);
     eprintln!(
         "plane centre {centre:?}, Rd E/pi {:?}, worst {:.3} %",
         plane_expected(),
@@ -226,7 +226,7 @@ fn argument_errors_on_a_live_context_name_the_argument() {
             [0.0; 3],
             "nothing past the frame is written"
         );
-        check_plane(64, 64, &rgba, 0.02);
+        check_plane(64, 64, &rgba, PLANE_TOL);
 
         expect_ok(skin_renderer_destroy(r));
         expect_ok(skin_context_destroy(ctx));
@@ -292,7 +292,7 @@ fn an_engines_handles_render_the_same_and_are_left_alive() {
         expect_ok(unsafe { skin_context_create_external(&h, &mut ctx) });
         let r = renderer_from_toml(ctx, PLANE_SCENE);
         let (w, h, rgba, _) = render(r, 0);
-        check_plane(w, h, &rgba, 0.02);
+        check_plane(w, h, &rgba, PLANE_TOL);
         // SAFETY: live, destroyed once, renderer first.
         unsafe {
             expect_ok(skin_renderer_destroy(r));

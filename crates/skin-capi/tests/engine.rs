@@ -1,5 +1,6 @@
 //! skin as an engine uses it: `examples/c/engine.c`, compiled as strict C99 against `skin.h` and
-//! `libskin_capi.a`, creates its own instance (with its own messenger: validation + synchronization
+//! linked against the shared library `libskin_capi.so` (what the README recommends; the static
+//! library is linked by `c_example.rs`), creates its own instance (with its own messenger: validation + synchronization
 //! validation), device, two target images, command buffers and fences on lavapipe, and has skin
 //! record 8 frames into them with 2 in flight while it moves the camera and deforms the mesh. It
 //! checks the misuse an engine could make along the way (documented codes, no crash), that steady
@@ -13,7 +14,7 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use common::{build_static_lib, scratch, CRATE, NATIVE_LIBS};
+use common::{build_static_lib, scratch, CRATE};
 use skin_render::material::{AlbedoSource, MaterialDesc, ProfileSource};
 use skin_render::renderer::{FrameOptions, Renderer};
 use skin_render::scene::{Camera, Environment, EnvironmentSource, Light, MeshSource};
@@ -126,6 +127,12 @@ fn reference_scene(d: &Dump) -> Scene {
 #[test]
 fn an_engine_records_skin_frames_into_its_own_images_with_two_in_flight() {
     let lib = build_static_lib();
+    let lib_dir = lib.parent().expect("the library's folder");
+    assert!(
+        lib.with_extension("so").is_file(),
+        "no libskin_capi.so next to {}",
+        lib.display()
+    );
     let dir = scratch("engine");
     let exe = dir.join("engine");
     let cc = Command::new("cc")
@@ -142,15 +149,32 @@ fn an_engine_records_skin_frames_into_its_own_images_with_two_in_flight() {
         .arg(Path::new(CRATE).join("examples/c/engine.c"))
         .arg("-o")
         .arg(&exe)
-        .arg(&lib)
+        // The shared library: `-lskin_capi` finds libskin_capi.so before the .a next to it (ld's
+        // default -Bdynamic), the rpath finds it at run time; it needs no system libraries of
+        // its own on the command line (the .a does: c_example.rs).
+        .arg("-L")
+        .arg(lib_dir)
+        .arg("-lskin_capi")
+        .arg(format!("-Wl,-rpath,{}", lib_dir.display()))
         .arg("-lvulkan")
-        .args(NATIVE_LIBS)
+        .arg("-lm") // engine.c's own sinf / cosf
         .output()
         .expect("run cc");
     assert!(
         cc.status.success(),
         "compile engine.c: {}",
         String::from_utf8_lossy(&cc.stderr)
+    );
+    // It really is dynamically linked to skin.
+    let dynamic = Command::new("readelf")
+        .args(["-d"])
+        .arg(&exe)
+        .output()
+        .expect("run readelf (binutils)");
+    let dynamic = String::from_utf8_lossy(&dynamic.stdout);
+    assert!(
+        dynamic.contains("Shared library: [libskin_capi.so]"),
+        "engine is not linked against libskin_capi.so:\n{dynamic}"
     );
     let dump_path = dir.join("engine.bin");
     skin_vk::testing::ensure_xdg_runtime_dir();

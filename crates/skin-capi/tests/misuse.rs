@@ -1043,7 +1043,7 @@ impl Fuzz<'_> {
             match op {
                 0 if self.live.len() < 2 && self.creates < 8 => {
                     self.creates += 1;
-                    let text = CString::new(common::world::SMALL_SCENE).unwrap();
+                    let text = CString::new(common::world::SMALL_SCENE.as_str()).unwrap();
                     let mut out = ptr::null_mut();
                     let s =
                         skin_renderer_create_from_toml(w.ctx, text.as_ptr(), ptr::null(), &mut out);
@@ -1240,7 +1240,7 @@ fn plane_vertices() -> u32 {
     static N: OnceLock<u32> = OnceLock::new();
     *N.get_or_init(|| {
         let scene = skin_render::Scene::from_toml_str(
-            common::world::SMALL_SCENE,
+            &common::world::SMALL_SCENE,
             std::path::Path::new("."),
             "small",
         )
@@ -1313,8 +1313,8 @@ fn call_sequences() {
 
 /// `skin_renderer_submit` with the engine's semaphores: frame 0 signals a binary semaphore that
 /// frame 1 waits on, frame 1 signals a second one that frame 2 waits on. Validation reports a wait
-/// on a binary semaphore with no signal pending, so the signals really were submitted. (The test
-/// context does not enable timelineSemaphore, so timeline values are not exercised here.)
+/// on a binary semaphore with no signal pending, so the signals really were submitted. (Timeline
+/// values: the next test.)
 #[test]
 fn submit_waits_on_and_signals_the_engines_semaphores() {
     let world = World::new("capi submit semaphores");
@@ -1388,6 +1388,106 @@ fn submit_waits_on_and_signals_the_engines_semaphores() {
         expect_ok(skin_renderer_destroy(r));
         d.destroy_semaphore(binary, None);
         d.destroy_semaphore(second, None);
+    }
+    world.finish();
+}
+
+/// `skin_renderer_submit` with an engine's timeline semaphore (the owner's device enables
+/// timelineSemaphore where supported): frame 0 waits for value 1, which the host signals only after
+/// checking that the frame has not run (the counter stays 0: it would be 2 had the wait been
+/// dropped), and signals value 2, which the host then waits for; frame 1 waits for 2 (already
+/// reached) and signals 5. The counter values read back are exactly the signalled ones, and the
+/// engine's messenger (sync validation) sees nothing.
+#[test]
+fn submit_honours_timeline_wait_and_signal_values() {
+    let world = World::new("capi submit timeline");
+    let (instance, pd) = (world.owner.instance(), world.owner.physical_device());
+    // SAFETY: a feature query on the owner's physical device.
+    let supported = unsafe {
+        let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
+        let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f12);
+        instance.get_physical_device_features2(pd, &mut f2);
+        f12.timeline_semaphore == vk::TRUE
+    };
+    if !supported {
+        println!("SKIPPED: submit_honours_timeline_wait_and_signal_values: the device has no timelineSemaphore");
+        world.finish();
+        return;
+    }
+    let d = world.owner.device();
+    let mut type_info = vk::SemaphoreTypeCreateInfo::default()
+        .semaphore_type(vk::SemaphoreType::TIMELINE)
+        .initial_value(0);
+    // SAFETY: plain object creation on the engine's device.
+    let timeline = unsafe {
+        d.create_semaphore(
+            &vk::SemaphoreCreateInfo::default().push_next(&mut type_info),
+            None,
+        )
+        .unwrap()
+    };
+    // SAFETY: a live timeline semaphore of the engine's device.
+    let counter = || unsafe { d.get_semaphore_counter_value(timeline).unwrap() };
+    let wait_host = |value: u64, timeout_ns: u64| {
+        let (semaphores, values) = ([timeline], [value]);
+        let info = vk::SemaphoreWaitInfo::default()
+            .semaphores(&semaphores)
+            .values(&values);
+        // SAFETY: as above.
+        unsafe { d.wait_semaphores(&info, timeout_ns) }
+    };
+    let r = world.renderer();
+    let t = world.target();
+    let point = |value: u64, stage: vk::PipelineStageFlags2| SkinSemaphoreSubmit {
+        semaphore: timeline,
+        value,
+        stage_mask: stage.as_raw(),
+    };
+    let (top, all) = (
+        vk::PipelineStageFlags2::TOP_OF_PIPE,
+        vk::PipelineStageFlags2::ALL_COMMANDS,
+    );
+    // Submits `frame` waiting for `wait` and signalling `signal` on the timeline.
+    let submit = |frame: u64, wait: u64, signal: u64| {
+        let (waits, signals) = ([point(wait, top)], [point(signal, all)]);
+        let info = SkinSubmitInfo {
+            wait_count: 1,
+            waits: waits.as_ptr(),
+            signal_count: 1,
+            signals: signals.as_ptr(),
+            ..Default::default()
+        };
+        let mut out = SkinRecordedFrame::default();
+        // SAFETY: live handles; the arrays outlive the call.
+        expect_ok(unsafe { skin_renderer_submit(r, &t, frame, &info, &mut out) });
+    };
+    submit(0, 1, 2);
+    // The frame is blocked on value 1, so value 2 does not come within 200 ms (ample for a
+    // 32 x 32 frame on lavapipe, which signals 2 well inside it once value 1 is set below).
+    assert_eq!(wait_host(2, 200_000_000), Err(vk::Result::TIMEOUT));
+    assert_eq!(
+        counter(),
+        0,
+        "frame 0 ran before its wait value was signalled"
+    );
+    // SAFETY: a live timeline semaphore; 1 is above its current value.
+    unsafe {
+        d.signal_semaphore(
+            &vk::SemaphoreSignalInfo::default()
+                .semaphore(timeline)
+                .value(1),
+        )
+    }
+    .unwrap();
+    wait_host(2, 10_000_000_000).expect("frame 0 signals value 2 once value 1 is signalled");
+    assert_eq!(counter(), 2);
+    submit(1, 2, 5);
+    // SAFETY: live handles.
+    unsafe {
+        expect_ok(skin_renderer_wait_submitted(r));
+        assert_eq!(counter(), 5, "frame 1 signals exactly the value asked for");
+        expect_ok(skin_renderer_destroy(r));
+        d.destroy_semaphore(timeline, None);
     }
     world.finish();
 }

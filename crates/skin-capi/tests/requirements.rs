@@ -69,25 +69,9 @@ fn a_device_without_what_skin_needs_is_refused_naming_each_missing_piece() {
         std::mem::transmute::<unsafe extern "system" fn(), vk::PFN_vkGetDeviceProcAddr>(gdpa)
     });
 
-    let full = vk::PhysicalDeviceVulkan13Features::default()
-        .synchronization2(true)
-        .dynamic_rendering(true);
     let sync2_only = vk::PhysicalDeviceVulkan13Features::default().synchronization2(true);
-    let push = [ash::khr::push_descriptor::NAME.as_ptr()];
-    let good = SkinExternalHandles {
-        get_instance_proc_addr: Some(gipa),
-        instance: owner.instance().handle(),
-        instance_api_version: vk::API_VERSION_1_3,
-        physical_device: owner.physical_device(),
-        device: owner.device().handle(),
-        queue: owner.queue(),
-        queue_family: owner.queue_family(),
-        enabled_device_extensions: push.as_ptr(),
-        enabled_device_extension_count: 1,
-        debug_utils_enabled: 1,
-        enabled_features: (&full as *const vk::PhysicalDeviceVulkan13Features).cast(),
-        ..Default::default()
-    };
+    // What the world's context was made with: everything skin needs.
+    let good = world.handles();
     let cases: Vec<(&str, SkinExternalHandles, Vec<&str>)> = vec![
         (
             "enabled_features NULL",
@@ -210,7 +194,7 @@ fn contexts_sharing_the_engines_queue_submit_under_one_lock() {
     expect_ok(unsafe { skin_context_create_external(&world.handles(), &mut second) });
     let (ra, rb) = (
         world.renderer() as usize,
-        renderer_from_toml(second, world::SMALL_SCENE) as usize,
+        renderer_from_toml(second, &world::SMALL_SCENE) as usize,
     );
     let a = std::thread::spawn(move || render_frames(ra, 4));
     let b = std::thread::spawn(move || render_frames(rb, 4));
@@ -225,7 +209,7 @@ fn contexts_sharing_the_engines_queue_submit_under_one_lock() {
     };
     // SAFETY: as above.
     expect_ok(unsafe { skin_context_create_external(&h, &mut third) });
-    let rc = renderer_from_toml(third, world::SMALL_SCENE) as usize;
+    let rc = renderer_from_toml(third, &world::SMALL_SCENE) as usize;
     let locks_before = LOCKS.load(Ordering::Relaxed);
     let done = std::sync::Arc::new(AtomicBool::new(false));
     let device = world.owner.device().clone();

@@ -609,7 +609,9 @@ impl Context {
             .depth_clamp(supported.depth_clamp == vk::TRUE);
         let mut f12 = vk::PhysicalDeviceVulkan12Features::default()
             .scalar_block_layout(s12.scalar_block_layout == vk::TRUE)
-            .host_query_reset(s12.host_query_reset == vk::TRUE);
+            .host_query_reset(s12.host_query_reset == vk::TRUE)
+            // For engines' timeline semaphores in submits (the C ABI's tests signal and wait on them).
+            .timeline_semaphore(s12.timeline_semaphore == vk::TRUE);
         let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
             .synchronization2(true)
             .dynamic_rendering(true);

@@ -158,6 +158,12 @@ pub fn render(r: *mut SkinRenderer, frame: u32) -> (u32, u32, Vec<f32>, SkinFram
     (w, h, rgba, info)
 }
 
+/// Largest relative error of a plane-scene pixel (the central 8 x 8) against Rd E / pi. Measured
+/// on lavapipe: 0.15 % (the RGBA16F readback's rounding, 2^-11 = 0.05 %, plus the fit's and the
+/// blur chain's residue), in Rust (`device.rs`) and in C (`c_example.rs`); the bound is 2.7x (it
+/// was 2 %).
+pub const PLANE_TOL: f64 = 4e-3;
+
 /// Checks every pixel in the central `half x half` block against Rd E / pi within `rel`;
 /// returns the centre pixel and the largest relative error.
 #[track_caller]
@@ -217,8 +223,9 @@ pub fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-/// `cargo test` builds only the rlib, so build the static library (same target dir and profile;
-/// the dependencies are already built, so this compiles and archives just this crate).
+/// `cargo test` builds only the rlib, so build the static and shared libraries (same target dir
+/// and profile; the dependencies are already built, so this compiles and links just this crate).
+/// Returns the static library's path; the shared one is next to it (`with_extension("so")`).
 pub fn build_static_lib() -> PathBuf {
     let profile = profile_dir();
     let target = profile.parent().expect("<target>/<profile>");

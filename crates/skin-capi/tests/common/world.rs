@@ -23,38 +23,46 @@ pub struct World {
 
 pub const TARGET_SIZE: u32 = 32;
 
-/// A 32 x 32 plane scene that renders quickly.
-pub const SMALL_SCENE: &str = r#"
-[camera]
-position = [0.0, 0.0, 500.0]
-target = [0.0, 0.0, 0.0]
-width = 32
-height = 32
+/// A 32 x 32 plane scene that renders quickly: [`super::PLANE_SCENE`] at half the size, with
+/// 64-texel maps and the default profile.
+pub static SMALL_SCENE: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| {
+    let small = super::PLANE_SCENE
+        .replace("width = 64\nheight = 64", "width = 32\nheight = 32")
+        .replace(
+            "irradiance_size = 128\nshadow_size = 128",
+            "irradiance_size = 64\nshadow_size = 64",
+        )
+        .replace("profile = \"dipole\"\n", "");
+    assert!(
+        small.contains("width = 32")
+            && small.contains("shadow_size = 64")
+            && !small.contains("profile"),
+        "PLANE_SCENE changed: update SMALL_SCENE's edits"
+    );
+    small
+});
 
-[[light]]
-kind = "directional"
-direction = [0.0, 0.0, -1.0]
-irradiance = [3.14159265, 3.14159265, 3.14159265]
-
-[environment]
-constant = [0.0, 0.0, 0.0]
-
-[mesh]
-primitive = "plane"
-size = [300.0, 300.0]
-
-[material]
-sigma_a = [0.032, 0.17, 0.48]
-sigma_s_prime = [0.74, 0.88, 1.01]
-eta = 1.3
-albedo = [1.0, 1.0, 1.0]
-
-[render]
-irradiance_size = 64
-shadow_size = 64
-tsm = false
-specular = false
-"#;
+/// The handles of `owner`'s instance, device and queue, with what it enabled.
+fn external_handles(
+    owner: &Context,
+    features: &vk::PhysicalDeviceVulkan13Features<'static>,
+    extensions: &[*const std::ffi::c_char; 1],
+) -> SkinExternalHandles {
+    SkinExternalHandles {
+        get_instance_proc_addr: Some(owner.entry().static_fn().get_instance_proc_addr),
+        instance: owner.instance().handle(),
+        instance_api_version: vk::API_VERSION_1_3,
+        physical_device: owner.physical_device(),
+        device: owner.device().handle(),
+        queue: owner.queue(),
+        queue_family: owner.queue_family(),
+        enabled_device_extensions: extensions.as_ptr(),
+        enabled_device_extension_count: extensions.len() as u32,
+        debug_utils_enabled: 1,
+        enabled_features: (features as *const vk::PhysicalDeviceVulkan13Features).cast(),
+        ..Default::default()
+    }
+}
 
 impl World {
     pub fn new(name: &str) -> World {
@@ -65,20 +73,7 @@ impl World {
                 .dynamic_rendering(true),
         );
         let extensions = Box::new([ash::khr::push_descriptor::NAME.as_ptr()]);
-        let handles = SkinExternalHandles {
-            get_instance_proc_addr: Some(owner.entry().static_fn().get_instance_proc_addr),
-            instance: owner.instance().handle(),
-            instance_api_version: vk::API_VERSION_1_3,
-            physical_device: owner.physical_device(),
-            device: owner.device().handle(),
-            queue: owner.queue(),
-            queue_family: owner.queue_family(),
-            enabled_device_extensions: extensions.as_ptr(),
-            enabled_device_extension_count: 1,
-            debug_utils_enabled: 1,
-            enabled_features: (&*features as *const vk::PhysicalDeviceVulkan13Features).cast(),
-            ..Default::default()
-        };
+        let handles = external_handles(&owner, &features, &extensions);
         let mut ctx = ptr::null_mut();
         // SAFETY: the handles come from `owner`, which outlives the context (World::finish).
         expect_ok(unsafe { skin_context_create_external(&handles, &mut ctx) });
@@ -125,26 +120,12 @@ impl World {
 
     /// The engine's handles and what it enabled, as the world's context was made with.
     pub fn handles(&self) -> SkinExternalHandles {
-        let o = &self.owner;
-        SkinExternalHandles {
-            get_instance_proc_addr: Some(o.entry().static_fn().get_instance_proc_addr),
-            instance: o.instance().handle(),
-            instance_api_version: vk::API_VERSION_1_3,
-            physical_device: o.physical_device(),
-            device: o.device().handle(),
-            queue: o.queue(),
-            queue_family: o.queue_family(),
-            enabled_device_extensions: self.extensions.as_ptr(),
-            enabled_device_extension_count: 1,
-            debug_utils_enabled: 1,
-            enabled_features: (&*self.features as *const vk::PhysicalDeviceVulkan13Features).cast(),
-            ..Default::default()
-        }
+        external_handles(&self.owner, &self.features, &self.extensions)
     }
 
     /// A renderer for [`SMALL_SCENE`].
     pub fn renderer(&self) -> *mut SkinRenderer {
-        super::renderer_from_toml(self.ctx, SMALL_SCENE)
+        super::renderer_from_toml(self.ctx, &SMALL_SCENE)
     }
 
     /// A valid target: the world's image, discarded and cleared each frame; its previous (and
