@@ -108,6 +108,29 @@ fn count(points: &[FaultPoint], kind: FaultKind) -> usize {
     points.iter().filter(|p| p.kind == kind).count()
 }
 
+/// Which fault points to fail, by index. Each retried point costs a renderer (and, for frames, a
+/// warm-up and a dozen frames): the suite fails the first point of every (kind, object) pair,
+/// which covers every distinct allocation, object and submission; SKIN_FAULTS_ALL=1 fails every
+/// point.
+fn points_to_fail(points: &[FaultPoint]) -> Vec<usize> {
+    let all = std::env::var_os("SKIN_FAULTS_ALL").is_some_and(|v| v == "1");
+    let mut seen = std::collections::HashSet::new();
+    let chosen: Vec<usize> = (0..points.len())
+        .filter(|&i| all || seen.insert((points[i].kind, points[i].object.clone())))
+        .collect();
+    eprintln!(
+        "failing {} of the {} fault points ({})",
+        chosen.len(),
+        points.len(),
+        if all {
+            "all: SKIN_FAULTS_ALL=1"
+        } else {
+            "the first of each kind and object; SKIN_FAULTS_ALL=1 fails every one"
+        }
+    );
+    chosen
+}
+
 #[test]
 fn every_failed_step_of_renderer_creation_is_a_clear_error_and_frees_what_it_made() {
     let dir = temp_dir("faults-creation");
@@ -137,24 +160,7 @@ fn every_failed_step_of_renderer_creation_is_a_clear_error_and_frees_what_it_mad
     assert!(count(&points, FaultKind::Object) >= 40, "{points:#?}");
     assert!(count(&points, FaultKind::Submit) >= 5, "{points:#?}");
 
-    // Each retried point costs a warmed renderer and a dozen frames: the suite fails the first
-    // point of every (kind, object) pair, which covers every distinct allocation, object and
-    // submission of the change; SKIN_FAULTS_ALL=1 fails every point.
-    let all = std::env::var_os("SKIN_FAULTS_ALL").is_some_and(|v| v == "1");
-    let mut seen = std::collections::HashSet::new();
-    let chosen: Vec<usize> = (0..points.len())
-        .filter(|&i| all || seen.insert((points[i].kind, points[i].object.clone())))
-        .collect();
-    eprintln!(
-        "failing {} of the {} fault points ({})",
-        chosen.len(),
-        points.len(),
-        if all {
-            "all: SKIN_FAULTS_ALL=1"
-        } else {
-            "the first of each kind and object; SKIN_FAULTS_ALL=1 fails every one"
-        }
-    );
+    let chosen = points_to_fail(&points);
     let started = std::time::Instant::now();
     for &i in &chosen {
         let point = &points[i];
@@ -351,24 +357,7 @@ fn a_failed_frame_that_needed_new_resources_leaves_the_renderer_usable() {
         );
     }
 
-    // Each retried point costs a warmed renderer and a dozen frames: the suite fails the first
-    // point of every (kind, object) pair, which covers every distinct allocation, object and
-    // submission of the change; SKIN_FAULTS_ALL=1 fails every point.
-    let all = std::env::var_os("SKIN_FAULTS_ALL").is_some_and(|v| v == "1");
-    let mut seen = std::collections::HashSet::new();
-    let chosen: Vec<usize> = (0..points.len())
-        .filter(|&i| all || seen.insert((points[i].kind, points[i].object.clone())))
-        .collect();
-    eprintln!(
-        "failing {} of the {} fault points ({})",
-        chosen.len(),
-        points.len(),
-        if all {
-            "all: SKIN_FAULTS_ALL=1"
-        } else {
-            "the first of each kind and object; SKIN_FAULTS_ALL=1 fails every one"
-        }
-    );
+    let chosen = points_to_fail(&points);
     let started = std::time::Instant::now();
     for &i in &chosen {
         let point = &points[i];
