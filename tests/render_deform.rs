@@ -75,7 +75,13 @@ fn stretch_map_follows_a_stretching_plane() {
         (stretched[1], t),
         (back[0], t),
     ] {
-        assert!((got / want - 1.0).abs() < 0.02, "{got} texels/mm vs {want}");
+        // Measured at most 5.5e-4 (5.1172 vs 5.12 texels/mm): bound 2.7x (was 2 %).
+        assert!(
+            (got / want - 1.0).abs() < 1.5e-3,
+            "{got} texels/mm vs {want}"
+        );
     }
-    assert!((stretched[0] / rest[0] * k - 1.0).abs() < 0.02);
+    // Measured 1.8e-4: bound 2.8x (was 2 %).
+    let ratio_err = stretched[0] / rest[0] * k - 1.0;
+    assert!(ratio_err.abs() < 5e-4, "U ratio off by {ratio_err}");
 }

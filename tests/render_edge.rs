@@ -8,7 +8,7 @@
 //! v_i - v_1, in which the first term is a sharp step; that step is a texel-sampled edge that the
 //! final pass reads through a bilinear filter, i.e. a linear ramp one texel wide, and the reference
 //! uses that ramp for it. The difference from the ideal sum w_i Phi(x / sqrt v_i) is printed too.
-//! Tolerance: 1.5 % of the step height at every pixel on the line.
+//! Tolerance: 1 % of the step height at every pixel on the line (measured 0.39 %).
 
 use std::f64::consts::PI;
 
@@ -100,5 +100,6 @@ fn albedo_edge_follows_the_sum_of_gaussians_step_response() {
         100.0 * worst_ideal
     );
     let _ = std::fs::remove_dir_all(&dir);
-    assert!(worst < 0.015, "max error {worst} of the step height");
+    // Measured 0.387 % of the step: bound 2.6x (was 1.5 %).
+    assert!(worst < 0.01, "max error {worst} of the step height");
 }

@@ -350,7 +350,8 @@ fn ear_flap_shows_the_slab_law_colour() {
     );
     let d = term.get(tx, ty)[0] as f64;
     eprintln!("ear: thickness at the outer pole {d:.3} mm (chord 5.83 mm)");
-    assert!((d - 5.83).abs() < 0.1, "TSM thickness {d} mm at the pole");
+    // Measured 5.801 mm (0.029 off the chord): bound 2.8x (was 0.1 mm).
+    assert!((d - 5.83).abs() < 0.08, "TSM thickness {d} mm at the pole");
 
     let cam = &s.camera;
     let p = project(cam, glam::Vec3::from(pole.map(|x| x as f32))).unwrap();

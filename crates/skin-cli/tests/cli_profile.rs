@@ -57,7 +57,14 @@ fn material_json_has_the_keys_and_jensen_rd() {
         let rd = v["rd"][c].as_f64().unwrap();
         assert!((rd - want[c]).abs() < 1e-3, "rd[{c}] = {rd}");
         assert_eq!(v["td"][c].as_f64().unwrap(), 0.0);
-        assert!(v["fit_error"][c].as_f64().unwrap() < 0.01);
+        let fit = v["fit_error"][c].as_f64().unwrap();
+        eprintln!(
+            "skin1 channel {c}: rd {rd:.5} (published {}), fit error {fit:.2e}",
+            want[c]
+        );
+        // Measured 2.1e-3, 1.3e-3, 1.4e-3: bound 2.3x the largest (was 0.01). (Rd is held to the
+        // published 3 digits: their rounding, up to 5e-4, is what the 1e-3 above allows.)
+        assert!(fit < 5e-3, "channel {c}: fit error {fit}");
     }
     let n = v["r_mm"].as_array().unwrap().len();
     assert!(n > 100);

@@ -94,7 +94,8 @@ fn two_halves_agree_with_the_whole_slab() {
             .map(|c| (halves.rd[c] - whole.rd[c]).abs() / whole.rd[c])
             .fold(0.0, f64::max);
         println!("{n_mfp:>6}  {:?}  {:?}  {diff:.4}", whole.rd, halves.rd);
-        assert!(diff < 0.05);
+        // Measured 3.0e-3, 7e-4, 3e-5 (4, 6, 10 mfp halves): bound 2.7x the largest (was 0.05).
+        assert!(diff < 8e-3, "{n_mfp} mfp: {diff}");
         assert!(diff <= last);
         last = diff;
         // the combined spatial profile integrates to its total (checks the transform)
