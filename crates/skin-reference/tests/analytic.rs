@@ -380,5 +380,8 @@ fn thin_weakly_absorbing_slab_matches_the_multipole_transmittance() {
         worst = worst.max((ratio - 1.0).abs());
         eprintln!("slab marble d = {d} mm channel {c}: sigma_tr d = {:.3}: reference / multipole Td = {ratio:.4}", sigma_tr * d);
     }
+    // Measured 0.119 (blue; 1.062, 0.968, 0.881): the bound, 0.2, is 1.7x. It cannot be tighter
+    // in proportion to a noise: the gap is the 3D-distance model's own error against the
+    // multipole (the reference sums that model to 1e-6, previous test), growing with sigma_tr d.
     assert!(worst < 0.2, "worst |reference / Td - 1| = {worst}");
 }
