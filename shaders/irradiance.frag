@@ -21,7 +21,10 @@ layout(location = 2) in vec4 world_tangent;
 layout(location = 3) in vec2 tex;
 layout(location = 0) out vec4 out_irradiance;   // rgb: E * albedo^mix; a: coverage
 layout(location = 1) out vec4 out_stretch;      // xy: texels per mm along U, V; z: thickness mm; w: its weight
-layout(location = 2) out vec4 out_tsm_term;     // x: thickness mm, yz: light-facing (u, v), w: weight (0 = none)
+layout(location = 2) out vec4 out_tsm_term;     // x: thickness / range, yz: light-facing (u, v), w: weight (0 = none)
+// RGBA16 UNORM (or RGBA32F where unsupported): the thickness over this range, clamped to 1
+// (skin_render::formats::TSM_TERM_THICKNESS_RANGE_MM; the final pass reads only (u, v) and w).
+const float TSM_TERM_THICKNESS_RANGE_MM = 100.0;
 
 void main() {
     // Texels per mm: s / |d(world position) / d(texel)| (REFERENCE.md s. 3; s = 1 texel), taken in
@@ -70,6 +73,6 @@ void main() {
     vec3 albedo = texture(albedo_map, tex).rgb;
     out_irradiance = vec4(irradiance * albedo_power(albedo, frame.material.z), 1.0);
     bool through = thickness < 1e29;
-    out_tsm_term = through ? vec4(thickness, far_uv, facing) : vec4(0.0);
+    out_tsm_term = through ? vec4(min(thickness / TSM_TERM_THICKNESS_RANGE_MM, 1.0), far_uv, facing) : vec4(0.0);
     out_stretch = vec4(texels_per_mm, through ? thickness : 0.0, through ? facing : 0.0);
 }

@@ -10,12 +10,17 @@
 //! - With TSM off the front is black.
 //! - The procedural head's ear flap (a curved 3 mm flap, not a slab) lit from behind shows the
 //!   slab law's colour at the thickness the translucent shadow map measured.
+//! - The TSM term in RGBA16 UNORM (issue 12, memory) against RGBA32F, its format before: the
+//!   back-lit slab and the head lit from the front and from behind render the same to well under
+//!   0.5 % RMS, with 8 bytes less per irradiance texel in the frame graph.
 
 use std::f64::consts::PI;
 use std::path::Path;
 
 use skin_profile::{Boundary, Medium, Slab};
 use skin_render::cpu_reference::tsm_transmittance;
+use skin_render::formats::{TSM_TERM_FALLBACK, TSM_TERM_FORMAT};
+use skin_render::renderer::{FrameOptions, GraphMemory, Renderer};
 use skin_tests::{dump, final_image, project, render, scene};
 
 const E0: f64 = 10.0;
@@ -195,11 +200,11 @@ fn back_lit_slab_follows_the_slab_law() {
     );
 }
 
-/// The far (u, v) the irradiance pass hands the final pass is the TSM texel's own value, stored
-/// without rounding (issue 13 item 20: RGBA16F rounded it by 2^-11, half a texel at 1024 and two at
-/// 4096).
+/// The far (u, v) the irradiance pass hands the final pass is the TSM texel's own value to the
+/// TSM term's RGBA16 UNORM step: the nearest multiple of 1/65535, 1/128 of a texel at 512 and 1/16
+/// at 4096 (issue 13 item 20: RGBA16F rounded it by 2^-11, half a texel at 1024 and two at 4096).
 #[test]
-fn tsm_term_keeps_the_far_uv_exactly() {
+fn tsm_term_keeps_the_far_uv_to_its_unorm_step() {
     let text = r#"
         [camera]
         position = [0.0, 0.0, 60.0]
@@ -229,16 +234,29 @@ fn tsm_term_keeps_the_far_uv_exactly() {
         skin_tests::dump(out, "tsm0"),
         skin_tests::dump(out, "tsm_term"),
     );
+    // A (u, v) as RGBA16 UNORM stores it: round(65535 u).
+    let step = |u: f32| (u as f64 * 65535.0).round() as u32;
     let stored: std::collections::HashSet<(u32, u32)> = tsm
         .data
         .iter()
         .filter(|t| t[3] > 0.5)
-        .map(|t| (t[0].to_bits(), t[1].to_bits()))
+        .map(|t| (step(t[0]), step(t[1])))
         .collect();
     let (mut weighted, mut rounded, mut worst) = (0, 0, 0.0f32);
+    let (mut off_step, mut exact_misses) = (0.0f64, 0);
     for t in term.data.iter().filter(|t| t[3] > 0.0) {
         weighted += 1;
-        if !stored.contains(&(t[1].to_bits(), t[2].to_bits())) {
+        for u in [t[1], t[2]] {
+            off_step = off_step.max((u as f64 * 65535.0 - step(u) as f64).abs());
+        }
+        let (ku, kv) = (step(t[1]) as i64, step(t[2]) as i64);
+        if !stored.contains(&(ku as u32, kv as u32)) {
+            exact_misses += 1;
+        }
+        let near = (-1..=1).any(|du| {
+            (-1..=1).any(|dv| stored.contains(&((ku + du).max(0) as u32, (kv + dv).max(0) as u32)))
+        });
+        if !near {
             rounded += 1;
             if rounded > 50 {
                 continue; // enough for the worst-case figure
@@ -253,17 +271,26 @@ fn tsm_term_keeps_the_far_uv_exactly() {
         }
     }
     eprintln!(
-        "tsm_term: {weighted} texels with a far (u, v); {rounded} not among the TSM's values \
-         (of the first 50, worst {:.3} irradiance texels from the nearest)",
+        "tsm_term: {weighted} texels with a far (u, v); {rounded} not among the TSM's values to \
+         1/65535 (of the first 50, worst {:.3} irradiance texels from the nearest); {exact_misses} \
+         one step from the TSM's value rounded to nearest; stored values at most {off_step:.2e} \
+         steps off a multiple of 1/65535",
         worst * 512.0
+    );
+    // The term's format is RGBA16 UNORM here (lavapipe has it): every value is k / 65535 to the
+    // f32 the readback returns (half an f32 ulp below 1: 2^-25, 65535 * 2^-25 steps).
+    assert!(
+        off_step <= 65535.0 * 2f64.powi(-25) * 1.001,
+        "{off_step} steps off 1/65535"
     );
     assert!(
         weighted > 1000,
         "only {weighted} texels receive transmission"
     );
+    // Vulkan lets a float-to-unorm conversion round either way: one step (1/65535) at most.
     assert_eq!(
         rounded, 0,
-        "far (u, v) rounded on the way to the final pass"
+        "far (u, v) more than one RGBA16 UNORM step from the TSM's on the way to the final pass"
     );
 }
 
@@ -420,5 +447,140 @@ fn ear_flap_shows_the_slab_law_colour() {
         radiance[0],
         predicted[0],
         100.0 * e
+    );
+}
+
+/// One frame of `scene` with the TSM term in `TSM_TERM_FORMAT` and one with it in RGBA32F (same
+/// renderer): the RMS of their difference over the RMS of the RGBA32F image, and each frame's
+/// graph memory. `None` (after a SKIPPED line) where the device lacks the smaller format.
+fn term_format_change(label: &str, text: &str) -> Option<(f64, GraphMemory, GraphMemory)> {
+    let s = scene(text, Path::new("."), label);
+    let ctx = skin_vk::testing::test_context(label);
+    let mut r = Renderer::new(&ctx, &s).expect("renderer");
+    let frame = |r: &mut Renderer| {
+        let options = FrameOptions {
+            readback: true,
+            dump_passes: false,
+        };
+        let out = r.render(&ctx, 0, options).expect("frame");
+        (out.image, r.graph_memory())
+    };
+    let skipped = r.tsm_term_note().map(str::to_owned);
+    let small = frame(&mut r);
+    assert_eq!(r.tsm_term_format(), TSM_TERM_FORMAT);
+    r.set_full_precision_tsm_term(true);
+    assert_eq!(r.tsm_term_format(), TSM_TERM_FALLBACK);
+    let full = frame(&mut r);
+    r.destroy(&ctx);
+    ctx.finish().expect("validation messages or leaks");
+    if let Some(why) = skipped {
+        eprintln!("SKIPPED: {label}: {why}");
+        return None;
+    }
+    let (mut diff2, mut full2) = (0.0f64, 0.0f64);
+    for (a, b) in small.0.chunks_exact(4).zip(full.0.chunks_exact(4)) {
+        for k in 0..3 {
+            diff2 += ((a[k] - b[k]) as f64).powi(2);
+            full2 += (b[k] as f64).powi(2);
+        }
+    }
+    assert!(full2 > 0.0, "{label}: a black image");
+    Some(((diff2 / full2).sqrt(), small.1, full.1))
+}
+
+/// Issue 12 (memory): the TSM term in RGBA16 UNORM instead of RGBA32F. The image is the same
+/// to well under the issue's 0.5 % RMS (the final pass reads the term's (u, v), now to 2^-16 of
+/// the map, and its weight, to 2^-16), and the graph holds exactly 8 bytes less per irradiance
+/// texel (16 to 8 bytes a texel; the term shares its image with no other transient).
+#[test]
+fn tsm_term_in_unorm16_renders_as_rgba32f_with_half_its_memory() {
+    let slab = format!(
+        r#"
+        [camera]
+        position = [0.0, 0.0, 60.0]
+        target = [0.0, 0.0, 0.0]
+        fov_y_deg = 30.0
+        width = 128
+        height = 128
+        [[light]]
+        kind = "directional"
+        direction = [0.0, 0.0, 1.0]
+        irradiance = [{E0}, {E0}, {E0}]
+        [environment]
+        constant = [0.0, 0.0, 0.0]
+        [mesh]
+        primitive = "slab"
+        size = [40.0, 40.0]
+        thickness = 2.0
+        segments = 4
+        [material]
+        preset = "skin2"
+        albedo = [1.0, 1.0, 1.0]
+        [render]
+        irradiance_size = 256
+        shadow_size = 256
+        specular = false
+        "#
+    );
+    // The procedural head from the front-left, a key light in front and a back light whose
+    // light reaches the ears and nose through the TSM (the paper's two lights).
+    let head = r#"
+        [camera]
+        position = [120.0, 20.0, 420.0]
+        target = [0.0, 0.0, 0.0]
+        fov_y_deg = 35.0
+        width = 160
+        height = 160
+        [[light]]
+        kind = "directional"
+        direction = [-0.3, -0.2, -1.0]
+        irradiance = [3.0, 3.0, 3.0]
+        [[light]]
+        kind = "directional"
+        direction = [0.2, 0.0, 1.0]
+        irradiance = [6.0, 6.0, 6.0]
+        [mesh]
+        primitive = "head"
+        [material]
+        preset = "skin1"
+        [render]
+        irradiance_size = 512
+        shadow_size = 512
+        "#;
+    // Bounds: the issue's 0.5 %, and near 3x what lavapipe measured (slab 0: its (u, v) and
+    // weights are uniform across the 2^-16 steps; head 3.05e-5).
+    let mut worst = 0.0f64;
+    for (label, text, n, bound) in [
+        ("term_format_slab", slab.as_str(), 256u64, 1e-6),
+        ("term_format_head", head, 512, 1e-4),
+    ] {
+        let Some((rms, small, full)) = term_format_change(label, text) else {
+            continue;
+        };
+        eprintln!(
+            "{label}: RGBA16 UNORM vs RGBA32F term: {:.2e} RMS of the image; graph transients \
+             {:.2} MiB vs {:.2} MiB ({:.2} vs {:.2} MiB unaliased)",
+            rms,
+            small.transient_bytes as f64 / 1048576.0,
+            full.transient_bytes as f64 / 1048576.0,
+            small.unaliased_transient_bytes as f64 / 1048576.0,
+            full.unaliased_transient_bytes as f64 / 1048576.0,
+        );
+        assert_eq!(
+            full.transient_bytes - small.transient_bytes,
+            8 * n * n,
+            "{label}"
+        );
+        assert_eq!(
+            full.unaliased_transient_bytes - small.unaliased_transient_bytes,
+            8 * n * n,
+            "{label}"
+        );
+        assert!(rms < bound, "{label}: {rms:.2e} RMS");
+        worst = worst.max(rms);
+    }
+    assert!(
+        worst < 0.005,
+        "the smaller term moves the image by {worst:.2e} RMS"
     );
 }

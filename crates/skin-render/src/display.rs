@@ -152,7 +152,7 @@ impl FrameDisplay {
     pub fn plan_for(&self, name: Option<&str>) -> Plan {
         match name {
             None => self.final_,
-            // tsm{i} and tsm_term are RGBA32F.
+            // tsm{i} are RGBA32F, tsm_term RGBA16 UNORM (or RGBA32F): sampled nearest.
             Some(n) if n.starts_with("tsm") => self.float,
             Some(_) => self.half,
         }
@@ -178,7 +178,9 @@ fn channel_map(source: &str, tonemap: Tonemap, state: &FrameState) -> ChannelMap
         return ([s, s, thickness, 0.0], zeros, Tonemap::Clamp);
     }
     if source == "tsm_term" {
-        let s = [1.0 / TSM_TERM_THICKNESS_MM, 1.0, 1.0, 0.0];
+        // The term stores thickness / TSM_TERM_THICKNESS_RANGE_MM.
+        let thickness = crate::formats::TSM_TERM_THICKNESS_RANGE_MM / TSM_TERM_THICKNESS_MM;
+        let s = [thickness, 1.0, 1.0, 0.0];
         return (s, zeros, Tonemap::Clamp);
     }
     if let Some(light) = source

@@ -6,6 +6,7 @@ use skin_graph::{Handle, Image as GraphImage, ImageRead, ImageState, ImageWrite,
 use skin_vk::{vk, Context, Image, ImageDesc, VkError};
 
 use super::{RGBA16F, RGBA32F};
+use crate::formats::TSM_TERM_THICKNESS_RANGE_MM;
 use crate::harness;
 
 /// Sizes of what a frame can dump.
@@ -14,6 +15,8 @@ pub(crate) struct Layout {
     pub shadow_size: u32,
     pub irradiance_size: u32,
     pub gaussians: usize,
+    /// The frame's TSM term format (`Renderer::tsm_term_format`).
+    pub tsm_term_format: vk::Format,
     /// A screen-method frame at this target size: its images instead of the texture-space ones.
     pub screen: Option<(u32, u32)>,
 }
@@ -34,7 +37,7 @@ pub(crate) fn create_targets(ctx: &Context, l: &Layout) -> Result<Vec<(String, I
     } else {
         names.push(("stretch".into(), (n, n), RGBA16F));
         names.push(("irradiance".into(), (n, n), RGBA16F));
-        names.push(("tsm_term".into(), (n, n), RGBA32F));
+        names.push(("tsm_term".into(), (n, n), l.tsm_term_format));
         for i in 1..l.gaussians {
             names.push((format!("blur{i}"), (n, n), RGBA16F));
         }
@@ -77,5 +80,15 @@ pub(crate) fn declare<'r>(
         // The pass's barriers put `src` in TRANSFER_SRC and the target in TRANSFER_DST.
         pass.record(move |pc| harness::copy_image(pc.ctx, pc.cmd, pc.image(src), pc.image(dst)));
         rg.export_image(dst, ImageState::TRANSFER_SRC);
+    }
+}
+
+/// A dump's texels read back as RGBA f32, in the units the frame's docs give them: the TSM term's
+/// thickness back to mm from its stored fraction of [`TSM_TERM_THICKNESS_RANGE_MM`].
+pub(crate) fn decode(name: &str, texels: &mut [f32]) {
+    if name == "tsm_term" {
+        for t in texels.chunks_exact_mut(4) {
+            t[0] *= TSM_TERM_THICKNESS_RANGE_MM;
+        }
     }
 }

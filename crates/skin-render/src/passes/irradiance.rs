@@ -7,21 +7,29 @@
 //!   object and its weight beside it, for the blur chain to blur along with the irradiance;
 //! - the translucent-shadow-map term for the final pass: the thickness to the nearest
 //!   light-facing surface, that surface's (u, v), and how far this surface faces away from the
-//!   light. 32-bit floats, so the (u, v) reaches the final pass as the TSM stored it (half floats
-//!   rounded it by up to two texels at 4096).
+//!   light, in [`crate::formats::TSM_TERM_FORMAT`] (RGBA16 UNORM: the (u, v) to 2^-16 of the map,
+//!   where half floats rounded it by up to two texels at 4096; the thickness over
+//!   [`crate::formats::TSM_TERM_THICKNESS_RANGE_MM`]), or RGBA32F where the device lacks it.
 
 use skin_graph::{ColorLoad, Handle, Image as GraphImage, ImageInfo, ImageRead, RenderGraph};
 use skin_shaders::interface::{self as si, MAX_LIGHTS};
 use skin_vk::{Context, Pipeline};
 
-use super::{uv_targets, FrameInputs, RGBA16F, RGBA32F};
+use skin_vk::vk;
+
+use super::{uv_targets, FrameInputs, RGBA16F};
 use crate::harness::{self, Descriptor, HarnessError};
 
-pub(crate) fn pipeline(ctx: &Context, seams: bool) -> Result<Pipeline, HarnessError> {
+/// The pass's pipeline, its TSM term rendered in `tsm_term_format`.
+pub(crate) fn pipeline(
+    ctx: &Context,
+    seams: bool,
+    tsm_term_format: vk::Format,
+) -> Result<Pipeline, HarnessError> {
     harness::graphics_pipeline(
         ctx,
         &si::IRRADIANCE,
-        &uv_targets(&[RGBA16F, RGBA16F, RGBA32F], seams),
+        &uv_targets(&[RGBA16F, RGBA16F, tsm_term_format], seams),
     )
 }
 
@@ -31,7 +39,8 @@ pub(crate) struct Irradiance {
     pub irradiance: Handle<GraphImage>,
     /// xy: texels per mm along U and V; z: thickness mm; w: its weight (0 = no transmission).
     pub stretch: Handle<GraphImage>,
-    /// x: thickness mm, yz: (u, v) where the light entered, w: weight (0 = no transmission).
+    /// x: thickness / [`crate::formats::TSM_TERM_THICKNESS_RANGE_MM`], yz: (u, v) where the light
+    /// entered, w: weight (0 = no transmission).
     pub tsm_term: Handle<GraphImage>,
 }
 
@@ -44,7 +53,8 @@ pub(crate) fn declare<'r>(
 ) -> Irradiance {
     let mut irradiance = rg.create_image(ImageInfo::new("irradiance", n, n, RGBA16F));
     let mut stretch = rg.create_image(ImageInfo::new("stretch", n, n, RGBA16F));
-    let mut tsm_term = rg.create_image(ImageInfo::new("tsm_term", n, n, RGBA32F));
+    let format = f.pipelines.tsm_term_format;
+    let mut tsm_term = rg.create_image(ImageInfo::new("tsm_term", n, n, format));
     let mut pass = rg.add_pass("irradiance");
     for map in tsm {
         pass.read(map, ImageRead::SampledFragment);

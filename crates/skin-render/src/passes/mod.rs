@@ -56,21 +56,24 @@ pub(crate) fn camera_targets(formats: &[vk::Format]) -> GraphicsTargets {
     GraphicsTargets::color(formats).with_depth(DEPTH)
 }
 
-/// The texture-space raster pipelines (the irradiance pass) for one conservative-raster setting.
+/// The texture-space raster pipelines (the irradiance pass) for one conservative-raster setting
+/// and TSM term format.
 pub(crate) struct UvPipelines {
+    pub seams: bool,
+    pub tsm_term_format: vk::Format,
     pub irradiance: Pipeline,
 }
 
 /// Every pipeline the frame may use. The texture-space raster passes exist once per
-/// conservative-raster setting (seams on / off), the final pass and the display pass once per
-/// target colour format; each variant is built when first needed and kept, so toggling back
+/// conservative-raster setting (seams on / off) and TSM term format, the final pass and the
+/// display pass once per target colour format; each variant is built when first needed and kept, so toggling back
 /// costs nothing.
 pub(crate) struct Pipelines {
     shadow: Pipeline,
     blur: Pipeline,
     dilate: Pipeline,
-    /// Index 0: seams off; 1: seams on (conservative raster).
-    uv: [Option<UvPipelines>; 2],
+    /// Per seams setting (conservative raster) and TSM term format.
+    uv: Vec<UvPipelines>,
     final_: Vec<(vk::Format, Pipeline)>,
     display: Vec<(vk::Format, Pipeline)>,
     /// The screen method's, built when a frame first uses it.
@@ -82,6 +85,8 @@ pub(crate) struct Pipelines {
 pub(crate) struct FramePipelines<'r> {
     pub shadow: &'r Pipeline,
     pub irradiance: &'r Pipeline,
+    /// The format `irradiance` renders the TSM term in.
+    pub tsm_term_format: vk::Format,
     pub blur: &'r Pipeline,
     pub dilate: &'r Pipeline,
     pub final_: &'r Pipeline,
@@ -90,8 +95,13 @@ pub(crate) struct FramePipelines<'r> {
 }
 
 impl Pipelines {
-    /// The pipelines for `seams` and an RGBA16F target; on failure destroys those already built.
-    pub fn new(ctx: &Context, seams: bool) -> Result<Pipelines, HarnessError> {
+    /// The pipelines for `seams`, a TSM term in `tsm_term_format` and an RGBA16F target; on
+    /// failure destroys those already built.
+    pub fn new(
+        ctx: &Context,
+        seams: bool,
+        tsm_term_format: vk::Format,
+    ) -> Result<Pipelines, HarnessError> {
         let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 3] = [
             &|| shadow::pipeline(ctx),
             &|| blur_chain::pipeline(ctx),
@@ -102,13 +112,13 @@ impl Pipelines {
             shadow,
             blur,
             dilate,
-            uv: [None, None],
+            uv: Vec::new(),
             final_: Vec::new(),
             display: Vec::new(),
             screen: Default::default(),
         };
         let more = p
-            .ensure_uv(ctx, seams)
+            .ensure_uv(ctx, seams, tsm_term_format)
             .and_then(|()| p.ensure_final(ctx, RGBA16F));
         match more {
             Ok(()) => Ok(p),
@@ -119,14 +129,28 @@ impl Pipelines {
         }
     }
 
-    /// Build the irradiance pipeline for `seams` unless it exists.
-    pub fn ensure_uv(&mut self, ctx: &Context, seams: bool) -> Result<(), HarnessError> {
-        let slot = &mut self.uv[usize::from(seams)];
-        if slot.is_none() {
-            let irradiance = irradiance::pipeline(ctx, seams)?;
-            *slot = Some(UvPipelines { irradiance });
+    /// Build the irradiance pipeline for `seams` and `tsm_term_format` unless it exists.
+    pub fn ensure_uv(
+        &mut self,
+        ctx: &Context,
+        seams: bool,
+        tsm_term_format: vk::Format,
+    ) -> Result<(), HarnessError> {
+        if self.uv_for(seams, tsm_term_format).is_none() {
+            let irradiance = irradiance::pipeline(ctx, seams, tsm_term_format)?;
+            self.uv.push(UvPipelines {
+                seams,
+                tsm_term_format,
+                irradiance,
+            });
         }
         Ok(())
+    }
+
+    fn uv_for(&self, seams: bool, tsm_term_format: vk::Format) -> Option<&UvPipelines> {
+        self.uv
+            .iter()
+            .find(|p| p.seams == seams && p.tsm_term_format == tsm_term_format)
     }
 
     /// Build the final pass's pipeline for a `format` target unless it exists.
@@ -157,10 +181,11 @@ impl Pipelines {
     pub fn for_frame(
         &self,
         seams: bool,
+        tsm_term_format: vk::Format,
         format: vk::Format,
         with_display: bool,
     ) -> Option<FramePipelines<'_>> {
-        let uv = self.uv[usize::from(seams)].as_ref()?;
+        let uv = self.uv_for(seams, tsm_term_format)?;
         let (final_format, display) = if with_display {
             let display = self.display.iter().find(|(f, _)| *f == format)?;
             (RGBA16F, Some(&display.1))
@@ -171,6 +196,7 @@ impl Pipelines {
         Some(FramePipelines {
             shadow: &self.shadow,
             irradiance: &uv.irradiance,
+            tsm_term_format,
             blur: &self.blur,
             dilate: &self.dilate,
             final_: &final_.1,
@@ -182,7 +208,7 @@ impl Pipelines {
         for p in [self.shadow, self.blur, self.dilate] {
             ctx.destroy_pipeline(p);
         }
-        for uv in self.uv.into_iter().flatten() {
+        for uv in self.uv {
             ctx.destroy_pipeline(uv.irradiance);
         }
         for (_, p) in self.final_.into_iter().chain(self.display) {
