@@ -61,7 +61,7 @@ void main() {
             // the eyelid, or this surface itself at a grazing angle). No light crossed the object to
             // get here. Clamped to 0 instead, it gave every Gaussian a weight of 1 at a far (u, v):
             // the whole diffuse light of another surface, as specks along the terminators.
-            float d = light_distance(l, world_pos) - t.z;
+            float d = light_distance(l, world_pos) - tsm_distance(l, t);
             if (inside && t.w > 0.5 && d > 0.0 && d < thickness) { thickness = d; far_uv = t.xy; facing = away; }
         }
     }

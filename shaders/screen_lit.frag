@@ -68,7 +68,7 @@ void main() {
             bool inside;
             vec2 sc = shadow_coord(l, world_pos - ng * (1.5 * l.shadow.w), inside);
             vec4 t = texture(tsm[i], sc);
-            float d = light_distance(l, world_pos) - t.z;
+            float d = light_distance(l, world_pos) - tsm_distance(l, t);
             if (inside && t.w > 0.5 && d > 0.0) {
                 float entry_energy = specular ? rho_dt(rho_dt_table, entry, m, rho_s) : 1.0;
                 through += e * (entry * entry_energy) * thin_region_transmittance(d);

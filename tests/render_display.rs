@@ -9,7 +9,7 @@
 //! - `stretch` and `stretch2` (blurred along the chain): texels per mm over twice the mesh's
 //!   mean density and the thickness / 10 mm, clamped;
 //! - `tsm0`: the light-facing (u, v) and the distance from the light from the near to the far
-//!   side of the mesh's bounding sphere onto [0, 1];
+//!   side of the mesh's bounding box onto [0, 1];
 //! - `tsm_term`: thickness / 10 mm and (u, v);
 //! - with a display set, `Renderer::render` still reads back the radiance (equal to the headless
 //!   render's), and an unknown source is refused.
@@ -112,12 +112,22 @@ fn display_pass_matches_its_cpu_replica_for_every_kind_of_image() {
         data.clone()
     };
 
-    // The distance range of light 0 (a point light) over the mesh's bounding sphere.
+    // The distance range of light 0 (a point light) over the mesh's bounding box: its nearest
+    // point and its farthest corner.
     let Light::Point { position, .. } = scene.lights[0] else {
         panic!("light 0 is a point light");
     };
-    let d = (Vec3::from(position) - Vec3::from(bounds.center())).length();
-    let (near, far) = (d - bounds.radius(), d + bounds.radius());
+    let p = Vec3::from(position);
+    let (lo, hi) = (Vec3::from(bounds.min), Vec3::from(bounds.max));
+    let corners = (0..8).map(|i| {
+        Vec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        )
+    });
+    let near = p.distance(p.clamp(lo, hi));
+    let far = corners.map(|c| p.distance(c)).fold(0.0, f32::max);
     let stretch_scale = 0.5 / mean_density;
     let clamp01 = |x: f32| x.clamp(0.0, 1.0);
     let curve = |t: Tonemap, stops: f32| move |px: [f32; 4]| px.map(|c| t.apply(c * stops.exp2()));

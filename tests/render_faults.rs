@@ -340,13 +340,13 @@ fn a_failed_frame_that_needed_new_resources_leaves_the_renderer_usable() {
         count(&points, FaultKind::Object),
         count(&points, FaultKind::Submit)
     );
-    // The second light needs one more RGBA32F image: the pool hands out the ones it holds by
-    // description, so the new one is created for the last transient to ask (tsm1; the TSM term
-    // is RGBA16 UNORM). Its depth image is not new (skin-graph aliases it onto the first light's,
-    // whose last use is before).
+    // The second light needs one more RGBA16 UNORM image (the shadow maps and the TSM term share
+    // that description): the pool hands out the ones it holds by description, so the new one is
+    // created for the last transient to ask (tsm_term). Its depth image is not new (skin-graph
+    // aliases it onto the first light's, whose last use is before).
     for object in [
         "albedo",
-        "tsm1",
+        "tsm_term",
         "blur5",
         "final_depth",
         "final",

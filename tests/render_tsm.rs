@@ -10,16 +10,16 @@
 //! - With TSM off the front is black.
 //! - The procedural head's ear flap (a curved 3 mm flap, not a slab) lit from behind shows the
 //!   slab law's colour at the thickness the translucent shadow map measured.
-//! - The TSM term in RGBA16 UNORM (issue 12, memory) against RGBA32F, its format before: the
-//!   back-lit slab and the head lit from the front and from behind render the same to well under
-//!   0.5 % RMS, with 8 bytes less per irradiance texel in the frame graph.
+//! - The shadow maps and the TSM term in RGBA16 UNORM (issue 12, memory) against RGBA32F, their
+//!   format before: the back-lit slab and the head lit from the front and from behind render the
+//!   same to well under 0.5 % RMS, with 8 bytes less per shadow map and irradiance texel.
 
 use std::f64::consts::PI;
 use std::path::Path;
 
 use skin_profile::{Boundary, Medium, Slab};
 use skin_render::cpu_reference::tsm_transmittance;
-use skin_render::formats::{TSM_TERM_FALLBACK, TSM_TERM_FORMAT};
+use skin_render::formats::{TSM_FALLBACK, TSM_FORMAT};
 use skin_render::renderer::{FrameOptions, GraphMemory, Renderer};
 use skin_tests::{dump, final_image, project, render, scene};
 
@@ -450,7 +450,8 @@ fn ear_flap_shows_the_slab_law_colour() {
     );
 }
 
-/// One frame of `scene` with the TSM term in `TSM_TERM_FORMAT` and one with it in RGBA32F (same
+/// One frame of `scene` with the shadow maps and the TSM term in `TSM_FORMAT` and one with them
+/// in RGBA32F (same
 /// renderer): the RMS of their difference over the RMS of the RGBA32F image, and each frame's
 /// graph memory. `None` (after a SKIPPED line) where the device lacks the smaller format.
 fn term_format_change(label: &str, text: &str) -> Option<(f64, GraphMemory, GraphMemory)> {
@@ -465,11 +466,11 @@ fn term_format_change(label: &str, text: &str) -> Option<(f64, GraphMemory, Grap
         let out = r.render(&ctx, 0, options).expect("frame");
         (out.image, r.graph_memory())
     };
-    let skipped = r.tsm_term_note().map(str::to_owned);
+    let skipped = r.tsm_note().map(str::to_owned);
     let small = frame(&mut r);
-    assert_eq!(r.tsm_term_format(), TSM_TERM_FORMAT);
-    r.set_full_precision_tsm_term(true);
-    assert_eq!(r.tsm_term_format(), TSM_TERM_FALLBACK);
+    assert_eq!(r.tsm_format(), TSM_FORMAT);
+    r.set_full_precision_tsm(true);
+    assert_eq!(r.tsm_format(), TSM_FALLBACK);
     let full = frame(&mut r);
     r.destroy(&ctx);
     ctx.finish().expect("validation messages or leaks");
@@ -488,12 +489,13 @@ fn term_format_change(label: &str, text: &str) -> Option<(f64, GraphMemory, Grap
     Some(((diff2 / full2).sqrt(), small.1, full.1))
 }
 
-/// Issue 12 (memory): the TSM term in RGBA16 UNORM instead of RGBA32F. The image is the same
-/// to well under the issue's 0.5 % RMS (the final pass reads the term's (u, v), now to 2^-16 of
-/// the map, and its weight, to 2^-16), and the graph holds exactly 8 bytes less per irradiance
-/// texel (16 to 8 bytes a texel; the term shares its image with no other transient).
+/// Issue 12 (memory): the shadow maps and the TSM term in RGBA16 UNORM instead of RGBA32F. The
+/// image is the same to well under the issue's 0.5 % RMS ((u, v) to 2^-16 of the map, a map's
+/// distance to 2^-16 of the mesh's box along the light, the term's weight to 2^-16), and the
+/// graph holds exactly 8 bytes less per shadow map texel and per irradiance texel (16 to 8 bytes
+/// a texel; these images share no device image with another description).
 #[test]
-fn tsm_term_in_unorm16_renders_as_rgba32f_with_half_its_memory() {
+fn tsm_images_in_unorm16_render_as_rgba32f_with_half_their_memory() {
     let slab = format!(
         r#"
         [camera]
@@ -547,18 +549,25 @@ fn tsm_term_in_unorm16_renders_as_rgba32f_with_half_its_memory() {
         irradiance_size = 512
         shadow_size = 512
         "#;
-    // Bounds: the issue's 0.5 %, and near 3x what lavapipe measured (slab 0: its (u, v) and
-    // weights are uniform across the 2^-16 steps; head 3.05e-5).
+    // Bounds: the issue's 0.5 %, and near 3x what lavapipe measured (slab 0: its (u, v),
+    // distances and weights land on the same values either way; head 1.79e-4).
     let mut worst = 0.0f64;
-    for (label, text, n, bound) in [
-        ("term_format_slab", slab.as_str(), 256u64, 1e-6),
-        ("term_format_head", head, 512, 1e-4),
+    // (label, scene, irradiance texels, shadow map texels, bound)
+    for (label, text, n, maps, bound) in [
+        (
+            "term_format_slab",
+            slab.as_str(),
+            256u64 * 256,
+            256u64 * 256,
+            1e-6,
+        ),
+        ("term_format_head", head, 512 * 512, 2 * 512 * 512, 5e-4),
     ] {
         let Some((rms, small, full)) = term_format_change(label, text) else {
             continue;
         };
         eprintln!(
-            "{label}: RGBA16 UNORM vs RGBA32F term: {:.2e} RMS of the image; graph transients \
+            "{label}: RGBA16 UNORM vs RGBA32F shadow maps and term: {:.2e} RMS of the image; graph transients \
              {:.2} MiB vs {:.2} MiB ({:.2} vs {:.2} MiB unaliased)",
             rms,
             small.transient_bytes as f64 / 1048576.0,
@@ -568,12 +577,12 @@ fn tsm_term_in_unorm16_renders_as_rgba32f_with_half_its_memory() {
         );
         assert_eq!(
             full.transient_bytes - small.transient_bytes,
-            8 * n * n,
+            8 * (n + maps),
             "{label}"
         );
         assert_eq!(
             full.unaliased_transient_bytes - small.unaliased_transient_bytes,
-            8 * n * n,
+            8 * (n + maps),
             "{label}"
         );
         assert!(rms < bound, "{label}: {rms:.2e} RMS");

@@ -11,6 +11,7 @@ struct Light {
     vec4 radiance;        // rgb: intensity W/sr (point) or irradiance at normal incidence (directional)
     mat4 view_proj;       // light camera for the shadow / translucent shadow map
     vec4 shadow;          // x: depth bias (mm), y: 1 if this light has a shadow map, z: 1/shadow_size, w: shadow texel (mm)
+    vec4 depth_range;     // x: nearest distance the shadow map stores (mm), y: span above it (mm); it stores (d - x) / y
 };
 
 layout(std140, set = 0, binding = 0) uniform Frame {
@@ -43,5 +44,10 @@ vec3 environment_irradiance(vec3 n) {
                + 0.54627422 * (n.x * n.x - n.y * n.y) * frame.environment_sh[8].rgb);
     return max(e, vec3(0.0));
 }
+
+// A distance from light l (mm) as its shadow map stores it, in [0, 1] over the mesh's bounding
+// box (RGBA16 UNORM: 2^-16 of the span, about 0.004 mm for a head), and back.
+float tsm_encode_distance(Light l, float d) { return (d - l.depth_range.x) / l.depth_range.y; }
+float tsm_distance(Light l, vec4 texel) { return l.depth_range.x + texel.z * l.depth_range.y; }
 
 #endif

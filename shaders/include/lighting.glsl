@@ -23,7 +23,7 @@ vec2 shadow_coord(Light l, vec3 p, out bool inside) {
     return ndc.xy * 0.5 + 0.5;
 }
 
-// 3x3 percentage-closer filter on the TSM's stored distance (z). 1 = lit. The lookup point is pushed
+// 3x3 percentage-closer filter on the TSM's stored distance (z, tsm_distance). 1 = lit. The lookup point is pushed
 // off the surface along the geometric normal by 1.5 shadow texels (normal-offset shadows), which with
 // the constant bias keeps grazing-angle acne away without detaching contact shadows.
 float shadow_factor(Light l, sampler2D tsm, vec3 p, vec3 geometric_normal) {
@@ -37,7 +37,7 @@ float shadow_factor(Light l, sampler2D tsm, vec3 p, vec3 geometric_normal) {
     for (int y = -1; y <= 1; ++y)
         for (int x = -1; x <= 1; ++x) {
             vec4 t = texture(tsm, sc + vec2(x, y) * l.shadow.z);
-            lit += (t.w < 0.5 || own <= t.z + l.shadow.x) ? 1.0 : 0.0;
+            lit += (t.w < 0.5 || own <= tsm_distance(l, t) + l.shadow.x) ? 1.0 : 0.0;
         }
     return lit / 9.0;
 }

@@ -152,7 +152,7 @@ impl FrameDisplay {
     pub fn plan_for(&self, name: Option<&str>) -> Plan {
         match name {
             None => self.final_,
-            // tsm{i} are RGBA32F, tsm_term RGBA16 UNORM (or RGBA32F): sampled nearest.
+            // tsm{i} and tsm_term are RGBA16 UNORM (or RGBA32F): sampled nearest.
             Some(n) if n.starts_with("tsm") => self.float,
             Some(_) => self.half,
         }
@@ -183,15 +183,13 @@ fn channel_map(source: &str, tonemap: Tonemap, state: &FrameState) -> ChannelMap
         let s = [thickness, 1.0, 1.0, 0.0];
         return (s, zeros, Tonemap::Clamp);
     }
-    if let Some(light) = source
+    if source
         .strip_prefix("tsm")
-        .and_then(|i| i.parse::<usize>().ok())
+        .is_some_and(|i| i.parse::<usize>().is_ok())
     {
-        let (near, far) = state.light_depth_range(light);
-        let span = (far - near).max(1e-6);
-        let scale = [1.0, 1.0, 1.0 / span, 0.0];
-        let offset = [0.0, 0.0, -near / span, 0.0];
-        return (scale, offset, Tonemap::Clamp);
+        // The map stores its distance from the near to the far side of the mesh's bounds
+        // (`FrameState::light_depth_range`) as [0, 1] already.
+        return ([1.0, 1.0, 1.0, 0.0], zeros, Tonemap::Clamp);
     }
     (ones, zeros, tonemap)
 }

@@ -7,15 +7,15 @@
 //! (either D32_SFLOAT or X8_D24 is required, not both). In particular nothing 32-bit is filtered
 //! linearly: `SAMPLED_IMAGE_FILTER_LINEAR` is optional for 32-bit floats. So the lookup tables and
 //! the constant textures are 16-bit floats (the tables' precision is measured in
-//! `tests/tables.rs`; a constant is within 2^-11 of its value), and the translucent shadow maps,
-//! which keep 32-bit floats for their distances and (u, v), are only ever sampled with a nearest
-//! filter.
+//! `tests/tables.rs`; a constant is within 2^-11 of its value), and the translucent shadow maps
+//! and the TSM term are only ever sampled with a nearest filter.
 //!
-//! The TSM term ([`TSM_TERM_FORMAT`]) is the one format that is optional: RGBA16 UNORM holds its
-//! (u, v) to 1/65535 of the map and halves its memory against RGBA32F, but Vulkan requires none of
-//! its features. [`tsm_term_format`] picks it where the device has what it needs and falls back to
-//! RGBA32F (the same values: the thickness is stored over [`TSM_TERM_THICKNESS_RANGE_MM`] either
-//! way) with a note saying so.
+//! The translucent shadow maps and the TSM term ([`TSM_FORMAT`]) are the one format that is
+//! optional: RGBA16 UNORM holds their (u, v) to 1/65535 of the map, a map's distance to 1/65535 of
+//! the mesh's bounding box along the light's axis, and halves their memory against RGBA32F, but
+//! Vulkan requires none of its features. [`tsm_format`] picks it where the device has what it
+//! needs and falls back to RGBA32F (the same values: distances and thickness are stored over
+//! their ranges either way) with a note saying so.
 
 use skin_vk::{vk, Context};
 
@@ -29,44 +29,45 @@ pub const TRANSMISSION_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 /// stand-in for unused slots), sampled with linear filtering.
 pub const CONSTANT_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 
-/// The TSM term (irradiance pass to final pass: thickness / range, far (u, v), weight): 16-bit
+/// The translucent shadow maps ((u, v), distance over `FrameState::light_depth_range`, coverage)
+/// and the TSM term (irradiance pass to final pass: thickness / range, far (u, v), weight): 16-bit
 /// unsigned normalised, 2^-16 of the map in (u, v) (never half floats: issue 13 item 20).
-pub const TSM_TERM_FORMAT: vk::Format = vk::Format::R16G16B16A16_UNORM;
+pub const TSM_FORMAT: vk::Format = vk::Format::R16G16B16A16_UNORM;
 /// The TSM term stores thickness / this (mm), clamped to 1 (`irradiance.frag`'s
 /// `TSM_TERM_THICKNESS_RANGE_MM`): 0.0015 mm steps in RGBA16 UNORM. The final pass does not read
 /// it (each Gaussian takes the blurred thickness of the stretch maps); `--dump-passes` and the
 /// display scale it back to mm, so a thickness beyond 100 mm, which transmits nothing, reads 100.
 pub const TSM_TERM_THICKNESS_RANGE_MM: f32 = 100.0;
-/// What the TSM term falls back to where the device lacks a feature of [`TSM_TERM_FORMAT`].
-pub const TSM_TERM_FALLBACK: vk::Format = RGBA32F;
+/// What the shadow maps and the TSM term fall back to where the device lacks a feature of [`TSM_FORMAT`].
+pub const TSM_FALLBACK: vk::Format = RGBA32F;
 
-/// What the TSM term needs of its format: rendered by the irradiance pass, sampled with a nearest
-/// filter by the final pass, copied out by `--dump-passes`.
-pub fn tsm_term_features() -> vk::FormatFeatureFlags {
+/// What the shadow maps and the TSM term need of their format: rendered (the shadow and the
+/// irradiance pass), sampled with a nearest filter, copied out by `--dump-passes`.
+pub fn tsm_features() -> vk::FormatFeatureFlags {
     use vk::FormatFeatureFlags as F;
     F::COLOR_ATTACHMENT | F::SAMPLED_IMAGE | F::TRANSFER_SRC
 }
 
-/// The TSM term's format on a device whose optimal-tiling features are `features_of`:
-/// [`TSM_TERM_FORMAT`], or [`TSM_TERM_FALLBACK`] with a note naming what was missing.
-pub fn tsm_term_format(
+/// The format of the shadow maps and the TSM term on a device whose optimal-tiling features are `features_of`:
+/// [`TSM_FORMAT`], or [`TSM_FALLBACK`] with a note naming what was missing.
+pub fn tsm_format(
     features_of: impl Fn(vk::Format) -> vk::FormatFeatureFlags,
 ) -> (vk::Format, Option<String>) {
-    let missing = tsm_term_features() & !features_of(TSM_TERM_FORMAT);
+    let missing = tsm_features() & !features_of(TSM_FORMAT);
     if missing.is_empty() {
-        (TSM_TERM_FORMAT, None)
+        (TSM_FORMAT, None)
     } else {
         let note = format!(
-            "{TSM_TERM_FORMAT:?} lacks {missing:?} (optimal tiling): the TSM term falls back to \
-             {TSM_TERM_FALLBACK:?} (twice the memory, the same values)"
+            "{TSM_FORMAT:?} lacks {missing:?} (optimal tiling): the shadow maps and the TSM term fall back to \
+             {TSM_FALLBACK:?} (twice the memory, the same values)"
         );
-        (TSM_TERM_FALLBACK, Some(note))
+        (TSM_FALLBACK, Some(note))
     }
 }
 
-/// [`tsm_term_format`] on the context's device.
-pub fn device_tsm_term_format(ctx: &Context) -> (vk::Format, Option<String>) {
-    tsm_term_format(|format| device_features(ctx, format))
+/// [`tsm_format`] on the context's device.
+pub fn device_tsm_format(ctx: &Context) -> (vk::Format, Option<String>) {
+    tsm_format(|format| device_features(ctx, format))
 }
 
 /// Optimal-tiling features of `format` on the context's device.
@@ -110,7 +111,7 @@ pub fn renderer_format_uses() -> Vec<FormatUse> {
         u(
             RGBA32F,
             F::COLOR_ATTACHMENT | F::SAMPLED_IMAGE | transfer,
-            "the translucent shadow maps and the TSM term's fallback (sampled with a nearest filter)",
+            "the fallback of the translucent shadow maps and the TSM term (sampled with a nearest filter)",
         ),
         u(
             DEPTH,
@@ -255,18 +256,18 @@ mod tests {
         }
     }
 
-    /// The TSM term takes RGBA16 UNORM where the device renders, samples and copies it, and
-    /// otherwise RGBA32F, which every device renders and samples (as the shadow maps), with a
-    /// note naming the missing feature.
+    /// The shadow maps and the TSM term take RGBA16 UNORM where the device renders, samples and
+    /// copies it, and otherwise RGBA32F, which every device renders and samples, with a note
+    /// naming the missing feature.
     #[test]
-    fn the_tsm_term_falls_back_to_rgba32f_with_a_note() {
+    fn the_tsm_images_fall_back_to_rgba32f_with_a_note() {
         let all = |_| F::from_raw(u32::MAX);
-        assert_eq!(tsm_term_format(all), (TSM_TERM_FORMAT, None));
+        assert_eq!(tsm_format(all), (TSM_FORMAT, None));
         assert_eq!(
             missing_features(
                 &[FormatUse {
-                    format: TSM_TERM_FALLBACK,
-                    features: tsm_term_features(),
+                    format: TSM_FALLBACK,
+                    features: tsm_features(),
                     what: "the TSM term's fallback",
                 }],
                 required_by_vulkan
@@ -274,14 +275,14 @@ mod tests {
             Vec::<String>::new()
         );
         let no_attachment = |f| {
-            if f == TSM_TERM_FORMAT {
+            if f == TSM_FORMAT {
                 F::SAMPLED_IMAGE | F::TRANSFER_SRC
             } else {
                 F::from_raw(u32::MAX)
             }
         };
-        let (format, note) = tsm_term_format(no_attachment);
-        assert_eq!(format, TSM_TERM_FALLBACK);
+        let (format, note) = tsm_format(no_attachment);
+        assert_eq!(format, TSM_FALLBACK);
         let note = note.expect("a note");
         assert!(
             note.contains("R16G16B16A16_UNORM")

@@ -283,18 +283,26 @@ impl FrameState {
     }
 
     /// The distances from light `index` (as a TSM stores them, `light_distance` in `frame.glsl`)
-    /// of the near and the far side of the mesh's bounding sphere; (0, 1) without that light.
+    /// of the near and the far side of the mesh's bounding box (at least 1e-3 mm apart); (0, 1)
+    /// without that light. The shadow map stores its distances over this range.
     pub fn light_depth_range(&self, index: usize) -> (f32, f32) {
-        let centre = Vec3::from(self.bounds.center());
-        let radius = self.bounds.radius().max(1e-3);
-        let d = match self.scene.lights.get(index) {
-            Some(Light::Point { position, .. }) => (Vec3::from(*position) - centre).length(),
+        let (lo, hi) = (Vec3::from(self.bounds.min), Vec3::from(self.bounds.max));
+        let (near, far) = match self.scene.lights.get(index) {
+            Some(Light::Point { position, .. }) => {
+                let p = Vec3::from(*position);
+                // The box's nearest point, and its farthest corner.
+                let farthest = Vec3::select(p.cmpgt(0.5 * (lo + hi)), lo, hi);
+                (p.distance(p.clamp(lo, hi)), p.distance(farthest))
+            }
             Some(Light::Directional { direction, .. }) => {
-                centre.dot(Vec3::from(*direction).normalize())
+                let travel = Vec3::from(*direction).normalize();
+                let half = 0.5 * (hi - lo).dot(travel.abs());
+                let centre = (0.5 * (lo + hi)).dot(travel);
+                (centre - half, centre + half)
             }
             None => return (0.0, 1.0),
         };
-        (d - radius, d + radius)
+        (near, far.max(near + 1e-3))
     }
 
     /// The frame's uniform block (`frame.glsl`) for a target of `extent` (its aspect ratio
@@ -337,8 +345,12 @@ impl FrameState {
         for (slot, (v, w)) in u.gaussians.iter_mut().zip(&m.gaussians) {
             *slot = [*v, w[0], w[1], w[2]];
         }
-        for (slot, light) in u.lights.iter_mut().zip(&scene.lights) {
-            *slot = light_uniform(light, centre, radius, r.shadow_size);
+        for (i, (slot, light)) in u.lights.iter_mut().zip(&scene.lights).enumerate() {
+            let (near, far) = self.light_depth_range(i);
+            *slot = LightUniform {
+                depth_range: [near, far - near, 0.0, 0.0],
+                ..light_uniform(light, centre, radius, r.shadow_size)
+            };
         }
         u
     }
@@ -401,6 +413,7 @@ fn light_uniform(light: &Light, centre: Vec3, radius: f32, shadow_size: u32) -> 
             1.0 / shadow_size as f32,
             texel_mm,
         ],
+        depth_range: [0.0, 1.0, 0.0, 0.0],
     }
 }
 

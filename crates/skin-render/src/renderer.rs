@@ -278,11 +278,12 @@ pub struct Renderer {
     graph_memory: GraphMemory,
     /// Transient images with disjoint lifetimes share device images (the default).
     aliasing: bool,
-    /// The TSM term's format on this device ([`crate::formats::device_tsm_term_format`]) and
-    /// the note when it had to fall back.
-    device_tsm_term: (vk::Format, Option<String>),
-    /// The TSM term keeps RGBA32F whatever the device has ([`Renderer::set_full_precision_tsm_term`]).
-    full_precision_tsm_term: bool,
+    /// The format of the shadow maps and the TSM term on this device
+    /// ([`crate::formats::device_tsm_format`]) and the note when it had to fall back.
+    device_tsm: (vk::Format, Option<String>),
+    /// The shadow maps and the TSM term keep RGBA32F whatever the device has
+    /// ([`Renderer::set_full_precision_tsm`]).
+    full_precision_tsm: bool,
     /// Frames are the bench's raster floor instead ([`Renderer::set_raster_floor`]).
     raster_floor: bool,
     /// Its pipelines, per target format, built when first used.
@@ -321,8 +322,8 @@ impl Renderer {
         let texels = TextureTexels::load(&scene.material, &material, &base_mesh)?;
         let state = FrameState::new(scene, material, mesh)?;
 
-        let device_tsm_term = crate::formats::device_tsm_term_format(ctx);
-        let pipelines = Pipelines::new(ctx, scene.render.seams, device_tsm_term.0)?;
+        let device_tsm = crate::formats::device_tsm_format(ctx);
+        let pipelines = Pipelines::new(ctx, scene.render.seams, device_tsm.0)?;
         let sampler = |name: &str, filter| SamplerDesc {
             name: name.into(),
             filter,
@@ -387,8 +388,8 @@ impl Renderer {
             last_graph: String::new(),
             graph_memory: GraphMemory::default(),
             aliasing: true,
-            device_tsm_term,
-            full_precision_tsm_term: false,
+            device_tsm,
+            full_precision_tsm: false,
             raster_floor: false,
             raster_floor_pipelines: Vec::new(),
             display: None,
@@ -435,26 +436,28 @@ impl Renderer {
         self.aliasing = on;
     }
 
-    /// The format of the TSM term the irradiance pass hands the final pass (thickness, far
-    /// (u, v), weight): [`crate::formats::TSM_TERM_FORMAT`], or RGBA32F where the device lacks
-    /// it or [`Renderer::set_full_precision_tsm_term`] asks for it.
-    pub fn tsm_term_format(&self) -> vk::Format {
-        if self.full_precision_tsm_term {
-            crate::formats::TSM_TERM_FALLBACK
+    /// The format of the translucent shadow maps and of the TSM term the irradiance pass hands
+    /// the final pass: [`crate::formats::TSM_FORMAT`] (RGBA16 UNORM), or RGBA32F where the
+    /// device lacks it or [`Renderer::set_full_precision_tsm`] asks for it.
+    pub fn tsm_format(&self) -> vk::Format {
+        if self.full_precision_tsm {
+            crate::formats::TSM_FALLBACK
         } else {
-            self.device_tsm_term.0
+            self.device_tsm.0
         }
     }
 
-    /// Why the TSM term fell back to RGBA32F on this device (`None`: it did not).
-    pub fn tsm_term_note(&self) -> Option<&str> {
-        self.device_tsm_term.1.as_deref()
+    /// Why the shadow maps and the TSM term fell back to RGBA32F on this device (`None`: they
+    /// did not).
+    pub fn tsm_note(&self) -> Option<&str> {
+        self.device_tsm.1.as_deref()
     }
 
-    /// Keep the TSM term in RGBA32F, its format before issue 12, instead of RGBA16 UNORM (the same
-    /// values to 2^-16 at twice the memory): for measuring what the smaller format costs.
-    pub fn set_full_precision_tsm_term(&mut self, on: bool) {
-        self.full_precision_tsm_term = on;
+    /// Keep the shadow maps and the TSM term in RGBA32F, their format before issue 12, instead of
+    /// RGBA16 UNORM (the same values to 2^-16 of their ranges at twice the memory): for measuring
+    /// what the smaller format costs.
+    pub fn set_full_precision_tsm(&mut self, on: bool) {
+        self.full_precision_tsm = on;
     }
 
     /// Record the bench's raster floor instead of the frame (`skin bench`; see
@@ -764,7 +767,7 @@ impl Renderer {
                 shadow_size: scene.render.shadow_size,
                 irradiance_size: scene.render.irradiance_size,
                 gaussians: self.state.material.gaussians.len(),
-                tsm_term_format: self.tsm_term_format(),
+                tsm_format: self.tsm_format(),
                 screen: (scene.render.method == RenderMethod::Screen)
                     .then_some((scene.camera.width, scene.camera.height)),
             };
@@ -785,7 +788,7 @@ impl Renderer {
             if result.is_ok() && read_error.is_none() {
                 match ctx.read_image_rgba_f32(&image, ImageState::TRANSFER_SRC) {
                     Ok(mut data) => {
-                        dump::decode(&name, &mut data);
+                        dump::decode(&name, &mut data, |i| self.state.light_depth_range(i));
                         out.dumps
                             .push((name, image.desc.width, image.desc.height, data))
                     }
@@ -962,14 +965,14 @@ impl Renderer {
         let seams = self.state.scene.render.seams;
         let with_display = self.display.is_some();
         let screen = self.state.scene.render.method == RenderMethod::Screen;
-        let tsm_term_format = self.tsm_term_format();
+        let tsm_format = self.tsm_format();
         let pipelines = &mut self.res.pipelines;
         if pipelines
-            .for_frame(seams, tsm_term_format, target.format, with_display)
+            .for_frame(seams, tsm_format, target.format, with_display)
             .is_none()
         {
             target.check_device_support(ctx)?;
-            pipelines.ensure_uv(ctx, seams, tsm_term_format)?;
+            pipelines.ensure_uv(ctx, seams, tsm_format)?;
             if with_display {
                 pipelines.ensure_display(ctx, target.format)?;
             } else {
@@ -1001,7 +1004,7 @@ impl Renderer {
         let res = &self.res;
         let pipelines = res
             .pipelines
-            .for_frame(seams, tsm_term_format, target.format, with_display)
+            .for_frame(seams, tsm_format, target.format, with_display)
             .ok_or_else(|| {
                 RenderError::Unsupported(format!(
                     "no pipelines for seams = {seams} and a {:?} target",

@@ -268,6 +268,9 @@ pub struct LightUniform {
     pub view_proj: [[f32; 4]; 4],
     /// x: depth bias (mm), y: 1 if the light has a shadow map, z: 1 / shadow map size, w: shadow texel (mm).
     pub shadow: [f32; 4],
+    /// x: nearest distance from the light the shadow map stores (mm), y: the span above it (mm):
+    /// the map stores (distance - x) / y (the mesh's bounding box: `FrameState::light_depth_range`).
+    pub depth_range: [f32; 4],
 }
 
 /// The per-frame uniform block (`frame.glsl`, binding 0 of the skin passes).
@@ -356,5 +359,5 @@ unsafe impl Pod for FrameUniforms {}
 
 /// Size of `Frame` in std140, which [`FrameUniforms`] must match.
 pub const FRAME_UNIFORMS_STD140_BYTES: usize =
-    64 + 5 * 16 + MAX_GAUSSIANS * 16 + MAX_LIGHTS * (3 * 16 + 64) + 9 * 16;
+    64 + 5 * 16 + MAX_GAUSSIANS * 16 + MAX_LIGHTS * (4 * 16 + 64) + 9 * 16;
 const _: () = assert!(std::mem::size_of::<FrameUniforms>() == FRAME_UNIFORMS_STD140_BYTES);

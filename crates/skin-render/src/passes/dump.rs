@@ -5,7 +5,7 @@
 use skin_graph::{Handle, Image as GraphImage, ImageRead, ImageState, ImageWrite, RenderGraph};
 use skin_vk::{vk, Context, Image, ImageDesc, VkError};
 
-use super::{RGBA16F, RGBA32F};
+use super::RGBA16F;
 use crate::formats::TSM_TERM_THICKNESS_RANGE_MM;
 use crate::harness;
 
@@ -15,8 +15,8 @@ pub(crate) struct Layout {
     pub shadow_size: u32,
     pub irradiance_size: u32,
     pub gaussians: usize,
-    /// The frame's TSM term format (`Renderer::tsm_term_format`).
-    pub tsm_term_format: vk::Format,
+    /// The frame's format of the shadow maps and the TSM term (`Renderer::tsm_format`).
+    pub tsm_format: vk::Format,
     /// A screen-method frame at this target size: its images instead of the texture-space ones.
     pub screen: Option<(u32, u32)>,
 }
@@ -28,7 +28,7 @@ pub(crate) fn create_targets(ctx: &Context, l: &Layout) -> Result<Vec<(String, I
     let (n, s) = (l.irradiance_size, l.shadow_size);
     let mut names: Vec<(String, (u32, u32), vk::Format)> = Vec::new();
     for i in 0..l.lights {
-        names.push((format!("tsm{i}"), (s, s), RGBA32F));
+        names.push((format!("tsm{i}"), (s, s), l.tsm_format));
     }
     if let Some(size) = l.screen {
         for (name, format) in super::screen::DUMPS {
@@ -37,7 +37,7 @@ pub(crate) fn create_targets(ctx: &Context, l: &Layout) -> Result<Vec<(String, I
     } else {
         names.push(("stretch".into(), (n, n), RGBA16F));
         names.push(("irradiance".into(), (n, n), RGBA16F));
-        names.push(("tsm_term".into(), (n, n), l.tsm_term_format));
+        names.push(("tsm_term".into(), (n, n), l.tsm_format));
         for i in 1..l.gaussians {
             names.push((format!("blur{i}"), (n, n), RGBA16F));
         }
@@ -84,11 +84,17 @@ pub(crate) fn declare<'r>(
 }
 
 /// A dump's texels read back as RGBA f32, in the units the frame's docs give them: the TSM term's
-/// thickness back to mm from its stored fraction of [`TSM_TERM_THICKNESS_RANGE_MM`].
-pub(crate) fn decode(name: &str, texels: &mut [f32]) {
+/// thickness back to mm from its stored fraction of [`TSM_TERM_THICKNESS_RANGE_MM`], a shadow
+/// map's distance back to mm from its fraction of `depth_range(light)` (near, far).
+pub(crate) fn decode(name: &str, texels: &mut [f32], depth_range: impl Fn(usize) -> (f32, f32)) {
     if name == "tsm_term" {
         for t in texels.chunks_exact_mut(4) {
             t[0] *= TSM_TERM_THICKNESS_RANGE_MM;
+        }
+    } else if let Some(light) = name.strip_prefix("tsm").and_then(|i| i.parse().ok()) {
+        let (near, far) = depth_range(light);
+        for t in texels.chunks_exact_mut(4) {
+            t[2] = near + t[2] * (far - near);
         }
     }
 }

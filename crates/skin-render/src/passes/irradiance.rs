@@ -7,7 +7,7 @@
 //!   object and its weight beside it, for the blur chain to blur along with the irradiance;
 //! - the translucent-shadow-map term for the final pass: the thickness to the nearest
 //!   light-facing surface, that surface's (u, v), and how far this surface faces away from the
-//!   light, in [`crate::formats::TSM_TERM_FORMAT`] (RGBA16 UNORM: the (u, v) to 2^-16 of the map,
+//!   light, in [`crate::formats::TSM_FORMAT`] (RGBA16 UNORM: the (u, v) to 2^-16 of the map,
 //!   where half floats rounded it by up to two texels at 4096; the thickness over
 //!   [`crate::formats::TSM_TERM_THICKNESS_RANGE_MM`]), or RGBA32F where the device lacks it.
 
@@ -20,16 +20,16 @@ use skin_vk::vk;
 use super::{uv_targets, FrameInputs, RGBA16F};
 use crate::harness::{self, Descriptor, HarnessError};
 
-/// The pass's pipeline, its TSM term rendered in `tsm_term_format`.
+/// The pass's pipeline, its TSM term rendered in `tsm_format`.
 pub(crate) fn pipeline(
     ctx: &Context,
     seams: bool,
-    tsm_term_format: vk::Format,
+    tsm_format: vk::Format,
 ) -> Result<Pipeline, HarnessError> {
     harness::graphics_pipeline(
         ctx,
         &si::IRRADIANCE,
-        &uv_targets(&[RGBA16F, RGBA16F, tsm_term_format], seams),
+        &uv_targets(&[RGBA16F, RGBA16F, tsm_format], seams),
     )
 }
 
@@ -53,7 +53,7 @@ pub(crate) fn declare<'r>(
 ) -> Irradiance {
     let mut irradiance = rg.create_image(ImageInfo::new("irradiance", n, n, RGBA16F));
     let mut stretch = rg.create_image(ImageInfo::new("stretch", n, n, RGBA16F));
-    let format = f.pipelines.tsm_term_format;
+    let format = f.pipelines.tsm_format;
     let mut tsm_term = rg.create_image(ImageInfo::new("tsm_term", n, n, format));
     let mut pass = rg.add_pass("irradiance");
     for map in tsm {

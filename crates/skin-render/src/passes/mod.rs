@@ -37,7 +37,7 @@ use crate::material_textures::Textures;
 
 /// Colour format of every texture-space image and of the final image.
 pub(crate) const RGBA16F: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
-/// Format of a translucent shadow map (depth, u, v of the light-facing surface).
+/// The translucent shadow maps' and the TSM term's fallback format ([`crate::formats::TSM_FALLBACK`]).
 pub(crate) const RGBA32F: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 /// Depth format of the camera and light passes.
 pub(crate) const DEPTH: vk::Format = vk::Format::D32_SFLOAT;
@@ -60,7 +60,7 @@ pub(crate) fn camera_targets(formats: &[vk::Format]) -> GraphicsTargets {
 /// and TSM term format.
 pub(crate) struct UvPipelines {
     pub seams: bool,
-    pub tsm_term_format: vk::Format,
+    pub tsm_format: vk::Format,
     pub irradiance: Pipeline,
 }
 
@@ -69,7 +69,8 @@ pub(crate) struct UvPipelines {
 /// display pass once per target colour format; each variant is built when first needed and kept, so toggling back
 /// costs nothing.
 pub(crate) struct Pipelines {
-    shadow: Pipeline,
+    /// Per translucent-shadow-map format.
+    shadow: Vec<(vk::Format, Pipeline)>,
     blur: Pipeline,
     dilate: Pipeline,
     /// Per seams setting (conservative raster) and TSM term format.
@@ -85,8 +86,8 @@ pub(crate) struct Pipelines {
 pub(crate) struct FramePipelines<'r> {
     pub shadow: &'r Pipeline,
     pub irradiance: &'r Pipeline,
-    /// The format `irradiance` renders the TSM term in.
-    pub tsm_term_format: vk::Format,
+    /// The format `shadow` renders the translucent shadow maps in and `irradiance` the TSM term.
+    pub tsm_format: vk::Format,
     pub blur: &'r Pipeline,
     pub dilate: &'r Pipeline,
     pub final_: &'r Pipeline,
@@ -95,21 +96,18 @@ pub(crate) struct FramePipelines<'r> {
 }
 
 impl Pipelines {
-    /// The pipelines for `seams`, a TSM term in `tsm_term_format` and an RGBA16F target; on
+    /// The pipelines for `seams`, a TSM term in `tsm_format` and an RGBA16F target; on
     /// failure destroys those already built.
     pub fn new(
         ctx: &Context,
         seams: bool,
-        tsm_term_format: vk::Format,
+        tsm_format: vk::Format,
     ) -> Result<Pipelines, HarnessError> {
-        let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 3] = [
-            &|| shadow::pipeline(ctx),
-            &|| blur_chain::pipeline(ctx),
-            &|| seams::pipeline(ctx),
-        ];
-        let [shadow, blur, dilate] = harness::create_all(ctx, makers, Context::destroy_pipeline)?;
+        let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 2] =
+            [&|| blur_chain::pipeline(ctx), &|| seams::pipeline(ctx)];
+        let [blur, dilate] = harness::create_all(ctx, makers, Context::destroy_pipeline)?;
         let mut p = Pipelines {
-            shadow,
+            shadow: Vec::new(),
             blur,
             dilate,
             uv: Vec::new(),
@@ -118,7 +116,7 @@ impl Pipelines {
             screen: Default::default(),
         };
         let more = p
-            .ensure_uv(ctx, seams, tsm_term_format)
+            .ensure_uv(ctx, seams, tsm_format)
             .and_then(|()| p.ensure_final(ctx, RGBA16F));
         match more {
             Ok(()) => Ok(p),
@@ -129,28 +127,33 @@ impl Pipelines {
         }
     }
 
-    /// Build the irradiance pipeline for `seams` and `tsm_term_format` unless it exists.
+    /// Build the shadow map pipeline for `tsm_format` and the irradiance pipeline for `seams`
+    /// and `tsm_format` unless they exist.
     pub fn ensure_uv(
         &mut self,
         ctx: &Context,
         seams: bool,
-        tsm_term_format: vk::Format,
+        tsm_format: vk::Format,
     ) -> Result<(), HarnessError> {
-        if self.uv_for(seams, tsm_term_format).is_none() {
-            let irradiance = irradiance::pipeline(ctx, seams, tsm_term_format)?;
+        if !self.shadow.iter().any(|(f, _)| *f == tsm_format) {
+            let shadow = shadow::pipeline(ctx, tsm_format)?;
+            self.shadow.push((tsm_format, shadow));
+        }
+        if self.uv_for(seams, tsm_format).is_none() {
+            let irradiance = irradiance::pipeline(ctx, seams, tsm_format)?;
             self.uv.push(UvPipelines {
                 seams,
-                tsm_term_format,
+                tsm_format,
                 irradiance,
             });
         }
         Ok(())
     }
 
-    fn uv_for(&self, seams: bool, tsm_term_format: vk::Format) -> Option<&UvPipelines> {
+    fn uv_for(&self, seams: bool, tsm_format: vk::Format) -> Option<&UvPipelines> {
         self.uv
             .iter()
-            .find(|p| p.seams == seams && p.tsm_term_format == tsm_term_format)
+            .find(|p| p.seams == seams && p.tsm_format == tsm_format)
     }
 
     /// Build the final pass's pipeline for a `format` target unless it exists.
@@ -181,11 +184,12 @@ impl Pipelines {
     pub fn for_frame(
         &self,
         seams: bool,
-        tsm_term_format: vk::Format,
+        tsm_format: vk::Format,
         format: vk::Format,
         with_display: bool,
     ) -> Option<FramePipelines<'_>> {
-        let uv = self.uv_for(seams, tsm_term_format)?;
+        let uv = self.uv_for(seams, tsm_format)?;
+        let shadow = self.shadow.iter().find(|(f, _)| *f == tsm_format)?;
         let (final_format, display) = if with_display {
             let display = self.display.iter().find(|(f, _)| *f == format)?;
             (RGBA16F, Some(&display.1))
@@ -194,9 +198,9 @@ impl Pipelines {
         };
         let final_ = self.final_.iter().find(|(f, _)| *f == final_format)?;
         Some(FramePipelines {
-            shadow: &self.shadow,
+            shadow: &shadow.1,
             irradiance: &uv.irradiance,
-            tsm_term_format,
+            tsm_format,
             blur: &self.blur,
             dilate: &self.dilate,
             final_: &final_.1,
@@ -205,13 +209,18 @@ impl Pipelines {
     }
 
     pub fn destroy(self, ctx: &Context) {
-        for p in [self.shadow, self.blur, self.dilate] {
+        for p in [self.blur, self.dilate] {
             ctx.destroy_pipeline(p);
         }
         for uv in self.uv {
             ctx.destroy_pipeline(uv.irradiance);
         }
-        for (_, p) in self.final_.into_iter().chain(self.display) {
+        for (_, p) in self
+            .final_
+            .into_iter()
+            .chain(self.display)
+            .chain(self.shadow)
+        {
             ctx.destroy_pipeline(p);
         }
         self.screen.destroy(ctx);

@@ -1,17 +1,21 @@
 //! `tsm{i}`: the shadow / translucent shadow map of light `i`, rendered from the light's camera
 //! (`shadow.vert/.frag`): the light-space depth test plus, per texel, the distance from the light
-//! and the (u, v) of the light-facing surface, which the irradiance and final passes read to find
+//! (over the light's depth range, `tsm_encode_distance` in `frame.glsl`) and the (u, v) of the
+//! light-facing surface, in [`crate::formats::TSM_FORMAT`] (RGBA16 UNORM) or RGBA32F, which the irradiance and final passes read to find
 //! the thickness light travels through and where it entered (REFERENCE.md s. 3).
 
 use skin_graph::{ColorLoad, DepthLoad, Handle, Image as GraphImage, ImageInfo, RenderGraph};
 use skin_shaders::interface::{self as si, ShadowPush};
 use skin_vk::{Context, Pipeline};
 
-use super::{camera_targets, FrameInputs, DEPTH, RGBA32F};
+use skin_vk::vk;
+
+use super::{camera_targets, FrameInputs, DEPTH};
 use crate::harness::{self, Descriptor, HarnessError};
 
-pub(crate) fn pipeline(ctx: &Context) -> Result<Pipeline, HarnessError> {
-    harness::graphics_pipeline(ctx, &si::SHADOW, &camera_targets(&[RGBA32F]))
+/// The pass's pipeline into a map of `format` ([`crate::formats::TSM_FORMAT`] or its fallback).
+pub(crate) fn pipeline(ctx: &Context, format: vk::Format) -> Result<Pipeline, HarnessError> {
+    harness::graphics_pipeline(ctx, &si::SHADOW, &camera_targets(&[format]))
 }
 
 /// One `tsm{i}` pass per light into a `size`² map; returns the maps (light order).
@@ -23,7 +27,8 @@ pub(crate) fn declare<'r>(
 ) -> Vec<Handle<GraphImage>> {
     let mut maps = Vec::with_capacity(lights);
     for i in 0..lights {
-        let mut map = rg.create_image(ImageInfo::new(format!("tsm{i}"), size, size, RGBA32F));
+        let format = f.pipelines.tsm_format;
+        let mut map = rg.create_image(ImageInfo::new(format!("tsm{i}"), size, size, format));
         let mut depth = rg.create_image(ImageInfo::new(format!("tsm{i}_depth"), size, size, DEPTH));
         let mut pass = rg.add_pass(format!("tsm{i}"));
         pass.color_attachment(&mut map, ColorLoad::Clear([0.0; 4]))
