@@ -6,8 +6,10 @@
 //!    shadows ([`bvh`]), same environment SH, normal map, entry rho_dt, albedo^mix).
 //! 2. At the surface point each camera ray hits, the exitance is the sum of R(|x_o - x_i|) E_i A_i
 //!    over every point within the 99.9 % radius of the material's exact profile R(r) ([`profile`]),
-//!    3D distances, the whole mesh (so thin regions transmit and UV seams do not exist), refined
-//!    adaptively near x_o where the profile is sharply peaked ([`scatter`]).
+//!    3D distances, the whole mesh (so UV seams do not exist), refined adaptively near x_o where
+//!    the profile is sharply peaked ([`scatter`]). For a physical material, points on the far side
+//!    of a thin region are weighted by the slab law T(rho; d) instead ([`transmission`]); a table of
+//!    Gaussians keeps R at 3D distance there, its own thin-region model.
 //! 3. That exitance goes through the real-time final pass's albedo^(1 - mix), exit rho_dt (over its
 //!    cosine-weighted mean) and specular ([`shading::Shading::outgoing`]) to linear radiance.
 //!
@@ -33,11 +35,13 @@ pub mod points;
 pub mod profile;
 pub mod scatter;
 pub mod shading;
+pub mod transmission;
 
 pub use points::SurfacePoints;
 pub use profile::RadialProfile;
-pub use scatter::{Resolution, SumStats};
+pub use scatter::{Receiver, Resolution, SumStats};
 pub use shading::{Shading, Surface, SurfacePoint};
+pub use transmission::SlabTransmission;
 
 /// Errors; messages name the file, key or parameter at fault.
 #[derive(Debug, thiserror::Error)]
@@ -108,6 +112,9 @@ pub struct Reference {
     pub surface: Surface,
     pub shading: Shading,
     pub profile: RadialProfile,
+    /// Light through thin regions by the slab law, for a physical material (None for a table of
+    /// Gaussians, whose thin-region model is R at 3D distance: [`transmission`]).
+    pub transmission: Option<SlabTransmission>,
     pub resolution: Resolution,
     pub points: SurfacePoints,
     /// Wall-clock seconds to build the BVH and evaluate the points' irradiance.
@@ -127,6 +134,7 @@ impl Reference {
         let started = Instant::now();
         let material = scene.resolve_material()?;
         let profile = RadialProfile::for_material(&scene.material)?;
+        let transmission = SlabTransmission::for_material(&scene.material, profile.r_max)?;
         let base = scene.mesh.build()?;
         let mesh = scene.mesh_for_frame(&base, frame)?;
         // Attribute counts, index range, finiteness, at least one triangle.
@@ -158,6 +166,7 @@ impl Reference {
             surface,
             shading,
             profile,
+            transmission,
             resolution,
             points,
             setup_seconds: started.elapsed().as_secs_f64(),
@@ -171,8 +180,12 @@ impl Reference {
             &self.shading,
             &self.points,
             &self.profile,
+            self.transmission.as_ref(),
             &self.resolution,
-            p.position,
+            &Receiver {
+                position: p.position,
+                normal: p.normal.try_normalize().unwrap_or(p.geometric_normal),
+            },
         )
     }
 
@@ -234,8 +247,12 @@ impl Reference {
     /// A few lines on how the reference resolves the scene, for logs.
     pub fn describe(&self) -> String {
         let r = &self.resolution;
+        let thin = self.transmission.as_ref().map_or(
+            "thin regions: R at 3D distance (a table of Gaussians has no slab law)".to_string(),
+            |t| format!("thin regions: {}", t.source),
+        );
         format!(
-            "profile: {}\n  r_max {:.3} mm (99.9 % of the energy), core radius {:.4} mm\n  \
+            "profile: {}\n  {thin}\n  r_max {:.3} mm (99.9 % of the energy), core radius {:.4} mm\n  \
              {} surface points, spacing {:.4} mm, over {:.1} mm^2; refinement ratio {:.3}, finest \
              piece {:.4} mm",
             self.profile.source,

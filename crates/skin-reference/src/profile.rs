@@ -265,7 +265,7 @@ fn cumulative_energy(f: &impl Fn(f64) -> Rgb, r_hi: f64) -> (Vec<f64>, Vec<Rgb>)
 
 /// Linear interpolation in (ln r, ln R) on a sampled profile (linear in R where a value is <= 0,
 /// R(0) below the first positive radius); 0 beyond the last radius.
-fn interpolate_log(r_mm: &[f64], values: &[Vec<f64>; 3], r: f64) -> Rgb {
+pub(crate) fn interpolate_log(r_mm: &[f64], values: &[Vec<f64>; 3], r: f64) -> Rgb {
     let k = r_mm.partition_point(|&x| x <= r);
     if k == 0 || k >= r_mm.len() {
         return if k == 0 {

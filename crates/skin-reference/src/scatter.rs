@@ -1,5 +1,7 @@
-//! The scattering sum M(x_o) = sum_i R(|x_o - x_i|) E_i A_i (W/mm^2) over the whole mesh, every
-//! point within the profile's 99.9 % radius, 3D Euclidean distances.
+//! The scattering sum M(x_o) = sum_i K(x_o, x_i) E_i A_i (W/mm^2) over the whole mesh, every
+//! point within the profile's 99.9 % radius, with K the half-space profile R(|x_o - x_i|) at 3D
+//! Euclidean distance, or, for a physical material and a point on the far side of a thin region,
+//! the slab law T(rho; d) ([`crate::transmission`]).
 //!
 //! The profile is sharply peaked (d'Eon's narrowest Gaussian has sigma 0.08 mm), far below any
 //! affordable uniform spacing, so the sum is adaptive in the spirit of Jensen & Buhler 2002's
@@ -7,10 +9,10 @@
 //! size (longest edge) is at most `ratio` x its distance from x_o (distance of the centroid less
 //! the sub-triangle's radius, a lower bound); otherwise it is split into 4 (edge midpoints),
 //! recursively, until every piece satisfies size <= max(min_cell, ratio x distance), and each piece
-//! contributes mean(R) E(c) A with E evaluated exactly at its centroid c (the full irradiance,
-//! shadow rays included) and mean(R) over the piece by the edge-midpoint rule (exact for
+//! contributes mean(K) E(c) A with E evaluated exactly at its centroid c (the full irradiance,
+//! shadow rays included) and mean(K) over the piece by the edge-midpoint rule (exact for
 //! quadratics; the precomputed points use it too). The pieces tile the surface exactly, so the sum converges to the integral
-//! int R(|x_o - x|) E(x) dA(x) as spacing, ratio and min_cell shrink; nothing is assumed about E
+//! int K(x_o, x) E(x) dA(x) as spacing, ratio and min_cell shrink; nothing is assumed about E
 //! (edges in albedo and shadow are resolved down to min_cell). `tests/convergence.rs` shows it
 //! converging to the plain brute-force sum on a very fine uniform point set.
 
@@ -19,6 +21,7 @@ use glam::Vec3;
 use crate::points::{Point, SurfacePoints};
 use crate::profile::RadialProfile;
 use crate::shading::{corners, Shading, Surface};
+use crate::transmission::SlabTransmission;
 
 /// How finely the sum resolves the surface near x_o (lengths in mm).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -69,22 +72,74 @@ impl std::ops::AddAssign for SumStats {
     }
 }
 
-/// The sum at x_o; see the module docs.
+/// The surface point a sum is taken at: position and unit normal (the interpolated one, whose
+/// tangent plane splits far-side pairs into depth and lateral offset).
+#[derive(Debug, Clone, Copy)]
+pub struct Receiver {
+    pub position: Vec3,
+    pub normal: Vec3,
+}
+
+/// The weight of one pair as a function of the emitting position (module docs).
+#[derive(Clone, Copy)]
+enum Kernel<'a> {
+    /// R(|x_o - x|), the half-space profile at 3D distance.
+    Reflect(&'a RadialProfile),
+    /// T(rho; d) of the slab tangent to x_o: d = -(x - x_o) . n_o, rho the rest.
+    Transmit(&'a SlabTransmission),
+}
+
+impl Kernel<'_> {
+    #[inline]
+    fn eval(&self, x: Vec3, o: &Receiver) -> [f32; 3] {
+        match self {
+            Kernel::Reflect(profile) => profile.eval(x.distance(o.position)),
+            Kernel::Transmit(slab) => {
+                let v = x - o.position;
+                let d = (-v.dot(o.normal)).max(0.0);
+                let rho = (v + d * o.normal).length();
+                slab.eval(rho, d)
+            }
+        }
+    }
+
+    /// The mean over a triangle by the edge-midpoint rule (exact for quadratics): the mean at
+    /// the three edge midpoints `mid`.
+    #[inline]
+    fn mean(&self, mid: [Vec3; 3], o: &Receiver) -> [f32; 3] {
+        let k = mid.map(|m| self.eval(m, o));
+        std::array::from_fn(|c| (k[0][c] + k[1][c] + k[2][c]) / 3.0)
+    }
+}
+
+/// Whether x_i (with geometric normal n_i) lies on the far side of a thin region from x_o
+/// (crate::transmission's module docs): the normals point apart and each point lies behind the
+/// other's tangent plane.
+#[inline]
+pub fn far_side(o: &Receiver, x_i: Vec3, n_i: Vec3) -> bool {
+    let v = x_i - o.position;
+    n_i.dot(o.normal) < 0.0 && v.dot(o.normal) < 0.0 && v.dot(n_i) > 0.0
+}
+
+/// The sum at the receiver; see the module docs. `transmission`: the material's slab law (None for
+/// a table of Gaussians: every pair by R at 3D distance).
 pub fn exitance(
     surface: &Surface,
     shading: &Shading,
     points: &SurfacePoints,
     profile: &RadialProfile,
+    transmission: Option<&SlabTransmission>,
     res: &Resolution,
-    x_o: Vec3,
+    o: &Receiver,
 ) -> (Vec3, SumStats) {
+    let x_o = o.position;
     let r_max = profile.r_max as f32;
     let mut sum = [0.0f64; 3];
     let mut stats = SumStats::default();
-    let mut add = |r: [f32; 3], power: Vec3| {
-        sum[0] += (r[0] * power.x) as f64;
-        sum[1] += (r[1] * power.y) as f64;
-        sum[2] += (r[2] * power.z) as f64;
+    let mut add = |k: [f32; 3], power: Vec3| {
+        sum[0] += (k[0] * power.x) as f64;
+        sum[1] += (k[1] * power.y) as f64;
+        sum[2] += (k[2] * power.z) as f64;
     };
     points.for_each_near(x_o, r_max + points.max_radius, |p: &Point| {
         let d = p.position.distance(x_o);
@@ -92,11 +147,23 @@ pub fn exitance(
         if lower >= r_max {
             return;
         }
+        let kernel = match transmission {
+            Some(slab)
+                if far_side(
+                    o,
+                    p.position,
+                    surface.triangle_normal[p.cell.triangle as usize],
+                ) =>
+            {
+                Kernel::Transmit(slab)
+            }
+            _ => Kernel::Reflect(profile),
+        };
         if p.size <= res.min_cell || p.size <= res.ratio * lower {
             stats.points += 1;
             let [m01, m12] = p.midpoints;
             let m20 = 3.0 * p.position - m01 - m12;
-            add(edge_midpoint_rule(profile, [m01, m12, m20], x_o), p.power);
+            add(kernel.mean([m01, m12, m20], o), p.power);
             return;
         }
         let [a, b, c] = corners(&surface.mesh, p.cell.triangle);
@@ -104,8 +171,8 @@ pub fn exitance(
         refine(
             &mut |bary, world, area| {
                 let mid = [(0, 1), (1, 2), (2, 0)].map(|(i, j)| 0.5 * (world[i] + world[j]));
-                let r_mean = edge_midpoint_rule(profile, mid, x_o);
-                if r_mean == [0.0; 3] {
+                let k_mean = kernel.mean(mid, o);
+                if k_mean == [0.0; 3] {
                     return;
                 }
                 let (b1, b2) = (
@@ -114,7 +181,7 @@ pub fn exitance(
                 );
                 let q = surface.point(p.cell.triangle, b1, b2);
                 stats.refined_pieces += 1;
-                add(r_mean, shading.irradiance(surface, &q) * area);
+                add(k_mean, shading.irradiance(surface, &q) * area);
             },
             p.cell.barycentric_corners(),
             &to_world,
@@ -127,14 +194,6 @@ pub fn exitance(
         Vec3::new(sum[0] as f32, sum[1] as f32, sum[2] as f32),
         stats,
     )
-}
-
-/// The mean of R over a triangle by the edge-midpoint rule (exact for quadratics): the mean of R at
-/// the three edge midpoints `mid`.
-#[inline]
-fn edge_midpoint_rule(profile: &RadialProfile, mid: [Vec3; 3], x_o: Vec3) -> [f32; 3] {
-    let r = mid.map(|m| profile.eval(m.distance(x_o)));
-    std::array::from_fn(|c| (r[0][c] + r[1][c] + r[2][c]) / 3.0)
 }
 
 /// Splits the sub-triangle with barycentric corners `bary` until each piece satisfies

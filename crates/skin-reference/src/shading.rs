@@ -127,21 +127,25 @@ pub struct Surface {
     pub bvh: Bvh,
     /// Area of each triangle, mm^2.
     pub triangle_area: Vec<f32>,
+    /// Unit normal of each triangle's plane (counter-clockwise winding; zero if degenerate).
+    pub triangle_normal: Vec<Vec3>,
 }
 
 impl Surface {
     pub fn new(mesh: Mesh) -> Surface {
         let bvh = Bvh::new(&mesh.positions, &mesh.indices);
-        let triangle_area = (0..mesh.triangle_count())
+        let (triangle_area, triangle_normal) = (0..mesh.triangle_count())
             .map(|t| {
                 let [a, b, c] = corners(&mesh, t as u32);
-                0.5 * (b - a).cross(c - a).length()
+                let cross = (b - a).cross(c - a);
+                (0.5 * cross.length(), cross.normalize_or_zero())
             })
-            .collect();
+            .unzip();
         Surface {
             mesh,
             bvh,
             triangle_area,
+            triangle_normal,
         }
     }
 

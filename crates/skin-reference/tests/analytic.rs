@@ -6,10 +6,10 @@
 //! - an albedo edge on a plane (mix = 1) shows the edge response of the exact R(r): the energy
 //!   beyond a line at distance x, B(x) = int_x^r_max 2 r R(r) arccos(x / r) dr (the radial CDF
 //!   weighted by the share of each ring beyond the line), at several distances on both sides;
-//! - a slab lit only from behind shows, on its front face, the 3D-distance model's transmittance
-//!   T_3D(d) = int_d^r_max 2 pi rho R(rho) d rho; against the multipole slab's total transmittance
-//!   Td(d) from the profile crate it agrees where the slab is thin and weakly absorbing (marble,
-//!   1 mm) and falls far short for skin (skin1, 2 to 8 mm), which the tests print.
+//! - a slab of a physical material lit only from behind shows, on its front face, the slab law:
+//!   E T_total(d) / pi, T_total the multipole slab's closed-form total transmittance (skin1 at 2 to
+//!   8 mm, one thickness between the tabulated ones; marble at 1 mm); a slab of a Gaussian table
+//!   (d'Eon's) shows its own 3D-distance model, T_3D(d) = sum_i w_i e^(-d^2 / 2 v_i).
 //!
 //! Each sum is truncated at the profile's 99.9 % radius r_max, and so are the expected values
 //! (the flat plane's expectation is the untruncated Rd: the 0.1 % shows there on purpose).
@@ -324,64 +324,114 @@ fn multipole_td(medium: Medium, d: f64) -> Rgb {
     Slab::new(medium, d, b, b).unwrap().totals().1
 }
 
+/// T(r) of that slab, the image series in space (not its k = 0 total).
+fn multipole_t(medium: Medium, d: f64) -> impl Fn(f64) -> Rgb {
+    let b = Boundary::Smooth { eta: medium.eta };
+    let slab = Slab::new(medium, d, b, b).unwrap();
+    move |r| slab.transmittance(r)
+}
+
+/// A physical material carries light through a thin region by the slab law: a slab lit only from
+/// behind shows E T_total(d) / pi on its front face, T_total the multipole slab's closed-form total
+/// transmittance (the image series at k = 0, independent of the spatial profile the reference
+/// tabulates and sums over the back face's points). 2.7 mm lies between the tabulated thicknesses
+/// (2.5 and 3). Expected also after truncation: the sum reaches the far face's points within r_max
+/// (3D), i.e. lateral offsets up to sqrt(r_max^2 - d^2), so int_0^that 2 pi rho T(rho; d) d rho
+/// (1D quadrature of the closed-form T(rho)).
 #[test]
-fn back_lit_slab_transmits_as_the_3d_distance_model_says() {
+fn back_lit_slab_transmits_by_the_slab_law() {
     let e0 = 10.0f32;
-    let medium = skin1();
-    let profile = exact_profile("skin1");
-    let mut worst = 0.0f64;
-    for d in [2.0f64, 4.0, 8.0] {
+    let (_, s, a, eta) = presets::JENSEN_MEASURED[2];
+    let marble = Medium::new(a, s, eta).unwrap();
+    let mut worst_td = 0.0f64;
+    let mut worst_truncated = 0.0f64;
+    for (material, medium, size, d) in [
+        ("skin1", skin1(), 60.0, 2.0f64),
+        ("skin1", skin1(), 60.0, 2.7),
+        ("skin1", skin1(), 60.0, 4.0),
+        ("skin1", skin1(), 60.0, 8.0),
+        ("marble", marble, 80.0, 1.0),
+    ] {
         let r = reference(
-            &scene(&slab_toml("skin1", 60.0, d, e0), ".".as_ref(), "slab"),
+            &scene(&slab_toml(material, size, d, e0), ".".as_ref(), "slab"),
             1.0,
         );
+        assert!(r.transmission.is_some(), "{material} has a slab law");
         let (l, _) = r.radiance_at(&point_below(&r, 0.4, -0.3, 20.0));
-        let t3d = ring_energy(&*profile, d, r.profile.r_max);
         let td = multipole_td(medium, d);
+        let reach = (r.profile.r_max.powi(2) - d * d).sqrt();
+        let t = multipole_t(medium, d);
+        let truncated = ring_energy(&t, 0.0, reach);
+        let semi = ring_energy(&*exact_profile("skin1"), d, r.profile.r_max);
         for c in 0..3 {
             let measured = l[c] as f64 * PI / e0 as f64;
-            let err = measured / t3d[c] - 1.0;
-            worst = worst.max(err.abs());
+            let (e_td, e_tr) = (measured / td[c] - 1.0, measured / truncated[c] - 1.0);
+            worst_td = worst_td.max(e_td.abs());
+            worst_truncated = worst_truncated.max(e_tr.abs());
             eprintln!(
-                "slab skin1 d = {d} mm channel {c}: front L pi / E = {measured:.4e}, T_3D(d) = {:.4e} ({:+.4} %); multipole Td = {:.4e}: T_3D / Td = {:.3}",
-                t3d[c],
-                100.0 * err,
+                "slab {material} d = {d} mm channel {c}: front L pi / E = {measured:.5e}; multipole \
+                 T_total {:.5e} ({:+.3} %); within reach {:.5e} ({:+.3} %){}",
                 td[c],
-                t3d[c] / td[c],
+                100.0 * e_td,
+                truncated[c],
+                100.0 * e_tr,
+                if material == "skin1" {
+                    format!("; the 3D-distance model gave {:.3} of T_total", semi[c] / td[c])
+                } else {
+                    String::new()
+                }
             );
         }
     }
-    // The reference sums the 3D-distance model exactly (measured < 1e-5 relative).
-    assert!(worst < 1e-4, "worst {worst}");
+    eprintln!(
+        "slab law: worst {:.3} % off T_total, {:.3} % off the truncated integral",
+        100.0 * worst_td,
+        100.0 * worst_truncated
+    );
+    // Measured: 0.63 % off T_total (skin1, 8 mm, red: the light beyond r_max = 21 mm), 0.15 % off the
+    // truncated integral (blue, 8 mm: the table's linear interpolation in rho and d).
+    assert!(
+        worst_td < 0.015,
+        "worst |L pi / E / T_total - 1| = {worst_td}"
+    );
+    assert!(
+        worst_truncated < 0.004,
+        "worst vs truncated = {worst_truncated}"
+    );
 }
 
-/// Where the 3D-distance model is right: a thin, weakly absorbing slab (marble, 1 mm, sigma_tr d =
-/// 0.12 to 0.25) transmits what the multipole says within 12 % (T_3D / Td = 1.06, 0.97, 0.88).
-/// It is not right for skin: for skin1 at 2 to 8 mm the model transmits 0.49 to 0.09 of Td
-/// (previous test), the more so the larger sigma_tr d, because R(sqrt(r^2 + d^2)) of a half-space
-/// decays like e^(-sigma_tr d) / d where a slab's transmittance decays like e^(-sigma_tr d).
+/// A table of Gaussians has no slab law: its thin-region model is the half-space profile at a
+/// distance (the translucent shadow map's, GPU Gems 3 ch. 14.5), which the sum over the whole mesh
+/// with 3D distances gives: behind a slab, T_3D(d) = int_d^r_max 2 pi rho R(rho) d rho =
+/// sum_i w_i (e^(-d^2 / 2 v_i) - e^(-r_max^2 / 2 v_i)) for d'Eon's six Gaussians.
 #[test]
-fn thin_weakly_absorbing_slab_matches_the_multipole_transmittance() {
+fn gaussian_table_slab_transmits_by_the_3d_distance_model() {
     let e0 = 10.0f32;
-    let (_, s, a, eta) = presets::JENSEN_MEASURED[2];
-    assert_eq!(presets::JENSEN_MEASURED[2].0, "marble");
-    let marble = Medium::new(a, s, eta).unwrap();
-    let d = 1.0;
-    let r = reference(
-        &scene(&slab_toml("marble", 80.0, d, e0), ".".as_ref(), "marble"),
-        1.0,
-    );
-    let (l, _) = r.radiance_at(&point_below(&r, 0.4, -0.3, 20.0));
-    let td = multipole_td(marble, d);
     let mut worst = 0.0f64;
-    for c in 0..3 {
-        let ratio = l[c] as f64 * PI / e0 as f64 / td[c];
-        let sigma_tr = marble.channel(c).sigma_tr;
-        worst = worst.max((ratio - 1.0).abs());
-        eprintln!("slab marble d = {d} mm channel {c}: sigma_tr d = {:.3}: reference / multipole Td = {ratio:.4}", sigma_tr * d);
+    for d in [0.5f64, 1.0, 2.0] {
+        let r = reference(
+            &scene(&slab_toml("deon-skin", 40.0, d, e0), ".".as_ref(), "slab"),
+            1.0,
+        );
+        assert!(r.transmission.is_none(), "a Gaussian table has no slab law");
+        let (l, _) = r.radiance_at(&point_below(&r, 0.4, -0.3, 20.0));
+        let r_max = r.profile.r_max;
+        for c in 0..3 {
+            let t3d: f64 = presets::DEON_SKIN
+                .iter()
+                .map(|(v, w)| {
+                    w[c] * ((-d * d / (2.0 * v)).exp() - (-r_max * r_max / (2.0 * v)).exp())
+                })
+                .sum();
+            let measured = l[c] as f64 * PI / e0 as f64;
+            let err = measured / t3d - 1.0;
+            worst = worst.max(err.abs());
+            eprintln!(
+                "slab deon-skin d = {d} mm channel {c}: front L pi / E = {measured:.5e}, T_3D(d) = {t3d:.5e} ({:+.4} %)",
+                100.0 * err
+            );
+        }
     }
-    // Measured 0.119 (blue; 1.062, 0.968, 0.881): the bound, 0.2, is 1.7x. It cannot be tighter
-    // in proportion to a noise: the gap is the 3D-distance model's own error against the
-    // multipole (the reference sums that model to 1e-6, previous test), growing with sigma_tr d.
-    assert!(worst < 0.2, "worst |reference / Td - 1| = {worst}");
+    // Measured 2.0e-5 at most (blue, 0.5 mm).
+    assert!(worst < 6e-5, "worst {worst}");
 }
