@@ -13,11 +13,13 @@
 //   a(sqrt(o^2 + dz^2)) / a(o) = sum_i s_ki e^(-dz^2 / 2 v_i), s_ki Gaussian i's share of tap k. The
 //   weight taken away, and that of taps off the skin or off the image, goes to the centre sample (their
 //   lerp towards the centre colour), so the kernel still sums to 1 and nothing leaks across silhouettes.
+//   A tap between two pixels is their linear blend with each pixel's own depth in the follow term (not
+//   one bilinear fetch under the nearer pixel's depth, which leaked light across depth steps).
 // Input rgb is premultiplied by alpha = skin coverage (0 or 1, 0 has rgb 0); alpha out is the centre's.
 layout(local_size_x = 8, local_size_y = 8) in;
 #define SCREEN_BINDING 3
 #include "screen.glsl"
-layout(set = 0, binding = 0) uniform sampler2D src;     // bilinear
+layout(set = 0, binding = 0) uniform sampler2D src;     // read texel by texel (texelFetch)
 layout(set = 0, binding = 1) uniform sampler2D depth;   // nearest: view depth mm, 0 off the skin
 layout(set = 0, binding = 2, rgba16f) uniform writeonly image2D dst;
 layout(push_constant) uniform Push { uint axis; } push;  // 0: x, 1: y
@@ -48,7 +50,6 @@ void main() {
         return;
     }
     ivec2 step = push.axis == 0u ? ivec2(1, 0) : ivec2(0, 1);
-    vec2 dir = vec2(step);
     float mm_per_px = z0 / screen.params.x;
     float g = depth_slope(p, step, z0, mm_per_px, size);
     float cos_t = inversesqrt(1.0 + g * g);
@@ -57,31 +58,39 @@ void main() {
 
     vec3 sum = screen.taps[0].rgb * centre.rgb;
     vec3 to_centre = vec3(0.0);
-    vec2 here = vec2(p) + 0.5;
+    int axis = int(push.axis);
+    float here = float(p[axis]) + 0.5;
     for (int k = 1; k <= SCREEN_SIDE_TAPS; ++k) {
         vec3 w = screen.taps[k].rgb;
         float o = screen.taps[k].a;
         for (int side = -1; side <= 1; side += 2) {
-            vec2 q = here + dir * (float(side) * o * px_per_mm);
-            vec2 uv = q / vec2(size);
-            float zq = texture(depth, uv).r;
-            if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || zq <= 0.0) {
-                to_centre += w;
-                continue;
-            }
-            vec4 c = texture(src, uv);
-            // Off the centre's tangent plane by dz: lateral distance o cos(theta), planar depth g o cos(theta).
-            float dz = (zq - z0) - g * float(side) * o * cos_t;
-            vec3 follow = vec3(1.0);
-            if (dz != 0.0) {
-                follow = vec3(0.0);
-                for (int i = 0; i < count; ++i) {
-                    follow += screen.shares[k * MAX_GAUSSIANS + i].rgb * exp(-dz * dz * screen_inv_two_variance(i));
+            // The tap at `at` (pixels along the pass) is the linear blend of the two texels around it,
+            // each taken on its own depth: a blend across a depth step would carry the far surface's
+            // colour in under the near one's depth (light through a silhouette, as seen beside a
+            // plate above a ground: tests/render_screen.rs).
+            float at = here + float(side) * o * px_per_mm - 0.5;
+            int i0 = int(floor(at));
+            float f = at - float(i0);
+            vec3 follow_sum = vec3(0.0);
+            for (int j = 0; j <= 1; ++j) {
+                float b = j == 0 ? 1.0 - f : f;
+                ivec2 t = p;
+                t[axis] = i0 + j;
+                float zq = depth_at(t, size);
+                if (b <= 0.0 || zq <= 0.0) continue;  // off the skin or the image: to the centre
+                // Off the centre's tangent plane by dz: the plane's depth there is z0 + g x (x in mm).
+                float dz = (zq - z0) - g * (float(i0 + j) + 0.5 - here) * mm_per_px;
+                vec3 follow = vec3(1.0);
+                if (dz != 0.0) {
+                    follow = vec3(0.0);
+                    for (int i = 0; i < count; ++i) {
+                        follow += screen.shares[k * MAX_GAUSSIANS + i].rgb * exp(-dz * dz * screen_inv_two_variance(i));
+                    }
                 }
+                sum += w * (b * follow) * texelFetch(src, t, 0).rgb;
+                follow_sum += b * follow;
             }
-            // The nearest depth texel is on the skin, so its bilinear weight (>= 1/4) is in c.a.
-            sum += w * follow * (c.rgb / max(c.a, 0.25));
-            to_centre += w * (1.0 - follow);
+            to_centre += w * (1.0 - follow_sum);
         }
     }
     imageStore(dst, p, vec4(sum + to_centre * centre.rgb, centre.a));

@@ -402,3 +402,19 @@ pub fn max_abs_diff(a: &[f32], b: &[f32]) -> (f64, usize) {
         .map(|(i, (x, y))| ((*x as f64 - *y as f64).abs(), i / 4))
         .fold((0.0, 0), |m, d| if d.0 > m.0 { d } else { m })
 }
+
+/// Writes `plate.obj` into `dir`: an 80 mm square ground at z = 0 and a 20 mm square plate 20 mm
+/// above its centre, both facing +z (counter-clockwise seen from +z), one shared normal, UV islands
+/// apart (ground [0, 0.45]^2, plate [0.55, 0.95]^2). For shadow and depth-step tests.
+pub fn write_plate_over_ground(dir: &Path) {
+    let obj = "\
+v -40 -40 0\nv 40 -40 0\nv 40 40 0\nv -40 40 0\n\
+v -10 -10 20\nv 10 -10 20\nv 10 10 20\nv -10 10 20\n\
+vt 0 0\nvt 0.45 0\nvt 0.45 0.45\nvt 0 0.45\n\
+vt 0.55 0.55\nvt 0.95 0.55\nvt 0.95 0.95\nvt 0.55 0.95\n\
+vn 0 0 1\n\
+f 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n\
+f 5/5/1 6/6/1 7/7/1\nf 5/5/1 7/7/1 8/8/1\n";
+    let path = dir.join("plate.obj");
+    std::fs::write(&path, obj).unwrap_or_else(|e| panic!("write {}: {e}", path.display()));
+}

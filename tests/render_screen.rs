@@ -13,7 +13,11 @@
 //!   says), and how far that is from the exact edge response is printed and bounded (the 25-tap
 //!   kernel's discretisation);
 //! - a slab lit only from behind shows (E / pi) T(d) on its front face, T(d) = sum_i w_i
-//!   e^(-d^2 / 2 v_i) (the thin-slab model of texture space), and 0 with `tsm = false`.
+//!   e^(-d^2 / 2 v_i) (the thin-slab model of texture space), and 0 with `tsm = false`;
+//! - on a plane seen 60 degrees off its normal the edge, in mm along the surface, is still the
+//!   profile's (the depth-aware width: a width fixed in view mm would make its variance 4x);
+//! - across a 20 mm depth step (a plate above a ground) no light crosses from the lit plate into the
+//!   shadowed ground beside its silhouette (the follow-surface term).
 
 use std::f64::consts::PI;
 use std::path::Path;
@@ -110,14 +114,40 @@ struct EdgeLine {
 /// The edge scene (a black | white albedo edge at x = 0, mix = 1, `material` its profile) seen
 /// from `distance` mm.
 fn edge_line(distance: f32, material: &str, dir: &Path) -> EdgeLine {
+    let view = EdgeView {
+        eye: [0.0, 0.0, distance],
+        fov_y_deg: FOV_Y_DEG,
+        width: EDGE_WIDTH,
+        height: EDGE_HEIGHT,
+    };
+    edge_line_from(&view, material, dir, &format!("screen-edge-{distance}"))
+}
+
+/// A camera looking at the origin of the edge scene.
+struct EdgeView {
+    eye: [f32; 3],
+    fov_y_deg: f32,
+    width: u32,
+    height: u32,
+}
+
+/// The edge scene seen from `view`: the middle row, each pixel with the x (mm) on the plane its
+/// centre sees.
+fn edge_line_from(view: &EdgeView, material: &str, dir: &Path, label: &str) -> EdgeLine {
+    let EdgeView {
+        eye,
+        fov_y_deg,
+        width,
+        height,
+    } = view;
     let text = format!(
         r#"
         [camera]
-        position = [0.0, 0.0, {distance}]
+        position = {eye:?}
         target = [0.0, 0.0, 0.0]
-        fov_y_deg = {FOV_Y_DEG}
-        width = {EDGE_WIDTH}
-        height = {EDGE_HEIGHT}
+        fov_y_deg = {fov_y_deg}
+        width = {width}
+        height = {height}
         [[light]]
         kind = "directional"
         direction = [0.0, 0.0, -1.0]
@@ -139,9 +169,8 @@ fn edge_line(distance: f32, material: &str, dir: &Path) -> EdgeLine {
         tsm = false
         "#
     );
-    let label = format!("screen-edge-{distance}");
-    let s = scene(&text, dir, &label);
-    let r = render(&label, &s, &[0]);
+    let s = scene(&text, dir, label);
+    let r = render(label, &s, &[0]);
     let img = final_image(&r.frames[0]);
     let row = img.height / 2;
     let samples = (0..img.width)
@@ -363,6 +392,186 @@ fn kernel_width_in_mm_does_not_change_with_distance() {
     );
     assert!(worst < 0.015, "lines differ by {worst}");
     assert!(worst_variance < 0.01, "variance off by {worst_variance}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The depth-aware width on a slope: the edge of `kernel_width_in_mm_does_not_change_with_distance`
+/// (sigma 1 and 2 mm) seen 60 degrees off the plane's normal from 60 mm. On the screen the surface
+/// is foreshortened by cos 60 = 0.5, so a kernel of fixed width in pixels per mm of view depth
+/// would span twice the profile along the surface (variance 4x); the depth slope makes the taps
+/// o_k f cos(theta) / z pixels apart, and in mm along the surface the edge must be the profile's:
+/// the variance of its derivative sum w_i v_i / Rd = 2.5 mm^2 (plus the albedo ramp's texel^2 / 12
+/// and the bilinear reads' (surface mm per px)^2 / 6), and the radiance at each surface x the edge
+/// response (E / pi) sum_i w_i Phi(x / sqrt v_i) / Rd.
+#[test]
+fn kernel_width_in_mm_holds_on_a_tilted_plane() {
+    let dir = edge_dir();
+    let material = "gaussians = [[1.0, 0.5, 0.5, 0.5], [4.0, 0.5, 0.5, 0.5]]";
+    let tilt = 60f32.to_radians();
+    let view = EdgeView {
+        eye: [60.0 * tilt.sin(), 0.0, 60.0 * tilt.cos()],
+        fov_y_deg: 12.0,
+        width: 256,
+        height: 128,
+    };
+    let line = edge_line_from(&view, material, &dir, "screen-edge-tilted");
+    let step = EDGE_E / PI;
+    let g = line.gaussians.clone();
+    // Over |x| < 10 mm along the surface (the view covers about -40 to +18 mm).
+    let near: Vec<(f64, [f64; 3])> = line
+        .samples
+        .iter()
+        .copied()
+        .filter(|(x, _)| x.abs() < 10.0)
+        .collect();
+    assert!(near.len() > 50, "{} samples within 10 mm", near.len());
+    let (mut worst, mut worst_x) = (0.0f64, 0.0);
+    for &(x, got) in &near {
+        let want = analytic_edge(x, &g);
+        for c in 0..3 {
+            let e = (got[c] - want[c]).abs() / step;
+            if e > worst {
+                (worst, worst_x) = (e, x);
+            }
+        }
+    }
+    let mm_per_px = near
+        .windows(2)
+        .map(|w| (w[1].0 - w[0].0).abs())
+        .fold(0.0, f64::max);
+    let variance = edge_variance(&line.samples, step);
+    let texel = (EDGE_PLANE_MM / EDGE_TEX as f32) as f64;
+    let want_variance = 2.5 + texel * texel / 12.0 + mm_per_px * mm_per_px / 6.0;
+    let rel = variance / want_variance - 1.0;
+    eprintln!(
+        "screen edge on a plane tilted 60 degrees: up to {mm_per_px:.4} mm of surface per px; \
+         max |GPU - profile edge response| {:.3} % of the step (x = {worst_x:+.3} mm); variance \
+         of the edge's derivative along the surface {variance:.4} mm^2 vs {want_variance:.4} \
+         ({:+.3} %; a width fixed in view mm would give 4x)",
+        100.0 * worst,
+        100.0 * rel
+    );
+    assert!(
+        worst < 0.04,
+        "tilted: GPU vs profile {worst} at x = {worst_x}"
+    );
+    assert!(rel.abs() < 0.02, "tilted: variance off by {rel}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The follow-surface term across a depth step: the plate 20 mm above the ground
+/// (`write_plate_over_ground`), lit at 45 degrees (light travelling -x, so the plate's shadow
+/// covers ground x in [-30, -10]), seen from (60, 0, 160) so that the plate's left edge (x = -10,
+/// z = 20) hides the ground up to x = -20: in the image, the lit plate's edge borders the middle of
+/// the ground's shadow. The step is 20 mm, 7.3 sigma of d'Eon's widest Gaussian (e^(-dz^2 / 2 v) =
+/// 2e-12), so no light may cross it: ground pixels beside the plate's silhouette (ground x in
+/// [-22, -20.5], 8 mm or more from the shadow's edges, where the ground's own scattering brings
+/// sum_i w_i Q(8 mm / sigma_i) / Rd = 1.3e-4 of the lit value in red) must stay dark, while the
+/// plate's pixels beside them stay lit (E cos 45 Rd / pi: the edge keeps its own light, the taps
+/// across the step going back to the centre). The texture-space method, which cannot bleed across it, is measured alongside.
+#[test]
+fn follow_surface_keeps_light_from_crossing_a_depth_step() {
+    let dir = temp_dir("screen-step");
+    skin_tests::write_plate_over_ground(&dir);
+    let e0 = 2.0f64;
+    let rd: [f64; 3] = std::array::from_fn(|c| {
+        skin_profile::presets::DEON_SKIN
+            .iter()
+            .map(|(_, w)| w[c])
+            .sum()
+    });
+    let lit: [f64; 3] = std::array::from_fn(|c| e0 * 0.5f64.sqrt() * rd[c] / PI);
+    for method in ["screen", "texture"] {
+        let text = format!(
+            r#"
+            [camera]
+            position = [60.0, 0.0, 160.0]
+            target = [-20.0, 0.0, 0.0]
+            up = [0.0, 1.0, 0.0]
+            fov_y_deg = 12.0
+            width = 128
+            height = 128
+            [[light]]
+            kind = "directional"
+            direction = [-0.70710678, 0.0, -0.70710678]
+            irradiance = [{e0}, {e0}, {e0}]
+            [environment]
+            constant = [0.0, 0.0, 0.0]
+            [mesh]
+            obj = "plate.obj"
+            scale = 1.0
+            [material]
+            preset = "deon-skin"
+            albedo = [1.0, 1.0, 1.0]
+            [render]
+            method = "{method}"
+            irradiance_size = 512
+            shadow_size = 1024
+            specular = false
+            tsm = false
+            "#
+        );
+        let label = format!("screen_step_{method}");
+        let s = scene(&text, &dir, &label);
+        let r = render(&label, &s, &[0]);
+        let img = final_image(&r.frames[0]);
+        // Walk the middle row: the plate's pixels end where the ground (z = 0) begins.
+        let row = img.height / 2;
+        let eye = glam::Vec3::from(s.camera.position);
+        let (mut ground_max, mut ground_n) = ([0.0f64; 3], 0);
+        let (mut plate_min, mut plate_n) = ([f64::INFINITY; 3], 0);
+        for px in 0..img.width {
+            let Some(g) = pixel_on_plane_z0(&s.camera, px, row) else {
+                continue;
+            };
+            // The ray's point at z = 20 tells whether it crosses the plate first.
+            let at_plate = eye + (g - eye) * ((eye.z - 20.0) / (eye.z - g.z));
+            let on_plate = at_plate.x.abs() < 10.0 && at_plate.y.abs() < 10.0;
+            let v = img.get(px, row);
+            if std::env::var("SKIN_DEBUG_STEP").is_ok() && (-30.0..-5.0).contains(&g.x) {
+                eprintln!(
+                    "px {px} ground x {:.2} plate {on_plate} at_plate.x {:.2}: {:?}",
+                    g.x, at_plate.x, v
+                );
+            }
+            if on_plate && at_plate.x < -8.0 {
+                plate_n += 1;
+                for c in 0..3 {
+                    plate_min[c] = plate_min[c].min(v[c] as f64);
+                }
+            } else if !on_plate && (-22.0..-20.5).contains(&g.x) {
+                ground_n += 1;
+                for c in 0..3 {
+                    ground_max[c] = ground_max[c].max(v[c] as f64);
+                }
+            }
+        }
+        eprintln!(
+            "{method}: {ground_n} ground pixels beside the plate's edge, brightest {:?} \
+             (lit value {lit:.4?}); {plate_n} plate pixels within 2 mm of its edge, darkest \
+             {plate_min:.4?}",
+            ground_max.map(|v| format!("{v:.3e}"))
+        );
+        assert!(
+            ground_n >= 3 && plate_n >= 3,
+            "{method}: {ground_n} / {plate_n} pixels"
+        );
+        // Measured: ground 2.0e-4 of the lit value (screen; 1.3e-4 texture space), plate edge 0.9988
+        // of it. Before the blur read each pixel of a tap's blend on its own depth: 1.4e-2 and 0.974
+        // (the far surface's colour under the near one's depth).
+        for c in 0..3 {
+            assert!(
+                ground_max[c] < 5e-4 * lit[c],
+                "{method}: light crossed the 20 mm step: channel {c} = {} beside the plate",
+                ground_max[c]
+            );
+            assert!(
+                plate_min[c] > 0.997 * lit[c],
+                "{method}: the plate's edge lost its light: channel {c} = {}",
+                plate_min[c]
+            );
+        }
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

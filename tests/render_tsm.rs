@@ -593,3 +593,130 @@ fn tsm_images_in_unorm16_render_as_rgba32f_with_half_their_memory() {
         "the smaller term moves the image by {worst:.2e} RMS"
     );
 }
+
+/// `[render] tsm = false` turns off only the light through thin regions, not shadowing: the shadow
+/// map is drawn and read either way. A 20 mm plate 20 mm above an 80 mm ground, both facing up, a
+/// directional light from 45 degrees (travelling +x), seen from above, d'Eon's table, white albedo,
+/// no environment, both methods:
+/// - with TSM off, the ground beside the plate shows E cos 45 Rd / pi (Rd = the sum of the table's
+///   weights) and the middle of the plate's shadow (10 mm from its edges, 3.7 sigma of the widest
+///   Gaussian, whose light beyond that is 1e-4) is dark;
+/// - every surface here faces the light, so nothing receives light through the object, and TSM on
+///   renders the same image bit for bit (what it adds is only for surfaces facing away from a light,
+///   `back_lit_slab_transmits_through_the_tsm_only`).
+#[test]
+fn tsm_off_still_shadows_and_changes_only_transmission() {
+    let dir = skin_tests::temp_dir("tsm-shadow");
+    skin_tests::write_plate_over_ground(&dir);
+    let e0 = 2.0f64;
+    let toml = |method: &str, tsm: bool| {
+        format!(
+            r#"
+            [camera]
+            position = [0.0, 0.0, 160.0]
+            target = [0.0, 0.0, 0.0]
+            up = [0.0, 1.0, 0.0]
+            fov_y_deg = 28.0
+            width = 96
+            height = 96
+            [[light]]
+            kind = "directional"
+            direction = [0.70710678, 0.0, -0.70710678]
+            irradiance = [{e0}, {e0}, {e0}]
+            [environment]
+            constant = [0.0, 0.0, 0.0]
+            [mesh]
+            obj = "plate.obj"
+            scale = 1.0
+            [material]
+            preset = "deon-skin"
+            albedo = [1.0, 1.0, 1.0]
+            [render]
+            method = "{method}"
+            irradiance_size = 512
+            shadow_size = 1024
+            specular = false
+            tsm = {tsm}
+            "#
+        )
+    };
+    let rd: [f64; 3] = std::array::from_fn(|c| {
+        skin_profile::presets::DEON_SKIN
+            .iter()
+            .map(|(_, w)| w[c])
+            .sum()
+    });
+    for method in ["texture", "screen"] {
+        let label = format!("tsm_shadow_{method}");
+        let images: Vec<_> = [false, true]
+            .iter()
+            .map(|&tsm| {
+                let s = scene(&toml(method, tsm), &dir, &label);
+                let r = render(&label, &s, &[0]);
+                (s, final_image(&r.frames[0]))
+            })
+            .collect();
+        let (s, off) = (&images[0].0, &images[0].1);
+        // Mean radiance over the 5 x 5 pixels around a ground point.
+        let around = |p: [f32; 3]| -> [f64; 3] {
+            let [px, py] = project(&s.camera, glam::Vec3::from(p)).expect("in view");
+            let (cx, cy) = (px as usize, py as usize);
+            let mut m = [0.0f64; 3];
+            for y in cy - 2..=cy + 2 {
+                for x in cx - 2..=cx + 2 {
+                    let v = off.get(x, y);
+                    for c in 0..3 {
+                        m[c] += v[c] as f64 / 25.0;
+                    }
+                }
+            }
+            m
+        };
+        let lit_want: [f64; 3] = std::array::from_fn(|c| e0 * 0.5f64.sqrt() * rd[c] / PI);
+        let umbra = around([20.0, 0.0, 0.0]);
+        for p in [[-25.0f32, 0.0, 0.0], [20.0, 25.0, 0.0]] {
+            let lit = around(p);
+            for c in 0..3 {
+                let e = lit[c] / lit_want[c] - 1.0;
+                eprintln!(
+                    "{method}, TSM off: lit ground at {p:?}, channel {c}: {:.5} vs E cos45 Rd / pi = {:.5} ({:+.3} %)",
+                    lit[c],
+                    lit_want[c],
+                    100.0 * e
+                );
+                // Measured -0.10 % at most (the f16 target).
+                assert!(
+                    e.abs() < 3e-3,
+                    "{method}: lit ground {p:?} channel {c}: {e}"
+                );
+            }
+        }
+        for c in 0..3 {
+            eprintln!(
+                "{method}, TSM off: middle of the plate's shadow, channel {c}: {:.3e} ({:.4} of the lit value)",
+                umbra[c],
+                umbra[c] / lit_want[c]
+            );
+            // Measured 1.1e-4 of the lit value in red (the widest Gaussians' light from the
+            // shadow's edges), 0 in green and blue.
+            assert!(
+                umbra[c] < 3e-4 * lit_want[c],
+                "{method}: TSM off must still shadow: channel {c} = {} in the umbra",
+                umbra[c]
+            );
+        }
+        let on = &images[1].1;
+        let differ = on
+            .data
+            .iter()
+            .zip(&off.data)
+            .filter(|(a, b)| a != b)
+            .count();
+        eprintln!(
+            "{method}: TSM on vs off: {differ} of {} pixels differ",
+            on.data.len()
+        );
+        assert_eq!(differ, 0, "{method}: TSM on changed light-facing surfaces");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

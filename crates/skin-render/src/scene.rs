@@ -282,7 +282,9 @@ pub struct RenderSettings {
     pub irradiance_size: u32,
     /// Shadow / translucent shadow map size, texels per side.
     pub shadow_size: u32,
-    /// Translucent shadow maps (transmission through thin regions).
+    /// Light through thin regions from the translucent shadow maps. Only that: shadows are drawn
+    /// and applied either way (the shadow map is the TSM's depth; tests/render_tsm.rs
+    /// `tsm_off_still_shadows_and_changes_only_transmission`).
     pub tsm: bool,
     /// Stretch-corrected blurs.
     pub stretch: bool,
