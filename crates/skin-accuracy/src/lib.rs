@@ -3,7 +3,8 @@
 //! Each [`Variant`] is the scene rendered in real time with one approximation changed (fewer or more
 //! Gaussians, stretch correction, seam handling, translucent shadow maps off), measured against the
 //! brute-force reference of the same scene ([`skin_reference`]: the surface integral of the exact
-//! profile the renderer fits, 3D distances over the whole mesh), and so is the screen-space
+//! profile the renderer fits, 3D distances over the whole mesh, the slab law across thin regions of
+//! a physical material), and so is the screen-space
 //! method, with the metrics of
 //! [`skin_compare`] over the lit pixels, and timed on the device (median of the per-pass GPU times
 //! over a few frames after a warm-up frame). A row is only as right as the reference: at the default

@@ -65,36 +65,54 @@ fn variant(name: &'static str, change: Change) -> Variant {
 #[test]
 fn more_gaussians_are_never_worse() {
     // The head scan with skin1 (its shipped Monte Carlo profile, fitted from 0.01 mm), 96 x 96,
-    // TSM off: the ordering is about the profile fit. With TSM on it reverses (0.010275, 0.010410,
-    // 0.010614 for 4, 6, 8): the thin-region slab law is fitted onto the same variances, and the
-    // reference carries light through thin regions by the 3D-distance model instead
-    // (skin-reference README, "Where the 3D-distance model is right"), so there the two disagree
-    // on the physics, not on the fit.
-    let s = scene(
-        r#"
-        [camera]   # the default scene's, at 96 x 96 (a section is replaced whole)
-        position = [-270.0, 10.0, 470.0]
-        target = [5.0, -20.0, 0.0]
-        fov_y_deg = 27.0
-        width = 96
-        height = 96
-        [material]
-        preset = "skin1"
-        [render]
-        specular = false
-        tsm = false
-        irradiance_size = 512
-        shadow_size = 1024
-        "#,
-        &assets(),
-        "head scan, skin1",
-    );
-    let r = rows("gaussians", &s, &Variant::gaussian_counts());
-    let rmse: Vec<f64> = r.iter().map(|r| r.metrics.rmse).collect();
-    // Measured: 0.011804, 0.011440, 0.011252 (4, 6, 8). "Never worse" within 1 % (the
-    // reference's noise is 0.013 %).
-    assert!(rmse[1] <= rmse[0] * 1.01, "6 vs 4 Gaussians: {rmse:?}");
-    assert!(rmse[2] <= rmse[1] * 1.01, "8 vs 6 Gaussians: {rmse:?}");
+    // with TSM off (the ordering of the profile fit alone) and on (the slab law, fitted onto the
+    // same variances, judged by the reference's own slab law at each far-side pair: skin-reference
+    // README, "Light through thin regions"). One reference serves both: it has no TSM switch.
+    let toml = |tsm: bool| {
+        format!(
+            r#"
+            [camera]   # the default scene's, at 96 x 96 (a section is replaced whole)
+            position = [-270.0, 10.0, 470.0]
+            target = [5.0, -20.0, 0.0]
+            fov_y_deg = 27.0
+            width = 96
+            height = 96
+            [material]
+            preset = "skin1"
+            [render]
+            specular = false
+            tsm = {tsm}
+            irradiance_size = 512
+            shadow_size = 1024
+            "#
+        )
+    };
+    let off = scene(&toml(false), &assets(), "head scan, skin1");
+    let on = scene(&toml(true), &assets(), "head scan, skin1, TSM on");
+    let reference = reference_image(&off, 1.0, false).unwrap_or_else(|e| panic!("{e}"));
+    for (what, s) in [("TSM off", &off), ("TSM on", &on)] {
+        let r = rows_against(
+            &format!("gaussians, {what}"),
+            s,
+            &Variant::gaussian_counts(),
+            &reference,
+        );
+        let rmse: Vec<f64> = r.iter().map(|r| r.metrics.rmse).collect();
+        // Measured (4, 6, 8), TSM off: 0.023088, 0.022619, 0.022413; TSM on: 0.021556, 0.021642,
+        // 0.021821, i.e. +0.4 % and +0.8 %: the error is then mostly the ear, lit from behind, where
+        // the TSM's thickness along the light ray exceeds the flap's (skin-accuracy README), and
+        // that part does not shrink with more Gaussians. "Never worse" within 1 % (the reference's
+        // noise is 0.013 %). With the reference's earlier 3D-distance model of thin regions: TSM
+        // off 0.011804, 0.011440, 0.011252; TSM on 0.010275, 0.010410, 0.010614.
+        assert!(
+            rmse[1] <= rmse[0] * 1.01,
+            "{what}: 6 vs 4 Gaussians: {rmse:?}"
+        );
+        assert!(
+            rmse[2] <= rmse[1] * 1.01,
+            "{what}: 8 vs 6 Gaussians: {rmse:?}"
+        );
+    }
 }
 
 #[test]
@@ -257,6 +275,24 @@ fn tsm_beats_none_on_a_back_lit_ear_and_keeps_a_front_lit_face() {
     // Measured 0.017262 vs 0.018152 (ratio 0.951): the real-time ear is darker than the reference
     // either way (skin-reference README, "Thin regions").
     assert!(on < 0.97 * off, "back-lit ear: TSM on {on} vs off {off}");
+
+    // The same ear of a physical material (skin1): the reference carries the light through it by
+    // the slab law, as the real-time TSM does (at the TSM's thickness along the light ray).
+    let mut ear_skin1 = ear.clone();
+    ear_skin1.material.profile = skin_render::material::ProfileSource::Preset {
+        name: "skin1".into(),
+        gaussian_count: 6,
+    };
+    ear_skin1.label = "procedural head, back-lit ear, skin1".into();
+    let r = rows("tsm ear skin1", &ear_skin1, &both);
+    let (on, off) = (r[0].metrics.rmse, r[1].metrics.rmse);
+    eprintln!("back-lit ear, skin1: TSM on / off = {:.4}", on / off);
+    // Measured 0.025767 vs 0.034090 (ratio 0.756; with the reference's earlier 3D-distance model the
+    // gain was 5 %): asserted at half the measured gain.
+    assert!(
+        on < 0.88 * off,
+        "back-lit ear, skin1: TSM on {on} vs off {off}"
+    );
 
     // The head scan's face under its key light only (in front).
     let face = scene(

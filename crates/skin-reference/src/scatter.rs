@@ -112,9 +112,9 @@ impl Kernel<'_> {
     }
 }
 
-/// Whether x_i (with geometric normal n_i) lies on the far side of a thin region from x_o
-/// (crate::transmission's module docs): the normals point apart and each point lies behind the
-/// other's tangent plane.
+/// Whether x_i (with its triangle's normal n_i, `Surface::triangle_normal`) lies on the far side
+/// of a thin region from x_o (crate::transmission's module docs): the normals point apart and each
+/// point lies behind the other's tangent plane.
 #[inline]
 pub fn far_side(o: &Receiver, x_i: Vec3, n_i: Vec3) -> bool {
     let v = x_i - o.position;

@@ -127,7 +127,8 @@ pub struct Surface {
     pub bvh: Bvh,
     /// Area of each triangle, mm^2.
     pub triangle_area: Vec<f32>,
-    /// Unit normal of each triangle's plane (counter-clockwise winding; zero if degenerate).
+    /// Unit normal of each triangle's plane, on the side of its vertex normals (a mesh's winding
+    /// need not be consistent; its normals are what the renderers shade with); zero if degenerate.
     pub triangle_normal: Vec<Vec3>,
 }
 
@@ -138,7 +139,16 @@ impl Surface {
             .map(|t| {
                 let [a, b, c] = corners(&mesh, t as u32);
                 let cross = (b - a).cross(c - a);
-                (0.5 * cross.length(), cross.normalize_or_zero())
+                let i = &mesh.indices[3 * t..3 * t + 3];
+                let shading: Vec3 = i
+                    .iter()
+                    .map(|&k| Vec3::from(mesh.normals[k as usize]))
+                    .sum();
+                let n = cross.normalize_or_zero();
+                (
+                    0.5 * cross.length(),
+                    if n.dot(shading) < 0.0 { -n } else { n },
+                )
             })
             .unzip();
         Surface {
