@@ -275,7 +275,7 @@ impl Shading {
     /// The light's unshadowed irradiance at normal incidence at `p` and the unit vector towards it,
     /// and how far the light is (infinite for a directional light). `light_irradiance()`.
     #[inline]
-    fn light_at(light: &Light, p: Vec3) -> (Vec3, Vec3, f32) {
+    pub fn light_at(light: &Light, p: Vec3) -> (Vec3, Vec3, f32) {
         match light {
             Light::Directional {
                 direction,
@@ -298,7 +298,13 @@ impl Shading {
 
     /// Whether the light at `to_light`, `distance` away, reaches `p` (exact ray cast).
     #[inline]
-    fn visible(&self, surface: &Surface, p: &SurfacePoint, to_light: Vec3, distance: f32) -> bool {
+    pub fn visible(
+        &self,
+        surface: &Surface,
+        p: &SurfacePoint,
+        to_light: Vec3,
+        distance: f32,
+    ) -> bool {
         let side = if p.geometric_normal.dot(to_light) >= 0.0 {
             1.0
         } else {
