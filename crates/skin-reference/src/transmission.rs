@@ -17,7 +17,7 @@
 //! depth.
 //!
 //! **Tabulated.** T(rho; d_j) at the thicknesses [`THICKNESSES_MM`] (those the real-time table
-//! solves, so Monte Carlo solves are shared through the cache), each on [0, r_max] at
+//! solves, so Monte Carlo solves are shared through the cache, and 40 mm), each on [0, r_max] at
 //! [`TABLE_INTERVALS`] uniform intervals (r_max: the half-space profile's 99.9 % radius, the reach of
 //! the sum). Between two thicknesses, T_total is interpolated in ln T linearly in d (the slab law
 //! decays exponentially) and the shape T / T_total linearly; beyond the last tabulated d, T is 0
@@ -34,7 +34,8 @@ use skin_render::material::MaterialDesc;
 
 use crate::ReferenceError;
 
-/// Thicknesses at which the slab law is solved, mm (the real-time renderer's, up to 40 mm).
+/// Thicknesses at which the slab law is solved, mm: the real-time renderer's 0.25 ... 30 mm, and
+/// 40 mm so that a receiver's depth reaches past skin1's r_max of 21 mm and marble's of 34 mm.
 pub const THICKNESSES_MM: [f64; 22] = [
     0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 5.0, 6.0, 7.0, 8.0, 10.0, 12.0, 15.0,
     20.0, 25.0, 30.0, 40.0,
