@@ -12,6 +12,9 @@
 //! tests/blur_kernel.rs) but not the Gaussian's shape.
 //! On a plane mapped 2:1 (uv_scale = [2, 1]) the same must hold with stretch correction on, and fail
 //! by a wide margin with it off (the blur then uses one mean texel density for both axes).
+//! With `[render] reduced_blur` the chain's textures 3 to 5 are kept at 256² and 128²: each is compared
+//! with the same CPU convolution sampled (bilinearly) at its own texel centres, and its stretch map
+//! must hold the texel density of its own resolution (halved per halving).
 
 use skin_render::cpu_reference::RgbaImage;
 use skin_tests::{blur_aniso, diff_interior, dump, render, scene, temp_dir, write_png, Diff};
@@ -27,10 +30,12 @@ struct Case {
     diffs: Vec<Diff>,
     /// Interior mean of the stretch map (U, V) in texels per mm.
     stretch: [f64; 2],
+    /// Per blur{i}: its side in texels and the interior mean of its stretch map (U, V).
+    chain: Vec<(usize, [f64; 2])>,
     mean_tpm: f32,
 }
 
-fn run(label: &str, uv_scale: [f32; 2], stretch: bool) -> Case {
+fn run(label: &str, uv_scale: [f32; 2], stretch: bool, reduced: bool) -> Case {
     let dir = temp_dir(label);
     write_png(&dir.join("checker.png"), TEX, TEX, |x, y| {
         if ((x / SQUARE) + (y / SQUARE)) % 2 == 0 {
@@ -67,6 +72,7 @@ fn run(label: &str, uv_scale: [f32; 2], stretch: bool) -> Case {
         specular = false
         tsm = false
         stretch = {stretch}
+        reduced_blur = {reduced}
         "#
     );
     let s = scene(&text, &dir, label);
@@ -82,14 +88,20 @@ fn run(label: &str, uv_scale: [f32; 2], stretch: bool) -> Case {
     let widest = ((g.last().unwrap().0 - g[0].0) as f64).sqrt() * tu.max(tv);
     let margin = (3.0 * widest).ceil() as usize + 4;
     let mut diffs = Vec::new();
+    let mut chain = Vec::new();
     for i in 1..g.len() {
         let v = (g[i].0 - g[0].0) as f64;
         let reference = blur_aniso(&irradiance, v * tu * tu, v * tv * tv);
+        let blurred = dump(out, &format!("blur{i}"));
+        let m = blurred.width;
+        let reference = at_texel_centres(&reference, m);
         diffs.push(diff_interior(
-            &dump(out, &format!("blur{i}")),
+            &blurred,
             &reference,
-            margin,
+            margin * m / TEX as usize,
         ));
+        let st = dump(out, &format!("stretch{i}"));
+        chain.push((m, mean_xy(&st, margin * m / TEX as usize)));
     }
     let st = dump(out, "stretch");
     let stretch = mean_xy(&st, margin);
@@ -97,7 +109,39 @@ fn run(label: &str, uv_scale: [f32; 2], stretch: bool) -> Case {
     Case {
         diffs,
         stretch,
+        chain,
         mean_tpm: r.mean_texels_per_mm,
+    }
+}
+
+/// `img` (n x n) at the texel centres of an m x m grid over the same square, by bilinear
+/// interpolation: centre j lies at (j + 0.5) n / m - 0.5 in `img`'s texels. `img` itself for m = n.
+fn at_texel_centres(img: &RgbaImage, m: usize) -> RgbaImage {
+    let n = img.width;
+    if m == n {
+        return img.clone();
+    }
+    let at = |j: usize| {
+        let x = ((j as f64 + 0.5) * n as f64 / m as f64 - 0.5).max(0.0);
+        let i = (x.floor() as usize).min(n - 2);
+        (i, (x - i as f64) as f32)
+    };
+    let mut data = Vec::with_capacity(m * m);
+    for y in 0..m {
+        let (iy, fy) = at(y);
+        for x in 0..m {
+            let (ix, fx) = at(x);
+            let lerp =
+                |a: [f32; 4], b: [f32; 4], f: f32| [0, 1, 2, 3].map(|c| a[c] + f * (b[c] - a[c]));
+            let top = lerp(img.get(ix, iy), img.get(ix + 1, iy), fx);
+            let bottom = lerp(img.get(ix, iy + 1), img.get(ix + 1, iy + 1), fx);
+            data.push(lerp(top, bottom, fy));
+        }
+    }
+    RgbaImage {
+        width: m,
+        height: m,
+        data,
     }
 }
 
@@ -133,7 +177,7 @@ fn report(label: &str, c: &Case) {
 
 #[test]
 fn blur_chain_matches_cpu_gaussians_on_a_square_plane() {
-    let c = run("blur_square", [1.0, 1.0], true);
+    let c = run("blur_square", [1.0, 1.0], true, false);
     report("blur_square", &c);
     let t = (TEX as f32 / SIZE_MM) as f64;
     for k in 0..2 {
@@ -159,9 +203,9 @@ fn blur_chain_matches_cpu_gaussians_on_a_square_plane() {
 
 #[test]
 fn stretch_correction_makes_a_2to1_plane_blur_anisotropically() {
-    let on = run("blur_stretch_on", [2.0, 1.0], true);
+    let on = run("blur_stretch_on", [2.0, 1.0], true, false);
     report("blur_stretch_on", &on);
-    let off = run("blur_stretch_off", [2.0, 1.0], false);
+    let off = run("blur_stretch_off", [2.0, 1.0], false, false);
     report("blur_stretch_off", &off);
     let t = (TEX as f32 / SIZE_MM) as f64;
     assert!(
@@ -191,6 +235,46 @@ fn stretch_correction_makes_a_2to1_plane_blur_anisotropically() {
             i + 1,
             b.rms,
             a.rms
+        );
+    }
+}
+
+/// `[render] reduced_blur` on the square plane (5.12 texels/mm): blur3 is kept at 256², blur4 and
+/// blur5 at 128² (sqrt(v_i - v_0) = 0.75 mm spans 1.92 texels at 256², 1.41 mm 1.80 at 128²) and
+/// still match the CPU Gaussians of the full-resolution chain at their texel centres; their
+/// stretch maps hold 2.56 and 1.28 texels/mm, the density of their own grids.
+#[test]
+fn reduced_chain_matches_cpu_gaussians_at_its_texel_centres() {
+    let c = run("blur_reduced", [1.0, 1.0], true, true);
+    report("blur_reduced", &c);
+    let t = (TEX as f32 / SIZE_MM) as f64;
+    eprintln!(
+        "blur_reduced: (side, stretch U, V) per blur{{i}}: {:.4?}",
+        c.chain
+    );
+    let sides: Vec<usize> = c.chain.iter().map(|(m, _)| *m).collect();
+    assert_eq!(sides, [512, 512, 256, 128, 128], "chain texture sides");
+    for (i, (m, st)) in c.chain.iter().enumerate() {
+        let expected = t * *m as f64 / TEX as f64;
+        for (k, v) in st.iter().enumerate() {
+            assert!(
+                (v / expected - 1.0).abs() < 0.01,
+                "stretch{} axis {k}: {v:.4} texels/mm, expected {expected:.4} ({m}²)",
+                i + 1
+            );
+        }
+    }
+    // RMS error over the image's contrast, per step: measured 0.029, 0.300, 0.291, 0.288 and
+    // 0.628 % (the full chain's 0.029, 0.300, 0.211, 0.289 and 0.549 %: the reduced grids add
+    // 0.08 % at most); limits about 2.4x.
+    let limits = [0.075e-2, 0.75e-2, 0.7e-2, 0.7e-2, 1.5e-2];
+    for (i, (d, limit)) in c.diffs.iter().zip(limits).enumerate() {
+        assert!(
+            d.rel_contrast() < limit,
+            "blur{}: RMS {:.4} % of the contrast (limit {:.3} %)",
+            i + 1,
+            100.0 * d.rel_contrast(),
+            100.0 * limit
         );
     }
 }

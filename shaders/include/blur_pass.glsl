@@ -13,6 +13,14 @@
 //   BLUR_MAX_DENSE_TAPS taps each side, with the step h solved so that the taps' variance, the
 //   bilinear spread of each included, is sigma^2 (exact_step).
 //
+// Reduced resolution (blur_chain.rs, `[render] reduced_blur`): a pass whose output is half its input's
+// size along its direction takes its taps around the output texel's centre, which falls halfway between
+// two input texels (phase 0.5 of an input texel): every tap, the centre one included, is then a bilinear
+// mix that adds f (1 - f) texel^2 at its own fraction f, and exact_step counts that spread too, so the
+// pass is still a Gaussian of variance exactly sigma^2 (input texels) sampled at the output's texels.
+// Such a pass writes the stretch in texels per mm of its output (halved along the direction), so every
+// texture of the chain carries the stretch of its own resolution.
+//
 // With BLUR_COVERAGE, taps outside the mesh's UV islands (alpha = 0) are dropped and the rest
 // renormalised, so empty texture space does not bleed in. Alpha out is the blurred coverage.
 //
@@ -64,11 +72,13 @@ float bilinear_spread(float x) {
 }
 
 // The step h at which the kernel's variance, bilinear spread included, is sigma^2:
-// sum_k w_k ((k h)^2 + f(k h) (1 - f(k h))) / sum_k w_k = sigma^2. Fixed-point iteration
-// h <- sqrt((sigma^2 - spread(h)) / m2), with m2 = sum w k^2 / sum w. For h >= 0.5 its derivative
-// is below spread'(h) / (2 h m2) < 0.4 for the seven taps, so six steps leave < 1e-4 of the first
-// correction.
-float exact_step(Kernel K, float sigma) {
+// sum_k w_k ((k h)^2 + f(phase + k h) (1 - f(phase + k h))) / sum_k w_k = sigma^2, the taps centred
+// `phase` of a texel past a texel centre (0, or 0.5 in a pass that halves the resolution; f (1 - f)
+// is the same at phase +- k h, so the sum runs over k >= 0 with the k > 0 terms doubled). Fixed-point
+// iteration h <- sqrt((sigma^2 - spread(h)) / m2), with m2 = sum w k^2 / sum w. For h >= 0.5 its
+// derivative is below spread'(h) / (2 h m2) < 0.4 for the seven taps, so six steps leave < 1e-4 of
+// the first correction.
+float exact_step(Kernel K, float sigma, float phase) {
     float wsum = kernel_weight(K, 0), m2 = 0.0;
     for (int k = 1; k <= K.n; ++k) {
         float w = kernel_weight(K, k);
@@ -78,8 +88,8 @@ float exact_step(Kernel K, float sigma) {
     m2 /= wsum;
     float h = sigma * inversesqrt(m2);
     for (int it = 0; it < 6; ++it) {
-        float spread = 0.0;
-        for (int k = 1; k <= K.n; ++k) spread += 2.0 * kernel_weight(K, k) * bilinear_spread(float(k) * h);
+        float spread = kernel_weight(K, 0) * bilinear_spread(phase);
+        for (int k = 1; k <= K.n; ++k) spread += 2.0 * kernel_weight(K, k) * bilinear_spread(phase + float(k) * h);
         h = sqrt(max(sigma * sigma - spread / wsum, 0.0) / m2);
     }
     return h;
@@ -114,7 +124,14 @@ float dense_a(int n, float sigma) {
     return a;
 }
 
-Kernel choose_kernel(float sigma, bool dense) {
+// A halving pass (phase 0.5) always takes the seven taps: its whole-texel kernels would each add the
+// centre's bilinear spread, which they do not count (blur_chain.rs halves only where sigma >= 1).
+Kernel choose_kernel(float sigma, bool dense, float phase) {
+    if (phase > 0.0) {
+        Kernel K = Kernel(3, 1.0, 0.0, true);
+        K.h = exact_step(K, sigma, phase);
+        return K;
+    }
     if (sigma < 1.0) return Kernel(2, 1.0, fine_a(sigma), false);
     float reach = 3.5 * sigma;
     if (dense && reach <= float(BLUR_MAX_DENSE_TAPS)) {
@@ -128,15 +145,19 @@ Kernel choose_kernel(float sigma, bool dense) {
     } else {
         K = Kernel(3, 1.0, 0.0, true);
     }
-    K.h = exact_step(K, sigma);
+    K.h = exact_step(K, sigma, 0.0);
     return K;
 }
 
 void main() {
     ivec2 size = imageSize(dst);
+    ivec2 in_size = textureSize(src, 0);
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(p, size))) return;
     vec2 uv = (vec2(p) + 0.5) / vec2(size);
+    // Output texels per input texel along each axis: 1, or 0.5 along the direction of a halving pass.
+    vec2 scale = vec2(size) / vec2(in_size);
+    float phase = dot(scale, push.direction) < 1.0 ? 0.5 : 0.0;
 
     float tpm = push.texels_per_mm;
     if ((push.flags & BLUR_USE_STRETCH) != 0u) {
@@ -144,8 +165,8 @@ void main() {
         if (s > 0.0) tpm = s;   // empty stretch texel: fall back to the mean
     }
     bool coverage = (push.flags & BLUR_COVERAGE) != 0u;
-    Kernel K = choose_kernel(push.sigma_mm * tpm, (push.flags & BLUR_DENSE) != 0u);
-    vec2 step_uv = push.direction * K.h / vec2(size);
+    Kernel K = choose_kernel(push.sigma_mm * tpm, (push.flags & BLUR_DENSE) != 0u, phase);
+    vec2 step_uv = push.direction * K.h / vec2(in_size);
 
     vec3 sum = vec3(0.0);
     float wsum = 0.0;
@@ -178,7 +199,7 @@ void main() {
     // stretch and the thickness weight compose the same way.
     imageStore(dst, p, vec4(wsum > 0.0 ? sum / wsum : vec3(0.0), coverage_sum / plain_sum));
 #ifdef BLUR_CHAIN
-    imageStore(stretch_dst, p, vec4(stretch_w > 0.0 ? stretch_sum / stretch_w : vec2(0.0),
+    imageStore(stretch_dst, p, vec4(stretch_w > 0.0 ? scale * stretch_sum / stretch_w : vec2(0.0),
                                     thickness_w > 0.0 ? thickness_sum / thickness_w : 0.0,
                                     thickness_w / plain_sum));
 #endif

@@ -698,5 +698,6 @@ pub(crate) fn settings(
         stretch: boolean(func, field(arg, "stretch"), s.stretch)?,
         seams: boolean(func, field(arg, "seams"), s.seams)?,
         specular: boolean(func, field(arg, "specular"), s.specular)?,
+        reduced_blur: base.reduced_blur,
     })
 }

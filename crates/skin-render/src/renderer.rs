@@ -766,7 +766,7 @@ impl Renderer {
                 lights: scene.lights.len(),
                 shadow_size: scene.render.shadow_size,
                 irradiance_size: scene.render.irradiance_size,
-                gaussians: self.state.material.gaussians.len(),
+                chain_sizes: blur_chain::texture_sizes(&chain_settings(&self.state)),
                 tsm_format: self.tsm_format(),
                 screen: (scene.render.method == RenderMethod::Screen)
                     .then_some((scene.camera.width, scene.camera.height)),
@@ -1147,6 +1147,19 @@ fn output_image(ctx: &Context, camera: &Camera) -> Result<TrackedImage, RenderEr
     )?)
 }
 
+/// How the blur chain runs for `state`'s scene and material.
+fn chain_settings(state: &FrameState) -> blur_chain::Settings<'_> {
+    let r = &state.scene.render;
+    blur_chain::Settings {
+        n: r.irradiance_size,
+        gaussians: &state.material.gaussians,
+        stretch: r.stretch,
+        seams: r.seams,
+        mean_texels_per_mm: state.mean_texels_per_mm(),
+        reduced: r.reduced_blur,
+    }
+}
+
 /// Declares one frame: the passes of the paper in order (see the module docs), the target
 /// imported in its initial state and exported in its final one (written by the final pass, or
 /// with a display by the display pass), then the copies for `--dump-passes`.
@@ -1170,14 +1183,7 @@ fn declare_frame<'r>(
     } else {
         lit.irradiance
     };
-    let chain_settings = blur_chain::Settings {
-        n,
-        gaussians: &state.material.gaussians,
-        stretch: r.stretch,
-        seams: r.seams,
-        mean_texels_per_mm: state.mean_texels_per_mm(),
-    };
-    let chain = blur_chain::declare(rg, f, &chain_settings, irradiance, lit.stretch);
+    let chain = blur_chain::declare(rg, f, &chain_settings(state), irradiance, lit.stretch);
 
     // The intermediates by the names `--dump-passes` writes them under.
     let mut named: Vec<(String, Handle<GraphImage>)> = Vec::new();

@@ -19,7 +19,7 @@
 //!                          # normal_map, specular_map, rho_s, roughness, mix,
 //!                          # profile = "dipole" | "multipole" | "better-dipole" | "pbd" | "mc"
 //! [render]                 # method = "texture" | "screen" | "reference"; irradiance_size, shadow_size
-//!                          # (16..=8192), tsm, stretch, seams, specular
+//!                          # (16..=8192), tsm, stretch, seams, specular, reduced_blur
 //! [animation]              # optional: kind = "stretch" | "bend", amplitude, frames
 //! ```
 //!
@@ -292,6 +292,9 @@ pub struct RenderSettings {
     pub seams: bool,
     /// The specular term (and its energy-conservation factors).
     pub specular: bool,
+    /// The wide Gaussians of the blur chain on reduced-resolution textures (n/2, n/4 where the
+    /// Gaussian spans enough texels: `passes/blur_chain.rs`); off: every texture at n.
+    pub reduced_blur: bool,
 }
 
 impl Default for RenderSettings {
@@ -304,6 +307,7 @@ impl Default for RenderSettings {
             stretch: true,
             seams: true,
             specular: true,
+            reduced_blur: false,
         }
     }
 }

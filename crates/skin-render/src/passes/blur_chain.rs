@@ -9,6 +9,15 @@
 //! blurred as far as the step's input) and writes stretch texture i. The stretch map carries the
 //! thickness through the object in its other two channels, so each Gaussian also gets the
 //! thickness averaged over its own footprint, for the light through thin regions.
+//!
+//! With `[render] reduced_blur`, the wide Gaussians run on reduced-resolution textures: texture i
+//! is n / 2^L_i texels per side ([`texture_sizes`]), halving (at most once a step, at most
+//! [`MAX_REDUCTION`] times) wherever its whole blur, sigma_i = sqrt(v_i - v_0) mm at the mesh's
+//! mean texel density, still spans [`MIN_REDUCED_SIGMA_TEXELS`] of the smaller texels: a texture
+//! blurred that far has no detail a finer grid would hold, and the final pass's bilinear lookup
+//! of it is a smooth interpolation. A step that halves does so in its U pass along U and in its V
+//! pass along V, each tap set still of variance exactly sigma^2 (`blur_pass.glsl`, phase 0.5), so
+//! the chain's variances add as before; what changes is only the grid the result is kept on.
 
 use skin_graph::{Handle, Image as GraphImage, ImageInfo, ImageRead, ImageWrite, RenderGraph};
 use skin_shaders::interface::{self as si, BlurPush};
@@ -33,6 +42,36 @@ pub(crate) struct Settings<'a> {
     pub seams: bool,
     /// Texel density averaged over the mesh, used where stretch correction is off.
     pub mean_texels_per_mm: f32,
+    /// The wide Gaussians on reduced-resolution textures ([`texture_sizes`]).
+    pub reduced: bool,
+}
+
+/// The most times the chain halves its resolution (n / 4 at the widest).
+pub(crate) const MAX_REDUCTION: u32 = 2;
+/// A chain texture is kept at half its predecessor's resolution only where its whole blur,
+/// sigma_i = sqrt(v_i - v_0) mm, spans at least this many of the smaller texels (at the mesh's
+/// mean texel density), and the step's own sigma at least one input texel.
+pub(crate) const MIN_REDUCED_SIGMA_TEXELS: f32 = 1.5;
+
+/// Texels per side of each chain texture: texture 0 (the irradiance) at `n`, texture i at
+/// `n / 2^L_i`, L_i = 0 unless `reduced` (see the module docs).
+pub(crate) fn texture_sizes(s: &Settings<'_>) -> Vec<u32> {
+    let mut sizes = vec![s.n];
+    let mut level = 0u32;
+    let v0 = s.gaussians.first().map_or(0.0, |g| g.0);
+    for i in 1..s.gaussians.len() {
+        let halvable = (s.n >> level) % 2 == 0 && s.n >> (level + 1) >= 16;
+        if s.reduced && level < MAX_REDUCTION && halvable {
+            let tpm = s.mean_texels_per_mm / (1u32 << level) as f32;
+            let whole = (s.gaussians[i].0 - v0).max(0.0).sqrt() * tpm / 2.0;
+            let step = (s.gaussians[i].0 - s.gaussians[i - 1].0).max(0.0).sqrt() * tpm;
+            if whole >= MIN_REDUCED_SIGMA_TEXELS && step >= 1.0 {
+                level += 1;
+            }
+        }
+        sizes.push(s.n >> level);
+    }
+    sizes
 }
 
 /// What the chain produced.
@@ -73,11 +112,11 @@ struct Pair {
     stretch: Handle<GraphImage>,
 }
 
-/// One blur pass `src` -> `dst` (new versions of both images of the pair).
+/// One blur pass `src` -> `dst` (new versions of both images of the pair, `w` x `h`).
 fn blur_pass<'r>(
     rg: &mut RenderGraph<'r>,
     f: FrameInputs<'r>,
-    n: u32,
+    (w, h): (u32, u32),
     name: String,
     src: Pair,
     dst: &mut Pair,
@@ -104,20 +143,21 @@ fn blur_pass<'r>(
             ],
         );
         harness::push_constants(pc.ctx, pc.cmd, pipeline, &push);
-        harness::dispatch_2d(pc.ctx, pc.cmd, n, n, 8);
+        harness::dispatch_2d(pc.ctx, pc.cmd, w, h, 8);
     });
 }
 
-/// A pair of new `n`² images named `{image}` and `{stretch}`.
-fn new_pair(rg: &mut RenderGraph<'_>, n: u32, image: String, stretch: String) -> Pair {
+/// A pair of new `w` x `h` images named `{image}` and `{stretch}`.
+fn new_pair(rg: &mut RenderGraph<'_>, (w, h): (u32, u32), image: String, stretch: String) -> Pair {
     Pair {
-        image: rg.create_image(ImageInfo::new(image, n, n, RGBA16F)),
-        stretch: rg.create_image(ImageInfo::new(stretch, n, n, RGBA16F)),
+        image: rg.create_image(ImageInfo::new(image, w, h, RGBA16F)),
+        stretch: rg.create_image(ImageInfo::new(stretch, w, h, RGBA16F)),
     }
 }
 
 /// One separable step per Gaussian after the first, each a U pass then a V pass through
-/// transients.
+/// transients; a step that halves the resolution ([`texture_sizes`]) halves U in its U pass and
+/// V in its V pass.
 pub(crate) fn declare<'r>(
     rg: &mut RenderGraph<'r>,
     f: FrameInputs<'r>,
@@ -125,7 +165,7 @@ pub(crate) fn declare<'r>(
     irradiance: Handle<GraphImage>,
     stretch: Handle<GraphImage>,
 ) -> BlurChain {
-    let n = s.n;
+    let sizes = texture_sizes(s);
     let coverage = if s.seams { si::BLUR_COVERAGE } else { 0 };
     let use_stretch = if s.stretch { si::BLUR_USE_STRETCH } else { 0 };
     let sigma = |i: usize| (s.gaussians[i + 1].0 - s.gaussians[i].0).max(0.0).sqrt();
@@ -141,20 +181,109 @@ pub(crate) fn declare<'r>(
     for i in 0..s.gaussians.len().saturating_sub(1) {
         // The first step reads the unblurred irradiance, sharp at the texel level (BLUR_DENSE).
         let dense = if i == 0 { si::BLUR_DENSE } else { 0 };
-        let push = |d| BlurPush {
+        let k = i + 1;
+        let (n_in, n_out) = (sizes[i], sizes[k]);
+        // The mean density in the input's texels: the U pass reads an n_in-wide image, the V pass
+        // one n_out wide and n_in high.
+        let push = |d, n_read: u32| BlurPush {
             direction: axis(d),
             sigma_mm: sigma(i),
-            texels_per_mm: s.mean_texels_per_mm,
+            texels_per_mm: s.mean_texels_per_mm * n_read as f32 / s.n as f32,
             flags: use_stretch | coverage | dense,
         };
-        let k = i + 1;
-        let mut tmp = new_pair(rg, n, format!("blur{k}_tmp"), format!("stretch{k}_tmp"));
-        let mut out = new_pair(rg, n, format!("blur{k}"), format!("stretch{k}"));
-        blur_pass(rg, f, n, format!("blur{k}_u"), last, &mut tmp, push(0));
-        blur_pass(rg, f, n, format!("blur{k}_v"), tmp, &mut out, push(1));
+        let (tmp_size, out_size) = ((n_out, n_in), (n_out, n_out));
+        let mut tmp = new_pair(
+            rg,
+            tmp_size,
+            format!("blur{k}_tmp"),
+            format!("stretch{k}_tmp"),
+        );
+        let mut out = new_pair(rg, out_size, format!("blur{k}"), format!("stretch{k}"));
+        blur_pass(
+            rg,
+            f,
+            tmp_size,
+            format!("blur{k}_u"),
+            last,
+            &mut tmp,
+            push(0, n_in),
+        );
+        blur_pass(
+            rg,
+            f,
+            out_size,
+            format!("blur{k}_v"),
+            tmp,
+            &mut out,
+            push(1, n_in),
+        );
         chain.textures.push(out.image);
         chain.stretch.push(out.stretch);
         last = out;
     }
     chain
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// d'Eon's six Gaussians (variances mm², GPU Gems 3 table 14-1); the weights do not matter here.
+    const DEON: [(f32, [f32; 3]); 6] = [
+        (0.0064, [0.0; 3]),
+        (0.0484, [0.0; 3]),
+        (0.187, [0.0; 3]),
+        (0.567, [0.0; 3]),
+        (1.99, [0.0; 3]),
+        (7.41, [0.0; 3]),
+    ];
+
+    fn settings(n: u32, texels_per_mm: f32, reduced: bool) -> Settings<'static> {
+        Settings {
+            n,
+            gaussians: &DEON,
+            stretch: true,
+            seams: true,
+            mean_texels_per_mm: texels_per_mm,
+            reduced,
+        }
+    }
+
+    #[test]
+    fn full_resolution_unless_reduced() {
+        assert_eq!(texture_sizes(&settings(1024, 4.0, false)), [1024; 6]);
+    }
+
+    /// At 4 texels/mm the whole blurs sqrt(v_i - v_0) are 0.20, 0.42, 0.75, 1.41 and 2.72 mm: 0.41,
+    /// 0.85, 1.50 (just under 1.5) and 2.82 texels of a half-size texture for i = 1..4, so i = 4
+    /// halves (its step sqrt(1.42) mm = 4.8 texels); then i = 5, 2.72 mm at 2 texels/mm over 2 =
+    /// 2.72 texels of a quarter-size texture (step 2.33 mm = 4.7 input texels), halves again.
+    #[test]
+    fn the_two_widest_gaussians_halve_at_four_texels_per_mm() {
+        assert_eq!(
+            texture_sizes(&settings(1024, 4.0, true)),
+            [1024, 1024, 1024, 1024, 512, 256]
+        );
+    }
+
+    /// At 2 texels/mm only the widest halves (2.72 mm x 2 / 2 = 2.72 texels at half size; the
+    /// fourth has 1.41); at 16 texels/mm the first already halves (0.20 mm x 16 / 2 = 1.64 texels)
+    /// and the second halves again (0.42 mm x 8 / 2 = 1.70), the most it may (MAX_REDUCTION).
+    #[test]
+    fn halvings_follow_the_texel_density() {
+        let sizes = |tpm| texture_sizes(&settings(1024, tpm, true));
+        assert_eq!(sizes(2.0), [1024, 1024, 1024, 1024, 1024, 512]);
+        assert_eq!(sizes(16.0), [1024, 512, 256, 256, 256, 256]);
+    }
+
+    /// An odd side cannot halve exactly (each output texel would not sit between two input
+    /// texels), nor a side that would fall below 16 texels.
+    #[test]
+    fn only_even_sides_of_at_least_32_halve() {
+        assert_eq!(
+            texture_sizes(&settings(1002, 4.0, true)),
+            [1002, 1002, 1002, 1002, 501, 501]
+        );
+        assert_eq!(texture_sizes(&settings(24, 64.0, true)), [24; 6]);
+    }
 }

@@ -14,7 +14,8 @@ pub(crate) struct Layout {
     pub lights: usize,
     pub shadow_size: u32,
     pub irradiance_size: u32,
-    pub gaussians: usize,
+    /// Texels per side of each texture of the blur chain (texture 0, the irradiance, first).
+    pub chain_sizes: Vec<u32>,
     /// The frame's format of the shadow maps and the TSM term (`Renderer::tsm_format`).
     pub tsm_format: vk::Format,
     /// A screen-method frame at this target size: its images instead of the texture-space ones.
@@ -38,11 +39,12 @@ pub(crate) fn create_targets(ctx: &Context, l: &Layout) -> Result<Vec<(String, I
         names.push(("stretch".into(), (n, n), RGBA16F));
         names.push(("irradiance".into(), (n, n), RGBA16F));
         names.push(("tsm_term".into(), (n, n), l.tsm_format));
-        for i in 1..l.gaussians {
-            names.push((format!("blur{i}"), (n, n), RGBA16F));
+        let chain = l.chain_sizes.iter().enumerate().skip(1);
+        for (i, &m) in chain.clone() {
+            names.push((format!("blur{i}"), (m, m), RGBA16F));
         }
-        for i in 1..l.gaussians {
-            names.push((format!("stretch{i}"), (n, n), RGBA16F));
+        for (i, &m) in chain {
+            names.push((format!("stretch{i}"), (m, m), RGBA16F));
         }
     }
     let usage = vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC;

@@ -1,0 +1,139 @@
+//! `[render] reduced_blur` against the full-resolution chain (issue 12): the wide Gaussians of the
+//! blur chain kept on n/2 and n/4 textures (`crates/skin-render/src/passes/blur_chain.rs`) must
+//! leave the lit image within 0.5 % RMS of the frame whose every chain texture is n x n (the
+//! issue's bound); the tolerances below are tighter, about 2.8x what is measured.
+//!
+//! The default scene (the head scan, two lights, translucent shadow maps, stretch and seams on) at
+//! the paper's row (irradiance 1024, shadow 1024), rendered twice, reduced and full. Measured over
+//! the head (pixels whose full-resolution luminance is above 1e-3): the RMS of the RGB difference
+//! over the RMS of the full-resolution image, once with specular off (the diffuse the chain makes,
+//! nothing else to hide the error behind) and once with specular on (the lit image of the issue's
+//! bound). The reduced frame must actually reduce: its widest texture is at most n/2 a side (the
+//! head's mean density at 1024 is 1.53 texels/mm, so only blur5, sqrt(7.41 - 0.0064) = 2.72 mm,
+//! spans the 1.5 texels of a 512² grid that a halving needs).
+//!
+//! Measured: chain sizes 1024, 1024, 1024, 1024, 512; relative RMS 0.0364 % with specular off,
+//! 0.0123 % with it on (limits 0.1 % and 0.035 %).
+//! On failure the reference, the test and their difference (x50) are written as PNGs.
+
+use skin_render::cpu_reference::RgbaImage;
+use skin_render::Scene;
+use skin_tests::{final_image, luminance, render, temp_dir, write_png, Rendered};
+
+const N: u32 = 1024;
+
+fn head(reduced: bool, specular: bool) -> Scene {
+    let mut s = Scene::default_scene().expect("the default scene (the head scan)");
+    s.render.irradiance_size = N;
+    s.render.shadow_size = 1024;
+    s.render.specular = specular;
+    s.render.reduced_blur = reduced;
+    s
+}
+
+/// The side of each dumped chain texture `blur1`, `blur2`, ... of the frame.
+fn chain_sizes(r: &Rendered) -> Vec<u32> {
+    let mut sizes: Vec<(usize, u32)> = r.frames[0]
+        .dumps
+        .iter()
+        .filter_map(|(name, w, h, _)| {
+            let i = name.strip_prefix("blur")?.parse::<usize>().ok()?;
+            assert_eq!(w, h, "{name} is {w}x{h}");
+            Some((i, *w))
+        })
+        .collect();
+    sizes.sort();
+    sizes.into_iter().map(|(_, w)| w).collect()
+}
+
+/// RMS of the RGB difference over the RMS of `reference`, over the pixels where the reference's
+/// luminance exceeds 1e-3; and how many pixels that is.
+fn relative_rms(test: &RgbaImage, reference: &RgbaImage) -> (f64, usize) {
+    let (mut se, mut s2, mut count) = (0.0, 0.0, 0);
+    for (a, b) in test.data.iter().zip(&reference.data) {
+        if luminance(*b) <= 1e-3 {
+            continue;
+        }
+        count += 1;
+        for ch in 0..3 {
+            se += (a[ch] as f64 - b[ch] as f64).powi(2);
+            s2 += (b[ch] as f64).powi(2);
+        }
+    }
+    ((se / s2).sqrt(), count)
+}
+
+fn write_failure_images(tag: &str, test: &RgbaImage, reference: &RgbaImage) {
+    let dir = temp_dir(tag);
+    let (w, h) = (reference.width as u32, reference.height as u32);
+    let byte = |v: f32| (v.clamp(0.0, 1.0).powf(1.0 / 2.2) * 255.0) as u8;
+    let px = |img: &RgbaImage, x: u32, y: u32| img.get(x as usize, y as usize);
+    let rgb = |c: [f32; 4]| [byte(c[0]), byte(c[1]), byte(c[2])];
+    write_png(&dir.join("reference.png"), w, h, |x, y| {
+        rgb(px(reference, x, y))
+    });
+    write_png(&dir.join("test.png"), w, h, |x, y| rgb(px(test, x, y)));
+    write_png(&dir.join("difference_x50.png"), w, h, |x, y| {
+        let (a, b) = (px(test, x, y), px(reference, x, y));
+        [0, 1, 2].map(|c| byte(50.0 * (a[c] - b[c]).abs()))
+    });
+    eprintln!(
+        "{tag}: reference, test and difference written to {}",
+        dir.display()
+    );
+}
+
+fn check(specular: bool, bound: f64) {
+    let tag = if specular {
+        "specular_on"
+    } else {
+        "specular_off"
+    };
+    let full = render(
+        &format!("reduced_blur_full_{tag}"),
+        &head(false, specular),
+        &[0],
+    );
+    let reduced = render(&format!("reduced_blur_{tag}"), &head(true, specular), &[0]);
+    let (full_sizes, reduced_sizes) = (chain_sizes(&full), chain_sizes(&reduced));
+    assert!(
+        full_sizes.iter().all(|&s| s == N),
+        "full chain sizes {full_sizes:?}"
+    );
+    assert!(
+        reduced_sizes.last().is_some_and(|&s| s <= N / 2),
+        "reduced_blur left the widest texture at full size: {reduced_sizes:?} (mean {} texels/mm)",
+        reduced.mean_texels_per_mm
+    );
+    let (test, reference) = (
+        final_image(&reduced.frames[0]),
+        final_image(&full.frames[0]),
+    );
+    let (rel, pixels) = relative_rms(&test, &reference);
+    eprintln!(
+        "reduced_blur, {tag}: chain sizes {reduced_sizes:?} (full {N}; mean {:.3} texels/mm); \
+         relative RMS {:.4} % over {pixels} px",
+        reduced.mean_texels_per_mm,
+        100.0 * rel
+    );
+    assert!(pixels > 20_000, "only {pixels} pixels of the head in view");
+    if rel > bound {
+        write_failure_images(&format!("reduced_blur_{tag}"), &test, &reference);
+    }
+    assert!(
+        rel <= bound,
+        "{tag}: reduced chain is {:.4} % RMS from the full-resolution chain (bound {:.2} %)",
+        100.0 * rel,
+        100.0 * bound
+    );
+}
+
+#[test]
+fn reduced_chain_diffuse_within_bound_of_full_resolution() {
+    check(false, 0.001);
+}
+
+#[test]
+fn reduced_chain_lit_image_within_bound_of_full_resolution() {
+    check(true, 0.00035);
+}
