@@ -79,8 +79,8 @@ pub struct Args {
     /// Instead of the table: two variants of the scene's render settings, rendered interleaved
     /// (A, B, B, A, ...) at the first row with the fullest configuration, and their ratio B / A per
     /// pair with its spread. Each is `key=value[,key=value...]` (keys tsm, stretch, seams,
-    /// specular: on/off; irradiance_size, shadow_size: texels; aliasing: on/off, the renderer's
-    /// aliasing of the frame graph's transients) or `scene` for the scene as it is.
+    /// specular, reduced_blur: on/off; irradiance_size, shadow_size: texels; aliasing: on/off, the
+    /// renderer's aliasing of the frame graph's transients) or `scene` for the scene as it is.
     #[arg(long, num_args = 2, value_names = ["A", "B"])]
     compare: Vec<String>,
     /// Run with the Khronos validation layer and synchronization validation (slow; timings are

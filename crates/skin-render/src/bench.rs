@@ -178,9 +178,9 @@ pub fn configure(
 
 /// One side of `skin bench --compare A B`: render settings changed on top of the benched scene,
 /// written `key=value[,key=value...]` (or `scene` for the scene as it is). Keys: the `[render]`
-/// switches `tsm`, `stretch`, `seams`, `specular` (`on`/`off`/`true`/`false`), sizes
-/// `irradiance_size`, `shadow_size` (texels), and the renderer's `aliasing` of the frame graph's
-/// transients (`Renderer::set_transient_aliasing`; not a scene setting).
+/// switches `tsm`, `stretch`, `seams`, `specular`, `reduced_blur` (`on`/`off`/`true`/`false`),
+/// sizes `irradiance_size`, `shadow_size` (texels), and the renderer's `aliasing` of the frame
+/// graph's transients (`Renderer::set_transient_aliasing`; not a scene setting).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Variant {
     /// The text it was parsed from (how it is named in the output).
@@ -194,17 +194,19 @@ pub enum VariantKey {
     Stretch,
     Seams,
     Specular,
+    ReducedBlur,
     IrradianceSize,
     ShadowSize,
     Aliasing,
 }
 
 impl VariantKey {
-    const ALL: [(&'static str, VariantKey); 7] = [
+    const ALL: [(&'static str, VariantKey); 8] = [
         ("tsm", VariantKey::Tsm),
         ("stretch", VariantKey::Stretch),
         ("seams", VariantKey::Seams),
         ("specular", VariantKey::Specular),
+        ("reduced_blur", VariantKey::ReducedBlur),
         ("irradiance_size", VariantKey::IrradianceSize),
         ("shadow_size", VariantKey::ShadowSize),
         ("aliasing", VariantKey::Aliasing),
@@ -277,6 +279,7 @@ impl Variant {
                 VariantKey::Stretch => r.stretch = v != 0,
                 VariantKey::Seams => r.seams = v != 0,
                 VariantKey::Specular => r.specular = v != 0,
+                VariantKey::ReducedBlur => r.reduced_blur = v != 0,
                 VariantKey::IrradianceSize => r.irradiance_size = v,
                 VariantKey::ShadowSize => r.shadow_size = v,
                 VariantKey::Aliasing => {}
