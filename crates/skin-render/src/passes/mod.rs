@@ -6,7 +6,7 @@
 //! | [`shadow`] | `tsm{i}` | shadow / translucent shadow map per light: depth and (u, v) of the light-facing surface |
 //! | [`irradiance`] | `irradiance` | lights, shadows, environment, rho_dt, albedo^mix into UV space; the stretch map with the thickness; the TSM term |
 //! | [`seams`] | `dilate` | fill the empty texels around UV islands so the blurs do not bleed black |
-//! | [`blur_chain`] | `blur{i}_{u,v}` | the stretch-corrected separable Gaussian chain, blurring the stretch map and thickness along |
+//! | [`blur_chain`] | `blur{i}_{u,v}` | the stretch-corrected separable Gaussian chain, blurring the stretch map and thickness along (the wide Gaussians on n/2, n/4 textures with `[render] reduced_blur`) |
 //! | [`final_pass`] | `final` | weighted sum, TSM transmission, albedo^(1-mix), specular |
 //! | [`dump`] | `dump {name}` | copies of intermediates for `--dump-passes` (tools, not the paper) |
 //! | [`display`] | `display` | an image of the frame through exposure and a tone curve into the target (the viewer, not the paper) |
