@@ -183,12 +183,12 @@ pub(crate) fn declare<'r>(
         let dense = if i == 0 { si::BLUR_DENSE } else { 0 };
         let k = i + 1;
         let (n_in, n_out) = (sizes[i], sizes[k]);
-        // The mean density in the input's texels: the U pass reads an n_in-wide image, the V pass
-        // one n_out wide and n_in high.
-        let push = |d, n_read: u32| BlurPush {
+        // The mean density in the input's texels along the pass's direction: n_in for both (the
+        // U pass reads n_in x n_in, the V pass its n_out x n_in output).
+        let push = |d| BlurPush {
             direction: axis(d),
             sigma_mm: sigma(i),
-            texels_per_mm: s.mean_texels_per_mm * n_read as f32 / s.n as f32,
+            texels_per_mm: s.mean_texels_per_mm * n_in as f32 / s.n as f32,
             flags: use_stretch | coverage | dense,
         };
         let (tmp_size, out_size) = ((n_out, n_in), (n_out, n_out));
@@ -206,7 +206,7 @@ pub(crate) fn declare<'r>(
             format!("blur{k}_u"),
             last,
             &mut tmp,
-            push(0, n_in),
+            push(0),
         );
         blur_pass(
             rg,
@@ -215,7 +215,7 @@ pub(crate) fn declare<'r>(
             format!("blur{k}_v"),
             tmp,
             &mut out,
-            push(1, n_in),
+            push(1),
         );
         chain.textures.push(out.image);
         chain.stretch.push(out.stretch);
