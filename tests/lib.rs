@@ -24,6 +24,42 @@ pub fn scene(toml: &str, base: &Path, label: &str) -> Scene {
     Scene::from_toml_str(toml, base, label).unwrap_or_else(|e| panic!("{label}: {e}"))
 }
 
+/// A skin1 sphere (radius 30 mm) seen from 160 mm, a key light in front and a coloured back light,
+/// a dim constant environment, 128² irradiance and shadow maps: the scene of the per-frame tests.
+/// `render` is appended to its `[render]` table (for example `"tsm = true"`).
+pub fn two_light_sphere(size: u32, render: &str, label: &str) -> Scene {
+    let text = format!(
+        r#"
+        [camera]
+        position = [0.0, 20.0, 160.0]
+        target = [0.0, 0.0, 0.0]
+        width = {size}
+        height = {size}
+        [[light]]
+        kind = "point"
+        position = [150.0, 100.0, 200.0]
+        intensity = [40000.0, 40000.0, 40000.0]
+        [[light]]
+        kind = "point"
+        position = [-100.0, 50.0, -250.0]
+        intensity = [60000.0, 50000.0, 40000.0]
+        [environment]
+        constant = [0.05, 0.05, 0.06]
+        [mesh]
+        primitive = "sphere"
+        radius = 30.0
+        segments = 32
+        [material]
+        preset = "skin1"
+        [render]
+        irradiance_size = 128
+        shadow_size = 128
+        {render}
+        "#
+    );
+    scene(&text, Path::new("."), label)
+}
+
 /// Renders `frames` of `scene` with every intermediate dumped, on a fresh validated context, then
 /// destroys everything and requires `ctx.finish()` to report no validation message and no leak.
 pub fn render(label: &str, scene: &Scene, frames: &[u32]) -> Rendered {

@@ -7,43 +7,16 @@
 //! pass of the texture-space frame runs.
 
 use skin_render::renderer::{FrameOptions, GraphMemory, Renderer};
-use skin_tests::{max_abs_diff, scene};
+use skin_tests::{max_abs_diff, two_light_sphere};
 
 const SIZE: u32 = 96;
 
 fn two_light_scene() -> skin_render::Scene {
-    let text = format!(
-        r#"
-        [camera]
-        position = [0.0, 20.0, 160.0]
-        target = [0.0, 0.0, 0.0]
-        width = {SIZE}
-        height = {SIZE}
-        [[light]]
-        kind = "point"
-        position = [150.0, 100.0, 200.0]
-        intensity = [40000.0, 40000.0, 40000.0]
-        [[light]]
-        kind = "point"
-        position = [-100.0, 50.0, -250.0]
-        intensity = [60000.0, 50000.0, 40000.0]
-        [environment]
-        constant = [0.05, 0.05, 0.06]
-        [mesh]
-        primitive = "sphere"
-        radius = 30.0
-        segments = 32
-        [material]
-        preset = "skin1"
-        [render]
-        irradiance_size = 128
-        shadow_size = 128
-        tsm = true
-        seams = true
-        stretch = true
-        "#
-    );
-    scene(&text, std::path::Path::new("."), "aliasing.toml")
+    two_light_sphere(
+        SIZE,
+        "tsm = true\nseams = true\nstretch = true",
+        "aliasing.toml",
+    )
 }
 
 /// Three frames (the pool's transients are reused from the second on); the last one's image and

@@ -18,7 +18,7 @@ use skin_render::renderer::{
 };
 use skin_render::scene::{Camera, Light};
 use skin_render::{Mesh, Scene};
-use skin_tests::{max_abs_diff, scene, EngineFrames};
+use skin_tests::{max_abs_diff, two_light_sphere, EngineFrames};
 use skin_vk::{vk, BlockingWait, Context};
 
 const SIZE: u32 = 96;
@@ -26,35 +26,7 @@ const FRAMES: u64 = 8;
 const IN_FLIGHT: usize = 2;
 
 fn sphere_scene() -> Scene {
-    let text = format!(
-        r#"
-        [camera]
-        position = [0.0, 20.0, 160.0]
-        target = [0.0, 0.0, 0.0]
-        width = {SIZE}
-        height = {SIZE}
-        [[light]]
-        kind = "point"
-        position = [150.0, 100.0, 200.0]
-        intensity = [40000.0, 40000.0, 40000.0]
-        [[light]]
-        kind = "point"
-        position = [-100.0, 50.0, -250.0]
-        intensity = [60000.0, 50000.0, 40000.0]
-        [environment]
-        constant = [0.05, 0.05, 0.06]
-        [mesh]
-        primitive = "sphere"
-        radius = 30.0
-        segments = 32
-        [material]
-        preset = "skin1"
-        [render]
-        irradiance_size = 128
-        shadow_size = 128
-        "#
-    );
-    scene(&text, std::path::Path::new("."), "frames.toml")
+    two_light_sphere(SIZE, "", "frames.toml")
 }
 
 /// The state of frame `f`: every per-frame setter gets a value that depends on `f`.
