@@ -24,6 +24,41 @@ pub fn scene(toml: &str, base: &Path, label: &str) -> Scene {
     Scene::from_toml_str(toml, base, label).unwrap_or_else(|e| panic!("{label}: {e}"))
 }
 
+/// A 40 x 40 mm slab `thickness_mm` thick, white albedo, lit from behind only by a directional light
+/// of irradiance `e0` along +z and seen face-on from 60 mm (128², no environment): the back-lit slab
+/// of the thin-region tests, as scene TOML. Its `[render]` has 256² shadow maps and no specular;
+/// `render` is appended.
+pub fn back_lit_slab_toml(preset: &str, thickness_mm: f32, e0: f64, render: &str) -> String {
+    format!(
+        r#"
+        [camera]
+        position = [0.0, 0.0, 60.0]
+        target = [0.0, 0.0, 0.0]
+        fov_y_deg = 30.0
+        width = 128
+        height = 128
+        [[light]]
+        kind = "directional"
+        direction = [0.0, 0.0, 1.0]
+        irradiance = [{e0}, {e0}, {e0}]
+        [environment]
+        constant = [0.0, 0.0, 0.0]
+        [mesh]
+        primitive = "slab"
+        size = [40.0, 40.0]
+        thickness = {thickness_mm}
+        segments = 4
+        [material]
+        preset = "{preset}"
+        albedo = [1.0, 1.0, 1.0]
+        [render]
+        shadow_size = 256
+        specular = false
+        {render}
+        "#
+    )
+}
+
 /// A skin1 sphere (radius 30 mm) seen from 160 mm, a key light in front and a coloured back light,
 /// a dim constant environment, 128² irradiance and shadow maps: the scene of the per-frame tests.
 /// `render` is appended to its `[render]` table (for example `"tsm = true"`).

@@ -26,7 +26,9 @@ use skin_profile::{dipole, Boundary, Medium, Slab};
 use skin_render::cpu_reference::{edge_response, tsm_transmittance, RgbaImage};
 use skin_render::screen_kernel::{focal_length_px, ScreenKernel};
 use skin_shaders::interface::SCREEN_SIDE_TAPS;
-use skin_tests::{final_image, pixel_on_plane_z0, render, scene, temp_dir, write_png};
+use skin_tests::{
+    back_lit_slab_toml, final_image, pixel_on_plane_z0, render, scene, temp_dir, write_png,
+};
 
 /// Max relative deviation from `want` over the pixels 16 or more from the border.
 fn max_rel_error(img: &RgbaImage, want: [f64; 3]) -> [f64; 3] {
@@ -578,35 +580,8 @@ fn follow_surface_keeps_light_from_crossing_a_depth_step() {
 /// Mean front-face radiance of a `thickness` mm slab lit only from behind, central quarter.
 fn slab_front(preset: &str, thickness: f32, tsm: bool) -> ([f64; 3], Vec<(f32, [f32; 3])>) {
     let e0 = 10.0;
-    let text = format!(
-        r#"
-        [camera]
-        position = [0.0, 0.0, 60.0]
-        target = [0.0, 0.0, 0.0]
-        fov_y_deg = 30.0
-        width = 128
-        height = 128
-        [[light]]
-        kind = "directional"
-        direction = [0.0, 0.0, 1.0]
-        irradiance = [{e0}, {e0}, {e0}]
-        [environment]
-        constant = [0.0, 0.0, 0.0]
-        [mesh]
-        primitive = "slab"
-        size = [40.0, 40.0]
-        thickness = {thickness}
-        segments = 4
-        [material]
-        preset = "{preset}"
-        albedo = [1.0, 1.0, 1.0]
-        [render]
-        method = "screen"
-        shadow_size = 256
-        specular = false
-        tsm = {tsm}
-        "#
-    );
+    let render_settings = format!("method = \"screen\"\ntsm = {tsm}");
+    let text = back_lit_slab_toml(preset, thickness, e0, &render_settings);
     let label = format!("screen_slab_{preset}_d{thickness}_{tsm}");
     let s = scene(&text, Path::new("."), &label);
     let r = render(&label, &s, &[0]);

@@ -21,42 +21,15 @@ use skin_profile::{Boundary, Medium, Slab};
 use skin_render::cpu_reference::tsm_transmittance;
 use skin_render::formats::{TSM_FALLBACK, TSM_FORMAT};
 use skin_render::renderer::{FrameOptions, GraphMemory, Renderer};
-use skin_tests::{dump, final_image, project, render, scene};
+use skin_tests::{back_lit_slab_toml, dump, final_image, project, render, scene};
 
 const E0: f64 = 10.0;
 
 /// Mean front-face radiance over the central quarter of the image, and the material's Gaussians.
 fn front_radiance(preset: &str, thickness: f32, tsm: bool) -> ([f64; 3], Vec<(f32, [f32; 3])>) {
-    let text = format!(
-        r#"
-        [camera]
-        position = [0.0, 0.0, 60.0]
-        target = [0.0, 0.0, 0.0]
-        fov_y_deg = 30.0
-        width = 128
-        height = 128
-        [[light]]
-        kind = "directional"
-        direction = [0.0, 0.0, 1.0]
-        irradiance = [{E0}, {E0}, {E0}]
-        [environment]
-        constant = [0.0, 0.0, 0.0]
-        [mesh]
-        primitive = "slab"
-        size = [40.0, 40.0]
-        thickness = {thickness}
-        segments = 4
-        [material]
-        preset = "{preset}"
-        albedo = [1.0, 1.0, 1.0]
-        [render]
-        irradiance_size = 256
-        shadow_size = 256
-        specular = false
-        tsm = {tsm}
-        "#
-    );
     let label = format!("tsm_{preset}_d{thickness}_{tsm}");
+    let render_settings = format!("irradiance_size = 256\ntsm = {tsm}");
+    let text = back_lit_slab_toml(preset, thickness, E0, &render_settings);
     let s = scene(&text, Path::new("."), &label);
     let r = render(&label, &s, &[0]);
     let img = final_image(&r.frames[0]);
@@ -496,34 +469,7 @@ fn term_format_change(label: &str, text: &str) -> Option<(f64, GraphMemory, Grap
 /// a texel; these images share no device image with another description).
 #[test]
 fn tsm_images_in_unorm16_render_as_rgba32f_with_half_their_memory() {
-    let slab = format!(
-        r#"
-        [camera]
-        position = [0.0, 0.0, 60.0]
-        target = [0.0, 0.0, 0.0]
-        fov_y_deg = 30.0
-        width = 128
-        height = 128
-        [[light]]
-        kind = "directional"
-        direction = [0.0, 0.0, 1.0]
-        irradiance = [{E0}, {E0}, {E0}]
-        [environment]
-        constant = [0.0, 0.0, 0.0]
-        [mesh]
-        primitive = "slab"
-        size = [40.0, 40.0]
-        thickness = 2.0
-        segments = 4
-        [material]
-        preset = "skin2"
-        albedo = [1.0, 1.0, 1.0]
-        [render]
-        irradiance_size = 256
-        shadow_size = 256
-        specular = false
-        "#
-    );
+    let slab = back_lit_slab_toml("skin2", 2.0, E0, "irradiance_size = 256");
     // The procedural head from the front-left, a key light in front and a back light whose
     // light reaches the ears and nose through the TSM (the paper's two lights).
     let head = r#"
