@@ -3,7 +3,7 @@
 
 mod common;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::{build_static_lib, plane_expected, scratch, CRATE, NATIVE_LIBS, PLANE_TOL};
@@ -185,29 +185,31 @@ fn every_struct_has_the_c_compilers_layout() {
     );
 }
 
-#[test]
-fn the_c_example_links_against_the_static_library_and_renders_the_plane() {
-    let lib = build_static_lib();
-    let dir = scratch("c");
-    let exe = dir.join("render");
+/// Compiles `examples/c/render.c` with the `extra` C sources into `exe`, linked against the static
+/// library `lib`; the compiler's messages if that fails.
+fn link_render_c(lib: &Path, extra: &[PathBuf], exe: &Path) -> Result<(), String> {
     let cc = Command::new("cc")
         .args(["-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-I"])
         .arg(Path::new(CRATE).join("include"))
         .arg(Path::new(CRATE).join("examples/c/render.c"))
+        .args(extra)
         .arg("-o")
-        .arg(&exe)
-        .arg(&lib)
+        .arg(exe)
+        .arg(lib)
         .args(NATIVE_LIBS)
         .output()
         .expect("run cc");
-    assert!(
-        cc.status.success(),
-        "link: {}",
-        String::from_utf8_lossy(&cc.stderr)
-    );
+    if cc.status.success() {
+        Ok(())
+    } else {
+        Err(String::from_utf8_lossy(&cc.stderr).into_owned())
+    }
+}
 
+/// Runs a linked `render.c`: its centre pixel must be Rd E / pi.
+fn run_render_c(exe: &Path) {
     let xdg = scratch("xdg");
-    let run = Command::new(&exe)
+    let run = Command::new(exe)
         .env("XDG_RUNTIME_DIR", &xdg)
         .output()
         .expect("run the C example");
@@ -229,42 +231,65 @@ fn the_c_example_links_against_the_static_library_and_renders_the_plane() {
     for r in rel {
         assert!(r <= PLANE_TOL, "C centre {centre:?} vs Rd E/pi {want:?}");
     }
+}
+
+#[test]
+fn the_c_example_links_against_the_static_library_and_renders_the_plane() {
+    let lib = build_static_lib();
+    let dir = scratch("c");
+    let exe = dir.join("render");
+    link_render_c(&lib, &[], &exe).unwrap_or_else(|e| panic!("link: {e}"));
+    run_render_c(&exe);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// The shared library, the default to link (issue 13 item 4), exports exactly the header's
-/// functions: the glslang (and Rust std) symbols it contains are local, so they cannot clash with
-/// an engine's own glslang. The static library cannot hide them (an archive keeps its members'
-/// globals); its count is printed and the README says to prefer the .so.
-#[test]
-fn the_shared_library_exports_only_the_headers_functions() {
-    let lib = build_static_lib();
-    let so = lib.with_extension("so");
-    let nm = |args: &[&str], file: &Path| -> String {
-        let out = Command::new("nm")
-            .args(args)
-            .arg(file)
-            .output()
-            .expect("run nm (binutils)");
-        assert!(
-            out.status.success(),
-            "nm: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8_lossy(&out.stdout).into_owned()
-    };
-    let exported: Vec<String> = nm(&["-D", "--defined-only"], &so)
+/// `nm ARGS FILE`'s output.
+fn nm(args: &[&str], file: &Path) -> String {
+    let out = Command::new("nm")
+        .args(args)
+        .arg(file)
+        .output()
+        .expect("run nm (binutils)");
+    assert!(
+        out.status.success(),
+        "nm {}: {}",
+        file.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The (type, name) pairs `nm --defined-only` lists (its lines are `address type name`).
+fn defined_symbols(nm_output: &str) -> Vec<(String, String)> {
+    nm_output
         .lines()
-        .filter_map(|l| l.split_whitespace().nth(2).map(str::to_string))
-        .collect();
+        .filter_map(|l| {
+            let mut fields = l.split_whitespace();
+            let (_, kind, name) = (fields.next()?, fields.next()?, fields.next()?);
+            Some((kind.to_string(), name.to_string()))
+        })
+        .collect()
+}
+
+/// The names of `nm --defined-only`'s symbols.
+fn defined_names(nm_output: &str) -> Vec<String> {
+    defined_symbols(nm_output)
+        .into_iter()
+        .map(|s| s.1)
+        .collect()
+}
+
+/// Requires every name to be a function skin.h declares, and all of the sources' entry points to
+/// be there (abi.rs checks that the header declares them all).
+#[track_caller]
+fn assert_exactly_the_c_abi(names: &[String], file: &str) {
     let header = std::fs::read_to_string(Path::new(CRATE).join("include/skin.h")).unwrap();
-    for sym in &exported {
+    for sym in names {
         assert!(
             sym.starts_with("skin_") && header.contains(&format!("{sym}(")),
-            "libskin_capi.so exports {sym}, which skin.h does not declare"
+            "{file} makes {sym} global, which skin.h does not declare"
         );
     }
-    // Every entry point of the sources is exported (abi.rs checks they are all in the header).
     let declared: usize = [
         include_str!("../src/lib.rs"),
         include_str!("../src/context_api.rs"),
@@ -274,14 +299,92 @@ fn the_shared_library_exports_only_the_headers_functions() {
     .iter()
     .map(|src| src.matches("extern \"C\" fn skin_").count())
     .sum();
-    assert_eq!(exported.len(), declared, "{exported:?}");
+    assert_eq!(names.len(), declared, "{file}: {names:?}");
+}
+
+/// The shared library, the default to link (issue 13 item 4), exports exactly the header's
+/// functions: the glslang (and Rust std) symbols it contains are local (rustc links a cdylib with
+/// a version script that exports only the `#[no_mangle]` functions), so they cannot clash with an
+/// engine's own glslang. The static library keeps its members' globals (counted and printed);
+/// `prelink.sh` makes one that does not (the next test).
+#[test]
+fn the_shared_library_exports_only_the_headers_functions() {
+    let lib = build_static_lib();
+    let so = lib.with_extension("so");
+    let exported = defined_names(&nm(&["-D", "--defined-only"], &so));
+    assert_exactly_the_c_abi(&exported, "libskin_capi.so");
     let glslang_in_archive = nm(&["-g", "--defined-only"], &lib)
         .lines()
         .filter(|l| l.to_ascii_lowercase().contains("glslang"))
         .count();
     println!(
         "libskin_capi.so exports {} symbols, all skin_*; libskin_capi.a defines {glslang_in_archive} \
-         global glslang symbols (link the .so next to an engine's own glslang)",
+         global glslang symbols",
         exported.len()
     );
+}
+
+/// An engine's own glslang, as far as the linker sees it: a definition of
+/// `glslang::InitializeProcess()`, a function `libskin_capi.a`'s glslang defines too.
+const ENGINE_GLSLANG: &str = "\
+/* The engine's glslang::InitializeProcess() (its C++ name, from C). */
+int engine_initialize_process(void) __asm__(\"_ZN7glslang17InitializeProcessEv\");
+int engine_initialize_process(void) { return 42; }
+";
+
+/// `prelink.sh` turns the static library into one object whose only globals are the header's
+/// functions: linked beside an engine that defines one of glslang's functions itself, the archive
+/// as cargo builds it fails ("multiple definition"), the prelinked one links, and `render.c`
+/// renders the plane through it.
+#[test]
+fn the_prelinked_static_library_defines_only_the_c_abi_and_links_beside_another_glslang() {
+    let lib = build_static_lib();
+    let dir = scratch("prelink");
+    let prelinked = dir.join("libskin_capi_prelinked.a");
+    let out = Command::new("sh")
+        .arg(Path::new(CRATE).join("prelink.sh"))
+        .arg(&lib)
+        .arg(&prelinked)
+        .output()
+        .expect("run sh prelink.sh");
+    assert!(
+        out.status.success(),
+        "prelink.sh: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // objcopy cannot localise STB_GNU_UNIQUE symbols (nm type `u`): C++17 inline variables,
+    // function-local statics of inline functions and their guard variables, which the linkers
+    // merge by name, one copy each, instead of reporting a clash (measured: 35, from SPIRV-Tools
+    // and libstdc++'s `std::piecewise_construct`).
+    let (unique, globals): (Vec<_>, Vec<_>) =
+        defined_symbols(&nm(&["-g", "--defined-only"], &prelinked))
+            .into_iter()
+            .partition(|(kind, _)| kind == "u");
+    let globals: Vec<String> = globals.into_iter().map(|s| s.1).collect();
+    assert_exactly_the_c_abi(&globals, "libskin_capi_prelinked.a");
+
+    let engine = dir.join("engine_glslang.c");
+    std::fs::write(&engine, ENGINE_GLSLANG).unwrap();
+    let clash = link_render_c(
+        &lib,
+        std::slice::from_ref(&engine),
+        &dir.join("render-archive"),
+    )
+    .expect_err("linking the archive beside another glslang::InitializeProcess succeeded");
+    assert!(
+        clash.contains("multiple definition"),
+        "the archive's link failed, but not for the duplicate:\n{clash}"
+    );
+    let exe = dir.join("render-prelinked");
+    link_render_c(&prelinked, &[engine], &exe)
+        .unwrap_or_else(|e| panic!("the prelinked library beside another glslang: {e}"));
+    run_render_c(&exe);
+    println!(
+        "prelinked: {} global functions, all skin_*, and {} GNU-unique C++ statics; \
+         the archive beside an engine's glslang::InitializeProcess: multiple definition; the \
+         prelinked library: links and renders",
+        globals.len(),
+        unique.len()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
