@@ -59,40 +59,91 @@ pub fn back_lit_slab_toml(preset: &str, thickness_mm: f32, e0: f64, render: &str
     )
 }
 
-/// A skin1 sphere (radius 30 mm) seen from 160 mm, a key light in front and a coloured back light,
-/// a dim constant environment, 128² irradiance and shadow maps: the scene of the per-frame tests.
-/// `render` is appended to its `[render]` table (for example `"tsm = true"`).
+/// The two-light sphere: a skin1 sphere (radius 30 mm) seen from `distance_mm` along +z (20 mm
+/// above its centre), a key light in front and a coloured back light, a dim constant environment,
+/// `map_size`² irradiance and shadow maps. [`Default`] is the per-frame tests' scene
+/// ([`two_light_sphere`]); the display test sees it closer, brighter, with 4 Gaussians and maps as
+/// large as its target (so that every display texel is one map texel).
+pub struct TwoLightSphere<'a> {
+    /// The target's width and height.
+    pub size: u32,
+    pub distance_mm: f32,
+    /// The key light's intensity (W/sr).
+    pub key_intensity: [f32; 3],
+    /// The irradiance and shadow maps' side.
+    pub map_size: u32,
+    /// Appended to the `[material]` table (for example `"gaussian_count = 4"`).
+    pub material: &'a str,
+    /// Appended to the `[render]` table (for example `"tsm = true"`).
+    pub render: &'a str,
+}
+
+impl Default for TwoLightSphere<'_> {
+    fn default() -> Self {
+        TwoLightSphere {
+            size: 96,
+            distance_mm: 160.0,
+            key_intensity: [40000.0; 3],
+            map_size: 128,
+            material: "",
+            render: "",
+        }
+    }
+}
+
+impl TwoLightSphere<'_> {
+    pub fn scene(&self, label: &str) -> Scene {
+        let TwoLightSphere {
+            size,
+            distance_mm,
+            key_intensity,
+            map_size,
+            material,
+            render,
+        } = self;
+        let text = format!(
+            r#"
+            [camera]
+            position = [0.0, 20.0, {distance_mm:?}]
+            target = [0.0, 0.0, 0.0]
+            width = {size}
+            height = {size}
+            [[light]]
+            kind = "point"
+            position = [150.0, 100.0, 200.0]
+            intensity = {key_intensity:?}
+            [[light]]
+            kind = "point"
+            position = [-100.0, 50.0, -250.0]
+            intensity = [60000.0, 50000.0, 40000.0]
+            [environment]
+            constant = [0.05, 0.05, 0.06]
+            [mesh]
+            primitive = "sphere"
+            radius = 30.0
+            segments = 32
+            [material]
+            preset = "skin1"
+            {material}
+            [render]
+            irradiance_size = {map_size}
+            shadow_size = {map_size}
+            {render}
+            "#
+        );
+        scene(&text, Path::new("."), label)
+    }
+}
+
+/// The per-frame tests' two-light sphere ([`TwoLightSphere::default`]) at `size`², `render`
+/// appended to its `[render]` table.
 pub fn two_light_sphere(size: u32, render: &str, label: &str) -> Scene {
-    let text = format!(
-        r#"
-        [camera]
-        position = [0.0, 20.0, 160.0]
-        target = [0.0, 0.0, 0.0]
-        width = {size}
-        height = {size}
-        [[light]]
-        kind = "point"
-        position = [150.0, 100.0, 200.0]
-        intensity = [40000.0, 40000.0, 40000.0]
-        [[light]]
-        kind = "point"
-        position = [-100.0, 50.0, -250.0]
-        intensity = [60000.0, 50000.0, 40000.0]
-        [environment]
-        constant = [0.05, 0.05, 0.06]
-        [mesh]
-        primitive = "sphere"
-        radius = 30.0
-        segments = 32
-        [material]
-        preset = "skin1"
-        [render]
-        irradiance_size = 128
-        shadow_size = 128
-        {render}
-        "#
-    );
-    scene(&text, Path::new("."), label)
+    TwoLightSphere {
+        size,
+        render,
+        ..Default::default()
+    }
+    .scene(label)
 }
 
 /// Renders `frames` of `scene` with every intermediate dumped, on a fresh validated context, then

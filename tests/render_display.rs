@@ -25,44 +25,25 @@ use skin_io::Tonemap;
 use skin_render::renderer::{Display, FrameOptions, Renderer, RendererOptions};
 use skin_render::scene::Light;
 use skin_render::Scene;
-use skin_tests::{scene, EngineFrames};
+use skin_tests::{EngineFrames, TwoLightSphere};
 use skin_vk::vk;
 
 const SIZE: u32 = 96;
 /// f32 arithmetic of the same formulas on the GPU and here (measured at most 1.8e-7).
 const TOLERANCE: f32 = 5e-7;
 
+/// The two-light sphere closer (110 mm) and brighter, with 4 Gaussians and maps as large as the
+/// target.
 fn sphere_scene() -> Scene {
-    let text = format!(
-        r#"
-        [camera]
-        position = [0.0, 20.0, 110.0]
-        target = [0.0, 0.0, 0.0]
-        width = {SIZE}
-        height = {SIZE}
-        [[light]]
-        kind = "point"
-        position = [150.0, 100.0, 200.0]
-        intensity = [90000.0, 80000.0, 70000.0]
-        [[light]]
-        kind = "point"
-        position = [-100.0, 50.0, -250.0]
-        intensity = [60000.0, 50000.0, 40000.0]
-        [environment]
-        constant = [0.05, 0.05, 0.06]
-        [mesh]
-        primitive = "sphere"
-        radius = 30.0
-        segments = 32
-        [material]
-        preset = "skin1"
-        gaussian_count = 4
-        [render]
-        irradiance_size = {SIZE}
-        shadow_size = {SIZE}
-        "#
-    );
-    scene(&text, std::path::Path::new("."), "display.toml")
+    TwoLightSphere {
+        size: SIZE,
+        distance_mm: 110.0,
+        key_intensity: [90000.0, 80000.0, 70000.0],
+        map_size: SIZE,
+        material: "gaussian_count = 4",
+        render: "",
+    }
+    .scene("display.toml")
 }
 
 /// One case: what is shown, and the CPU replica of a pixel from the source's texel.
