@@ -146,6 +146,96 @@ pub fn two_light_sphere(size: u32, render: &str, label: &str) -> Scene {
     .scene(label)
 }
 
+/// A camera at `eye` looking at the origin (+y up): how the albedo-edge tests see the edge scene.
+pub struct EdgeView {
+    pub eye: [f32; 3],
+    pub fov_y_deg: f32,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// Writes `edge.png` into `dir`: `tex`² texels, black left of column `tex / 2` and white from it.
+/// On the plane primitive (u = 0.5 + x / size) the edge is at x = 0.
+pub fn write_edge_png(dir: &Path, tex: u32) {
+    write_png(&dir.join("edge.png"), tex, tex, |x, _| {
+        if x < tex / 2 {
+            [0, 0, 0]
+        } else {
+            [255, 255, 255]
+        }
+    });
+}
+
+/// The albedo-edge scene as TOML: a `plane_mm` square plane facing +z under a directional light of
+/// irradiance `e0` along its normal, no environment, `edge.png` ([`write_edge_png`]) as albedo with
+/// mix = 1 (so the edge is in the irradiance, before the blurs), seen from `view`. `material` is the
+/// profile's `[material]` keys, `render` is prepended to `[render]`, which has 256² shadow maps, no
+/// specular and no translucent shadow maps.
+pub fn albedo_edge_toml(
+    view: &EdgeView,
+    plane_mm: f32,
+    e0: f64,
+    material: &str,
+    render: &str,
+) -> String {
+    let EdgeView {
+        eye,
+        fov_y_deg,
+        width,
+        height,
+    } = view;
+    format!(
+        r#"
+        [camera]
+        position = {eye:?}
+        target = [0.0, 0.0, 0.0]
+        fov_y_deg = {fov_y_deg:?}
+        width = {width}
+        height = {height}
+        [[light]]
+        kind = "directional"
+        direction = [0.0, 0.0, -1.0]
+        irradiance = [{e0}, {e0}, {e0}]
+        [environment]
+        constant = [0.0, 0.0, 0.0]
+        [mesh]
+        primitive = "plane"
+        size = [{plane_mm}, {plane_mm}]
+        segments = 4
+        [material]
+        {material}
+        albedo_map = "edge.png"
+        mix = 1.0
+        [render]
+        {render}
+        shadow_size = 256
+        specular = false
+        tsm = false
+        "#
+    )
+}
+
+/// The middle row of `img` across the edge: per pixel, the x (mm) on the plane z = 0 that its centre
+/// sees, and its rgb.
+pub fn middle_row_on_plane(img: &RgbaImage, cam: &Camera) -> Vec<(f64, [f64; 3])> {
+    let row = img.height / 2;
+    (0..img.width)
+        .map(|px| {
+            let x = pixel_on_plane_z0(cam, px, row)
+                .expect("pixel sees the plane")
+                .x;
+            let c = img.get(px, row);
+            (x as f64, [0, 1, 2].map(|k| c[k] as f64))
+        })
+        .collect()
+}
+
+/// The albedo map's bilinear ramp across the edge: the texel centres half a texel (`texel_mm`) on
+/// either side of it read 0 and 1.
+pub fn edge_ramp(x: f64, texel_mm: f64) -> f64 {
+    (0.5 + x / texel_mm).clamp(0.0, 1.0)
+}
+
 /// Renders `frames` of `scene` with every intermediate dumped, on a fresh validated context, then
 /// destroys everything and requires `ctx.finish()` to report no validation message and no leak.
 pub fn render(label: &str, scene: &Scene, frames: &[u32]) -> Rendered {

@@ -13,7 +13,10 @@
 use std::f64::consts::PI;
 
 use skin_render::cpu_reference::edge_response;
-use skin_tests::{final_image, pixel_on_plane_z0, render, scene, temp_dir, write_png};
+use skin_tests::{
+    albedo_edge_toml, edge_ramp, final_image, middle_row_on_plane, render, scene, temp_dir,
+    write_edge_png, EdgeView,
+};
 
 const SIZE_MM: f32 = 100.0;
 const TEX: u32 = 512;
@@ -21,44 +24,16 @@ const TEX: u32 = 512;
 #[test]
 fn albedo_edge_follows_the_sum_of_gaussians_step_response() {
     let dir = temp_dir("edge");
-    // u = 0.5 + x / w: the edge between texel columns 255 and 256 is at x = 0.
-    write_png(&dir.join("edge.png"), TEX, TEX, |x, _| {
-        if x < TEX / 2 {
-            [0, 0, 0]
-        } else {
-            [255, 255, 255]
-        }
-    });
+    write_edge_png(&dir, TEX);
     let e0 = 3.0f64;
-    let text = format!(
-        r#"
-        [camera]
-        position = [0.0, 0.0, 20.0]
-        target = [0.0, 0.0, 0.0]
-        fov_y_deg = 30.0
-        width = 256
-        height = 64
-        [[light]]
-        kind = "directional"
-        direction = [0.0, 0.0, -1.0]
-        irradiance = [{e0}, {e0}, {e0}]
-        [environment]
-        constant = [0.0, 0.0, 0.0]
-        [mesh]
-        primitive = "plane"
-        size = [{SIZE_MM}, {SIZE_MM}]
-        segments = 4
-        [material]
-        preset = "deon-skin"
-        albedo_map = "edge.png"
-        mix = 1.0
-        [render]
-        irradiance_size = {TEX}
-        shadow_size = 256
-        specular = false
-        tsm = false
-        "#
-    );
+    let view = EdgeView {
+        eye: [0.0, 0.0, 20.0],
+        fov_y_deg: 30.0,
+        width: 256,
+        height: 64,
+    };
+    let render_keys = format!("irradiance_size = {TEX}");
+    let text = albedo_edge_toml(&view, SIZE_MM, e0, "preset = \"deon-skin\"", &render_keys);
     let s = scene(&text, &dir, "edge");
     let r = render("edge", &s, &[0]);
     let img = final_image(&r.frames[0]);
@@ -68,25 +43,21 @@ fn albedo_edge_follows_the_sum_of_gaussians_step_response() {
     let (w0, rest) = (g[0].1, &chain[1..]);
     let reference = |x: f64| {
         let smooth = edge_response(x, rest);
-        let ramp = (0.5 + x / texel_mm).clamp(0.0, 1.0);
+        let ramp = edge_ramp(x, texel_mm);
         [0, 1, 2].map(|c| e0 / PI * (smooth[c] + w0[c] as f64 * ramp))
     };
-    let row = img.height / 2;
     let (mut worst, mut worst_ideal, mut worst_x) = (0.0f64, 0.0f64, 0.0);
     let mut samples = Vec::new();
-    for px in 0..img.width {
-        let p = pixel_on_plane_z0(&s.camera, px, row).expect("pixel sees the plane");
-        let x = p.x as f64;
-        let got = img.get(px, row);
+    for (px, (x, got)) in middle_row_on_plane(&img, &s.camera).into_iter().enumerate() {
         let want = reference(x);
         let ideal = edge_response(x, g);
         for c in 0..3 {
             let step = e0 / PI * g.iter().map(|gi| gi.1[c] as f64).sum::<f64>();
-            let err = (got[c] as f64 - want[c]).abs() / step;
+            let err = (got[c] - want[c]).abs() / step;
             if err > worst {
                 (worst, worst_x) = (err, x);
             }
-            worst_ideal = worst_ideal.max((got[c] as f64 - e0 / PI * ideal[c]).abs() / step);
+            worst_ideal = worst_ideal.max((got[c] - e0 / PI * ideal[c]).abs() / step);
         }
         if px % 32 == 0 {
             samples.push(format!("x={x:+.2}mm R {:.4}/{:.4}", got[0], want[0]));

@@ -27,7 +27,8 @@ use skin_render::cpu_reference::{edge_response, tsm_transmittance, RgbaImage};
 use skin_render::screen_kernel::{focal_length_px, ScreenKernel};
 use skin_shaders::interface::SCREEN_SIDE_TAPS;
 use skin_tests::{
-    back_lit_slab_toml, final_image, pixel_on_plane_z0, render, scene, temp_dir, write_png,
+    albedo_edge_toml, back_lit_slab_toml, edge_ramp, final_image, middle_row_on_plane,
+    pixel_on_plane_z0, render, scene, temp_dir, write_edge_png, EdgeView,
 };
 
 /// Max relative deviation from `want` over the pixels 16 or more from the border.
@@ -125,75 +126,22 @@ fn edge_line(distance: f32, material: &str, dir: &Path) -> EdgeLine {
     edge_line_from(&view, material, dir, &format!("screen-edge-{distance}"))
 }
 
-/// A camera looking at the origin of the edge scene.
-struct EdgeView {
-    eye: [f32; 3],
-    fov_y_deg: f32,
-    width: u32,
-    height: u32,
-}
-
 /// The edge scene seen from `view`: the middle row, each pixel with the x (mm) on the plane its
 /// centre sees.
 fn edge_line_from(view: &EdgeView, material: &str, dir: &Path, label: &str) -> EdgeLine {
-    let EdgeView {
-        eye,
-        fov_y_deg,
-        width,
-        height,
-    } = view;
-    let text = format!(
-        r#"
-        [camera]
-        position = {eye:?}
-        target = [0.0, 0.0, 0.0]
-        fov_y_deg = {fov_y_deg}
-        width = {width}
-        height = {height}
-        [[light]]
-        kind = "directional"
-        direction = [0.0, 0.0, -1.0]
-        irradiance = [{EDGE_E}, {EDGE_E}, {EDGE_E}]
-        [environment]
-        constant = [0.0, 0.0, 0.0]
-        [mesh]
-        primitive = "plane"
-        size = [{EDGE_PLANE_MM}, {EDGE_PLANE_MM}]
-        segments = 4
-        [material]
-        {material}
-        albedo_map = "edge.png"
-        mix = 1.0
-        [render]
-        method = "screen"
-        shadow_size = 256
-        specular = false
-        tsm = false
-        "#
-    );
+    let text = albedo_edge_toml(view, EDGE_PLANE_MM, EDGE_E, material, "method = \"screen\"");
     let s = scene(&text, dir, label);
     let r = render(label, &s, &[0]);
     let img = final_image(&r.frames[0]);
-    let row = img.height / 2;
-    let samples = (0..img.width)
-        .map(|px| {
-            let x = pixel_on_plane_z0(&s.camera, px, row)
-                .expect("pixel sees the plane")
-                .x;
-            let c = img.get(px, row);
-            (x as f64, [0, 1, 2].map(|k| c[k] as f64))
-        })
-        .collect();
     EdgeLine {
-        samples,
+        samples: middle_row_on_plane(&img, &s.camera),
         gaussians: r.material.gaussians,
     }
 }
 
-/// The albedo map's bilinear ramp across the edge (texel centres at -+ half a texel are 0 and 1).
+/// The albedo map's bilinear ramp across the edge.
 fn albedo_ramp(x: f64) -> f64 {
-    let texel = (EDGE_PLANE_MM / EDGE_TEX as f32) as f64;
-    (0.5 + x / texel).clamp(0.0, 1.0)
+    edge_ramp(x, (EDGE_PLANE_MM / EDGE_TEX as f32) as f64)
 }
 
 /// A CPU replica of `screen_blur.comp` along the line (the image is constant along y, so the y
@@ -280,14 +228,7 @@ fn edge_variance(samples: &[(f64, [f64; 3])], step: f64) -> f64 {
 
 fn edge_dir() -> std::path::PathBuf {
     let dir = temp_dir("screen-edge");
-    // u = 0.5 + x / w: the edge between texel columns 255 and 256 is at x = 0.
-    write_png(&dir.join("edge.png"), EDGE_TEX, EDGE_TEX, |x, _| {
-        if x < EDGE_TEX / 2 {
-            [0, 0, 0]
-        } else {
-            [255, 255, 255]
-        }
-    });
+    write_edge_png(&dir, EDGE_TEX);
     dir
 }
 
