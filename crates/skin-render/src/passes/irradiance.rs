@@ -65,7 +65,6 @@ pub(crate) fn declare<'r>(
     let tsm = tsm.to_vec();
     pass.record(move |pc| {
         let pipeline = f.pipelines.irradiance;
-        let t = f.textures;
         pc.begin_rendering();
         let tsm_views: Vec<_> = tsm.iter().map(|h| pc.image(*h).view).collect();
         let tsm_views = f.padded_views(&tsm_views, MAX_LIGHTS, f.nearest);
@@ -74,14 +73,7 @@ pub(crate) fn declare<'r>(
             pc.ctx,
             pc.cmd,
             pipeline,
-            &[
-                Descriptor::Uniform(f.uniforms),
-                Descriptor::SampledArray(&tsm_views),
-                Descriptor::Sampled(t.albedo.view, f.linear),
-                Descriptor::Sampled(t.normal.view, f.linear),
-                Descriptor::Sampled(t.specular.view, f.linear),
-                Descriptor::Sampled(t.rho_dt.view, f.linear),
-            ],
+            &lighting_descriptors(&f, &tsm_views),
         );
         f.draw_mesh(pc.ctx, pc.cmd);
         pc.end_rendering();
@@ -91,4 +83,23 @@ pub(crate) fn declare<'r>(
         stretch,
         tsm_term,
     }
+}
+
+/// Bindings 0 to 5 of `irradiance.frag`, which `screen_lit.frag` shares (the interface's lit
+/// inputs: they feed the same `lighting.glsl` functions): the frame block, the lights' shadow
+/// maps (`tsm_views`, padded to [`MAX_LIGHTS`]), the albedo, normal and specular maps and the
+/// rho_dt table.
+pub(super) fn lighting_descriptors<'a>(
+    f: &FrameInputs<'a>,
+    tsm_views: &'a [(vk::ImageView, vk::Sampler)],
+) -> [Descriptor<'a>; 6] {
+    let t = f.textures;
+    [
+        Descriptor::Uniform(f.uniforms),
+        Descriptor::SampledArray(tsm_views),
+        Descriptor::Sampled(t.albedo.view, f.linear),
+        Descriptor::Sampled(t.normal.view, f.linear),
+        Descriptor::Sampled(t.specular.view, f.linear),
+        Descriptor::Sampled(t.rho_dt.view, f.linear),
+    ]
 }

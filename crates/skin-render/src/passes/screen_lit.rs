@@ -9,6 +9,7 @@ use skin_graph::{
 };
 use skin_shaders::interface::MAX_LIGHTS;
 
+use super::irradiance::lighting_descriptors;
 use super::screen::{ScreenInputs, SCREEN_DEPTH};
 use super::{FrameInputs, DEPTH, RGBA16F};
 use crate::harness::{self, Descriptor};
@@ -46,21 +47,13 @@ pub(crate) fn declare<'r>(
         let tsm_views: Vec<_> = tsm.iter().map(|h| pc.image(*h).view).collect();
         let tsm_views = f.padded_views(&tsm_views, MAX_LIGHTS, f.nearest);
         harness::bind(pc.ctx, pc.cmd, pipeline);
-        harness::push_descriptors(
-            pc.ctx,
-            pc.cmd,
-            pipeline,
-            &[
-                Descriptor::Uniform(f.uniforms),
-                Descriptor::SampledArray(&tsm_views),
-                Descriptor::Sampled(t.albedo.view, f.linear),
-                Descriptor::Sampled(t.normal.view, f.linear),
-                Descriptor::Sampled(t.specular.view, f.linear),
-                Descriptor::Sampled(t.rho_dt.view, f.linear),
-                Descriptor::Uniform(s.uniforms),
-                Descriptor::Sampled(t.transmission.view, f.linear),
-            ],
-        );
+        // The irradiance pass's lighting inputs, then the screen block and the thin-region table.
+        let lit = lighting_descriptors(&f, &tsm_views);
+        let screen = [
+            Descriptor::Uniform(s.uniforms),
+            Descriptor::Sampled(t.transmission.view, f.linear),
+        ];
+        harness::push_descriptors(pc.ctx, pc.cmd, pipeline, &[&lit[..], &screen[..]].concat());
         f.draw_mesh(pc.ctx, pc.cmd);
         pc.end_rendering();
     });
