@@ -42,6 +42,34 @@ const fn b(binding: u32, kind: DescriptorKind, count: u32) -> Binding {
 }
 use DescriptorKind::{SampledImage as S, StorageImage as I, UniformBuffer as U};
 
+/// `first` then `then`, as one array of `N` = `A` + `B` bindings (a table that extends another).
+const fn concat<const A: usize, const B: usize, const N: usize>(
+    first: [Binding; A],
+    then: [Binding; B],
+) -> [Binding; N] {
+    assert!(A + B == N, "concat: N must be A + B");
+    let mut out = [b(0, U, 0); N];
+    let mut i = 0;
+    while i < N {
+        out[i] = if i < A { first[i] } else { then[i - A] };
+        i += 1;
+    }
+    out
+}
+
+/// Bindings 0 to 5 of the two passes that light the skin, `irradiance.frag` (texture space) and
+/// `screen_lit.frag` (screen space), which call the same `lighting.glsl` functions on the same
+/// inputs: the frame block, the lights' shadow maps, the albedo, normal and specular maps and the
+/// rho_dt table. `skin_render::passes::irradiance::lighting_descriptors` fills them.
+const LIT: [Binding; 6] = [
+    b(0, U, 1),
+    b(1, S, MAX_LIGHTS as u32),
+    b(2, S, 1),
+    b(3, S, 1),
+    b(4, S, 1),
+    b(5, S, 1),
+];
+
 pub const SHADOW: Program = Program {
     name: "shadow",
     modules: &["shadow.vert", "shadow.frag"],
@@ -51,14 +79,7 @@ pub const SHADOW: Program = Program {
 pub const IRRADIANCE: Program = Program {
     name: "irradiance",
     modules: &["uv_space.vert", "irradiance.frag"],
-    bindings: &[
-        b(0, U, 1),
-        b(1, S, MAX_LIGHTS as u32),
-        b(2, S, 1),
-        b(3, S, 1),
-        b(4, S, 1),
-        b(5, S, 1),
-    ],
+    bindings: &LIT,
     push_constant_bytes: 0,
 };
 /// One pass of a plain separable blur (`src`, stretch map) -> `dst` (the proof frame, tools).
@@ -140,16 +161,8 @@ pub const PROOF_COMPOSITE: Program = Program {
 pub const SCREEN_LIT: Program = Program {
     name: "screen-lit",
     modules: &["camera.vert", "screen_lit.frag"],
-    bindings: &[
-        b(0, U, 1),
-        b(1, S, MAX_LIGHTS as u32),
-        b(2, S, 1),
-        b(3, S, 1),
-        b(4, S, 1),
-        b(5, S, 1),
-        b(6, U, 1),
-        b(7, S, 1),
-    ],
+    // The lit inputs, then the screen block and the thin-region transmission table.
+    bindings: &concat::<6, 2, 8>(LIT, [b(6, U, 1), b(7, S, 1)]),
     push_constant_bytes: 0,
 };
 pub const SCREEN_BLUR: Program = Program {
