@@ -63,6 +63,57 @@ pub enum FrameResult {
     Paused,
 }
 
+/// What a frame does before it records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Setup {
+    /// Present nothing this turn: the window or its surface has no area (minimised).
+    Pause,
+    /// Make the first swapchain.
+    Create,
+    /// Make the swapchain again ([`Recreate`] says why).
+    Recreate,
+    /// Render into the swapchain as it is.
+    Keep,
+}
+
+/// The step before a frame, from the window's size, whether a swapchain exists, what asked for a
+/// new one, and (asked only when one is to be made) the surface's extent for the window. A
+/// zero-size window or surface is a pause, never an error, and leaves `recreate` pending.
+fn setup(
+    window: vk::Extent2D,
+    has_swapchain: bool,
+    recreate: Recreate,
+    surface_extent: impl FnOnce() -> Result<vk::Extent2D, skin_vk::VkError>,
+) -> Result<Setup, skin_vk::VkError> {
+    let no_area = |e: vk::Extent2D| e.width == 0 || e.height == 0;
+    if no_area(window) {
+        return Ok(Setup::Pause);
+    }
+    if has_swapchain && !recreate.any() {
+        return Ok(Setup::Keep);
+    }
+    if no_area(surface_extent()?) {
+        return Ok(Setup::Pause);
+    }
+    Ok(if has_swapchain {
+        Setup::Recreate
+    } else {
+        Setup::Create
+    })
+}
+
+/// Whether `e` is the swapchain refusing a surface of no area (`skin_vk::Swapchain`'s check of
+/// the surface's extent when it builds).
+fn surface_has_no_area(e: &skin_vk::VkError) -> bool {
+    matches!(
+        e,
+        skin_vk::VkError::InvalidParameter {
+            param: "window",
+            ..
+        }
+    )
+}
+
 /// How the viewer's device is made.
 #[derive(Clone, Debug)]
 pub struct DeviceOptions {
@@ -217,15 +268,19 @@ impl Presenter {
         window: vk::Extent2D,
         screenshot: Option<&mut Option<(u32, u32, Vec<f32>)>>,
     ) -> Result<FrameResult, ViewError> {
-        if window.width == 0 || window.height == 0 {
-            return Ok(FrameResult::Paused);
-        }
-        if self.swapchain.is_none() || self.recreate.any() {
-            let extent = self.surface.extent_for(&self.ctx, window)?;
-            if extent.width == 0 || extent.height == 0 {
-                return Ok(FrameResult::Paused);
-            }
-            self.make_swapchain(window)?;
+        let (ctx, surface) = (&self.ctx, &self.surface);
+        let step = setup(window, self.swapchain.is_some(), self.recreate, || {
+            surface.extent_for(ctx, window)
+        })?;
+        match step {
+            Setup::Pause => return Ok(FrameResult::Paused),
+            Setup::Keep => {}
+            Setup::Create | Setup::Recreate => match self.make_swapchain(window) {
+                // Minimised between the query above and the swapchain's own: the same pause (a
+                // recreation still pending happens when the window has an area again).
+                Err(ViewError::Vk(e)) if surface_has_no_area(&e) => return Ok(FrameResult::Paused),
+                made => made?,
+            },
         }
         let Some(sc) = self.swapchain.as_ref() else {
             return Ok(FrameResult::Paused);
@@ -393,5 +448,112 @@ impl Presenter {
         surface.destroy(&ctx);
         ctx.finish()?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const WINDOW: vk::Extent2D = vk::Extent2D {
+        width: 320,
+        height: 240,
+    };
+    const NONE: vk::Extent2D = vk::Extent2D {
+        width: 0,
+        height: 0,
+    };
+
+    fn resized() -> Recreate {
+        Recreate {
+            resized: true,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn a_minimised_window_pauses_without_asking_the_surface() {
+        for has_swapchain in [false, true] {
+            for recreate in [Recreate::default(), resized()] {
+                let step = setup(NONE, has_swapchain, recreate, || {
+                    panic!("the surface was asked for a zero-size window")
+                });
+                assert_eq!(step.unwrap(), Setup::Pause);
+            }
+        }
+        let half = vk::Extent2D {
+            width: 320,
+            height: 0,
+        };
+        assert_eq!(
+            setup(half, true, resized(), || panic!("asked")).unwrap(),
+            Setup::Pause
+        );
+    }
+
+    #[test]
+    fn a_surface_of_no_area_pauses_a_recreation_instead_of_failing() {
+        // The window system still reports a size, the surface already 0x0 (X11 and Win32
+        // report a minimised window's surface so).
+        assert_eq!(
+            setup(WINDOW, true, resized(), || Ok(NONE)).unwrap(),
+            Setup::Pause
+        );
+        assert_eq!(
+            setup(WINDOW, false, Recreate::default(), || Ok(NONE)).unwrap(),
+            Setup::Pause
+        );
+        // The swapchain's own check of the same thing, met between the query and the build.
+        let refused = skin_vk::VkError::InvalidParameter {
+            param: "window",
+            reason: "the surface is 0x0 (a minimised window): nothing to present to".into(),
+        };
+        assert!(surface_has_no_area(&refused));
+        let other = skin_vk::VkError::InvalidParameter {
+            param: "frames_in_flight",
+            reason: String::new(),
+        };
+        assert!(!surface_has_no_area(&other));
+    }
+
+    #[test]
+    fn a_resize_or_a_stale_swapchain_recreates_and_nothing_else_does() {
+        let area = || Ok(WINDOW);
+        assert_eq!(
+            setup(WINDOW, false, Recreate::default(), area).unwrap(),
+            Setup::Create
+        );
+        assert_eq!(
+            setup(WINDOW, true, Recreate::default(), || panic!("asked")).unwrap(),
+            Setup::Keep
+        );
+        for why in [
+            resized(),
+            Recreate {
+                out_of_date: true,
+                ..Default::default()
+            },
+            Recreate {
+                suboptimal: true,
+                ..Default::default()
+            },
+        ] {
+            assert_eq!(
+                setup(WINDOW, true, why, area).unwrap(),
+                Setup::Recreate,
+                "{why:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_failing_surface_query_is_an_error() {
+        let lost = || {
+            Err(skin_vk::VkError::Vk {
+                call: "vkGetPhysicalDeviceSurfaceCapabilitiesKHR",
+                result: vk::Result::ERROR_SURFACE_LOST_KHR,
+            })
+        };
+        assert!(setup(WINDOW, true, resized(), lost).is_err());
     }
 }
