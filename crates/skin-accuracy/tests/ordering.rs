@@ -58,9 +58,35 @@ fn rows_against(
     rows
 }
 
-fn variant(name: &'static str, change: Change) -> Variant {
-    Variant { name, change }
+/// A switch's two variants, on (`change(true)`) then off, named `on` and `off`.
+fn on_off(change: fn(bool) -> Change, on: &'static str, off: &'static str) -> [Variant; 2] {
+    [
+        Variant {
+            name: on,
+            change: change(true),
+        },
+        Variant {
+            name: off,
+            change: change(false),
+        },
+    ]
 }
+
+/// The RMSE of the on and the off row of an [`on_off`] pair.
+fn on_off_rmse(rows: &[Row]) -> (f64, f64) {
+    (rows[0].metrics.rmse, rows[1].metrics.rmse)
+}
+
+/// The default scene's camera (the head scan's three-quarter view) at 96 x 96, for scenes on the
+/// head scan (a section is replaced whole).
+const HEAD_SCAN_CAMERA_96: &str = r#"
+[camera]
+position = [-270.0, 10.0, 470.0]
+target = [5.0, -20.0, 0.0]
+fov_y_deg = 27.0
+width = 96
+height = 96
+"#;
 
 #[test]
 fn more_gaussians_are_never_worse() {
@@ -71,12 +97,7 @@ fn more_gaussians_are_never_worse() {
     let toml = |tsm: bool| {
         format!(
             r#"
-            [camera]   # the default scene's, at 96 x 96 (a section is replaced whole)
-            position = [-270.0, 10.0, 470.0]
-            target = [5.0, -20.0, 0.0]
-            fov_y_deg = 27.0
-            width = 96
-            height = 96
+            {HEAD_SCAN_CAMERA_96}
             [material]
             preset = "skin1"
             [render]
@@ -161,12 +182,9 @@ fn stretch_correction_beats_none_on_a_stretched_mapping() {
     let r = rows(
         "stretch",
         &s,
-        &[
-            variant("stretch on", Change::Stretch(true)),
-            variant("stretch off", Change::Stretch(false)),
-        ],
+        &on_off(Change::Stretch, "stretch on", "stretch off"),
     );
-    let (on, off) = (r[0].metrics.rmse, r[1].metrics.rmse);
+    let (on, off) = on_off_rmse(&r);
     // Measured 0.003418 on vs 0.011356 off.
     assert!(on < 0.8 * off, "stretch on {on} vs off {off}");
     let _ = std::fs::remove_dir_all(&dir);
@@ -202,10 +220,7 @@ fn seam_handling_beats_none_on_the_head_scan() {
     let r = rows_against(
         "seams",
         &s,
-        &[
-            variant("seams on", Change::Seams(true)),
-            variant("seams off", Change::Seams(false)),
-        ],
+        &on_off(Change::Seams, "seams on", "seams off"),
         &reference,
     );
     // Seam handling changes few pixels (eyelids, nostrils, ears: 0.0013 at most at 256 x 256), so
@@ -266,12 +281,8 @@ fn tsm_beats_none_on_a_back_lit_ear_and_keeps_a_front_lit_face() {
         &assets(),
         "procedural head, back-lit ear",
     );
-    let both = [
-        variant("TSM on", Change::Tsm(true)),
-        variant("TSM off", Change::Tsm(false)),
-    ];
-    let r = rows("tsm ear", &ear, &both);
-    let (on, off) = (r[0].metrics.rmse, r[1].metrics.rmse);
+    let both = on_off(Change::Tsm, "TSM on", "TSM off");
+    let (on, off) = on_off_rmse(&rows("tsm ear", &ear, &both));
     // Measured 0.017262 vs 0.018152 (ratio 0.951): the real-time ear is darker than the reference
     // either way (skin-reference README, "Thin regions").
     assert!(on < 0.97 * off, "back-lit ear: TSM on {on} vs off {off}");
@@ -284,8 +295,7 @@ fn tsm_beats_none_on_a_back_lit_ear_and_keeps_a_front_lit_face() {
         gaussian_count: 6,
     };
     ear_skin1.label = "procedural head, back-lit ear, skin1".into();
-    let r = rows("tsm ear skin1", &ear_skin1, &both);
-    let (on, off) = (r[0].metrics.rmse, r[1].metrics.rmse);
+    let (on, off) = on_off_rmse(&rows("tsm ear skin1", &ear_skin1, &both));
     eprintln!("back-lit ear, skin1: TSM on / off = {:.4}", on / off);
     // Measured 0.025767 vs 0.034090 (ratio 0.756; with the reference's earlier 3D-distance model the
     // gain was 5 %): asserted at half the measured gain.
@@ -296,13 +306,9 @@ fn tsm_beats_none_on_a_back_lit_ear_and_keeps_a_front_lit_face() {
 
     // The head scan's face under its key light only (in front).
     let face = scene(
-        r#"
-        [camera]   # the default scene's, at 96 x 96 (a section is replaced whole)
-        position = [-270.0, 10.0, 470.0]
-        target = [5.0, -20.0, 0.0]
-        fov_y_deg = 27.0
-        width = 96
-        height = 96
+        &format!(
+            r#"
+        {HEAD_SCAN_CAMERA_96}
         [[light]]
         kind = "point"
         position = [250.0, 350.0, 500.0]
@@ -311,12 +317,12 @@ fn tsm_beats_none_on_a_back_lit_ear_and_keeps_a_front_lit_face() {
         specular = false
         irradiance_size = 512
         shadow_size = 1024
-        "#,
+        "#
+        ),
         &assets(),
         "head scan, front-lit",
     );
-    let r = rows("tsm face", &face, &both);
-    let (on, off) = (r[0].metrics.rmse, r[1].metrics.rmse);
+    let (on, off) = on_off_rmse(&rows("tsm face", &face, &both));
     // Before the TSM fixes of issue 13 item 16: 0.003900 on vs 0.003664 off (the terminator specks
     // made the face 6.4 % worse); after them 0.003618 both.
     assert!(on <= 1.02 * off, "front-lit face: TSM on {on} vs off {off}");
