@@ -11,12 +11,13 @@
 //   truncated kernel's variance is sigma^2 (cut at 3.5 sigma, it would lose 0.6 %).
 // - otherwise taps k h apart: the book's seven taps (SEVEN_TAP_WEIGHTS), or for a wide dense pass
 //   BLUR_MAX_DENSE_TAPS taps each side, with the step h solved so that the taps' variance, the
-//   bilinear spread of each included, is sigma^2 (exact_step).
+//   bilinear spread of each included, is sigma^2 (seven_tap_step, in closed form; exact_step iterates
+//   for the wide dense kernel).
 //
 // Reduced resolution (blur_chain.rs, `[render] reduced_blur`): a pass whose output is half its input's
 // size along its direction takes its taps around the output texel's centre, which falls halfway between
 // two input texels (phase 0.5 of an input texel): every tap, the centre one included, is then a bilinear
-// mix that adds f (1 - f) texel^2 at its own fraction f, and exact_step counts that spread too, so the
+// mix that adds f (1 - f) texel^2 at its own fraction f, and seven_tap_step counts that spread too, so the
 // pass is still a Gaussian of variance exactly sigma^2 (input texels) sampled at the output's texels.
 // Such a pass writes the stretch in texels per mm of its output (halved along the direction), so every
 // texture of the chain carries the stretch of its own resolution.
@@ -77,7 +78,8 @@ float bilinear_spread(float x) {
 // is the same at phase +- k h, so the sum runs over k >= 0 with the k > 0 terms doubled). Fixed-point
 // iteration h <- sqrt((sigma^2 - spread(h)) / m2), with m2 = sum w k^2 / sum w. For h >= 0.5 its
 // derivative is below spread'(h) / (2 h m2) < 0.4 for the seven taps, so six steps leave < 1e-4 of
-// the first correction.
+// the first correction. Only the wide dense kernel iterates (its 24 taps' variance has ~180 pieces
+// per texel of h); the seven taps take the closed form below.
 float exact_step(Kernel K, float sigma, float phase) {
     float wsum = kernel_weight(K, 0), m2 = 0.0;
     for (int k = 1; k <= K.n; ++k) {
@@ -95,15 +97,46 @@ float exact_step(Kernel K, float sigma, float phase) {
     return h;
 }
 
-// e^(-a) = q for the five whole-texel taps q^4, q, 1, q, q^4 of variance sigma^2 < 1:
-// 2 (q + 4 q^4) / (1 + 2 q + 2 q^4) increases from 0 (q = 0) to 2 (q = 1); bisection on q.
-float fine_a(float sigma) {
-    float v = sigma * sigma, lo = 0.0, hi = 1.0;
-    for (int it = 0; it < 24; ++it) {
-        float q = 0.5 * (lo + hi), q4 = (q * q) * (q * q);
-        if (2.0 * (q + 4.0 * q4) > v * (1.0 + 2.0 * q + 2.0 * q4)) hi = q; else lo = q;
+// exact_step for the seven taps, in closed form (skin_shaders::constants::seven_tap_step_pieces, and
+// its f32 replica seven_tap_step, which the tests check against sigma^2). A bilinear tap at x = j + f
+// adds (1 - f) j^2 + f (j + 1)^2 = x^2 + f (1 - f): linear in x between texel centres, so the
+// variance is linear in h wherever no tap crosses a texel centre, and those crossings fall at the
+// same fractions t of every whole J of h. On piece p of [0, 1), var(J + t) = m2 J^2 + c_p +
+// (2 m2 J + b_p) t (piece = (t_p, b_p, c_p)): J is the largest whole h with var(J) <= sigma^2, the
+// piece the last whose start is <= sigma^2, and h one division; exact up to f32 rounding where the
+// six fixed-point steps left up to 2.7e-5 of sigma^2 at phase 0 and 1.3e-3 at phase 0.5 (h < 0.5).
+// Below the taps' least variance (0.25 at phase 0.5: all taps between the same two texels) h = 0.
+float seven_tap_step(float sigma, float phase) {
+    const vec3 PHASE0[SEVEN_STEP_PIECES] = SEVEN_STEP_PHASE0;
+    const vec3 PHASE_HALF[SEVEN_STEP_PIECES] = SEVEN_STEP_PHASE_HALF;
+    const float m2 = SEVEN_TAP_M2;
+    bool halving = phase > 0.0;
+    float v = sigma * sigma;
+    vec3 piece = halving ? PHASE_HALF[0] : PHASE0[0];
+    float J = floor(sqrt(max(v - piece.z, 0.0) / m2));
+    for (int p = 1; p < SEVEN_STEP_PIECES; ++p) {
+        vec3 q = halving ? PHASE_HALF[p] : PHASE0[p];
+        if (m2 * J * J + q.z + (2.0 * m2 * J + q.y) * q.x <= v) piece = q;
     }
-    return -log(max(0.5 * (lo + hi), 1e-30));
+    float slope = 2.0 * m2 * J + piece.y;
+    float t = slope > 0.0 ? (v - m2 * J * J - piece.z) / slope : piece.x;
+    return J + max(t, piece.x);
+}
+
+// e^(-a) = q for the five whole-texel taps q^4, q, 1, q, q^4 of variance sigma^2 < 1:
+// 2 (q + 4 q^4) / (1 + 2 q + 2 q^4) = v, i.e. g(q) = (8 - 2 v) q^4 + (2 - 2 v) q - v = 0, which has
+// one root in (0, 1). g is convex on q >= 0 and negative at 0, so Newton from any q above the root
+// falls monotonically onto it; both v / (2 - 2 v) and (v / (8 - 2 v))^(1/4) are above it (at each,
+// one of g's two positive terms alone reaches v). From the smaller, four steps leave 5.6e-9 of v
+// (checked in f64 for sigma in (0, 1); the 24 bisection steps this replaces left 6e-8 of q).
+float fine_a(float sigma) {
+    float v = sigma * sigma;
+    float q = min(v / max(2.0 - 2.0 * v, 1e-30), sqrt(sqrt(v / (8.0 - 2.0 * v))));
+    for (int it = 0; it < 4; ++it) {
+        float q3 = q * q * q;
+        q -= ((8.0 - 2.0 * v) * q3 * q + (2.0 - 2.0 * v) * q - v) / (4.0 * (8.0 - 2.0 * v) * q3 + 2.0 - 2.0 * v);
+    }
+    return -log(max(q, 1e-30));
 }
 
 // a of the whole-texel sampled Gaussian e^(-a k^2), |k| <= n, of variance sigma^2 (sigma >= 1):
@@ -128,9 +161,7 @@ float dense_a(int n, float sigma) {
 // centre's bilinear spread, which they do not count (blur_chain.rs halves only where sigma >= 1).
 Kernel choose_kernel(float sigma, bool dense, float phase) {
     if (phase > 0.0) {
-        Kernel K = Kernel(3, 1.0, 0.0, true);
-        K.h = exact_step(K, sigma, phase);
-        return K;
+        return Kernel(3, seven_tap_step(sigma, phase), 0.0, true);
     }
     if (sigma < 1.0) return Kernel(2, 1.0, fine_a(sigma), false);
     float reach = 3.5 * sigma;
@@ -138,13 +169,9 @@ Kernel choose_kernel(float sigma, bool dense, float phase) {
         int n = int(ceil(reach));
         return Kernel(n, 1.0, dense_a(n, sigma), false);
     }
-    Kernel K;
-    if (dense) {
-        float h0 = reach / float(BLUR_MAX_DENSE_TAPS);
-        K = Kernel(BLUR_MAX_DENSE_TAPS, h0, 0.5 * h0 * h0 / (sigma * sigma), false);
-    } else {
-        K = Kernel(3, 1.0, 0.0, true);
-    }
+    if (!dense) return Kernel(3, seven_tap_step(sigma, 0.0), 0.0, true);
+    float h0 = reach / float(BLUR_MAX_DENSE_TAPS);
+    Kernel K = Kernel(BLUR_MAX_DENSE_TAPS, h0, 0.5 * h0 * h0 / (sigma * sigma), false);
     K.h = exact_step(K, sigma, 0.0);
     return K;
 }

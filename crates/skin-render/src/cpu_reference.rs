@@ -141,8 +141,9 @@ pub fn bilinear_taps_variance(weights: &[f64], step: f64) -> f64 {
 /// The step (texels) at which [`bilinear_taps_variance`] is `sigma^2`, for `sigma >= 1` texel:
 /// bisection over [0.5, sigma / sqrt(m2)] (m2 the taps' variance per unit step), where the
 /// variance increases with the step (every tap is at least half a texel out) and brackets
-/// sigma^2. This is the definition `blur.comp`'s spaced kernels solve for on the GPU (by a
-/// fixed-point iteration), so a replica built on it checks the shader against first principles.
+/// sigma^2. This is the definition `blur.comp`'s seven taps solve for on the GPU (in closed form,
+/// `blur_pass.glsl` `seven_tap_step`), so a replica built on it checks the shader against first
+/// principles.
 pub fn bilinear_taps_step(weights: &[f64], sigma: f64) -> f64 {
     let (_, m2) = tap_kernel_moments(weights, 1.0);
     let (mut lo, mut hi) = (0.5, (sigma / m2.sqrt()).max(0.5));

@@ -23,11 +23,128 @@ pub const BLUR_MAX_DENSE_TAPS: u32 = 24;
 /// below it (`skin_render::transmission`). GLSL: `TRANSMISSION_D0_MM`.
 pub const TRANSMISSION_D0_MM: f32 = 4.0;
 
+/// Pieces of the seven-tap step table per phase (`SEVEN_STEP_PIECES` in GLSL): 4 at phase 0, 6 at
+/// phase 0.5, the shorter list padded by repeating its last line from t = 1 on.
+pub const SEVEN_STEP_PIECES: usize = 6;
+
+/// The seven taps' second moment in steps, sum w k^2 / sum w (GLSL: `SEVEN_TAP_M2`).
+pub fn seven_tap_m2() -> f64 {
+    let w = SEVEN_TAP_WEIGHTS.map(f64::from);
+    let wsum = w[0] + 2.0 * (w[1] + w[2] + w[3]);
+    2.0 * (1..4).map(|k| w[k] * (k * k) as f64).sum::<f64>() / wsum
+}
+
+/// The variance (texel^2) of the seven taps k h apart, centred `phase` of a texel past a texel
+/// centre, each a bilinear mix of two texels (blur_pass.glsl): sum_k w_k ((k h)^2 + f_k (1 - f_k)) /
+/// sum_k w_k with f_k = fract(phase + k h). The definition the step table is built from and
+/// checked against.
+pub fn seven_tap_variance(h: f64, phase: f64) -> f64 {
+    let w = SEVEN_TAP_WEIGHTS.map(f64::from);
+    let wsum = w[0] + 2.0 * (w[1] + w[2] + w[3]);
+    let spread = |x: f64| {
+        let f = x - x.floor();
+        f * (1.0 - f)
+    };
+    let mut m = w[0] * spread(phase);
+    for (k, wk) in w.iter().enumerate().skip(1) {
+        let x = k as f64 * h;
+        m += 2.0 * wk * (x * x + spread(phase + x));
+    }
+    m / wsum
+}
+
+/// The closed form of the seven taps' step h(sigma) (blur_pass.glsl `seven_tap_step`), one
+/// `[t_p, b_p, c_p]` per piece of [0, 1) in h's fraction t = h - J. Each texel pair a tap mixes
+/// adds (1 - f) j^2 + f (j + 1)^2 = x^2 + f (1 - f) to the second moment, linear in the tap's
+/// position x = j + f between two texel centres; so while no tap crosses a texel centre the
+/// variance is linear in h. A tap at k h crosses one where phase + k t is whole, at the same t in
+/// every [J, J + 1) (k is whole), which cuts [0, 1) into pieces. On piece p, writing
+/// P(t) = var(J + t) - m2 (J + t)^2 (periodic in t), P(t) = b_p t + c_p - m2 t^2, so
+/// var(J + t) = m2 J^2 + c_p + (2 m2 J + b_p) t: with J known, h is one division.
+pub fn seven_tap_step_pieces(phase: f64) -> Vec<[f64; 3]> {
+    let w = SEVEN_TAP_WEIGHTS.map(f64::from);
+    let wsum = w[0] + 2.0 * (w[1] + w[2] + w[3]);
+    let mut starts = vec![0.0f64];
+    for k in 1..4 {
+        for j in 0..=k + 1 {
+            let t = (j as f64 - phase) / k as f64;
+            if (0.0..1.0).contains(&t) && !starts.iter().any(|&s| (s - t).abs() < 1e-12) {
+                starts.push(t);
+            }
+        }
+    }
+    starts.sort_by(f64::total_cmp);
+    let mut pieces: Vec<[f64; 3]> = (0..starts.len())
+        .map(|p| {
+            let end = starts.get(p + 1).copied().unwrap_or(1.0);
+            let mid = 0.5 * (starts[p] + end);
+            // Tap k mixes the texels floor(phase + k t) and the next, at fraction f = c_k + k t
+            // with c_k = phase - floor(phase + k t): f (1 - f) = c (1 - c) + k (1 - 2 c) t - k^2 t^2.
+            let (mut b, mut c) = (0.0, 0.0);
+            for (k, wk) in w.iter().enumerate() {
+                let weight = if k == 0 { *wk } else { 2.0 * wk } / wsum;
+                let ck = phase - (phase + k as f64 * mid).floor();
+                b += weight * k as f64 * (1.0 - 2.0 * ck);
+                c += weight * ck * (1.0 - ck);
+            }
+            [starts[p], b, c]
+        })
+        .collect();
+    let last = *pieces.last().expect("piece 0 starts at t = 0");
+    pieces.resize(SEVEN_STEP_PIECES, [1.0, last[1], last[2]]);
+    pieces
+}
+
+/// The step h (texels) at which the seven taps' variance is sigma^2, from the pieces exactly as
+/// blur_pass.glsl's `seven_tap_step` computes it, in f32: J = the largest whole h with
+/// var(J) <= sigma^2, the last piece whose start is <= sigma^2, one division. h = 0 where sigma^2
+/// is below the taps' least variance (0.25 texel^2 at phase 0.5: every tap between the same two
+/// texels).
+pub fn seven_tap_step(sigma: f32, phase: f32) -> f32 {
+    let pieces = seven_tap_step_pieces_f32(phase as f64);
+    let m2 = seven_tap_m2() as f32;
+    let v = sigma * sigma;
+    let j = ((v - pieces[0][2]).max(0.0) / m2).sqrt().floor();
+    let mut piece = pieces[0];
+    for q in &pieces[1..] {
+        if m2 * j * j + q[2] + (2.0 * m2 * j + q[1]) * q[0] <= v {
+            piece = *q;
+        }
+    }
+    let slope = 2.0 * m2 * j + piece[1];
+    let t = if slope > 0.0 {
+        (v - m2 * j * j - piece[2]) / slope
+    } else {
+        piece[0]
+    };
+    j + t.max(piece[0])
+}
+
+/// One phase's pieces rounded to f32, as the GLSL gets them.
+fn seven_tap_step_pieces_f32(phase: f64) -> Vec<[f32; 3]> {
+    let pieces = seven_tap_step_pieces(phase);
+    pieces.iter().map(|p| p.map(|x| x as f32)).collect()
+}
+
+/// `vec3[N](vec3(t, b, c), ...)` of one phase's pieces.
+fn glsl_pieces(phase: f64) -> String {
+    let pieces = seven_tap_step_pieces_f32(phase);
+    let v: Vec<String> = pieces
+        .iter()
+        .map(|p| format!("vec3({:?}, {:?}, {:?})", p[0], p[1], p[2]))
+        .collect();
+    format!("vec3[{}]({})", pieces.len(), v.join(", "))
+}
+
 /// `(name, value)` of every macro the shaders get, as GLSL source text.
 pub fn glsl_defines() -> Vec<(&'static str, String)> {
     let w = SEVEN_TAP_WEIGHTS.map(|x| format!("{x:?}"));
     vec![
         ("SEVEN_TAP_WEIGHTS", format!("float[4]({})", w.join(", "))),
+        ("SEVEN_TAP_M2", format!("{:?}", seven_tap_m2() as f32)),
+        ("SEVEN_STEP_PIECES", format!("{SEVEN_STEP_PIECES}")),
+        ("SEVEN_STEP_PHASE0", glsl_pieces(0.0)),
+        ("SEVEN_STEP_PHASE_HALF", glsl_pieces(0.5)),
         ("BLUR_USE_STRETCH", format!("{BLUR_USE_STRETCH}u")),
         ("BLUR_COVERAGE", format!("{BLUR_COVERAGE}u")),
         ("BLUR_DENSE", format!("{BLUR_DENSE}u")),
