@@ -140,7 +140,7 @@ impl Reference {
         // Attribute counts, index range, finiteness, at least one triangle.
         mesh.validate(std::path::Path::new(&scene.label))?;
         let radius = mesh.bounds().radius();
-        let shading = Shading::new(scene, &material, radius)?;
+        let shading = Shading::new(scene, &material, &mesh, radius)?;
         let surface = Surface::new(mesh);
         let resolution = settings
             .resolution

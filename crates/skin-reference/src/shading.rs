@@ -6,7 +6,8 @@
 //! - shadows are exact ray casts against the mesh (no shadow map, bias or PCF); a shadow ray
 //!   starts [`Shading::ray_offset`] off the triangle on the light's side of its plane;
 //! - textures are sampled bilinearly at mip 0 at the exact point (the GPU minifies with mips in the
-//!   final pass); sRGB maps are decoded per texel before filtering, as the GPU's sampler does;
+//!   final pass); sRGB maps are decoded per texel before filtering, as the GPU's sampler does; map
+//!   files have their gutters dilated over the mesh's UV triangles first, as the GPU's are;
 //! - the Beckmann distribution and rho_dt are the exact functions of `skin_render::tables` (rho_dt
 //!   from a 64 x 64 table, 4x finer than the GPU's, of the same quadrature);
 //! - there are no translucent shadow maps: light through thin regions comes from the surface sum.
@@ -213,17 +214,25 @@ pub struct Shading {
 }
 
 impl Shading {
-    /// Loads the scene's maps and environment (the files the GPU renderer loads).
+    /// Loads the scene's maps and environment (the files the GPU renderer loads). Maps read from
+    /// files have their gutters (texels outside every UV triangle of `mesh`) dilated from the
+    /// islands next to them, as the real-time path does when it loads them
+    /// (`skin_render::texture_gutter`), so both sample the same texels near an island's border;
+    /// texels in memory and the procedural albedo are used as given, as in real time.
     pub fn new(
         scene: &Scene,
         material: &ResolvedMaterial,
+        mesh: &Mesh,
         scene_radius: f32,
     ) -> Result<Shading, ReferenceError> {
+        let map_file = |path: &std::path::Path, srgb: bool| -> Result<Texture, ReferenceError> {
+            let mut texture = skin_io::load_texture_rgba8(path, srgb)?;
+            skin_render::texture_gutter::dilate_gutters(&mut texture, mesh);
+            Ok(Texture::from_rgba8(&texture))
+        };
         let albedo = match &material.albedo {
             AlbedoSource::Constant(c) => Texture::constant([c[0], c[1], c[2], 1.0]),
-            AlbedoSource::Map(path) => {
-                Texture::from_rgba8(&skin_io::load_texture_rgba8(path, true)?)
-            }
+            AlbedoSource::Map(path) => map_file(path, true)?,
             AlbedoSource::ProceduralSkin => {
                 Texture::from_rgba8(&skin_render::material::procedural_skin_albedo(1024)?)
             }
@@ -231,9 +240,7 @@ impl Shading {
         };
         let linear_map = |map: &Option<MapSource>, default: [f32; 4]| match map {
             None => Ok(Texture::constant(default)),
-            Some(MapSource::File(p)) => {
-                skin_io::load_texture_rgba8(p, false).map(|t| Texture::from_rgba8(&t))
-            }
+            Some(MapSource::File(p)) => map_file(p, false),
             Some(MapSource::Memory(t)) => Ok(Texture::from_texels(t)),
         };
         let k = scene.environment.intensity;
