@@ -25,6 +25,7 @@ use skin_render::material::ProfileSource;
 use skin_render::renderer::{FrameOptions, Renderer};
 use skin_render::scene::Scene;
 use skin_vk::Context;
+use std::time::Instant;
 
 /// Errors; each names the scene or the variant.
 #[derive(Debug, thiserror::Error)]
@@ -156,6 +157,37 @@ pub fn reference_image(
     quality: f32,
     progress: bool,
 ) -> Result<LinearImage, AccuracyError> {
+    reference_run(scene, quality, progress).map(|r| r.image)
+}
+
+/// A reference image and what it cost: the baseline column of `skin bench`.
+#[derive(Debug, Clone)]
+pub struct ReferenceRun {
+    pub image: LinearImage,
+    /// Wall-clock seconds to build the BVH, sample the surface points and evaluate their
+    /// irradiance (`Reference::setup_seconds`).
+    pub setup_seconds: f64,
+    /// Wall-clock seconds of the per-pixel sums (`ReferenceFrame::render_seconds`).
+    pub render_seconds: f64,
+    /// Surface points after view culling.
+    pub points: usize,
+    /// Threads of rayon's pool the reference ran on (all cores unless `RAYON_NUM_THREADS`).
+    pub threads: usize,
+}
+
+impl ReferenceRun {
+    /// What one reference frame costs, setup included (a new frame of a moving scene needs both).
+    pub fn frame_ms(&self) -> f64 {
+        1e3 * (self.setup_seconds + self.render_seconds)
+    }
+}
+
+/// [`reference_image`] with its cost.
+pub fn reference_run(
+    scene: &Scene,
+    quality: f32,
+    progress: bool,
+) -> Result<ReferenceRun, AccuracyError> {
     let err = |source| AccuracyError::Reference {
         scene: scene.label.clone(),
         source: Box::new(source),
@@ -167,7 +199,7 @@ pub fn reference_image(
     };
     let reference = Reference::new(scene, 0, &settings).map_err(err)?;
     let frame = reference.render(progress);
-    LinearImage::new(
+    let image = LinearImage::new(
         frame.width,
         frame.height,
         frame.rgba,
@@ -177,6 +209,13 @@ pub fn reference_image(
         scene: scene.label.clone(),
         variant: "reference".into(),
         source: Box::new(source),
+    })?;
+    Ok(ReferenceRun {
+        image,
+        setup_seconds: reference.setup_seconds,
+        render_seconds: frame.render_seconds,
+        points: reference.points.points.len(),
+        threads: rayon::current_num_threads(),
     })
 }
 
@@ -188,6 +227,14 @@ pub struct Row {
     pub metrics: Metrics,
     /// Median over the timed frames of the sum of the passes' GPU times, ms.
     pub frame_ms: f64,
+    /// Median over the timed frames of the wall time of `Renderer::render` (build, record,
+    /// submit, wait, timestamp readback), ms.
+    pub wall_ms: f64,
+    /// Per timed frame: the sum of the passes' GPU times, and the wall time, ms.
+    pub frame_ms_samples: Vec<f64>,
+    pub wall_ms_samples: Vec<f64>,
+    /// Per pass, the median over the timed frames of its GPU time, ms (the frame's order).
+    pub pass_ms: Vec<PassTime>,
     /// The real-time image itself, for pictures.
     #[serde(skip)]
     pub image: LinearImage,
@@ -196,14 +243,35 @@ pub struct Row {
     pub comparison: Comparison,
 }
 
-/// Renders `variant` of `scene` on `ctx` (one warm-up frame, then `timed_frames`, the last read
-/// back) and measures it against `reference`. Everything the renderer made is destroyed before it
+/// One pass's GPU time.
+#[derive(Debug, Clone, Serialize)]
+pub struct PassTime {
+    pub name: String,
+    pub ms: f64,
+}
+
+/// Renders `variant` of `scene` on `ctx` (one warm-up frame, then `timed_frames`, then one frame
+/// read back) and measures it against `reference`. Everything the renderer made is destroyed before it
 /// returns, on success or error.
 pub fn measure(
     ctx: &Context,
     scene: &Scene,
     variant: &Variant,
     reference: &LinearImage,
+    timed_frames: usize,
+) -> Result<Row, AccuracyError> {
+    measure_timed(ctx, scene, variant, reference, 1, timed_frames)
+}
+
+/// [`measure`] with `warmup` untimed frames (at least 1: the first frame allocates the
+/// transients, the second is the first to reuse the compiled graph) before the timed ones; the
+/// image is that of one more frame, read back after them (so no timed frame pays the readback).
+pub fn measure_timed(
+    ctx: &Context,
+    scene: &Scene,
+    variant: &Variant,
+    reference: &LinearImage,
+    warmup: usize,
     timed_frames: usize,
 ) -> Result<Row, AccuracyError> {
     let scene_v = variant.apply(scene)?;
@@ -213,12 +281,14 @@ pub fn measure(
         source: Box::new(source),
     };
     let mut renderer = Renderer::new(ctx, &scene_v).map_err(render_err)?;
-    let frames = timed_frames.max(1);
-    let mut totals = Vec::with_capacity(frames);
+    let (warmup, frames) = (warmup.max(1), timed_frames.max(1));
+    let (mut totals, mut walls, mut passes) = (Vec::new(), Vec::new(), Vec::new());
     let mut last = None;
     let result = (|| {
-        for i in 0..=frames {
-            let readback = i == frames;
+        // The timed frames, then one more read back (untimed: the readback is not the frame's).
+        for i in 0..=warmup + frames {
+            let readback = i == warmup + frames;
+            let started = Instant::now();
             let out = renderer.render(
                 ctx,
                 0,
@@ -227,8 +297,11 @@ pub fn measure(
                     dump_passes: false,
                 },
             )?;
-            if i > 0 {
+            let wall = started.elapsed().as_secs_f64() * 1e3;
+            if i >= warmup && !readback {
                 totals.push(out.pass_ms.iter().map(|(_, ms)| ms).sum::<f64>());
+                walls.push(wall);
+                passes.push(out.pass_ms.clone());
             }
             if readback {
                 last = Some(out);
@@ -251,10 +324,18 @@ pub fn measure(
         ..Default::default()
     };
     let c = compare(reference, &image, &options).map_err(compare_err)?;
+    let median = |v: &[f64]| skin_render::bench::median(v).unwrap_or(f64::NAN);
     Ok(Row {
         variant: *variant,
         metrics: c.metrics,
-        frame_ms: skin_render::bench::median(&totals).unwrap_or(f64::NAN),
+        frame_ms: median(&totals),
+        wall_ms: median(&walls),
+        frame_ms_samples: totals,
+        wall_ms_samples: walls,
+        pass_ms: skin_render::harness::median_timings(&passes)
+            .into_iter()
+            .map(|(name, ms)| PassTime { name, ms })
+            .collect(),
         image,
         comparison: c,
     })

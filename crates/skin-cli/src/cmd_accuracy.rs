@@ -131,7 +131,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 /// `scene` with its material's profile replaced by the physical preset `name` (6 Gaussians; the
 /// rows change the count).
-fn with_preset(scene: &Scene, name: &str) -> anyhow::Result<Scene> {
+pub(crate) fn with_preset(scene: &Scene, name: &str) -> anyhow::Result<Scene> {
     if !matches!(
         skin_profile::presets::material(name),
         Ok(skin_profile::presets::Material::Physical(_))

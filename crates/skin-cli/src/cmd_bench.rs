@@ -17,6 +17,10 @@
 //! CPU cost of recording a frame (median ms), the interval between submissions (pipelined fps),
 //! and per steady-state frame the device memory allocations and blocking calls (both must be 0;
 //! the waits for frame N - 2 before reusing its slot are the contract, counted apart).
+//!
+//! After the tables, unless `--no-accuracy`, the accuracy rows of issue 9 (`cmd_bench_accuracy`):
+//! each real-time variant against the brute-force reference at a small size, with its frame time,
+//! and the reference's own time per frame as the baseline column.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -33,6 +37,7 @@ use skin_render::scene::RenderMethod;
 use skin_render::Scene;
 use skin_vk::{vk, BlockingWait, Context, ImageDesc};
 
+use crate::cmd_bench_accuracy::{self as accuracy, AccuracyPlan, AccuracyReport};
 use crate::cmd_render::{load_scene, open_context};
 
 #[derive(clap::Args)]
@@ -87,6 +92,28 @@ pub struct Args {
     /// then not representative).
     #[arg(long)]
     validate: bool,
+    /// Skip the accuracy rows (each variant against the brute-force reference; the references
+    /// take most of their time: tens of seconds to minutes per scene on a 2-core CPU).
+    #[arg(long, conflicts_with = "accuracy_only")]
+    no_accuracy: bool,
+    /// Only the accuracy rows, not the timing table: the README's accuracy table in one command.
+    #[arg(long, conflicts_with_all = ["compare", "rows"])]
+    accuracy_only: bool,
+    /// Output size of the accuracy rows, square (default 128; 64 with --quick). The references'
+    /// cost grows with the pixels.
+    #[arg(long, value_name = "N")]
+    accuracy_size: Option<u32>,
+    /// Reference quality of the accuracy rows (default 1: within 0.013 % RMSE of 4x the points;
+    /// 0.25 with --quick).
+    #[arg(long, value_name = "Q")]
+    accuracy_quality: Option<f32>,
+    /// Physical preset of the Gaussian-count rows (4, 6 and 8 Gaussians, against the reference of
+    /// that material).
+    #[arg(long, value_name = "PRESET", default_value = "skin1")]
+    accuracy_gaussians: String,
+    /// Write each accuracy reference and variant image here (32-bit float EXR).
+    #[arg(long, value_name = "DIR")]
+    accuracy_images: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -176,6 +203,8 @@ struct Report {
     scenes: Vec<SceneReport>,
     skipped: Vec<String>,
     floors: Floors,
+    /// The accuracy rows (`cmd_bench_accuracy`); absent with `--no-accuracy`.
+    accuracy: Option<AccuracyReport>,
     /// Sum over all cells of the allocations made during counted frames (must be 0).
     allocation_growth_total: u64,
     allocation_count_at_end: u64,
@@ -409,6 +438,10 @@ struct Plan {
     warmup: u32,
     /// `--compare A B`.
     compare: Option<(Variant, Variant)>,
+    /// The accuracy rows, unless `--no-accuracy` (or `--compare`).
+    accuracy: Option<AccuracyPlan>,
+    /// `--accuracy-only`: no timing table.
+    accuracy_only: bool,
 }
 
 impl Plan {
@@ -484,6 +517,28 @@ impl Plan {
             // Issue 12's target range for texture-space time ~ texels^b.
             (rows, vec![512, 1024, 2048])
         };
+        let accuracy = if args.no_accuracy || compare.is_some() {
+            None
+        } else {
+            // The benched scene; without --scene also the procedural head, whose UV islands and
+            // ear flaps are built to show seams, stretch and TSM (--quick: the default scene).
+            let mut acc_scenes = scenes.clone();
+            if args.scene.is_none() && !args.quick {
+                let path = skin_render::scene::default_scene_dir().join("procedural-head.toml");
+                acc_scenes.push(("procedural head".to_string(), Scene::load(&path)?));
+            }
+            Some(AccuracyPlan::new(
+                &acc_scenes,
+                args.accuracy_size.unwrap_or(if args.quick { 64 } else { 128 }),
+                args.quick.then_some(128),
+                args.accuracy_quality
+                    .unwrap_or(if args.quick { 0.25 } else { 1.0 }),
+                &args.accuracy_gaussians,
+                warmup,
+                frames,
+                args.accuracy_images.clone(),
+            )?)
+        };
         Ok(Plan {
             scenes,
             skipped,
@@ -494,6 +549,8 @@ impl Plan {
             frames,
             warmup,
             compare,
+            accuracy,
+            accuracy_only: args.accuracy_only,
         })
     }
 
@@ -609,9 +666,14 @@ fn bench_all(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<Report> 
     }
 
     // The copy floor runs inside every cell, interleaved with its frames; the empty frame here.
-    eprintln!("bench floor: empty frame");
     let mut empty = Vec::new();
-    for i in 0..plan.warmup + plan.frames {
+    let empty_frames = if plan.accuracy_only {
+        0
+    } else {
+        eprintln!("bench floor: empty frame");
+        plan.warmup + plan.frames
+    };
+    for i in 0..empty_frames {
         let ms = bench::empty_frame_ms(ctx)?;
         if i >= plan.warmup {
             empty.push(ms);
@@ -627,7 +689,12 @@ fn bench_all(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<Report> 
         total: plan.cell_count(),
     };
     let mut scenes = Vec::new();
-    for (name, scene) in &plan.scenes {
+    let table_scenes = if plan.accuracy_only {
+        &[][..]
+    } else {
+        &plan.scenes[..]
+    };
+    for (name, scene) in table_scenes {
         let mut cells = Vec::new();
         for row in &plan.rows {
             for column in plan.columns() {
@@ -660,7 +727,17 @@ fn bench_all(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<Report> 
         print_scene(&report, plan);
         scenes.push(report);
     }
-    print_floors(&floors, &scenes);
+    if !plan.accuracy_only {
+        print_floors(&floors, &scenes);
+    }
+    let accuracy = match &plan.accuracy {
+        Some(a) => {
+            let report = accuracy::run(ctx, a)?;
+            accuracy::print(&report);
+            Some(report)
+        }
+        None => None,
+    };
 
     // Table cells plus the sweep's own cells (reused points are already counted).
     let growth: u64 = scenes
@@ -709,11 +786,14 @@ fn bench_all(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<Report> 
         scenes,
         skipped: plan.skipped.clone(),
         floors,
+        accuracy,
         allocation_growth_total: growth,
         allocation_count_at_end: ctx.allocation_count(),
         elapsed_s: started.elapsed().as_secs_f64(),
     };
-    print_allocations(&report);
+    if !plan.accuracy_only {
+        print_allocations(&report);
+    }
     println!("bench took {:.0} s", report.elapsed_s);
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&report)?;
@@ -1450,6 +1530,31 @@ fn print_header(device: &DeviceJson, machine: &Machine, plan: &Plan, args: &Args
          to record a frame; allocations and blocking calls per steady-state frame must be 0",
         plan.frames
     );
+    match &plan.accuracy {
+        Some(a) => println!(
+            "accuracy: then per scene ({}) the brute-force reference at {}x{}, quality {} (CPU, {} \
+             threads), once for the scene's material and once for {}; every variant of `skin \
+             accuracy` against it, with its frame time ({} warm-up + {} counted frames, same size){}",
+            a.scenes
+                .iter()
+                .map(|(n, _)| n.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+            a.size,
+            a.size,
+            a.quality,
+            rayon::current_num_threads(),
+            a.gaussians,
+            a.warmup,
+            a.frames,
+            if plan.accuracy_only {
+                "; --accuracy-only: no timing table"
+            } else {
+                ""
+            }
+        ),
+        None => println!("accuracy: skipped (--no-accuracy or --compare)"),
+    }
 }
 
 fn print_scene(s: &SceneReport, plan: &Plan) {

@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 
 mod cmd_accuracy;
 mod cmd_bench;
+mod cmd_bench_accuracy;
 mod cmd_compare;
 mod cmd_profile;
 mod cmd_proof;

@@ -58,6 +58,7 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
         "bench",
         "--quick",
         "--validate",
+        "--no-accuracy",
         "--json",
         json.to_str().unwrap(),
         "--chart",
@@ -94,7 +95,9 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
         );
     }
 
+    assert!(stdout.contains("accuracy: skipped"), "{stdout}");
     let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(v["accuracy"].is_null(), "--no-accuracy: {}", v["accuracy"]);
     assert_eq!(
         v["allocation_growth_total"], 0,
         "steady-state frames allocated"
@@ -397,10 +400,195 @@ fn bench_rejects_bad_flags_naming_them() {
         err.contains("--config 3light") && err.contains("2light-tsm"),
         "{err}"
     );
+    let out = skin(&["bench", "--quick", "--accuracy-size", "8"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--accuracy-size 8"));
+    let out = skin(&["bench", "--quick", "--accuracy-gaussians", "deon-skin"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--accuracy-gaussians deon-skin") && err.contains("not a physical preset"),
+        "{err}"
+    );
     let out = skin(&["bench", "--warmup", "0", "--quick"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--warmup 0"));
     let out = skin(&["bench", "--frames", "0", "--quick"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--frames 0"));
+}
+
+/// `skin compare REFERENCE TEST --mask lit --json` of two EXR files.
+fn compare_json(reference: &std::path::Path, test: &std::path::Path) -> Value {
+    let out = skin(&[
+        "compare",
+        reference.to_str().unwrap(),
+        test.to_str().unwrap(),
+        "--mask",
+        "lit",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// The accuracy rows of `skin bench --quick` (64², reference quality 0.25, irradiance 128): each
+/// row's errors are what `skin compare --mask lit` computes from the two images the bench wrote
+/// (an independent path: files on disk, the compare command), its frame time comes from the same
+/// accounting as a cell's (the sum of its passes, inside the wall time), and the reference's
+/// frame time is its setup plus its sums. Sync validation on the real-time renders.
+#[test]
+fn quick_bench_accuracy_rows_match_skin_compare_of_their_images() {
+    let dir = std::env::temp_dir().join(format!("skin-cli-bench-acc-{}", std::process::id()));
+    let images = dir.join("images");
+    std::fs::create_dir_all(&dir).unwrap();
+    let json = dir.join("out.json");
+    let out = skin(&[
+        "bench",
+        "--quick",
+        "--validate",
+        "--config",
+        "2light-tsm",
+        "--accuracy-images",
+        images.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stdout}\n{stderr}");
+    assert!(stderr.contains("bench accuracy [ 1/10]"), "{stderr}");
+    for needle in [
+        "accuracy: then per scene (default) the brute-force reference at 64x64, quality 0.25",
+        "== accuracy against the brute-force reference at 64x64",
+        "| **reference**, scene material (CPU, ",
+        "| | skin1, 8 Gaussians |",
+        "frame time at 64x64: scene default (scene settings)",
+    ] {
+        assert!(stdout.contains(needle), "stdout lacks {needle:?}:\n{stdout}");
+    }
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let acc = &v["accuracy"];
+    assert_eq!((acc["width"].as_u64(), acc["height"].as_u64()), (Some(64), Some(64)));
+    assert_eq!(acc["reference_quality"].as_f64(), Some(0.25));
+    let scenes = acc["scenes"].as_array().unwrap();
+    assert_eq!(scenes.len(), 1, "--quick: the default scene only");
+    assert_eq!(
+        (scenes[0]["irradiance_size"].as_u64(), scenes[0]["shadow_size"].as_u64()),
+        (Some(128), Some(128))
+    );
+    let groups = scenes[0]["groups"].as_array().unwrap();
+    let layout: Vec<(String, Vec<String>)> = groups
+        .iter()
+        .map(|g| {
+            let rows = g["rows"].as_array().unwrap();
+            (
+                g["material"].as_str().unwrap().to_owned(),
+                rows.iter()
+                    .map(|r| r["variant"]["name"].as_str().unwrap().to_owned())
+                    .collect(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        layout,
+        [
+            (
+                "scene material".to_string(),
+                vec![
+                    "texture space (scene settings)".to_string(),
+                    "stretch off".into(),
+                    "seams off".into(),
+                    "TSM off".into(),
+                    "screen space (Jimenez et al. 2015)".into()
+                ]
+            ),
+            (
+                "skin1".to_string(),
+                vec!["4 Gaussians".to_string(), "6 Gaussians".into(), "8 Gaussians".into()]
+            )
+        ]
+    );
+    // The table's cells of the same method render the same passes (at 128² instead of 64²).
+    let cells = v["scenes"][0]["cells"].as_array().unwrap();
+    let names = |passes: &Value| -> Vec<String> {
+        passes
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p["name"].as_str().unwrap().to_owned())
+            .collect()
+    };
+    let cell_passes = |config: &str| {
+        names(
+            &cells
+                .iter()
+                .find(|c| c["config"] == config)
+                .unwrap_or_else(|| panic!("no cell {config}"))["pass_ms"],
+        )
+    };
+    for g in groups {
+        let reference = &g["reference"];
+        let (setup, render) = (f(reference, "setup_ms"), f(reference, "render_ms"));
+        assert!(setup > 0.0 && render > 0.0, "{reference}");
+        assert!((f(reference, "frame_ms") - (setup + render)).abs() < 1e-9, "{reference}");
+        assert!(f(reference, "threads") >= 1.0 && f(reference, "points") > 0.0, "{reference}");
+        let reference_exr = images.join(reference["image"].as_str().unwrap());
+        for row in g["rows"].as_array().unwrap() {
+            // The errors: skin compare of the written images, to rounding of the sums.
+            let c = compare_json(&reference_exr, &images.join(row["image"].as_str().unwrap()));
+            let m = &row["metrics"];
+            assert_eq!(m["pixels"], c["pixels"], "{row}");
+            assert!(f(m, "rmse") > 0.0, "real time is not the reference: {row}");
+            for key in [
+                "rmse",
+                "mean_relative_error",
+                "max_error",
+                "p99_error",
+                "flip_mean",
+                "flip_p99",
+            ] {
+                let (bench, compare) = (f(m, key), f(&c, key));
+                assert!(
+                    (bench - compare).abs() <= 1e-9 * compare.abs().max(1e-12),
+                    "{key}: bench {bench} vs skin compare {compare}"
+                );
+            }
+            // The frame time: one counted frame, the sum of its passes, inside its wall time.
+            let gpu_samples = row["frame_ms_samples"].as_array().unwrap();
+            let wall_samples = row["wall_ms_samples"].as_array().unwrap();
+            assert_eq!((gpu_samples.len(), wall_samples.len()), (1, 1), "{row}");
+            let (gpu, wall) = (f(row, "frame_ms"), f(row, "wall_ms"));
+            assert_eq!(gpu, gpu_samples[0].as_f64().unwrap());
+            assert_eq!(wall, wall_samples[0].as_f64().unwrap());
+            let sum: f64 = row["pass_ms"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|p| f(p, "ms"))
+                .sum();
+            assert!(gpu > 0.0 && (sum - gpu).abs() < 1e-9 && gpu < wall, "{row}");
+            assert!(
+                (f(row, "reference_over_wall") * wall - f(reference, "frame_ms")).abs() < 1e-6,
+                "{row}"
+            );
+            let method = row["method"].as_str().unwrap();
+            match row["variant"]["name"].as_str().unwrap() {
+                "texture space (scene settings)" => {
+                    assert_eq!(method, "texture");
+                    assert_eq!(names(&row["pass_ms"]), cell_passes("2light-tsm"));
+                }
+                "screen space (Jimenez et al. 2015)" => {
+                    assert_eq!(method, "screen");
+                    assert_eq!(names(&row["pass_ms"]), cell_passes("screen 2light-tsm"));
+                }
+                _ => assert_eq!(method, "texture", "{row}"),
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }
