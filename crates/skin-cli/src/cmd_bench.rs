@@ -529,7 +529,8 @@ impl Plan {
             }
             Some(AccuracyPlan::new(
                 &acc_scenes,
-                args.accuracy_size.unwrap_or(if args.quick { 64 } else { 128 }),
+                args.accuracy_size
+                    .unwrap_or(if args.quick { 64 } else { 128 }),
                 args.quick.then_some(128),
                 args.accuracy_quality
                     .unwrap_or(if args.quick { 0.25 } else { 1.0 }),

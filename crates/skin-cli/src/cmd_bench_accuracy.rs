@@ -164,7 +164,11 @@ pub fn run(ctx: &Context, plan: &AccuracyPlan) -> anyhow::Result<AccuracyReport>
     let mut scenes = Vec::new();
     for (name, scene) in &plan.scenes {
         let groups_in = [
-            ("scene material".to_string(), scene.clone(), Variant::standard()),
+            (
+                "scene material".to_string(),
+                scene.clone(),
+                Variant::standard(),
+            ),
             (
                 plan.gaussians.clone(),
                 crate::cmd_accuracy::with_preset(scene, &plan.gaussians)?,
@@ -349,9 +353,10 @@ pub fn print(report: &AccuracyReport) {
     for sc in &report.scenes {
         let Some(g) = sc.groups.first() else { continue };
         let find = |method: &str| {
-            g.rows
-                .iter()
-                .find(|r| r.method == method && matches!(r.row.variant.change, Change::None | Change::ScreenSpace))
+            g.rows.iter().find(|r| {
+                r.method == method
+                    && matches!(r.row.variant.change, Change::None | Change::ScreenSpace)
+            })
         };
         println!();
         println!(

@@ -469,16 +469,25 @@ fn quick_bench_accuracy_rows_match_skin_compare_of_their_images() {
         "| | skin1, 8 Gaussians |",
         "frame time at 64x64: scene default (scene settings)",
     ] {
-        assert!(stdout.contains(needle), "stdout lacks {needle:?}:\n{stdout}");
+        assert!(
+            stdout.contains(needle),
+            "stdout lacks {needle:?}:\n{stdout}"
+        );
     }
     let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let acc = &v["accuracy"];
-    assert_eq!((acc["width"].as_u64(), acc["height"].as_u64()), (Some(64), Some(64)));
+    assert_eq!(
+        (acc["width"].as_u64(), acc["height"].as_u64()),
+        (Some(64), Some(64))
+    );
     assert_eq!(acc["reference_quality"].as_f64(), Some(0.25));
     let scenes = acc["scenes"].as_array().unwrap();
     assert_eq!(scenes.len(), 1, "--quick: the default scene only");
     assert_eq!(
-        (scenes[0]["irradiance_size"].as_u64(), scenes[0]["shadow_size"].as_u64()),
+        (
+            scenes[0]["irradiance_size"].as_u64(),
+            scenes[0]["shadow_size"].as_u64()
+        ),
         (Some(128), Some(128))
     );
     let groups = scenes[0]["groups"].as_array().unwrap();
@@ -509,7 +518,11 @@ fn quick_bench_accuracy_rows_match_skin_compare_of_their_images() {
             ),
             (
                 "skin1".to_string(),
-                vec!["4 Gaussians".to_string(), "6 Gaussians".into(), "8 Gaussians".into()]
+                vec![
+                    "4 Gaussians".to_string(),
+                    "6 Gaussians".into(),
+                    "8 Gaussians".into()
+                ]
             )
         ]
     );
@@ -535,8 +548,14 @@ fn quick_bench_accuracy_rows_match_skin_compare_of_their_images() {
         let reference = &g["reference"];
         let (setup, render) = (f(reference, "setup_ms"), f(reference, "render_ms"));
         assert!(setup > 0.0 && render > 0.0, "{reference}");
-        assert!((f(reference, "frame_ms") - (setup + render)).abs() < 1e-9, "{reference}");
-        assert!(f(reference, "threads") >= 1.0 && f(reference, "points") > 0.0, "{reference}");
+        assert!(
+            (f(reference, "frame_ms") - (setup + render)).abs() < 1e-9,
+            "{reference}"
+        );
+        assert!(
+            f(reference, "threads") >= 1.0 && f(reference, "points") > 0.0,
+            "{reference}"
+        );
         let reference_exr = images.join(reference["image"].as_str().unwrap());
         for row in g["rows"].as_array().unwrap() {
             // The errors: skin compare of the written images, to rounding of the sums.
