@@ -341,17 +341,17 @@ pub fn measure_timed(
     })
 }
 
-/// The rows as a Markdown table (RMSE, relative RMSE, mean relative error, max, 99th percentile,
-/// FLIP mean, frame time).
+/// The rows as a Markdown table (RMSE, mean relative error, max, 99th percentile, FLIP mean and
+/// 99th percentile, GPU and wall ms per frame).
 pub fn markdown_table(rows: &[Row]) -> String {
     let mut s = String::from(
-        "| variant | RMSE | mean rel. error | max error | 99th pct. | FLIP mean | FLIP 99th pct. | GPU ms / frame |\n\
-         |---|---|---|---|---|---|---|---|\n",
+        "| variant | RMSE | mean rel. error | max error | 99th pct. | FLIP mean | FLIP 99th pct. | GPU ms / frame | wall ms / frame |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let m = &r.metrics;
         s += &format!(
-            "| {} | {:.5} | {:.2} % | {:.4} | {:.4} | {:.4} | {:.4} | {:.1} |\n",
+            "| {} | {:.5} | {:.2} % | {:.4} | {:.4} | {:.4} | {:.4} | {:.1} | {:.1} |\n",
             r.variant.name,
             m.rmse,
             100.0 * m.mean_relative_error,
@@ -359,7 +359,8 @@ pub fn markdown_table(rows: &[Row]) -> String {
             m.p99_error,
             m.flip_mean,
             m.flip_p99,
-            r.frame_ms
+            r.frame_ms,
+            r.wall_ms
         );
     }
     s

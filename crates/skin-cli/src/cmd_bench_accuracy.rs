@@ -11,11 +11,12 @@
 //! times are medians over the bench's counted frames after its warm-up frames, at the accuracy
 //! size, not at the table's rows.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Context as _;
 use serde::Serialize;
-use skin_accuracy::{measure_timed, reference_run, Change, ReferenceRun, Row, Variant};
+use skin_accuracy::{measure_timed, reference_run, Change, Row, Variant};
+use skin_compare::LinearImage;
 use skin_render::scene::RenderMethod;
 use skin_render::Scene;
 use skin_vk::Context;
@@ -186,7 +187,7 @@ pub fn run(ctx: &Context, plan: &AccuracyPlan) -> anyhow::Result<AccuracyReport>
             ));
             let reference = reference_run(&s, plan.quality, true)?;
             let stem = format!("{}-{}", file_name(name), file_name(&material));
-            let ref_image = write_image(plan, &format!("{stem}-reference"), &reference)?;
+            let ref_image = write_image(plan, &format!("{stem}-reference"), &reference.image)?;
             let mut rows = Vec::new();
             for v in &variants {
                 step(format!(
@@ -202,21 +203,8 @@ pub fn run(ctx: &Context, plan: &AccuracyPlan) -> anyhow::Result<AccuracyReport>
                     plan.frames as usize,
                 )
                 .with_context(|| format!("scene {name}, accuracy row {}", v.name))?;
-                let image = match &plan.images {
-                    Some(dir) => {
-                        let file = format!("{stem}-{}.exr", file_name(v.name));
-                        let i = &row.image;
-                        skin_io::write_exr_rgba(
-                            dir.join(&file),
-                            i.width,
-                            i.height,
-                            &i.rgba,
-                            skin_io::Precision::Float,
-                        )?;
-                        Some(file)
-                    }
-                    None => None,
-                };
+                let image =
+                    write_image(plan, &format!("{stem}-{}", file_name(v.name)), &row.image)?;
                 rows.push(AccuracyRow {
                     method: match v.change {
                         Change::ScreenSpace => "screen",
@@ -261,22 +249,22 @@ pub fn run(ctx: &Context, plan: &AccuracyPlan) -> anyhow::Result<AccuracyReport>
     })
 }
 
-/// The reference image as `<stem>.exr` in `--accuracy-images` (float, exact).
+/// `image` as `<stem>.exr` in `--accuracy-images` (32-bit float: exactly the values compared);
+/// its file name, or `None` without the option.
 fn write_image(
     plan: &AccuracyPlan,
     stem: &str,
-    reference: &ReferenceRun,
+    image: &LinearImage,
 ) -> anyhow::Result<Option<String>> {
     let Some(dir) = &plan.images else {
         return Ok(None);
     };
     let file = format!("{stem}.exr");
-    let i = &reference.image;
     skin_io::write_exr_rgba(
-        Path::new(dir).join(&file),
-        i.width,
-        i.height,
-        &i.rgba,
+        dir.join(&file),
+        image.width,
+        image.height,
+        &image.rgba,
         skin_io::Precision::Float,
     )?;
     Ok(Some(file))
