@@ -136,8 +136,12 @@ fn reference_albedo_next_to_a_gutter_matches_the_real_time_lookup() {
         for c in 0..3 {
             let real_time = g[c] / g_mid[c];
             let reference_ratio = reference_albedo[c] / reference_mid[c];
-            // Measured: equal to the f16 digit (the island's colour continues into the gutter
-            // exactly, so both ratios are 1); 2e-3 allows the GPU's 8-bit filter weights and f16.
+            eprintln!(
+                "texel ({x}, {y}) channel {c}: reference {reference_ratio}, real time {real_time}"
+            );
+            // Measured: exactly 1 in both (the island's colour continues into the gutter exactly,
+            // so any filter weight gives the island's value); 2e-3 is the f16 storage (2^-11) and
+            // the GPU's 8-bit filter weights, should a dilated texel differ by one sRGB code.
             assert!(
                 (reference_ratio - real_time).abs() < 2e-3,
                 "texel ({x}, {y}) channel {c}: reference {reference_ratio} vs real time {real_time}"
