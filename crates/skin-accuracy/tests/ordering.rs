@@ -120,7 +120,7 @@ fn more_gaussians_are_never_worse() {
         );
         let rmse: Vec<f64> = r.iter().map(|r| r.metrics.rmse).collect();
         // Measured (4, 6, 8), TSM off: 0.023088, 0.022619, 0.022413; TSM on: 0.021556, 0.021642,
-        // 0.021821, i.e. +0.4 % and +0.8 %: the error is then mostly the ear, lit from behind, where
+        // 0.021822, i.e. +0.4 % and +0.8 %: the error is then mostly the ear, lit from behind, where
         // the TSM's thickness along the light ray exceeds the flap's (skin-accuracy README), and
         // that part does not shrink with more Gaussians. "Never worse" within 1 % (the reference's
         // noise is 0.013 %). With the reference's earlier 3D-distance model of thin regions: TSM
@@ -185,7 +185,7 @@ fn stretch_correction_beats_none_on_a_stretched_mapping() {
         &on_off(Change::Stretch, "stretch on", "stretch off"),
     );
     let (on, off) = on_off_rmse(&r);
-    // Measured 0.003418 on vs 0.011356 off.
+    // Measured 0.003418 on vs 0.011360 off.
     assert!(on < 0.8 * off, "stretch on {on} vs off {off}");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -237,8 +237,9 @@ fn seam_handling_beats_none_on_the_head_scan() {
         "seams: over the {n} pixels they change: RMSE on {:.6}, off {:.6}",
         m_on.rmse, m_off.rmse
     );
-    // Measured at 96 x 96: 27 pixels, RMSE 0.012635 on vs 0.012702 off (over all lit pixels
-    // 0.004905 vs 0.004906): this UV layout's islands are well padded, so seams matter little.
+    // Measured at 96 x 96: 22 pixels, RMSE 0.013093 on vs 0.013156 off (over all lit pixels
+    // 0.004897 vs 0.004898; 27 pixels, 0.012635 vs 0.012702 on the main of 2026-12-16): this UV
+    // layout's islands are well padded, so seams matter little.
     assert!(
         n >= 10,
         "seam handling should change some pixels here ({n})"
@@ -283,7 +284,7 @@ fn tsm_beats_none_on_a_back_lit_ear_and_keeps_a_front_lit_face() {
     );
     let both = on_off(Change::Tsm, "TSM on", "TSM off");
     let (on, off) = on_off_rmse(&rows("tsm ear", &ear, &both));
-    // Measured 0.017262 vs 0.018152 (ratio 0.951): the real-time ear is darker than the reference
+    // Measured 0.017260 vs 0.018150 (ratio 0.951): the real-time ear is darker than the reference
     // either way (skin-reference README, "Thin regions").
     assert!(on < 0.97 * off, "back-lit ear: TSM on {on} vs off {off}");
 
@@ -324,6 +325,6 @@ fn tsm_beats_none_on_a_back_lit_ear_and_keeps_a_front_lit_face() {
     );
     let (on, off) = on_off_rmse(&rows("tsm face", &face, &both));
     // Before the TSM fixes of issue 13 item 16: 0.003900 on vs 0.003664 off (the terminator specks
-    // made the face 6.4 % worse); after them 0.003618 both.
+    // made the face 6.4 % worse); after them 0.003618 both (0.003615 on 2026-12-24).
     assert!(on <= 1.02 * off, "front-lit face: TSM on {on} vs off {off}");
 }
