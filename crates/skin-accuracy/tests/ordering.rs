@@ -237,9 +237,10 @@ fn seam_handling_beats_none_on_the_head_scan() {
         "seams: over the {n} pixels they change: RMSE on {:.6}, off {:.6}",
         m_on.rmse, m_off.rmse
     );
-    // Measured at 96 x 96: 22 pixels, RMSE 0.013093 on vs 0.013156 off (over all lit pixels
-    // 0.004897 vs 0.004898; 27 pixels, 0.012635 vs 0.012702 on the main of 2026-12-16): this UV
-    // layout's islands are well padded, so seams matter little.
+    // Measured at 96 x 96: 24 pixels, RMSE 0.012765 on vs 0.012826 off (over all lit pixels
+    // 0.004897 vs 0.004898; 27 pixels, 0.012635 vs 0.012702 on the main of 2026-12-16, before the
+    // seam dilation became a per-mesh index map): this UV layout's islands are well padded, so
+    // seams matter little.
     assert!(
         n >= 10,
         "seam handling should change some pixels here ({n})"
