@@ -495,8 +495,10 @@ fn tsm_images_in_unorm16_render_as_rgba32f_with_half_their_memory() {
         irradiance_size = 512
         shadow_size = 512
         "#;
-    // Bounds: the issue's 0.5 %, and near 3x what lavapipe measured (slab 0: its (u, v),
-    // distances and weights land on the same values either way; head 1.79e-4).
+    // Bounds: the issue's 0.5 %, and near 3x what lavapipe measured (head 1.79e-4; slab 1.56e-5
+    // since the blur's closed-form tap step of 2026-12-24, exactly 0 with the fixed-point step
+    // before it: the slab's (u, v), distances and weights quantise to the same values either way,
+    // so what is left is how the blurred irradiance varies between the two lookups' positions).
     let mut worst = 0.0f64;
     // (label, scene, irradiance texels, shadow map texels, bound)
     for (label, text, n, maps, bound) in [
@@ -505,7 +507,7 @@ fn tsm_images_in_unorm16_render_as_rgba32f_with_half_their_memory() {
             slab.as_str(),
             256u64 * 256,
             256u64 * 256,
-            1e-6,
+            5e-5,
         ),
         ("term_format_head", head, 512 * 512, 2 * 512 * 512, 5e-4),
     ] {
