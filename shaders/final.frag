@@ -5,6 +5,7 @@
 // linear radiance.
 #include "frame.glsl"
 #include "lighting.glsl"
+#include "transmission.glsl"
 layout(set = 0, binding = 1) uniform sampler2D blurred[MAX_GAUSSIANS]; // [0] irradiance, [i] after Gaussian i+1
 layout(set = 0, binding = 2) uniform sampler2D tsm_term;
 layout(set = 0, binding = 3) uniform sampler2D albedo_map;
@@ -15,6 +16,10 @@ layout(set = 0, binding = 7) uniform sampler2D rho_dt_table;
 layout(set = 0, binding = 8) uniform sampler2D tsm[MAX_LIGHTS];
 layout(set = 0, binding = 9) uniform sampler2D stretch[MAX_GAUSSIANS]; // xy: texels per mm, z: thickness mm; [i] blurred like blurred[i]
 layout(set = 0, binding = 10) uniform sampler2D transmission; // row i: Gaussian i's weight over t = d / (d + d0)
+layout(set = 0, binding = 11) uniform sampler2D accumulated; // rgb: the diffuse sum accumulate.comp built during the chain
+layout(push_constant) uniform Push {
+    uint accumulated; // 1: `diffuse` is read from `accumulated` (bindings 1, 2, 9 unused); 0: summed here
+} push;
 
 layout(location = 0) in vec3 world_pos;
 layout(location = 1) in vec3 world_normal;
@@ -22,17 +27,9 @@ layout(location = 2) in vec4 world_tangent;
 layout(location = 3) in vec2 tex;
 layout(location = 0) out vec4 out_radiance;
 
-// Weight (RGB) of Gaussian i's blurred irradiance at the light-facing (u, v) for light through d mm of
-// the object (skin_render::transmission): the slab law of the material's T(r; d) fitted onto its
-// variances, or for a table of Gaussians the semi-infinite profile at a distance, w_i e^(-d^2 / 2 v_i).
-// Texels at t = j / (n - 1) along t = d / (d + d0), read linearly; rows at their centres.
-vec3 transmission_weight(int i, float d) {
-    vec2 n = vec2(textureSize(transmission, 0));
-    float t = d / (d + TRANSMISSION_D0_MM);
-    return texture(transmission, vec2((t * (n.x - 1.0) + 0.5) / n.x, (float(i) + 0.5) / n.y)).rgb;
-}
-
-void main() {
+// The weighted sum of the chain and the light through thin regions, from the chain's textures (the
+// frame without accumulation; with it, accumulate.comp has added the same terms per texel).
+vec3 chain_sum() {
     int count = int(frame.counts.y);
     vec3 diffuse = vec3(0.0);
     for (int i = 0; i < count; ++i) diffuse += frame.gaussians[i].yzw * texture(blurred[i], tex).rgb;
@@ -49,11 +46,15 @@ void main() {
         for (int i = 0; i < count; ++i) {
             float v = frame.gaussians[i].x;
             float d = texture(stretch[i], tex).z;
-            float fade = smoothstep(1.0, 3.0, dist_mm * inversesqrt(v));
-            diffuse += transmission_weight(i, d) * (fade * term.w) * texture(blurred[i], term.yz).rgb;
+            float fade = transmission_fade(dist_mm, v);
+            diffuse += transmission_weight(transmission, i, d) * (fade * term.w) * texture(blurred[i], term.yz).rgb;
         }
     }
+    return diffuse;
+}
 
+void main() {
+    vec3 diffuse = push.accumulated != 0u ? texture(accumulated, tex).rgb : chain_sum();
     vec3 albedo = texture(albedo_map, tex).rgb;
     diffuse *= albedo_power(albedo, 1.0 - frame.material.z);
 

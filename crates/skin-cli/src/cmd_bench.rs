@@ -85,7 +85,8 @@ pub struct Args {
     /// (A, B, B, A, ...) at the first row with the fullest configuration, and their ratio B / A per
     /// pair with its spread. Each is `key=value[,key=value...]` (keys tsm, stretch, seams,
     /// specular, reduced_blur: on/off; irradiance_size, shadow_size: texels; aliasing: on/off, the
-    /// renderer's aliasing of the frame graph's transients) or `scene` for the scene as it is.
+    /// renderer's aliasing of the frame graph's transients; accumulate: on/off, the final pass's
+    /// sum accumulated during the blur chain) or `scene` for the scene as it is.
     #[arg(long, num_args = 2, value_names = ["A", "B"])]
     compare: Vec<String>,
     /// Run with the Khronos validation layer and synchronization validation (slow; timings are
@@ -1318,6 +1319,7 @@ fn compare(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<()> {
             let mut r = Renderer::new(ctx, &v.apply(&base))
                 .with_context(|| format!("variant {}", v.name))?;
             r.set_transient_aliasing(v.aliasing());
+            r.set_accumulated_final(v.accumulate());
             let warm = (0..plan.warmup)
                 .try_for_each(|f| r.render(ctx, f, FrameOptions::default()).map(|_| ()));
             let bytes = ctx

@@ -179,8 +179,9 @@ pub fn configure(
 /// One side of `skin bench --compare A B`: render settings changed on top of the benched scene,
 /// written `key=value[,key=value...]` (or `scene` for the scene as it is). Keys: the `[render]`
 /// switches `tsm`, `stretch`, `seams`, `specular`, `reduced_blur` (`on`/`off`/`true`/`false`),
-/// sizes `irradiance_size`, `shadow_size` (texels), and the renderer's `aliasing` of the frame
-/// graph's transients (`Renderer::set_transient_aliasing`; not a scene setting).
+/// sizes `irradiance_size`, `shadow_size` (texels), the renderer's `aliasing` of the frame
+/// graph's transients (`Renderer::set_transient_aliasing`; not a scene setting) and its
+/// `accumulate` of the final pass's sum during the chain (`Renderer::set_accumulated_final`).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Variant {
     /// The text it was parsed from (how it is named in the output).
@@ -198,10 +199,11 @@ pub enum VariantKey {
     IrradianceSize,
     ShadowSize,
     Aliasing,
+    Accumulate,
 }
 
 impl VariantKey {
-    const ALL: [(&'static str, VariantKey); 8] = [
+    const ALL: [(&'static str, VariantKey); 9] = [
         ("tsm", VariantKey::Tsm),
         ("stretch", VariantKey::Stretch),
         ("seams", VariantKey::Seams),
@@ -210,6 +212,7 @@ impl VariantKey {
         ("irradiance_size", VariantKey::IrradianceSize),
         ("shadow_size", VariantKey::ShadowSize),
         ("aliasing", VariantKey::Aliasing),
+        ("accumulate", VariantKey::Accumulate),
     ];
 
     fn is_switch(self) -> bool {
@@ -282,7 +285,7 @@ impl Variant {
                 VariantKey::ReducedBlur => r.reduced_blur = v != 0,
                 VariantKey::IrradianceSize => r.irradiance_size = v,
                 VariantKey::ShadowSize => r.shadow_size = v,
-                VariantKey::Aliasing => {}
+                VariantKey::Aliasing | VariantKey::Accumulate => {}
             }
         }
         out
@@ -290,9 +293,19 @@ impl Variant {
 
     /// Whether the renderer aliases the frame graph's transients (default on).
     pub fn aliasing(&self) -> bool {
+        self.renderer_switch(VariantKey::Aliasing)
+    }
+
+    /// Whether the renderer accumulates the final pass's sum during the chain (default on).
+    pub fn accumulate(&self) -> bool {
+        self.renderer_switch(VariantKey::Accumulate)
+    }
+
+    /// A renderer setting that is on unless this variant turns it off.
+    fn renderer_switch(&self, key: VariantKey) -> bool {
         self.settings
             .iter()
-            .find(|(key, _)| *key == VariantKey::Aliasing)
+            .find(|(k, _)| *k == key)
             .is_none_or(|&(_, v)| v != 0)
     }
 }
@@ -754,6 +767,10 @@ mod tests {
         let off = Variant::parse("aliasing=off").unwrap();
         assert!(!off.aliasing() && Variant::parse("scene").unwrap().aliasing());
         assert_eq!(off.apply(&scene), scene);
+        // So is accumulate.
+        let off = Variant::parse("accumulate=off").unwrap();
+        assert!(!off.accumulate() && off.aliasing() && off.apply(&scene) == scene);
+        assert!(Variant::parse("scene").unwrap().accumulate());
         for (text, needle) in [
             ("seams", "key=value"),
             ("blur=on", "unknown key \"blur\""),

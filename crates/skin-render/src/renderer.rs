@@ -6,8 +6,12 @@
 //!    stretch map (every frame, so it follows a deforming mesh) with the thickness; the TSM term;
 //! 3. `seams` (seams on): `dilate` the irradiance into the empty texels around the UV islands;
 //! 4. `blur_chain`: per Gaussian after the first `blur{i}_u/v`, the stretch map blurred along;
-//! 5. `final_pass`: weighted sum, TSM transmission, albedo^(1-mix), specular; linear radiance,
-//!    into the frame's [`FrameTarget`];
+//!    after each chain texture i, `accumulate{i}` adds its share of the final pass's weighted sum
+//!    and TSM transmission into one texture-space image ([`Renderer::set_accumulated_final`],
+//!    default on), so each chain texture dies once the next step has read it;
+//! 5. `final_pass`: the accumulated sum (or, without accumulation, the weighted sum and TSM
+//!    transmission from every chain texture), albedo^(1-mix), specular; linear radiance, into
+//!    the frame's [`FrameTarget`];
 //! 6. with a display set ([`Renderer::set_display`], for viewers): the final pass renders into a
 //!    transient image and `display` draws it, or an intermediate, into the target through an
 //!    exposure and a tone curve.
@@ -84,8 +88,8 @@ use crate::material_textures::{self, MapTexels, TextureTexels, Textures};
 use crate::mesh::Mesh;
 use crate::passes::screen::{self, ScreenInputs};
 use crate::passes::{
-    blur_chain, display, dump, final_pass, irradiance, seams, shadow, FrameInputs, Pipelines,
-    RGBA16F,
+    accumulate::Accumulator, blur_chain, display, dump, final_pass, irradiance, seams, shadow,
+    FrameInputs, Pipelines, RGBA16F,
 };
 use crate::scene::{Camera, Environment, EnvironmentSource, Light, RenderMethod, Scene};
 use crate::screen_kernel::{focal_length_px, ScreenKernel};
@@ -278,6 +282,9 @@ pub struct Renderer {
     graph_memory: GraphMemory,
     /// Transient images with disjoint lifetimes share device images (the default).
     aliasing: bool,
+    /// The final pass's diffuse sum accumulated during the blur chain (the default;
+    /// [`Renderer::set_accumulated_final`]).
+    accumulate: bool,
     /// The format of the shadow maps and the TSM term on this device
     /// ([`crate::formats::device_tsm_format`]) and the note when it had to fall back.
     device_tsm: (vk::Format, Option<String>),
@@ -388,6 +395,7 @@ impl Renderer {
             last_graph: String::new(),
             graph_memory: GraphMemory::default(),
             aliasing: true,
+            accumulate: true,
             device_tsm,
             full_precision_tsm: false,
             raster_floor: false,
@@ -434,6 +442,15 @@ impl Renderer {
     /// the same pictures with more memory, for comparing the two.
     pub fn set_transient_aliasing(&mut self, on: bool) {
         self.aliasing = on;
+    }
+
+    /// Whether the final pass's diffuse sum (the weighted sum of the blur chain and the light
+    /// through thin regions) is accumulated in texture space while the chain runs
+    /// (`passes/accumulate.rs`; default on), so that each chain texture dies one step after it is
+    /// made. Off, the final pass samples every chain texture itself, as the paper does: nearly
+    /// the same picture (`tests/render_accumulate.rs`) with more memory.
+    pub fn set_accumulated_final(&mut self, on: bool) {
+        self.accumulate = on;
     }
 
     /// The format of the translucent shadow maps and of the TSM term the irradiance pass hands
@@ -1057,6 +1074,7 @@ impl Renderer {
                 &mut rg,
                 inputs,
                 state,
+                self.accumulate,
                 &target_image,
                 target,
                 display.as_ref(),
@@ -1167,6 +1185,7 @@ fn declare_frame<'r>(
     rg: &mut RenderGraph<'r>,
     f: FrameInputs<'r>,
     state: &FrameState,
+    accumulate: bool,
     target_image: &'r Image,
     target: &FrameTarget,
     display: Option<&FrameDisplay>,
@@ -1183,7 +1202,20 @@ fn declare_frame<'r>(
     } else {
         lit.irradiance
     };
-    let chain = blur_chain::declare(rg, f, &chain_settings(state), irradiance, lit.stretch);
+    let mut acc = accumulate.then(|| Accumulator {
+        n,
+        gaussians: &state.material.gaussians,
+        tsm: r.tsm,
+        stretch0: lit.stretch,
+        tsm_term: lit.tsm_term,
+        accumulated: None,
+    });
+    let settings = chain_settings(state);
+    let chain = blur_chain::declare(rg, f, &settings, irradiance, lit.stretch, |rg, i, b, s| {
+        if let Some(acc) = acc.as_mut() {
+            acc.add(rg, f, i, b, s);
+        }
+    });
 
     // The intermediates by the names `--dump-passes` writes them under.
     let mut named: Vec<(String, Handle<GraphImage>)> = Vec::new();
@@ -1199,6 +1231,7 @@ fn declare_frame<'r>(
         tsm: &tsm,
         tsm_term: lit.tsm_term,
         stretch: &chain.stretch,
+        accumulated: acc.and_then(|a| a.accumulated),
     };
     let size = (target.extent.width, target.extent.height);
     match display {

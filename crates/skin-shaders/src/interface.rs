@@ -96,6 +96,21 @@ pub const BLUR_CHAIN: Program = Program {
     bindings: &[b(0, S, 1), b(1, S, 1), b(2, I, 1), b(3, I, 1)],
     push_constant_bytes: std::mem::size_of::<BlurPush>() as u32,
 };
+/// One chain texture's share of the final pass's diffuse sum added into the accumulation image
+/// (`passes/accumulate.rs`): (B_i, S_i, acc, rendered stretch, TSM term, transmission table).
+pub const ACCUMULATE: Program = Program {
+    name: "accumulate",
+    modules: &["accumulate.comp"],
+    bindings: &[
+        b(0, S, 1),
+        b(1, S, 1),
+        b(2, I, 1),
+        b(3, S, 1),
+        b(4, S, 1),
+        b(5, S, 1),
+    ],
+    push_constant_bytes: std::mem::size_of::<AccumulatePush>() as u32,
+};
 pub const DILATE: Program = Program {
     name: "dilate",
     modules: &["dilate.comp"],
@@ -123,8 +138,9 @@ pub const FINAL: Program = Program {
         b(8, S, MAX_LIGHTS as u32),
         b(9, S, MAX_GAUSSIANS as u32),
         b(10, S, 1),
+        b(11, S, 1),
     ],
-    push_constant_bytes: 0,
+    push_constant_bytes: std::mem::size_of::<FinalPush>() as u32,
 };
 /// The bench's raster floor of the final pass (`skin_render::bench`): the mesh from the camera,
 /// one sampled texture.
@@ -194,6 +210,7 @@ pub const PROGRAMS: &[Program] = &[
     IRRADIANCE,
     BLUR,
     BLUR_CHAIN,
+    ACCUMULATE,
     DILATE,
     COPY,
     FINAL,
@@ -240,6 +257,28 @@ pub struct BlurPush {
     pub flags: u32,
 }
 pub use crate::constants::{BLUR_COVERAGE, BLUR_DENSE, BLUR_USE_STRETCH};
+
+/// `accumulate.comp` push constants.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct AccumulatePush {
+    /// rgb: the Gaussian's weights w_i; a: its variance v_i (mm²).
+    pub weight: [f32; 4],
+    /// i: the transmission table's row.
+    pub gaussian: u32,
+    /// [`ACCUMULATE_INIT`], [`ACCUMULATE_TSM`].
+    pub flags: u32,
+}
+pub use crate::constants::{ACCUMULATE_INIT, ACCUMULATE_TSM};
+
+/// `final.frag` push constants.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FinalPush {
+    /// 1: the diffuse sum is read from the accumulation image (binding 11); 0: summed from the
+    /// chain's textures in the final pass.
+    pub accumulated: u32,
+}
 
 /// `display.frag` push constants.
 #[repr(C)]
@@ -362,10 +401,12 @@ const _: () = assert!(MAX_GAUSSIANS % 4 == 0);
 unsafe impl Pod for ScreenBlurPush {}
 unsafe impl Pod for ScreenUniforms {}
 
-// SAFETY: all four are repr(C) aggregates of f32/u32 with sizes that are multiples of 4 and no padding
+// SAFETY: all of these are repr(C) aggregates of f32/u32 with sizes that are multiples of 4 and no padding
 // (every field is 4-byte aligned and the structs end on a 4-byte boundary).
 unsafe impl Pod for ShadowPush {}
 unsafe impl Pod for BlurPush {}
+unsafe impl Pod for AccumulatePush {}
+unsafe impl Pod for FinalPush {}
 unsafe impl Pod for ProofMeshPush {}
 unsafe impl Pod for DisplayPush {}
 unsafe impl Pod for FrameUniforms {}

@@ -157,13 +157,16 @@ fn new_pair(rg: &mut RenderGraph<'_>, (w, h): (u32, u32), image: String, stretch
 
 /// One separable step per Gaussian after the first, each a U pass then a V pass through
 /// transients; a step that halves the resolution ([`texture_sizes`]) halves U in its U pass and
-/// V in its V pass.
+/// V in its V pass. `made(rg, i, texture, stretch)` is called as soon as texture i (0 = the
+/// irradiance) and its stretch-and-thickness texture are declared, before the next step reads
+/// them (where `accumulate` adds its pass).
 pub(crate) fn declare<'r>(
     rg: &mut RenderGraph<'r>,
     f: FrameInputs<'r>,
     s: &Settings<'_>,
     irradiance: Handle<GraphImage>,
     stretch: Handle<GraphImage>,
+    mut made: impl FnMut(&mut RenderGraph<'r>, usize, Handle<GraphImage>, Handle<GraphImage>),
 ) -> BlurChain {
     let sizes = texture_sizes(s);
     let coverage = if s.seams { si::BLUR_COVERAGE } else { 0 };
@@ -178,6 +181,7 @@ pub(crate) fn declare<'r>(
         textures: vec![irradiance],
         stretch: vec![stretch],
     };
+    made(rg, 0, irradiance, stretch);
     for i in 0..s.gaussians.len().saturating_sub(1) {
         // The first step reads the unblurred irradiance, sharp at the texel level (BLUR_DENSE).
         let dense = if i == 0 { si::BLUR_DENSE } else { 0 };
@@ -219,6 +223,7 @@ pub(crate) fn declare<'r>(
         );
         chain.textures.push(out.image);
         chain.stretch.push(out.stretch);
+        made(rg, k, out.image, out.stretch);
         last = out;
     }
     chain

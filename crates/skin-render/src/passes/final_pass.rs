@@ -5,12 +5,14 @@
 //! i), times albedo^(1-mix) and the exit factor, the energy the specular lobe leaves
 //! 1 - rho_s (1 - rho_dt(N.V)) over its cosine-weighted mean (the angular shape only: the sum is
 //! already the exitance, [`crate::tables::exit_transmission`]), plus the Kelemen / Szirmay-Kalos specular (REFERENCE.md s. 3).
-//! Linear radiance, depth-tested against a transient depth image.
+//! Linear radiance, depth-tested against a transient depth image. By default the sum (everything
+//! before albedo) was accumulated in texture space during the chain ([`super::accumulate`]) and
+//! this pass reads it from one texture; without, it sums the chain's textures itself.
 
 use skin_graph::{
     ColorLoad, DepthLoad, Handle, Image as GraphImage, ImageInfo, ImageRead, RenderGraph,
 };
-use skin_shaders::interface::{self as si, MAX_GAUSSIANS, MAX_LIGHTS};
+use skin_shaders::interface::{self as si, FinalPush, MAX_GAUSSIANS, MAX_LIGHTS};
 use skin_vk::{vk, Context, Pipeline};
 
 use super::{camera_targets, FrameInputs, DEPTH};
@@ -32,6 +34,9 @@ pub(crate) struct Inputs<'a> {
     /// The stretch-and-thickness texture of each chain texture (thickness per Gaussian; the
     /// rendered stretch for the TSM fade, in mm).
     pub stretch: &'a [Handle<GraphImage>],
+    /// The diffuse sum accumulated during the chain ([`super::accumulate`]): when given, the
+    /// pass reads it instead of `chain`, `stretch` and `tsm_term`.
+    pub accumulated: Option<Handle<GraphImage>>,
 }
 
 /// The `final` pass into `target` (`width` x `height`; its colour format is the one
@@ -46,15 +51,27 @@ pub(crate) fn declare<'r>(
 ) {
     let mut depth = rg.create_image(ImageInfo::new("final_depth", width, height, DEPTH));
     let mut pass = rg.add_pass("final");
-    for h in inputs.chain.iter().chain(inputs.tsm).chain(inputs.stretch) {
+    // With the sum accumulated, the chain's textures and the TSM term are not read here (and are
+    // bound to the black texture), so they need not live until this pass.
+    let accumulated = inputs.accumulated;
+    let (chain, stretch, tsm_term) = match accumulated {
+        Some(_) => (Vec::new(), Vec::new(), None),
+        None => (
+            inputs.chain.to_vec(),
+            inputs.stretch.to_vec(),
+            Some(inputs.tsm_term),
+        ),
+    };
+    let tsm = inputs.tsm.to_vec();
+    for h in chain.iter().chain(&tsm).chain(&stretch).chain(&tsm_term) {
         pass.read(h, ImageRead::SampledFragment);
     }
-    pass.read(&inputs.tsm_term, ImageRead::SampledFragment);
+    if let Some(acc) = &accumulated {
+        pass.read(acc, ImageRead::SampledFragment);
+    }
     let load = clear.map_or(ColorLoad::Load, ColorLoad::Clear);
     pass.color_attachment(target, load)
         .depth_attachment(&mut depth, DepthLoad::Clear(1.0));
-    let (chain, tsm) = (inputs.chain.to_vec(), inputs.tsm.to_vec());
-    let (tsm_term, stretch) = (inputs.tsm_term, inputs.stretch.to_vec());
     pass.record(move |pc| {
         let (t, pipeline) = (f.textures, f.pipelines.final_);
         pc.begin_rendering();
@@ -64,6 +81,11 @@ pub(crate) fn declare<'r>(
         let chain_views = f.padded_views(&views(&chain), MAX_GAUSSIANS, f.linear);
         let tsm_views = f.padded_views(&views(&tsm), MAX_LIGHTS, f.nearest);
         let stretch_views = f.padded_views(&views(&stretch), MAX_GAUSSIANS, f.linear);
+        let black = f.textures.black.view;
+        let view_or_black = |h: Option<Handle<GraphImage>>| h.map_or(black, |h| pc.image(h).view);
+        let push = FinalPush {
+            accumulated: u32::from(accumulated.is_some()),
+        };
         harness::bind(pc.ctx, pc.cmd, pipeline);
         harness::push_descriptors(
             pc.ctx,
@@ -72,7 +94,7 @@ pub(crate) fn declare<'r>(
             &[
                 Descriptor::Uniform(f.uniforms),
                 Descriptor::SampledArray(&chain_views),
-                Descriptor::Sampled(pc.image(tsm_term).view, f.nearest),
+                Descriptor::Sampled(view_or_black(tsm_term), f.nearest),
                 Descriptor::Sampled(t.albedo.view, f.linear),
                 Descriptor::Sampled(t.normal.view, f.linear),
                 Descriptor::Sampled(t.specular.view, f.linear),
@@ -81,8 +103,10 @@ pub(crate) fn declare<'r>(
                 Descriptor::SampledArray(&tsm_views),
                 Descriptor::SampledArray(&stretch_views),
                 Descriptor::Sampled(t.transmission.view, f.linear),
+                Descriptor::Sampled(view_or_black(accumulated), f.linear),
             ],
         );
+        harness::push_constants(pc.ctx, pc.cmd, pipeline, &push);
         f.draw_mesh(pc.ctx, pc.cmd);
         pc.end_rendering();
     });

@@ -7,7 +7,8 @@
 //! | [`irradiance`] | `irradiance` | lights, shadows, environment, rho_dt, albedo^mix into UV space; the stretch map with the thickness; the TSM term |
 //! | [`seams`] | `dilate` | fill the empty texels around UV islands so the blurs do not bleed black |
 //! | [`blur_chain`] | `blur{i}_{u,v}` | the stretch-corrected separable Gaussian chain, blurring the stretch map and thickness along (the wide Gaussians on n/2, n/4 textures with `[render] reduced_blur`) |
-//! | [`final_pass`] | `final` | weighted sum, TSM transmission, albedo^(1-mix), specular |
+//! | [`accumulate`] | `accumulate{i}` | after each chain texture: its share of the weighted sum and of the TSM transmission added into one texture-space image (issue 12), so the chain's textures die early |
+//! | [`final_pass`] | `final` | weighted sum (or the accumulated one), TSM transmission, albedo^(1-mix), specular |
 //! | [`dump`] | `dump {name}` | copies of intermediates for `--dump-passes` (tools, not the paper) |
 //! | [`display`] | `display` | an image of the frame through exposure and a tone curve into the target (the viewer, not the paper) |
 //!
@@ -18,6 +19,7 @@
 //! [`FrameInputs`] is everything a pass reads that is not a graph resource: pipelines, samplers,
 //! textures, the mesh buffers and the frame's uniforms.
 
+pub(crate) mod accumulate;
 pub(crate) mod blur_chain;
 pub(crate) mod display;
 pub(crate) mod dump;
@@ -72,6 +74,7 @@ pub(crate) struct Pipelines {
     /// Per translucent-shadow-map format.
     shadow: Vec<(vk::Format, Pipeline)>,
     blur: Pipeline,
+    accumulate: Pipeline,
     dilate: Pipeline,
     /// Per seams setting (conservative raster) and TSM term format.
     uv: Vec<UvPipelines>,
@@ -89,6 +92,7 @@ pub(crate) struct FramePipelines<'r> {
     /// The format `shadow` renders the translucent shadow maps in and `irradiance` the TSM term.
     pub tsm_format: vk::Format,
     pub blur: &'r Pipeline,
+    pub accumulate: &'r Pipeline,
     pub dilate: &'r Pipeline,
     pub final_: &'r Pipeline,
     /// With a display: the display pass's (the final pass then renders RGBA16F).
@@ -103,12 +107,17 @@ impl Pipelines {
         seams: bool,
         tsm_format: vk::Format,
     ) -> Result<Pipelines, HarnessError> {
-        let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 2] =
-            [&|| blur_chain::pipeline(ctx), &|| seams::pipeline(ctx)];
-        let [blur, dilate] = harness::create_all(ctx, makers, Context::destroy_pipeline)?;
+        let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 3] = [
+            &|| blur_chain::pipeline(ctx),
+            &|| accumulate::pipeline(ctx),
+            &|| seams::pipeline(ctx),
+        ];
+        let [blur, accumulate, dilate] =
+            harness::create_all(ctx, makers, Context::destroy_pipeline)?;
         let mut p = Pipelines {
             shadow: Vec::new(),
             blur,
+            accumulate,
             dilate,
             uv: Vec::new(),
             final_: Vec::new(),
@@ -202,6 +211,7 @@ impl Pipelines {
             irradiance: &uv.irradiance,
             tsm_format,
             blur: &self.blur,
+            accumulate: &self.accumulate,
             dilate: &self.dilate,
             final_: &final_.1,
             display,
@@ -209,7 +219,7 @@ impl Pipelines {
     }
 
     pub fn destroy(self, ctx: &Context) {
-        for p in [self.blur, self.dilate] {
+        for p in [self.blur, self.accumulate, self.dilate] {
             ctx.destroy_pipeline(p);
         }
         for uv in self.uv {

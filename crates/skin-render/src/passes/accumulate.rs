@@ -1,0 +1,111 @@
+//! `accumulate{i}` (issue 12): the final pass's diffuse sum built in texture space while the blur
+//! chain runs (`accumulate.comp`). Right after chain texture i is made, one pass adds Gaussian i's
+//! share of what the final pass would sum at each texel q of an n x n RGBA16F image `accumulated`:
+//!
+//! acc(q) += w_i B_i(q) + [tsm] T_i(S_i(q).z) fade_i(q) term.w(q) B_i(term.yz(q))
+//!
+//! (the weighted sum of ch. 14.4.4 and the translucent shadow maps' light of ch. 14.5, as
+//! `final.frag`'s `chain_sum` has them). So texture i and its stretch-and-thickness texture die as
+//! soon as the next step's U pass has read them, and the graph's aliasing reuses their memory; the
+//! final pass samples `accumulated` alone. The first pass also stores in `accumulated.a` the
+//! distance from q to its light-facing (u, v), which the fade of every later Gaussian needs, so the
+//! rendered stretch map dies after the first step too.
+//!
+//! What moves against summing in the final pass: the final pass interpolates the finished sum
+//! bilinearly instead of each factor (the same for the weighted sum, which is linear in the
+//! textures; for the TSM light a product of factors, which differ only where they change within a
+//! texel), and the sum is rounded to f16 once per pass (`tests/render_accumulate.rs` measures both).
+
+use skin_graph::{Handle, Image as GraphImage, ImageInfo, ImageRead, ImageWrite, RenderGraph};
+use skin_shaders::interface::{self as si, AccumulatePush};
+use skin_vk::{Context, Pipeline};
+
+use super::{FrameInputs, RGBA16F};
+use crate::harness::{self, Descriptor, HarnessError};
+
+pub(crate) fn pipeline(ctx: &Context) -> Result<Pipeline, HarnessError> {
+    harness::compute_pipeline(ctx, &si::ACCUMULATE)
+}
+
+/// The accumulation of one frame: what every `accumulate{i}` pass reads besides its chain texture.
+pub(crate) struct Accumulator<'a> {
+    /// Texels per side of the accumulation image (the irradiance's).
+    pub n: u32,
+    /// `(variance mm², weights)` of each Gaussian, as the final pass would weigh them.
+    pub gaussians: &'a [(f32, [f32; 3])],
+    /// Translucent shadow maps on: add the light through thin regions.
+    pub tsm: bool,
+    /// The rendered stretch map (texels per mm), read by the first pass for the distance.
+    pub stretch0: Handle<GraphImage>,
+    /// The irradiance pass's TSM term.
+    pub tsm_term: Handle<GraphImage>,
+    /// The sum so far (`None` before the first pass).
+    pub accumulated: Option<Handle<GraphImage>>,
+}
+
+impl Accumulator<'_> {
+    /// The pass `accumulate{i}`: Gaussian i's share from chain texture `blurred` (any size; read
+    /// at each full-resolution texel's centre) and its stretch-and-thickness texture `stretch`.
+    pub fn add<'r>(
+        &mut self,
+        rg: &mut RenderGraph<'r>,
+        f: FrameInputs<'r>,
+        i: usize,
+        blurred: Handle<GraphImage>,
+        stretch: Handle<GraphImage>,
+    ) {
+        let n = self.n;
+        let init = self.accumulated.is_none();
+        let mut acc = match self.accumulated {
+            Some(h) => h,
+            None => rg.create_image(ImageInfo::new("accumulated", n, n, RGBA16F)),
+        };
+        let (variance, w) = self.gaussians[i];
+        let push = AccumulatePush {
+            weight: [w[0], w[1], w[2], variance],
+            gaussian: i as u32,
+            flags: if init { si::ACCUMULATE_INIT } else { 0 }
+                | if self.tsm { si::ACCUMULATE_TSM } else { 0 },
+        };
+        // What the shader does not read is bound to an image the pass reads anyway (every binding
+        // must hold a valid descriptor), so that the pass keeps nothing else alive.
+        let term = self.tsm.then_some(self.tsm_term);
+        let stretch0 = (init && self.tsm).then_some(self.stretch0);
+
+        let mut pass = rg.add_pass(format!("accumulate{i}"));
+        pass.read(&blurred, ImageRead::SampledCompute)
+            .read(&stretch, ImageRead::SampledCompute);
+        for h in term.iter().chain(&stretch0) {
+            pass.read(h, ImageRead::SampledCompute);
+        }
+        let write = if init {
+            ImageWrite::StorageCompute
+        } else {
+            ImageWrite::StorageReadWriteCompute
+        };
+        pass.write(&mut acc, write);
+        self.accumulated = Some(acc);
+        pass.record(move |pc| {
+            let pipeline = f.pipelines.accumulate;
+            let view = |h: Option<Handle<GraphImage>>, or: Handle<GraphImage>| {
+                pc.image(h.unwrap_or(or)).view
+            };
+            harness::bind(pc.ctx, pc.cmd, pipeline);
+            harness::push_descriptors(
+                pc.ctx,
+                pc.cmd,
+                pipeline,
+                &[
+                    Descriptor::Sampled(pc.image(blurred).view, f.linear),
+                    Descriptor::Sampled(pc.image(stretch).view, f.linear),
+                    Descriptor::Storage(pc.image(acc).view),
+                    Descriptor::Sampled(view(stretch0, stretch), f.nearest),
+                    Descriptor::Sampled(view(term, blurred), f.nearest),
+                    Descriptor::Sampled(f.textures.transmission.view, f.linear),
+                ],
+            );
+            harness::push_constants(pc.ctx, pc.cmd, pipeline, &push);
+            harness::dispatch_2d(pc.ctx, pc.cmd, n, n, 8);
+        });
+    }
+}
