@@ -20,7 +20,7 @@
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 0, binding = 0) uniform sampler2D blurred;      // B_i
 layout(set = 0, binding = 1) uniform sampler2D stretch;      // S_i: z thickness mm, blurred like B_i
-layout(set = 0, binding = 2, rgba16f) uniform image2D acc;   // rgb: the sum so far; a: dist(q) mm
+layout(set = 0, binding = 2, rgba32f) uniform image2D acc;   // rgb: the sum so far; a: dist(q) mm (RGBA32F: see accumulate.rs)
 layout(set = 0, binding = 3) uniform sampler2D stretch0;     // the rendered stretch (xy texels per mm); read by the first pass only
 layout(set = 0, binding = 4) uniform sampler2D tsm_term;     // yz: light-facing (u, v), w: weight (0 = none)
 layout(set = 0, binding = 5) uniform sampler2D transmission; // row i: Gaussian i's weight over t = d / (d + d0)

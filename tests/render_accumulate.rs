@@ -10,15 +10,17 @@
 //! each with `[render] reduced_blur` off and on (its reduced textures are added at the
 //! full-resolution texels' centres, bilinearly, which the final pass then interpolates again).
 //!
-//! What may differ: the sum is rounded to f16 once per accumulation pass (six of them: relative
-//! 2^-11 each at most), and the final pass interpolates the finished sum bilinearly where it
-//! interpolated each factor (exactly the same for the weighted sum, which is linear in the
-//! textures; for the light through thin regions a product of factors, which differ where they
-//! change within a texel, at the edges of the TSM term). Measured as the RMS of the RGB
-//! difference over the RMS of the unaccumulated image, over the pixels whose luminance is above
-//! 1e-3; the bounds are about 2.5x the measured values below.
+//! What may differ: the final pass interpolates the finished sum bilinearly where it interpolated
+//! each factor (exactly the same for the weighted sum, which is linear in the textures; for the
+//! light through thin regions a product of factors, which differ where they change within a
+//! texel, at the edges of the TSM term), and the sum's rounding in its RGBA32F image. Measured as
+//! the RMS of the RGB difference over the RMS of the unaccumulated image, over the pixels whose
+//! luminance is above 1e-3; the bounds are about 2.5x the measured values (next to them below).
 //!
-//! Measured (lavapipe): see the constants' comments.
+//! Why RGBA32F: the same frames with the accumulation image in RGBA16F (rounded once per pass, six
+//! passes) measured 0.0462 % on the head (reduced_blur on: 0.0466 %) and 0.0853 % (0.0860 %) on the
+//! sphere, and the lit plate edge of `render_screen`'s depth-step test came out 0.2 % darker
+//! (0.9967 of the lit value, 0.9988 without accumulation, that test's bound 0.997).
 //!
 //! The graph's memory at the paper's row is asserted too, from the images' sizes.
 
@@ -173,13 +175,14 @@ fn head_scan_accumulated_matches_the_final_pass_sum_and_fits_90_mib() {
     assert_eq!(both.chain_sizes, [1024; 5]);
 
     // Graph images at the paper's row with accumulation (lavapipe's RGBA16 UNORM TSM format, 8
-    // bytes a texel; 16 where a device falls back to RGBA32F): at most five 1024² RGBA16F images
-    // live at once (a chain texture and its stretch, the blur step's temporary pair, the
-    // accumulated sum: 40 MiB), the two translucent shadow maps and the TSM term (3 x 8 MiB) and
-    // one 1024² D32 depth image that the two shadow passes and the final pass share (4 MiB); the
-    // 8 MiB RGBA16F target is imported.
+    // bytes a texel; 16 where a device falls back to RGBA32F): at most four 1024² RGBA16F images
+    // live at once (a chain texture and its stretch, the blur step's temporary pair: 32 MiB), the
+    // accumulated sum (RGBA32F, 16 MiB), the two translucent shadow maps and the TSM term (3 x 8
+    // MiB) and one 1024² D32 depth image that the two shadow passes and the final pass share (4
+    // MiB): 76 MiB, against 140 MiB when the final pass sums the chain. The 8 MiB RGBA16F target
+    // is imported.
     let texels = 1024 * 1024;
-    let expected = 5 * texels * 8 + 3 * texels * both.tsm_texel_bytes + texels * 4;
+    let expected = 4 * texels * 8 + texels * 16 + 3 * texels * both.tsm_texel_bytes + texels * 4;
     assert_eq!(
         both.accumulated_memory.transient_bytes,
         expected,
@@ -218,8 +221,9 @@ fn two_light_sphere_accumulated_matches_with_reduced_blur() {
     );
 }
 
-// Bounds (relative RMS), about 2.5x what was measured (see the module docs).
-const HEAD_RMS: f64 = 1.0;
-const HEAD_REDUCED_RMS: f64 = 1.0;
-const SPHERE_RMS: f64 = 1.0;
-const SPHERE_REDUCED_RMS: f64 = 1.0;
+// Bounds (relative RMS), about 2.5x what was measured (the one-off RGBA32F build before it was
+// kept; rerun after): 0.0054 %, 0.0091 %, 0.0639 %, 0.0637 %.
+const HEAD_RMS: f64 = 0.00015;
+const HEAD_REDUCED_RMS: f64 = 0.00025;
+const SPHERE_RMS: f64 = 0.0016;
+const SPHERE_REDUCED_RMS: f64 = 0.0016;

@@ -343,15 +343,10 @@ fn a_failed_frame_that_needed_new_resources_leaves_the_renderer_usable() {
     // The second light needs one more RGBA16 UNORM image (the shadow maps and the TSM term share
     // that description): the pool hands out the ones it holds by description, so the new one is
     // created for the last transient to ask (tsm_term). Its depth image is not new (skin-graph
-    // aliases it onto the first light's, whose last use is before).
-    for object in [
-        "albedo",
-        "tsm_term",
-        "blur5",
-        "final_depth",
-        "final",
-        "final vs",
-    ] {
+    // aliases it onto the first light's, whose last use is before). Nor are the longer chain's
+    // textures: with the final sum accumulated during the chain (passes/accumulate.rs) each dies
+    // one step after it is made, so six Gaussians need no more images than fewer did.
+    for object in ["albedo", "tsm_term", "final_depth", "final", "final vs"] {
         assert!(
             points.iter().any(|p| p.object == object),
             "no fault point creates {object:?}: {points:#?}"

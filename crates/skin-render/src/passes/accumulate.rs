@@ -1,6 +1,6 @@
 //! `accumulate{i}` (issue 12): the final pass's diffuse sum built in texture space while the blur
 //! chain runs (`accumulate.comp`). Right after chain texture i is made, one pass adds Gaussian i's
-//! share of what the final pass would sum at each texel q of an n x n RGBA16F image `accumulated`:
+//! share of what the final pass would sum at each texel q of an n x n RGBA32F image `accumulated`:
 //!
 //! acc(q) += w_i B_i(q) + [tsm] T_i(S_i(q).z) fade_i(q) term.w(q) B_i(term.yz(q))
 //!
@@ -14,13 +14,16 @@
 //! What moves against summing in the final pass: the final pass interpolates the finished sum
 //! bilinearly instead of each factor (the same for the weighted sum, which is linear in the
 //! textures; for the TSM light a product of factors, which differ only where they change within a
-//! texel), and the sum is rounded to f16 once per pass (`tests/render_accumulate.rs` measures both).
+//! texel), and the sum's rounding (`tests/render_accumulate.rs` measures it). The image is RGBA32F:
+//! in RGBA16F, rounded once per pass, the head scan's frame moved 0.046 % RMS (RGBA32F: 0.0054 %)
+//! and the plate's lit edge of `tests/render_screen.rs` came out 0.2 % darker, outside that test's
+//! bound; RGBA32F costs 8 MiB more at the paper's row (16 MiB for the image instead of 8).
 
 use skin_graph::{Handle, Image as GraphImage, ImageInfo, ImageRead, ImageWrite, RenderGraph};
 use skin_shaders::interface::{self as si, AccumulatePush};
 use skin_vk::{Context, Pipeline};
 
-use super::{FrameInputs, RGBA16F};
+use super::{FrameInputs, RGBA32F};
 use crate::harness::{self, Descriptor, HarnessError};
 
 pub(crate) fn pipeline(ctx: &Context) -> Result<Pipeline, HarnessError> {
@@ -58,14 +61,15 @@ impl Accumulator<'_> {
         let init = self.accumulated.is_none();
         let mut acc = match self.accumulated {
             Some(h) => h,
-            None => rg.create_image(ImageInfo::new("accumulated", n, n, RGBA16F)),
+            None => rg.create_image(ImageInfo::new("accumulated", n, n, RGBA32F)),
         };
         let (variance, w) = self.gaussians[i];
+        let init_flag = if init { si::ACCUMULATE_INIT } else { 0 };
+        let tsm_flag = if self.tsm { si::ACCUMULATE_TSM } else { 0 };
         let push = AccumulatePush {
             weight: [w[0], w[1], w[2], variance],
             gaussian: i as u32,
-            flags: if init { si::ACCUMULATE_INIT } else { 0 }
-                | if self.tsm { si::ACCUMULATE_TSM } else { 0 },
+            flags: init_flag | tsm_flag,
         };
         // What the shader does not read is bound to an image the pass reads anyway (every binding
         // must hold a valid descriptor), so that the pass keeps nothing else alive.
