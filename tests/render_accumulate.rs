@@ -57,7 +57,7 @@ fn image(w: u32, h: u32, data: &[f32]) -> RgbaImage {
 fn render_both(label: &str, scene: &Scene) -> Both {
     let ctx = skin_vk::testing::test_context(label);
     let mut r = Renderer::new(&ctx, scene).unwrap_or_else(|e| panic!("{label}: {e}"));
-    let mut frame = |r: &mut Renderer, f: u32, accumulate: bool, dump_passes: bool| {
+    let frame = |r: &mut Renderer, f: u32, accumulate: bool, dump_passes: bool| {
         r.set_accumulated_final(accumulate);
         let out = r
             .render(

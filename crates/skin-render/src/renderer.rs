@@ -1038,6 +1038,7 @@ impl Renderer {
             vertices: &slot.vertices,
             indices: &res.indices,
             index_count: res.index_count,
+            accumulate: self.accumulate,
         };
         let target_image = target.as_image();
         let mut rg = RenderGraph::new();
@@ -1074,7 +1075,6 @@ impl Renderer {
                 &mut rg,
                 inputs,
                 state,
-                self.accumulate,
                 &target_image,
                 target,
                 display.as_ref(),
@@ -1185,7 +1185,6 @@ fn declare_frame<'r>(
     rg: &mut RenderGraph<'r>,
     f: FrameInputs<'r>,
     state: &FrameState,
-    accumulate: bool,
     target_image: &'r Image,
     target: &FrameTarget,
     display: Option<&FrameDisplay>,
@@ -1202,7 +1201,7 @@ fn declare_frame<'r>(
     } else {
         lit.irradiance
     };
-    let mut acc = accumulate.then(|| Accumulator {
+    let mut acc = f.accumulate.then(|| Accumulator {
         n,
         gaussians: &state.material.gaussians,
         tsm: r.tsm,

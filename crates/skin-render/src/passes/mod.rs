@@ -252,6 +252,8 @@ pub(crate) struct FrameInputs<'r> {
     pub vertices: &'r Buffer,
     pub indices: &'r Buffer,
     pub index_count: u32,
+    /// The final pass's diffuse sum accumulated during the chain ([`accumulate`]).
+    pub accumulate: bool,
 }
 
 impl FrameInputs<'_> {
