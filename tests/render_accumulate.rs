@@ -4,7 +4,7 @@
 //! both ways, under validation + sync validation, on
 //! - the head scan (the default scene: key and back light, translucent shadow maps, stretch and
 //!   seams on) at the paper's row: camera 1024², irradiance 1024, shadow maps 1024;
-//! - the two-light sphere (`skin_tests::two_light_sphere`, TSM, seams and stretch on) at
+//! - the two-light sphere (`skin_tests::TwoLightSphere`, TSM, seams and stretch on) at
 //!   irradiance 256 (about 2 texels/mm, so that `reduced_blur` halves the widest Gaussian),
 //!
 //! each with `[render] reduced_blur` off and on (its reduced textures are added at the
@@ -27,7 +27,7 @@
 use skin_render::cpu_reference::RgbaImage;
 use skin_render::renderer::{FrameOptions, GraphMemory, Renderer};
 use skin_render::Scene;
-use skin_tests::{luminance, two_light_sphere};
+use skin_tests::{luminance, TwoLightSphere};
 
 const MIB: u64 = 1024 * 1024;
 
@@ -156,13 +156,13 @@ fn head(reduced: bool) -> Scene {
 }
 
 fn sphere(reduced: bool) -> Scene {
-    let mut s = two_light_sphere(
-        192,
-        "tsm = true\nseams = true\nstretch = true",
-        "accumulate.toml",
-    );
-    s.render.irradiance_size = 256;
-    s.render.shadow_size = 256;
+    let mut s = TwoLightSphere {
+        size: 192,
+        map_size: 256,
+        render: "tsm = true\nseams = true\nstretch = true",
+        ..Default::default()
+    }
+    .scene("accumulate.toml");
     s.render.reduced_blur = reduced;
     s
 }
