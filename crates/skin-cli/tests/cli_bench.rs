@@ -20,15 +20,18 @@ fn f(v: &Value, key: &str) -> f64 {
 
 /// Passes of one frame of the default scene (renderer.rs module docs): a TSM per light,
 /// irradiance (with the stretch map), dilate (seams on), U/V blurs for Gaussians 2..6 of d'Eon's
-/// six-Gaussian skin (the stretch map blurred along), final.
+/// six-Gaussian skin (the stretch map blurred along), each chain texture's `accumulate{i}`, final.
 fn expected_passes(lights: usize) -> Vec<String> {
     let mut p: Vec<String> = (0..lights).map(|i| format!("tsm{i}")).collect();
-    for s in ["irradiance", "dilate"] {
+    for s in ["irradiance", "dilate", "accumulate0"] {
         p.push(s.into());
     }
+    // Each chain texture's share of the final sum is accumulated right after it is made
+    // (skin-render passes/accumulate.rs).
     for i in 1..=5 {
         p.push(format!("blur{i}_u"));
         p.push(format!("blur{i}_v"));
+        p.push(format!("accumulate{i}"));
     }
     p.push("final".into());
     p
