@@ -120,7 +120,7 @@ fn more_gaussians_are_never_worse() {
             &reference,
         );
         let rmse: Vec<f64> = r.iter().map(|r| r.metrics.rmse).collect();
-        // Measured (4, 6, 8), TSM off: 0.023088, 0.022619, 0.022413; TSM on: 0.020468, 0.020764,
+        // Measured (4, 6, 8), TSM off: 0.023088, 0.022619, 0.022413; TSM on: 0.020468, 0.020765,
         // 0.020874, i.e. +1.45 % and +0.53 %: the error is then mostly the ear, lit from behind,
         // where the TSM's thickness along the light ray exceeds the flap's (skin-accuracy README),
         // and that part does not shrink with more Gaussians. "Never worse" within 1 % without TSM
