@@ -23,21 +23,40 @@ vec2 shadow_coord(Light l, vec3 p, out bool inside) {
     return ndc.xy * 0.5 + 0.5;
 }
 
+// Slope-scaled shadow bias (issue 9). Across the 3x3 taps, one shadow texel w apart, a surface at
+// incidence theta to the light changes its distance from the light by w tan(theta) per texel, which
+// at grazing incidence outgrows any constant bias (shadow acne: dark bands where the light grazes,
+// along the terminators and the contours of the eyelids, nose and lips). So the bias grows by
+// SHADOW_SLOPE_TEXELS w tan(theta), tan clamped at SHADOW_MAX_SLOPE (84 degrees) so that the bias
+// stays bounded where N.L -> 0. Measured against exact ray casts on the head scan's irradiance
+// (crates/skin-reference/examples/shadows.rs, both lights, 2048² maps): texels falsely shadowed
+// (losing > 10 % of their direct light) 2258 -> 1264, at geometric cos < 0.1 1083 -> 303; texels
+// that should be in shadow but gain light 5594 -> 5641. A slope factor of 2 (key light alone: 937
+// falsely shadowed against 1016 at 1, from 2115) lets 243 more texels leak instead of 51.
+const float SHADOW_SLOPE_TEXELS = 1.0;
+const float SHADOW_MAX_SLOPE = 10.0;
+
 // 3x3 percentage-closer filter on the TSM's stored distance (z, tsm_distance). 1 = lit. The lookup point is pushed
-// off the surface along the geometric normal by 1.5 shadow texels (normal-offset shadows), which with
-// the constant bias keeps grazing-angle acne away without detaching contact shadows.
+// off the surface along the geometric normal by 1.5 shadow texels (normal-offset shadows: on a plane
+// a bias of 1.5 w / cos(theta) along the light), with the constant bias (shadow.x) plus the slope-scaled
+// one above against acne, without detaching contact shadows.
 float shadow_factor(Light l, sampler2D tsm, vec3 p, vec3 geometric_normal) {
     if (l.shadow.y < 0.5) return 1.0;
-    vec3 q = p + normalize(geometric_normal) * (1.5 * l.shadow.w);
+    vec3 ng = normalize(geometric_normal);
+    vec3 to_light = l.position_kind.w > 0.5 ? normalize(l.position_kind.xyz) : normalize(l.position_kind.xyz - p);
+    float c = abs(dot(ng, to_light));
+    float tan_theta = min(sqrt(max(1.0 - c * c, 0.0)) / max(c, 1e-4), SHADOW_MAX_SLOPE);
+    vec3 q = p + ng * (1.5 * l.shadow.w);
     bool inside;
     vec2 sc = shadow_coord(l, q, inside);
     if (!inside) return 1.0;
     float own = light_distance(l, q);
+    float bias = l.shadow.x + SHADOW_SLOPE_TEXELS * tan_theta * l.shadow.w;
     float lit = 0.0;
     for (int y = -1; y <= 1; ++y)
         for (int x = -1; x <= 1; ++x) {
             vec4 t = texture(tsm, sc + vec2(x, y) * l.shadow.z);
-            lit += (t.w < 0.5 || own <= tsm_distance(l, t) + l.shadow.x) ? 1.0 : 0.0;
+            lit += (t.w < 0.5 || own <= tsm_distance(l, t) + bias) ? 1.0 : 0.0;
         }
     return lit / 9.0;
 }

@@ -406,7 +406,8 @@ fn light_uniform(light: &Light, centre: Vec3, radius: f32, shadow_size: u32) -> 
         radiance: [radiance[0], radiance[1], radiance[2], 0.0],
         view_proj: view_proj.to_cols_array_2d(),
         // Bias: a couple of shadow-map texels plus a fixed 0.25 mm against acne on curved skin; the
-        // shader also offsets the lookup along the normal by 1.5 texels (w).
+        // shader also offsets the lookup along the normal by 1.5 texels (w) and adds w tan(theta)
+        // (lighting.glsl, shadow_factor).
         shadow: [
             2.0 * texel_mm + 0.25,
             1.0,
