@@ -5,8 +5,9 @@
 // - the stretch map (ch. 14.4.2): texels per mm along U and V, from the derivatives of the world
 //   position across texels, with the thickness through the object beside it, so that the chain
 //   blurs both along with the irradiance;
-// - the translucent-shadow-map term (ch. 14.5.1): thickness from the nearest light-facing surface,
-//   that surface's (u, v), and how far this surface faces away from the light.
+// - the translucent-shadow-map term (ch. 14.5.1): thickness from the nearest light-facing surface
+//   (along this surface's normal: the light's path through the object times -N.L), that surface's
+//   (u, v), and how far this surface faces away from the light.
 #include "frame.glsl"
 #include "lighting.glsl"
 layout(set = 0, binding = 1) uniform sampler2D tsm[MAX_LIGHTS];
@@ -51,7 +52,8 @@ void main() {
         // faces the light, it is itself the light-facing surface and the local blur already counts
         // all of it (otherwise the TSM's quantised (u, v) and depth add a noisy second copy, and a
         // directly lit point's zero thickness would hide another light's transmission).
-        float away = smoothstep(0.0, 0.1, -dot(normalize(world_normal), to_light));
+        float exit_cos = -dot(normalize(world_normal), to_light);
+        float away = smoothstep(0.0, 0.1, exit_cos);
         if (frame.flags.x > 0.5 && l.shadow.y > 0.5 && away > 0.0) {
             bool inside;
             vec2 sc = shadow_coord(l, world_pos, inside);
@@ -61,7 +63,11 @@ void main() {
             // the eyelid, or this surface itself at a grazing angle). No light crossed the object to
             // get here. Clamped to 0 instead, it gave every Gaussian a weight of 1 at a far (u, v):
             // the whole diffuse light of another surface, as specks along the terminators.
-            float d = light_distance(l, world_pos) - tsm_distance(l, t);
+            // The slab law T(rho; d) wants the thickness along the normal, the TSM gives the length
+            // of the light's path through the object: for a slab whose faces are parallel, the path
+            // times the cosine at this (exit) face, d = path (-N.L) (the reference's depth along the
+            // receiving point's normal, skin-reference README "Light through thin regions").
+            float d = (light_distance(l, world_pos) - tsm_distance(l, t)) * exit_cos;
             if (inside && t.w > 0.5 && d > 0.0 && d < thickness) { thickness = d; far_uv = t.xy; facing = away; }
         }
     }

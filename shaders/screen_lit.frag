@@ -59,7 +59,7 @@ void main() {
 
         // Thin regions: only a surface facing away from the light receives light through the object.
         // The light enters the light-facing surface at cos = -N.L (the two faces of a slab are
-        // parallel), and crosses d = (distance of this point from the light) - (the shadow map's
+        // parallel), and crosses a path of (distance of this point from the light) - (the shadow map's
         // distance of the light-facing surface), looked up 1.5 shadow texels inside the surface so
         // that a grazing lookup does not find this surface itself. d <= 0 means the nearest surface
         // to the light is no nearer than this point: no light crossed the object to get here.
@@ -68,7 +68,9 @@ void main() {
             bool inside;
             vec2 sc = shadow_coord(l, world_pos - ng * (1.5 * l.shadow.w), inside);
             vec4 t = texture(tsm[i], sc);
-            float d = light_distance(l, world_pos) - tsm_distance(l, t);
+            // Along the normal, as the slab law wants it: the light's path times the exit cosine
+            // (irradiance.frag).
+            float d = (light_distance(l, world_pos) - tsm_distance(l, t)) * entry;
             if (inside && t.w > 0.5 && d > 0.0) {
                 float entry_energy = specular ? rho_dt(rho_dt_table, entry, m, rho_s) : 1.0;
                 through += e * (entry * entry_energy) * thin_region_transmittance(d);

@@ -10,6 +10,8 @@
 //! - With TSM off the front is black.
 //! - The procedural head's ear flap (a curved 3 mm flap, not a slab) lit from behind shows the
 //!   slab law's colour at the thickness the translucent shadow map measured.
+//! - The thickness is the slab's, along the normal, not the light's oblique path through it: a
+//!   slab lit from behind at 0 and 50 degrees reads its own thickness and shows E cos T_total(d) / pi.
 //! - The shadow maps and the TSM term in RGBA16 UNORM (issue 12, memory) against RGBA32F, their
 //!   format before: the back-lit slab and the head lit from the front and from behind render the
 //!   same to well under 0.5 % RMS, with 8 bytes less per shadow map and irradiance texel.
@@ -173,6 +175,79 @@ fn back_lit_slab_follows_the_slab_law() {
     );
 }
 
+/// Issue 9: the slab law T(rho; d) wants the thickness along the normal; the translucent shadow map
+/// measures the light's path through the object, d / cos(alpha) for a slab lit at alpha. A 2 mm
+/// skin2 slab lit only from behind at alpha = 0 and 50 degrees (the path 2 and 3.11 mm) reads
+/// 2 mm at the front face's centre (tsm_term), and its front shows the far face's irradiance
+/// E cos(alpha) times T_total(2 mm) / pi, the multipole slab's closed form.
+#[test]
+fn oblique_back_light_reads_the_slab_thickness() {
+    let d = 2.0f64;
+    for alpha_deg in [0.0f64, 50.0] {
+        let a = alpha_deg.to_radians();
+        let label = format!("tsm_oblique_{alpha_deg}");
+        let text = back_lit_slab_toml("skin2", d as f32, E0, "irradiance_size = 256").replace(
+            "direction = [0.0, 0.0, 1.0]",
+            &format!("direction = [{:.6}, 0.0, {:.6}]", a.sin(), a.cos()),
+        );
+        let s = scene(&text, Path::new("."), &label);
+        let r = render(&label, &s, &[0]);
+        let out = &r.frames[0];
+        // The front face's centre: uv (0.24, 0.56) (`Mesh::slab`), texture row 1 - v.
+        let term = dump(out, "tsm_term");
+        let (tx, ty) = (
+            (0.24 * term.width as f64) as usize,
+            ((1.0 - 0.56) * term.height as f64) as usize,
+        );
+        let read = term.get(tx, ty)[0] as f64;
+        let img = final_image(out);
+        let (mut sum, mut n) = ([0.0f64; 3], 0.0);
+        for y in 48..80 {
+            for x in 48..80 {
+                let c = img.get(x, y);
+                for k in 0..3 {
+                    sum[k] += c[k] as f64;
+                }
+                n += 1.0;
+            }
+        }
+        let radiance = sum.map(|s| s / n);
+        let want = skin2_slab_total(d).map(|t| E0 * a.cos() * t / PI);
+        let path = skin2_slab_total(d / a.cos()).map(|t| E0 * a.cos() * t / PI);
+        eprintln!(
+            "oblique, {alpha_deg} degrees: thickness read {read:.4} mm (slab {d}, path {:.3}); front \
+             {radiance:.5?}, E cos T_total(d) / pi {want:.5?}, at the path's length {path:.5?}",
+            d / a.cos()
+        );
+        // Measured 2.0005 mm at 0 and 2.0447 at 50 degrees (the path read 3.11 mm before issue 9's
+        // fix): bound 2.7x.
+        assert!(
+            (read - d).abs() < 0.12,
+            "{alpha_deg} degrees: thickness {read} mm, slab {d} mm"
+        );
+        for c in 0..3 {
+            let e = radiance[c] / want[c] - 1.0;
+            eprintln!(
+                "oblique, {alpha_deg} degrees, channel {c}: {:+.2} %",
+                100.0 * e
+            );
+            // Measured at most 0.52 % (0 degrees) and 0.29 % (50 degrees); at the path's length the
+            // slab law would give 24 to 64 % less at 50 degrees.
+            assert!(
+                e.abs() < 0.015,
+                "{alpha_deg} degrees, channel {c}: {} vs {} ({:+.2} %)",
+                radiance[c],
+                want[c],
+                100.0 * e
+            );
+            if alpha_deg > 0.0 {
+                // The path's length is told apart: T_total(3.11 mm) is far below T_total(2 mm).
+                assert!((path[c] / want[c] - 1.0).abs() > 0.1, "channel {c}");
+            }
+        }
+    }
+}
+
 /// The far (u, v) the irradiance pass hands the final pass is the TSM texel's own value to the
 /// TSM term's RGBA16 UNORM step: the nearest multiple of 1/65535, 1/128 of a texel at 512 and 1/16
 /// at 4096 (issue 13 item 20: RGBA16F rounded it by 2^-11, half a texel at 1024 and two at 4096).
@@ -279,8 +354,10 @@ fn skin1_slab_total(d: f64) -> [f64; 3] {
 /// thick, tilted 30 degrees back), lit only from behind (light travelling +z, so only the flap's
 /// inner face is lit), seen face-on from outside, white albedo, skin1. At the outer face's pole
 /// the light crossed the chord of the ellipsoid along +z, 5.83 mm (analytic: the flap's semi-axes
-/// 15 and 1.5 mm and the 30 degree tilt), so the pole shows the colour of the slab law at the
-/// thickness the translucent shadow map measured there.
+/// 15 and 1.5 mm and the 30 degree tilt), which the pole's normal meets at cos = sin 30 degrees: the
+/// thickness along the normal, the slab law's d, is 5.83 / 2 = 2.915 mm (issue 9; the flap is 3 mm
+/// at its middle), and the pole shows the colour of the slab law at the thickness the translucent
+/// shadow map measured there.
 #[test]
 fn ear_flap_shows_the_slab_law_colour() {
     let tilt = 30f64.to_radians();
@@ -349,9 +426,9 @@ fn ear_flap_shows_the_slab_law_colour() {
         ((1.0 - 0.875) * term.height as f64) as usize,
     );
     let d = term.get(tx, ty)[0] as f64;
-    eprintln!("ear: thickness at the outer pole {d:.3} mm (chord 5.83 mm)");
-    // Measured 5.801 mm (0.029 off the chord): bound 2.8x (was 0.1 mm).
-    assert!((d - 5.83).abs() < 0.08, "TSM thickness {d} mm at the pole");
+    eprintln!("ear: thickness at the outer pole {d:.3} mm (chord 5.83 mm x cos 60 = 2.915 mm)");
+    // Measured 2.898 mm (0.017 off): bound 2.9x. Along the light ray it read 5.801 (the chord).
+    assert!((d - 2.915).abs() < 0.05, "TSM thickness {d} mm at the pole");
 
     let cam = &s.camera;
     let p = project(cam, glam::Vec3::from(pole.map(|x| x as f32))).unwrap();
@@ -391,9 +468,10 @@ fn ear_flap_shows_the_slab_law_colour() {
         "irradiance {e_in} where the light entered"
     );
     // The colour as ratios to red: green / red and blue / red, rendered against the slab law
-    // (measured +6.6 % and +10 %: the thickness is blurred per Gaussian over a curved flap, not a
-    // slab) and the semi-infinite model (+63 % and 23x).
-    for (c, limit) in [(1, 0.15), (2, 0.25)] {
+    // (measured +0.7 % and +2.3 %: the thickness is blurred per Gaussian over a curved flap, not a
+    // slab; +6.6 % and +10 % when the thickness was the light's path) and the semi-infinite model
+    // (-43 % and +4.6 %).
+    for (c, limit) in [(1, 0.02), (2, 0.06)] {
         let (got, slab, semi) = (
             radiance[c] / radiance[0],
             predicted[c] / predicted[0],
@@ -409,13 +487,20 @@ fn ear_flap_shows_the_slab_law_colour() {
             (got / slab - 1.0).abs() < limit,
             "channel {c} / red: {got} vs {slab}"
         );
-        assert!(semi / slab - 1.0 > 0.5, "the laws differ: {semi} vs {slab}");
+        // The laws are told apart in green (semi-infinite -43 %); in blue they agree to 4.6 % at
+        // this thickness.
+        if c == 1 {
+            assert!(
+                (semi / slab - 1.0).abs() > 0.3,
+                "the laws differ: {semi} vs {slab}"
+            );
+        }
     }
     // The red radiance against E T_total(d) / pi with the irradiance where the light entered:
-    // measured +4.5 %.
+    // measured -2.1 % (+4.5 % with the path's length).
     let e = radiance[0] / predicted[0] - 1.0;
     assert!(
-        e.abs() < 0.1,
+        e.abs() < 0.05,
         "red: {} vs {} ({:+.1} %)",
         radiance[0],
         predicted[0],
