@@ -66,8 +66,14 @@ void main() {
             // The slab law T(rho; d) wants the thickness along the normal, the TSM gives the length
             // of the light's path through the object: for a slab whose faces are parallel, the path
             // times the cosine at this (exit) face, d = path (-N.L) (the reference's depth along the
-            // receiving point's normal, skin-reference README "Light through thin regions").
-            float d = (light_distance(l, world_pos) - tsm_distance(l, t)) * exit_cos;
+            // receiving point's normal, skin-reference README "Light through thin regions"). Where
+            // this face grazes the light (-N.L < 0.1) the path is a sliver past a silhouette, not a
+            // slab (the reference's far-side test fails there: the two normals do not point apart,
+            // and it sums R at the 3D distance, the path), so the path is kept, blended to the
+            // slab's thickness by -N.L = 0.3 (without it, path (-N.L) -> 0 at the terminator made
+            // 861 pixels of the head scan over 2x brighter, tests/render_head_tsm.rs).
+            float slab = mix(1.0, exit_cos, smoothstep(0.1, 0.3, exit_cos));
+            float d = (light_distance(l, world_pos) - tsm_distance(l, t)) * slab;
             if (inside && t.w > 0.5 && d > 0.0 && d < thickness) { thickness = d; far_uv = t.xy; facing = away; }
         }
     }

@@ -68,9 +68,9 @@ void main() {
             bool inside;
             vec2 sc = shadow_coord(l, world_pos - ng * (1.5 * l.shadow.w), inside);
             vec4 t = texture(tsm[i], sc);
-            // Along the normal, as the slab law wants it: the light's path times the exit cosine
-            // (irradiance.frag).
-            float d = (light_distance(l, world_pos) - tsm_distance(l, t)) * entry;
+            // Along the normal, as the slab law wants it: the light's path times the exit cosine,
+            // the path kept where this face grazes the light (irradiance.frag).
+            float d = (light_distance(l, world_pos) - tsm_distance(l, t)) * mix(1.0, entry, smoothstep(0.1, 0.3, entry));
             if (inside && t.w > 0.5 && d > 0.0) {
                 float entry_energy = specular ? rho_dt(rho_dt_table, entry, m, rho_s) : 1.0;
                 through += e * (entry * entry_energy) * thin_region_transmittance(d);
