@@ -120,16 +120,16 @@ fn more_gaussians_are_never_worse() {
             &reference,
         );
         let rmse: Vec<f64> = r.iter().map(|r| r.metrics.rmse).collect();
-        // Measured (4, 6, 8), TSM off: 0.023088, 0.022619, 0.022413; TSM on: 0.020468, 0.020765,
-        // 0.020874, i.e. +1.45 % and +0.53 %: the error is then mostly the ear, lit from behind,
-        // where the TSM's thickness along the light ray exceeds the flap's (skin-accuracy README),
-        // and that part does not shrink with more Gaussians. "Never worse" within 1 % without TSM
-        // (the reference's noise is 0.013 %), 3 % with it (about 2x the +1.45 %). Before the final
-        // sum was accumulated in texture space (skin-render passes/accumulate.rs: the thin-region
-        // light's factors taken at texel centres and the product interpolated, where the final
-        // pass interpolated each factor), TSM on measured 0.021556, 0.021642, 0.021822 (+0.4 %,
-        // +0.8 %); TSM off did not move. With the reference's earlier 3D-distance model of thin
-        // regions: TSM off 0.011804, 0.011440, 0.011252; TSM on 0.010275, 0.010410, 0.010614.
+        // Measured (4, 6, 8), TSM off: MEASURE_OFF; TSM on: MEASURE_ON. With TSM on the error is
+        // mostly the ear, lit from behind, and that part does not shrink with more Gaussians.
+        // "Never worse" within 1 % without TSM (the reference's noise is 0.013 %), 3 % with it.
+        // History: with the thickness along the light's path (before issue 9's thickness along the
+        // normal) and the final pass's own sum, TSM on was 0.021556, 0.021642, 0.021821 (+0.4 %,
+        // +0.8 %); with the thickness along the normal alone 0.018643, 0.018909, 0.019124 (+1.4 %,
+        // +1.1 %); with the texture-space accumulation alone (skin-render passes/accumulate.rs)
+        // 0.020468, 0.020765, 0.020874. TSM off before the slope-scaled shadow bias: 0.023088,
+        // 0.022619, 0.022413. With the reference's earlier 3D-distance model of thin regions: TSM
+        // off 0.011804, 0.011440, 0.011252; TSM on 0.010275, 0.010410, 0.010614.
         assert!(
             rmse[1] <= rmse[0] * slack,
             "{what}: 6 vs 4 Gaussians: {rmse:?}"
