@@ -69,7 +69,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let base = scene.mesh.build()?;
     let mesh = scene.mesh_for_frame(&base, 0)?;
     let radius = mesh.bounds().radius();
-    let shading = Shading::new(&scene, &material, radius)?;
+    let shading = Shading::new(&scene, &material, &mesh, radius)?;
     let surface = Surface::new(mesh);
     let (w, h, gpu) = skin_io::read_exr_rgba(&exr)?;
     if w != h {
