@@ -15,7 +15,7 @@
 //! light through thin regions a product of factors, which differ where they change within a
 //! texel, at the edges of the TSM term), and the sum's rounding in its RGBA32F image. Measured as
 //! the RMS of the RGB difference over the RMS of the unaccumulated image, over the pixels whose
-//! luminance is above 1e-3; the bounds are about 2.5x the measured values (next to them below).
+//! luminance is above 1e-3; the bounds are next to the measured values below.
 //!
 //! Why RGBA32F: the same frames with the accumulation image in RGBA16F (rounded once per pass, six
 //! passes) measured 0.0462 % on the head (reduced_blur on: 0.0466 %) and 0.0853 % (0.0860 %) on the
@@ -40,18 +40,6 @@ struct Both {
     /// Sides of the chain textures `blur1`, `blur2`, ... (from a third frame's dumps).
     chain_sizes: Vec<u32>,
     tsm_texel_bytes: u64,
-}
-
-fn image(w: u32, h: u32, data: &[f32]) -> RgbaImage {
-    assert_eq!(data.len(), (w * h * 4) as usize);
-    RgbaImage {
-        width: w as usize,
-        height: h as usize,
-        data: data
-            .chunks_exact(4)
-            .map(|c| [c[0], c[1], c[2], c[3]])
-            .collect(),
-    }
 }
 
 fn render_both(label: &str, scene: &Scene) -> Both {
@@ -85,8 +73,8 @@ fn render_both(label: &str, scene: &Scene) -> Both {
     ctx.finish()
         .unwrap_or_else(|e| panic!("{label}: validation messages or leaks: {e}"));
     Both {
-        summed: image(summed.width, summed.height, &summed.image),
-        accumulated: image(accumulated.width, accumulated.height, &accumulated.image),
+        summed: skin_tests::final_image(&summed),
+        accumulated: skin_tests::final_image(&accumulated),
         summed_memory,
         accumulated_memory,
         chain_sizes: chain_sizes.into_iter().map(|(_, w)| w).collect(),
@@ -221,9 +209,16 @@ fn two_light_sphere_accumulated_matches_with_reduced_blur() {
     );
 }
 
-// Bounds (relative RMS), about 2.5x what was measured (the one-off RGBA32F build before it was
-// kept; rerun after): 0.0054 %, 0.0091 %, 0.0639 %, 0.0637 %.
-const HEAD_RMS: f64 = 0.00015;
-const HEAD_REDUCED_RMS: f64 = 0.00025;
-const SPHERE_RMS: f64 = 0.0016;
-const SPHERE_REDUCED_RMS: f64 = 0.0016;
+// Bounds (relative RMS). Measured with the TSM's thickness along the normal (issue 9, 2026-12-24):
+// head 0.0701 %, reduced 0.0694 %; sphere 0.3231 %, reduced 0.3178 %. Before it (the thickness
+// along the light's path, thicker, so much less light through thin regions): 0.0054 %, 0.0091 %,
+// 0.0639 %, 0.0637 %. The difference is the thin-region light's interpolation (see the module
+// docs), so it grew with that light, 5x to 13x. Which of the two is nearer the truth: with the
+// accumulation the ordering tests' skin1 head scan with TSM on measures RMSE 0.016783 against the
+// reference at 6 Gaussians, with the final pass's own sum 0.018909 (crates/skin-accuracy
+// tests/ordering.rs). The head's bounds are 2.5x the measured; the sphere's are the issue's
+// 0.5 % (1.55x the measured: 2.5x would exceed what issue 12 allows an approximated step).
+const HEAD_RMS: f64 = 0.00175;
+const HEAD_REDUCED_RMS: f64 = 0.00175;
+const SPHERE_RMS: f64 = 0.005;
+const SPHERE_REDUCED_RMS: f64 = 0.005;

@@ -1,7 +1,7 @@
 //! `[render] reduced_blur` against the full-resolution chain (issue 12): the wide Gaussians of the
 //! blur chain kept on n/2 and n/4 textures (`crates/skin-render/src/passes/blur_chain.rs`) must
 //! leave the lit image within 0.5 % RMS of the frame whose every chain texture is n x n (the
-//! issue's bound); the tolerances below are tighter, about 2.8x what is measured.
+//! issue's bound); the tolerances below are tighter, about 2.6x what is measured.
 //!
 //! The default scene (the head scan, two lights, translucent shadow maps, stretch and seams on) at
 //! the paper's row (irradiance 1024, shadow 1024), rendered twice, reduced and full. Measured over
@@ -12,8 +12,13 @@
 //! head's mean density at 1024 is 1.53 texels/mm, so only blur5, sqrt(7.41 - 0.0064) = 2.72 mm,
 //! spans the 1.5 texels of a 512² grid that a halving needs).
 //!
-//! Measured: chain sizes 1024, 1024, 1024, 1024, 512; relative RMS 0.0364 % with specular off,
-//! 0.0123 % with it on (limits 0.1 % and 0.035 %).
+//! Measured (2026-12-24, with the final sum accumulated in texture space and the TSM's thickness
+//! along the normal): chain sizes 1024, 1024, 1024, 1024, 512; relative RMS 0.1176 % with specular
+//! off, 0.0378 % with it on (limits 0.3 % and 0.1 %). The difference image is brightest at the ear
+//! and along the eyelids and the nose: the light through thin regions, which the thickness along the
+//! normal (thinner than the light's path) made 2.5x larger there and which the widest Gaussians,
+//! the reduced ones, carry most. Before (accumulated, thickness along the path) 0.0457 % and
+//! 0.0154 %; before the accumulation 0.0364 % and 0.0123 %.
 //! On failure the reference, the test and their difference (x50) are written as PNGs.
 
 use skin_render::cpu_reference::RgbaImage;
@@ -130,10 +135,10 @@ fn check(specular: bool, bound: f64) {
 
 #[test]
 fn reduced_chain_diffuse_within_bound_of_full_resolution() {
-    check(false, 0.001);
+    check(false, 0.003);
 }
 
 #[test]
 fn reduced_chain_lit_image_within_bound_of_full_resolution() {
-    check(true, 0.00035);
+    check(true, 0.001);
 }

@@ -20,7 +20,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use skin_profile::{Boundary, Medium, Slab};
-use skin_render::cpu_reference::tsm_transmittance;
+use skin_render::cpu_reference::{tsm_transmittance, RgbaImage};
 use skin_render::formats::{TSM_FALLBACK, TSM_FORMAT};
 use skin_render::renderer::{FrameOptions, GraphMemory, Renderer};
 use skin_tests::{back_lit_slab_toml, dump, final_image, project, render, scene};
@@ -34,7 +34,15 @@ fn front_radiance(preset: &str, thickness: f32, tsm: bool) -> ([f64; 3], Vec<(f3
     let text = back_lit_slab_toml(preset, thickness, E0, &render_settings);
     let s = scene(&text, Path::new("."), &label);
     let r = render(&label, &s, &[0]);
-    let img = final_image(&r.frames[0]);
+    (
+        central_mean(&final_image(&r.frames[0])),
+        r.material.gaussians,
+    )
+}
+
+/// Mean radiance over the central quarter (pixels 48..80 on both axes) of the back-lit slab's 128²
+/// image (skin_tests::back_lit_slab_toml): its front face, away from the edges.
+fn central_mean(img: &RgbaImage) -> [f64; 3] {
     let (mut sum, mut n) = ([0.0f64; 3], 0.0);
     for y in 48..80 {
         for x in 48..80 {
@@ -45,7 +53,7 @@ fn front_radiance(preset: &str, thickness: f32, tsm: bool) -> ([f64; 3], Vec<(f3
             n += 1.0;
         }
     }
-    (sum.map(|s| s / n), r.material.gaussians)
+    sum.map(|s| s / n)
 }
 
 #[test]
@@ -200,18 +208,7 @@ fn oblique_back_light_reads_the_slab_thickness() {
             ((1.0 - 0.56) * term.height as f64) as usize,
         );
         let read = term.get(tx, ty)[0] as f64;
-        let img = final_image(out);
-        let (mut sum, mut n) = ([0.0f64; 3], 0.0);
-        for y in 48..80 {
-            for x in 48..80 {
-                let c = img.get(x, y);
-                for k in 0..3 {
-                    sum[k] += c[k] as f64;
-                }
-                n += 1.0;
-            }
-        }
-        let radiance = sum.map(|s| s / n);
+        let radiance = central_mean(&final_image(out));
         let want = skin2_slab_total(d).map(|t| E0 * a.cos() * t / PI);
         let path = skin2_slab_total(d / a.cos()).map(|t| E0 * a.cos() * t / PI);
         eprintln!(
