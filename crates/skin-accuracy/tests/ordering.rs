@@ -120,7 +120,8 @@ fn more_gaussians_are_never_worse() {
             &reference,
         );
         let rmse: Vec<f64> = r.iter().map(|r| r.metrics.rmse).collect();
-        // Measured (4, 6, 8), TSM off: MEASURE_OFF; TSM on: MEASURE_ON. With TSM on the error is
+        // Measured (4, 6, 8), TSM off: 0.022909, 0.022441, 0.022240; TSM on: 0.017199, 0.016783,
+        // 0.017042 (-2.4 %, +1.5 %; the thickness along the normal and the accumulated sum both in). With TSM on the error is
         // mostly the ear, lit from behind, and that part does not shrink with more Gaussians.
         // "Never worse" within 1 % without TSM (the reference's noise is 0.013 %), 3 % with it.
         // History: with the thickness along the light's path (before issue 9's thickness along the
@@ -242,10 +243,10 @@ fn seam_handling_beats_none_on_the_head_scan() {
         "seams: over the {n} pixels they change: RMSE on {:.6}, off {:.6}",
         m_on.rmse, m_off.rmse
     );
-    // Measured at 96 x 96: 24 pixels, RMSE 0.012765 on vs 0.012826 off (over all lit pixels
-    // 0.004897 vs 0.004898; 27 pixels, 0.012635 vs 0.012702 on the main of 2026-12-16, before the
-    // seam dilation became a per-mesh index map): this UV layout's islands are well padded, so
-    // seams matter little.
+    // Measured at 96 x 96: 26 pixels, RMSE 0.011582 on vs 0.011640 off (over all lit pixels
+    // 0.004862 vs 0.004863; 24 pixels, 0.012765 vs 0.012826 before issue 9's slope-scaled shadow
+    // bias; 27 pixels, 0.012635 vs 0.012702 on the main of 2026-12-16): this UV layout's islands
+    // are well padded, so seams matter little.
     assert!(
         n >= 10,
         "seam handling should change some pixels here ({n})"
@@ -290,12 +291,14 @@ fn tsm_beats_none_on_a_back_lit_ear_and_keeps_a_front_lit_face() {
     );
     let both = on_off(Change::Tsm, "TSM on", "TSM off");
     let (on, off) = on_off_rmse(&rows("tsm ear", &ear, &both));
-    // Measured 0.017260 vs 0.018150 (ratio 0.951): the real-time ear is darker than the reference
-    // either way (skin-reference README, "Thin regions").
-    assert!(on < 0.97 * off, "back-lit ear: TSM on {on} vs off {off}");
+    // Measured 0.014577 vs 0.018112 (ratio 0.805; 0.017260 vs 0.018150, ratio 0.951, before issue
+    // 9's thickness along the normal and issue 12's accumulated sum): the real-time ear is darker
+    // than the reference either way (skin-reference README, "Thin regions"). Asserted at half the
+    // measured gain.
+    assert!(on < 0.90 * off, "back-lit ear: TSM on {on} vs off {off}");
 
     // The same ear of a physical material (skin1): the reference carries the light through it by
-    // the slab law, as the real-time TSM does (at the TSM's thickness along the light ray).
+    // the slab law, as the real-time TSM does (at the TSM's thickness along the normal).
     let mut ear_skin1 = ear.clone();
     ear_skin1.material.profile = skin_render::material::ProfileSource::Preset {
         name: "skin1".into(),
@@ -304,10 +307,11 @@ fn tsm_beats_none_on_a_back_lit_ear_and_keeps_a_front_lit_face() {
     ear_skin1.label = "procedural head, back-lit ear, skin1".into();
     let (on, off) = on_off_rmse(&rows("tsm ear skin1", &ear_skin1, &both));
     eprintln!("back-lit ear, skin1: TSM on / off = {:.4}", on / off);
-    // Measured 0.025767 vs 0.034090 (ratio 0.756; with the reference's earlier 3D-distance model the
-    // gain was 5 %): asserted at half the measured gain.
+    // Measured 0.021808 vs 0.034087 (ratio 0.640; 0.756 with the thickness along the light ray and
+    // the final pass's own sum; with the reference's earlier 3D-distance model the gain was 5 %):
+    // asserted at half the measured gain.
     assert!(
-        on < 0.88 * off,
+        on < 0.82 * off,
         "back-lit ear, skin1: TSM on {on} vs off {off}"
     );
 
@@ -331,6 +335,7 @@ fn tsm_beats_none_on_a_back_lit_ear_and_keeps_a_front_lit_face() {
     );
     let (on, off) = on_off_rmse(&rows("tsm face", &face, &both));
     // Before the TSM fixes of issue 13 item 16: 0.003900 on vs 0.003664 off (the terminator specks
-    // made the face 6.4 % worse); after them 0.003618 both (0.003615 on 2026-12-24).
+    // made the face 6.4 % worse); after them 0.003618 both (0.003615 on 2026-12-24; 0.003688 both
+    // since issue 9's slope-scaled shadow bias).
     assert!(on <= 1.02 * off, "front-lit face: TSM on {on} vs off {off}");
 }
