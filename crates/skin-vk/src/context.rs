@@ -107,6 +107,8 @@ pub struct DeviceInfo {
     pub conservative_raster: bool,
     /// Size of each memory heap (`VkPhysicalDeviceMemoryProperties`), bytes.
     pub memory_heap_bytes: Vec<u64>,
+    /// `pipelineCacheUUID`: what a pipeline cache's header names the driver build by.
+    pub pipeline_cache_uuid: [u8; 16],
 }
 
 impl DeviceInfo {
@@ -197,6 +199,11 @@ pub struct Context {
     /// Serialises `vkQueueSubmit2` and `vkQueueWaitIdle` (the queue must be externally
     /// synchronised): shared by every context on this `VkQueue`, or the engine's own.
     queue_lock: Arc<dyn QueueLock>,
+    /// The one `VkPipelineCache` every pipeline of this context is created with (`pipeline.rs`);
+    /// null if its creation failed (pipelines are then created without one, to the same result).
+    pub(crate) pipeline_cache: vk::PipelineCache,
+    /// Pipelines created and the nanoseconds spent in `vkCreate*Pipelines` (`pipeline.rs`).
+    pub(crate) pipeline_stats: crate::pipeline::PipelineStats,
     torn_down: bool,
 }
 
@@ -387,6 +394,7 @@ fn query_info(
                 .iter()
                 .map(|h| h.size)
                 .collect(),
+            pipeline_cache_uuid: props.pipeline_cache_uuid,
         }
     }
 }
@@ -699,6 +707,7 @@ impl Context {
         let debug_utils = debug_utils_instance
             .as_ref()
             .map(|_| ash::ext::debug_utils::Device::new(&h.instance, &h.device));
+        let pipeline_cache = crate::pipeline::create_pipeline_cache(&h.device);
         Context {
             entry: h.entry,
             instance: h.instance,
@@ -720,6 +729,8 @@ impl Context {
             wait_counters: Default::default(),
             live: Mutex::new(HashMap::new()),
             queue_lock,
+            pipeline_cache,
+            pipeline_stats: Default::default(),
             torn_down: false,
         }
     }
@@ -977,6 +988,12 @@ impl Context {
                     }
                 }
             }
+        }
+        if self.pipeline_cache != vk::PipelineCache::null() {
+            // SAFETY: the cache was created by this context on this device; pipeline creation
+            // (its only use) is synchronous, so nothing uses it now.
+            unsafe { d.destroy_pipeline_cache(self.pipeline_cache, None) };
+            self.pipeline_cache = vk::PipelineCache::null();
         }
         // SAFETY: the allocator is dropped exactly once, here, before the device is destroyed;
         // dropping it frees every memory block (including those of leaked allocations).

@@ -45,6 +45,7 @@ pub use frames::{FrameEnd, FrameRing};
 pub use memory::{format_bytes, MemoryUsage};
 pub use pipeline::{
     ComputePipelineDesc, DescriptorBinding, DescriptorKind, GraphicsPipelineDesc, Pipeline,
+    PipelineCreation,
 };
 pub use present::{Acquired, Presented, Surface, Swapchain, SwapchainDesc, SwapchainImage};
 pub use queue_lock::{shared_queue_lock, QueueLock};

@@ -1,6 +1,8 @@
 //! Graphics (dynamic rendering) and compute pipelines over one push-descriptor set.
 
 use std::ffi::CStr;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
 
 use ash::vk;
 
@@ -86,6 +88,29 @@ pub struct Pipeline {
 }
 
 const ENTRY: &CStr = c"main";
+
+/// Counts of [`Context::pipeline_creation`].
+#[derive(Debug, Default)]
+pub(crate) struct PipelineStats {
+    created: AtomicU64,
+    nanos: AtomicU64,
+}
+
+/// How many pipelines a context created and the wall time its `vkCreate*Pipelines` calls took
+/// (on lavapipe a small part of the startup: `docs/skin-vk-api.md`, "Pipeline cache").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PipelineCreation {
+    pub pipelines: u64,
+    pub time: Duration,
+}
+
+/// The context's pipeline cache, empty; null if the driver cannot make one (creating pipelines
+/// without a cache gives the same pipelines).
+pub(crate) fn create_pipeline_cache(device: &ash::Device) -> vk::PipelineCache {
+    let info = vk::PipelineCacheCreateInfo::default();
+    // SAFETY: valid create info with no initial data; the device is live.
+    unsafe { device.create_pipeline_cache(&info, None) }.unwrap_or(vk::PipelineCache::null())
+}
 
 impl Context {
     fn shader_module(&self, name: &str, spirv: &[u32]) -> Result<vk::ShaderModule, VkError> {
@@ -249,11 +274,12 @@ impl Context {
         let call = "vkCreateComputePipelines";
         let r = match self.fault_point(FaultKind::Object, call, d.name) {
             Err(e) => Err((Vec::new(), e)),
-            // SAFETY: valid create info; module and layout are live.
-            Ok(()) => unsafe {
+            // SAFETY: valid create info; module and layout are live; the context's cache is
+            // null or live until teardown (and internally synchronised).
+            Ok(()) => self.timed_creation(|| unsafe {
                 self.device
-                    .create_compute_pipelines(vk::PipelineCache::null(), &info, None)
-            },
+                    .create_compute_pipelines(self.pipeline_cache, &info, None)
+            }),
         };
         // SAFETY: modules are not needed after pipeline creation.
         unsafe { self.device.destroy_shader_module(module, None) };
@@ -390,11 +416,12 @@ impl Context {
         let r = match self.fault_point(FaultKind::Object, call, d.name) {
             Err(e) => Err((Vec::new(), e)),
             // SAFETY: every pointer in `info` references locals alive across the call; dynamic
-            // rendering is enabled so no render pass is needed.
-            Ok(()) => unsafe {
+            // rendering is enabled so no render pass is needed; the context's cache is null or
+            // live until teardown (and internally synchronised).
+            Ok(()) => self.timed_creation(|| unsafe {
                 self.device
-                    .create_graphics_pipelines(vk::PipelineCache::null(), &info, None)
-            },
+                    .create_graphics_pipelines(self.pipeline_cache, &info, None)
+            }),
         };
         destroy_modules();
         self.pipeline_created(
@@ -406,6 +433,45 @@ impl Context {
             stages,
             call,
         )
+    }
+
+    /// Runs one `vkCreate*Pipelines` call and adds its wall time to [`Context::pipeline_creation`].
+    fn timed_creation<T>(&self, create: impl FnOnce() -> T) -> T {
+        let start = Instant::now();
+        let r = create();
+        let nanos = u64::try_from(start.elapsed().as_nanos()).unwrap_or(u64::MAX);
+        self.pipeline_stats.created.fetch_add(1, Ordering::Relaxed);
+        self.pipeline_stats
+            .nanos
+            .fetch_add(nanos, Ordering::Relaxed);
+        r
+    }
+
+    /// Pipelines this context has created so far and the wall time their creation calls took.
+    pub fn pipeline_creation(&self) -> PipelineCreation {
+        PipelineCreation {
+            pipelines: self.pipeline_stats.created.load(Ordering::Relaxed),
+            time: Duration::from_nanos(self.pipeline_stats.nanos.load(Ordering::Relaxed)),
+        }
+    }
+
+    /// The context's pipeline cache as `vkGetPipelineCacheData` returns it: the
+    /// `VkPipelineCacheHeaderVersionOne` header (size, version, vendor, device, cache UUID), then
+    /// what the driver keeps. Empty when the context has no cache.
+    pub fn pipeline_cache_data(&self) -> Result<Vec<u8>, VkError> {
+        if self.pipeline_cache == vk::PipelineCache::null() {
+            return Ok(Vec::new());
+        }
+        // SAFETY: the cache belongs to this device and is live until teardown; it was created
+        // without EXTERNALLY_SYNCHRONIZED, so the driver orders this read against pipeline
+        // creation on other threads.
+        unsafe { self.device.get_pipeline_cache_data(self.pipeline_cache) }.map_err(|result| {
+            VkError::Call {
+                call: "vkGetPipelineCacheData",
+                object: "pipeline cache".into(),
+                result,
+            }
+        })
     }
 
     pub fn destroy_pipeline(&self, p: Pipeline) {

@@ -5,6 +5,14 @@ mod common;
 use skin_vk::testing::test_context;
 use skin_vk::*;
 
+/// `fill.comp`'s one binding: the storage image it writes.
+const FILL_BINDINGS: [DescriptorBinding; 1] = [DescriptorBinding {
+    binding: 0,
+    kind: DescriptorKind::StorageImage,
+    count: 1,
+    stages: vk::ShaderStageFlags::COMPUTE,
+}];
+
 #[test]
 fn compute_fills_an_image_with_the_expected_pattern_and_is_timed() {
     let ctx = test_context("compute_fill");
@@ -21,12 +29,7 @@ fn compute_fills_an_image_with_the_expected_pattern_and_is_timed() {
         ))
         .unwrap();
     let spirv = common::spirv("fill.comp.spv");
-    let bindings = [DescriptorBinding {
-        binding: 0,
-        kind: DescriptorKind::StorageImage,
-        count: 1,
-        stages: vk::ShaderStageFlags::COMPUTE,
-    }];
+    let bindings = FILL_BINDINGS;
     let pipe = ctx
         .create_compute_pipeline(&ComputePipelineDesc {
             name: "fill",
@@ -243,5 +246,49 @@ fn additive_draws_with_depth_accumulate_exactly() {
     ctx.destroy_pipeline(pipe);
     ctx.destroy_image(depth);
     ctx.destroy_image(color);
+    common::finish(ctx);
+}
+
+/// Every pipeline is created with the context's one pipeline cache: after two compute pipelines
+/// its data is a `VkPipelineCacheHeaderVersionOne` for this device (header size at least 32,
+/// version 1, the device's vendor and device ids and `pipelineCacheUUID`; Vulkan spec
+/// "Pipeline Cache Header"), and `pipeline_creation` counts the two creation calls.
+#[test]
+fn pipelines_share_the_context_cache_and_are_counted() {
+    let ctx = test_context("pipeline_cache");
+    assert_eq!(ctx.pipeline_creation().pipelines, 0);
+    let spirv = common::spirv("fill.comp.spv");
+    let bindings = FILL_BINDINGS;
+    let desc = ComputePipelineDesc {
+        name: "fill",
+        spirv: &spirv,
+        bindings: &bindings,
+        push_constant_bytes: 4,
+    };
+    let a = ctx.create_compute_pipeline(&desc).unwrap();
+    let b = ctx.create_compute_pipeline(&desc).unwrap();
+    let made = ctx.pipeline_creation();
+    assert_eq!(made.pipelines, 2);
+    assert!(made.time > std::time::Duration::ZERO, "{made:?}");
+    let data = ctx.pipeline_cache_data().unwrap();
+    let word = |i: usize| u32::from_le_bytes(data[4 * i..4 * i + 4].try_into().unwrap());
+    assert!(data.len() >= 32, "{} bytes", data.len());
+    let info = ctx.device_info();
+    assert!(
+        word(0) >= 32 && word(0) as usize <= data.len(),
+        "header size {}",
+        word(0)
+    );
+    assert_eq!(word(1), 1, "VK_PIPELINE_CACHE_HEADER_VERSION_ONE");
+    assert_eq!((word(2), word(3)), (info.vendor_id, info.device_id));
+    assert_eq!(data[16..32], info.pipeline_cache_uuid);
+    eprintln!(
+        "pipeline cache: {} bytes after 2 pipelines created in {:?} ({})",
+        data.len(),
+        made.time,
+        info.name
+    );
+    ctx.destroy_pipeline(a);
+    ctx.destroy_pipeline(b);
     common::finish(ctx);
 }
