@@ -77,6 +77,13 @@ pub struct ReferenceSettings {
     /// [`Reference::render`] (no other point can reach a pixel's sum); turn it off to query
     /// [`Reference::exitance_at`] anywhere.
     pub view_only: bool,
+    /// The output's map lookups (albedo, normal and specular maps in `final.frag`'s part) at the
+    /// mip level each camera pixel's footprint selects, as the GPU's final pass samples them
+    /// ([`shading::MipChain`]); off, at mip 0 at the point. Issue 9: where the surface grazes the
+    /// view the footprint spans 10 to 40 texels (mip 4 to 5), and the normal and specular maps at
+    /// mip 0 there are not what real time shades with, so the comparison measured texture filtering
+    /// at the silhouette rather than the diffusion approximations.
+    pub footprint_mips: bool,
 }
 
 impl Default for ReferenceSettings {
@@ -86,6 +93,7 @@ impl Default for ReferenceSettings {
             resolution: None,
             progress: true,
             view_only: true,
+            footprint_mips: true,
         }
     }
 }
@@ -117,6 +125,8 @@ pub struct Reference {
     pub transmission: Option<SlabTransmission>,
     pub resolution: Resolution,
     pub points: SurfacePoints,
+    /// [`ReferenceSettings::footprint_mips`].
+    pub footprint_mips: bool,
     /// Wall-clock seconds to build the BVH and evaluate the points' irradiance.
     pub setup_seconds: f64,
 }
@@ -169,6 +179,7 @@ impl Reference {
             transmission,
             resolution,
             points,
+            footprint_mips: settings.footprint_mips,
             setup_seconds: started.elapsed().as_secs_f64(),
         })
     }
@@ -196,11 +207,54 @@ impl Reference {
         (self.shading.outgoing(&self.surface, p, m, eye), stats)
     }
 
-    /// The surface point the camera sees through pixel (px, py), if any.
+    /// The surface point the camera sees through pixel (px, py), if any, with its texture
+    /// coordinate's derivatives (with [`ReferenceSettings::footprint_mips`]).
     pub fn camera_hit(&self, px: u32, py: u32) -> Option<SurfacePoint> {
         let (o, d) = camera_ray(&self.scene.camera, px, py);
         let hit = self.surface.bvh.closest_hit(o, d, f32::INFINITY)?;
-        Some(self.surface.point(hit.triangle, hit.b1, hit.b2))
+        let mut p = self.surface.point(hit.triangle, hit.b1, hit.b2);
+        if self.footprint_mips {
+            (p.tex_dx, p.tex_dy) = self.tex_derivatives(hit.triangle, px, py);
+        }
+        Some(p)
+    }
+
+    /// The texture coordinate's derivatives at pixel (px, py) on triangle `t`, as the rasteriser
+    /// gives them to a fragment shader: within the 2 x 2 quad holding the pixel, the difference
+    /// between its two pixel centres in the pixel's own row (d/dx) and column (d/dy) (Vulkan's
+    /// fine derivatives), the attribute taken where each centre's ray meets the triangle's plane
+    /// (helper pixels off the triangle extrapolate it, as the rasteriser's plane equations do).
+    pub fn tex_derivatives(&self, t: u32, px: u32, py: u32) -> (Vec2, Vec2) {
+        let (x0, y0) = ((px & !1) as f32 + 0.5, (py & !1) as f32 + 0.5);
+        let (x, y) = (px as f32 + 0.5, py as f32 + 0.5);
+        let at = |x: f32, y: f32| self.plane_tex(t, x, y);
+        match (at(x0, y), at(x0 + 1.0, y), at(x, y0), at(x, y0 + 1.0)) {
+            (Some(a), Some(b), Some(c), Some(d)) => (b - a, d - c),
+            _ => (Vec2::ZERO, Vec2::ZERO),
+        }
+    }
+
+    /// The texture coordinate of the point where the camera ray through image point (x, y)
+    /// (pixels, centres at i + 0.5) meets triangle `t`'s plane; None if the ray is parallel to it.
+    fn plane_tex(&self, t: u32, x: f32, y: f32) -> Option<Vec2> {
+        let [a, b, c] = shading::corners(&self.surface.mesh, t);
+        let (o, d) = camera_ray_through(&self.scene.camera, x, y);
+        let (e1, e2) = (b - a, c - a);
+        let n = e1.cross(e2);
+        let dn = d.dot(n);
+        if dn.abs() <= f32::EPSILON * n.length() {
+            return None;
+        }
+        // q - a = b1 e1 + b2 e2, solved by the normal equations of the plane's basis.
+        let w = o + d * ((a - o).dot(n) / dn) - a;
+        let (d11, d12, d22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+        let (w1, w2) = (w.dot(e1), w.dot(e2));
+        let det = d11 * d22 - d12 * d12;
+        if det <= 0.0 {
+            return None;
+        }
+        let (b1, b2) = ((d22 * w1 - d12 * w2) / det, (d11 * w2 - d12 * w1) / det);
+        Some(self.surface.point(t, b1, b2).tex)
     }
 
     /// Renders the camera's image, rows in parallel.
@@ -270,6 +324,11 @@ impl Reference {
 /// The camera ray through the centre of pixel (px, py) (top row first): origin and unit direction,
 /// matching `Camera::proj` and `Camera::view`.
 pub fn camera_ray(cam: &Camera, px: u32, py: u32) -> (Vec3, Vec3) {
+    camera_ray_through(cam, px as f32 + 0.5, py as f32 + 0.5)
+}
+
+/// The camera ray through image point (x, y), in pixels (pixel centres at i + 0.5).
+pub fn camera_ray_through(cam: &Camera, x: f32, y: f32) -> (Vec3, Vec3) {
     let eye = Vec3::from(cam.position);
     let forward = (Vec3::from(cam.target) - eye).normalize();
     let right = forward.cross(Vec3::from(cam.up)).normalize();
@@ -277,8 +336,8 @@ pub fn camera_ray(cam: &Camera, px: u32, py: u32) -> (Vec3, Vec3) {
     let tan = (0.5 * cam.fov_y_deg.to_radians()).tan();
     let aspect = cam.width as f32 / cam.height as f32;
     let ndc = Vec2::new(
-        (px as f32 + 0.5) / cam.width as f32 * 2.0 - 1.0,
-        (py as f32 + 0.5) / cam.height as f32 * 2.0 - 1.0,
+        x / cam.width as f32 * 2.0 - 1.0,
+        y / cam.height as f32 * 2.0 - 1.0,
     );
     let dir = forward + right * (ndc.x * tan * aspect) - up * (ndc.y * tan);
     (eye, dir.normalize())

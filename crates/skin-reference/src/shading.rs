@@ -5,9 +5,13 @@
 //!
 //! - shadows are exact ray casts against the mesh (no shadow map, bias or PCF); a shadow ray
 //!   starts [`Shading::ray_offset`] off the triangle on the light's side of its plane;
-//! - textures are sampled bilinearly at mip 0 at the exact point (the GPU minifies with mips in the
-//!   final pass); sRGB maps are decoded per texel before filtering, as the GPU's sampler does; map
-//!   files have their gutters dilated over the mesh's UV triangles first, as the GPU's are;
+//! - the irradiance samples the maps bilinearly at mip 0 at the exact point; the output (the final
+//!   pass's albedo, normal and specular lookups) samples them trilinearly at the mip level the
+//!   camera pixel's footprint selects, as the GPU's final pass does ([`MipChain`], issue 9: at a
+//!   grazing silhouette that level is 4 to 5, and mip 0 there put the back light's specular rim
+//!   1.4 (at 128²) to 3.3 (at 256²) off the real-time frame's); sRGB maps are decoded per texel
+//!   before filtering, as the GPU's sampler does; map files have their gutters dilated over the
+//!   mesh's UV triangles first, as the GPU's are;
 //! - the Beckmann distribution and rho_dt are the exact functions of `skin_render::tables` (rho_dt
 //!   from a 64 x 64 table, 4x finer than the GPU's, of the same quadrature);
 //! - there are no translucent shadow maps: light through thin regions comes from the surface sum.
@@ -87,6 +91,38 @@ impl Texture {
         }
     }
 
+    /// Width and height in texels.
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// The next level of a mip chain: each texel the mean of the 2 x 2 texels it covers (the
+    /// GPU's linear 2:1 blits, `skin_vk` `upload_image`), max(1, size / 2) per side; an odd last
+    /// row or column is dropped, as a 2:1 linear blit skips it.
+    pub fn downsampled(&self) -> Texture {
+        let (w, h) = ((self.width / 2).max(1), (self.height / 2).max(1));
+        let at = |x: u32, y: u32| {
+            self.texels[(y.min(self.height - 1) * self.width + x.min(self.width - 1)) as usize]
+        };
+        let texels = (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .map(|(x, y)| {
+                let q = [
+                    at(2 * x, 2 * y),
+                    at(2 * x + 1, 2 * y),
+                    at(2 * x, 2 * y + 1),
+                    at(2 * x + 1, 2 * y + 1),
+                ];
+                std::array::from_fn(|k| 0.25 * (q[0][k] + q[1][k] + q[2][k] + q[3][k]))
+            })
+            .collect();
+        Texture {
+            width: w,
+            height: h,
+            texels,
+        }
+    }
+
     /// Bilinear lookup at texture coordinate `tex` (top row first; texel centres at (i + 0.5) / w).
     #[inline]
     pub fn sample(&self, tex: Vec2) -> [f32; 4] {
@@ -108,6 +144,57 @@ impl Texture {
     }
 }
 
+/// A texture's mip chain (level 0 the texture, each next level [`Texture::downsampled`]), sampled
+/// like a Vulkan `LINEAR` sampler with `LINEAR` mipmap mode and no anisotropy: the level is
+/// lambda = log2 max(|d tex / dx|, |d tex / dy|) in texels of level 0 (the Vulkan spec's
+/// isotropic scale factor rho = max(rho_x, rho_y), section "Scale Factor Operation"), clamped to
+/// [0, levels - 1], and the two levels around it are blended.
+#[derive(Debug, Clone)]
+pub struct MipChain {
+    levels: Vec<Texture>,
+}
+
+impl MipChain {
+    pub fn new(texture: &Texture) -> MipChain {
+        let mut levels = vec![texture.clone()];
+        while levels.last().is_some_and(|t| t.size() != (1, 1)) {
+            let next = levels[levels.len() - 1].downsampled();
+            levels.push(next);
+        }
+        MipChain { levels }
+    }
+
+    /// Level 0.
+    pub fn base(&self) -> &Texture {
+        &self.levels[0]
+    }
+
+    /// The level of detail lambda for texture-coordinate derivatives `dx`, `dy` (per pixel),
+    /// unclamped (-inf for a point).
+    pub fn lambda(&self, dx: Vec2, dy: Vec2) -> f32 {
+        let (w, h) = self.levels[0].size();
+        let texels = Vec2::new(w as f32, h as f32);
+        (dx * texels).length().max((dy * texels).length()).log2()
+    }
+
+    /// The trilinear lookup at `tex` for derivatives `dx`, `dy` (zero: level 0, bilinear).
+    pub fn sample(&self, tex: Vec2, dx: Vec2, dy: Vec2) -> [f32; 4] {
+        let top = (self.levels.len() - 1) as f32;
+        let lambda = self.lambda(dx, dy);
+        if lambda.is_nan() || lambda <= 0.0 {
+            return self.levels[0].sample(tex);
+        }
+        let lambda = lambda.min(top);
+        let lo = lambda.floor();
+        let (a, f) = (self.levels[lo as usize].sample(tex), lambda - lo);
+        if f == 0.0 {
+            return a;
+        }
+        let b = self.levels[lo as usize + 1].sample(tex);
+        std::array::from_fn(|k| a[k] + f * (b[k] - a[k]))
+    }
+}
+
 /// A point on a triangle with the attributes the rasteriser interpolates.
 #[derive(Debug, Clone, Copy)]
 pub struct SurfacePoint {
@@ -120,6 +207,11 @@ pub struct SurfacePoint {
     pub tangent: Vec4,
     /// Texture coordinate (u, 1 - v): images are stored top row first.
     pub tex: Vec2,
+    /// How `tex` changes to the next pixel in x and in y, as the rasteriser's derivatives give it
+    /// to the final pass's texture lookups ([`MipChain::sample`]); zero (mip 0) for every point
+    /// but a camera hit (`Reference::camera_hit`).
+    pub tex_dx: Vec2,
+    pub tex_dy: Vec2,
 }
 
 /// The mesh with its BVH and attribute interpolation.
@@ -183,6 +275,8 @@ impl Surface {
             normal: lerp3(&m.normals),
             tangent,
             tex: Vec2::new(uv.x, 1.0 - uv.y),
+            tex_dx: Vec2::ZERO,
+            tex_dy: Vec2::ZERO,
         }
     }
 }
@@ -198,9 +292,14 @@ pub fn corners(mesh: &Mesh, t: u32) -> [Vec3; 3] {
 pub struct Shading {
     pub lights: Vec<Light>,
     pub environment_sh: Sh9,
+    /// Level 0 of each map (what the irradiance samples).
     pub albedo: Texture,
     pub normal_map: Texture,
     pub specular_map: Texture,
+    /// Their mip chains (what the output samples, at the pixel's footprint).
+    pub albedo_mips: MipChain,
+    pub normal_mips: MipChain,
+    pub specular_mips: MipChain,
     pub rho_dt: Table2D,
     pub rho_s: f32,
     /// `(1 - rho_dt_mean) / rho_s`: the exit factor's normalisation (`frame.environment.w`).
@@ -251,12 +350,17 @@ impl Shading {
                 environment::sh9_from_equirect(t.width(), t.height(), &t.to_rgba_f32(), k)
             }
         };
+        let normal_map = linear_map(&material.normal_map, [0.5, 0.5, 1.0, 1.0])?;
+        let specular_map = linear_map(&material.specular_map, [1.0; 4])?;
         Ok(Shading {
             lights: scene.lights.clone(),
             environment_sh,
+            albedo_mips: MipChain::new(&albedo),
+            normal_mips: MipChain::new(&normal_map),
+            specular_mips: MipChain::new(&specular_map),
             albedo,
-            normal_map: linear_map(&material.normal_map, [0.5, 0.5, 1.0, 1.0])?,
-            specular_map: linear_map(&material.specular_map, [1.0; 4])?,
+            normal_map,
+            specular_map,
             rho_dt: tables::rho_dt_table(64)?,
             rho_s: material.rho_s,
             exit_lobe_albedo: material.exit_lobe_albedo(),
@@ -268,14 +372,16 @@ impl Shading {
     }
 
     /// `shading_normal()` of lighting.glsl: the normal map's tangent-space normal (OpenGL +Y = +V)
-    /// in the frame of the interpolated normal and tangent.
+    /// in the frame of the interpolated normal and tangent, the map sampled at `p`'s footprint
+    /// (mip 0 for a point without derivatives).
     #[inline]
     pub fn shading_normal(&self, p: &SurfacePoint) -> Vec3 {
         let n = p.normal.normalize_or_zero();
         let t3 = p.tangent.truncate();
         let t = (t3 - n * n.dot(t3)).normalize_or_zero();
         let b = n.cross(t) * if p.tangent.w < 0.0 { -1.0 } else { 1.0 };
-        let m = Vec3::from_slice(&self.normal_map.sample(p.tex)[..3]) * 2.0 - Vec3::ONE;
+        let m = Vec3::from_slice(&self.normal_mips.sample(p.tex, p.tex_dx, p.tex_dy)[..3]) * 2.0
+            - Vec3::ONE;
         (t * m.x + b * m.y + n * m.z).normalize_or_zero()
     }
 
@@ -343,6 +449,12 @@ impl Shading {
     /// environment's SH irradiance (entry rho_dt at cos = 2/3, unoccluded), times albedo^mix.
     /// W/mm^2, linear RGB.
     pub fn irradiance(&self, surface: &Surface, p: &SurfacePoint) -> Vec3 {
+        // The irradiance pass rasterises texture space at about a texel per map texel: mip 0.
+        let p = &SurfacePoint {
+            tex_dx: Vec2::ZERO,
+            tex_dy: Vec2::ZERO,
+            ..*p
+        };
         let n = self.shading_normal(p);
         let rho_s = self.rho_s * self.specular_map.sample(p.tex)[0];
         let mut e = Vec3::ZERO;
@@ -382,14 +494,16 @@ impl Shading {
         scattered: Vec3,
         eye: Vec3,
     ) -> Vec3 {
-        let diffuse = scattered * Self::albedo_power(self.albedo.sample(p.tex), 1.0 - self.mix);
+        let (tex, dx, dy) = (p.tex, p.tex_dx, p.tex_dy);
+        let albedo = self.albedo_mips.sample(tex, dx, dy);
+        let diffuse = scattered * Self::albedo_power(albedo, 1.0 - self.mix);
         let mut radiance = diffuse / PI;
         if !self.specular {
             return radiance;
         }
         let n = self.shading_normal(p);
         let v = (eye - p.position).normalize_or_zero();
-        let rho_s = self.rho_s * self.specular_map.sample(p.tex)[0];
+        let rho_s = self.rho_s * self.specular_mips.sample(tex, dx, dy)[0];
         radiance *= tables::exit_transmission(
             &self.rho_dt,
             n.dot(v).clamp(0.0, 1.0),
