@@ -17,8 +17,10 @@ layout(set = 0, binding = 8) uniform sampler2D tsm[MAX_LIGHTS];
 layout(set = 0, binding = 9) uniform sampler2D stretch[MAX_GAUSSIANS]; // xy: texels per mm, z: thickness mm; [i] blurred like blurred[i]
 layout(set = 0, binding = 10) uniform sampler2D transmission; // row i: Gaussian i's weight over t = d / (d + d0)
 layout(set = 0, binding = 11) uniform sampler2D accumulated; // rgb: the diffuse sum accumulate.comp built during the chain
+layout(set = 0, binding = 12) uniform sampler2D shadow_visibility; // component i: light i's shadow_factor in texture space
 layout(push_constant) uniform Push {
     uint accumulated; // 1: `diffuse` is read from `accumulated` (bindings 1, 2, 9 unused); 0: summed here
+    uint texture_shadows; // 1: the specular's shadows from `shadow_visibility` (binding 8 unused); 0: PCF here
 } push;
 
 layout(location = 0) in vec3 world_pos;
@@ -79,12 +81,27 @@ void main() {
         // material's rho_s (exact for this texel's rho_s wherever rho_dt is not clamped).
         float exit_mean = max(1.0 - rho_s * frame.environment.w, 1e-3);
         radiance *= rho_dt(rho_dt_table, dot(n, v), m, rho_s) / exit_mean;
-        for (int i = 0; i < int(frame.counts.x); ++i) {
-            Light l = frame.lights[i];
-            vec3 to_light;
-            vec3 e = light_irradiance(l, world_pos, to_light);
-            float s = kelemen_specular(beckmann_table, n, to_light, v, m, frame.material.w);
-            radiance += e * (rho_s * s * shadow_factor(l, tsm[i], world_pos, world_normal));
+        // Each light's shadow: the irradiance pass's shadow_factor at the texels around this
+        // pixel's (u, v), bilinearly (dilated into the gutters with seams on), one fetch for all
+        // lights (issue 12); or the same 3x3 PCF at this pixel's own position, 9 fetches a light.
+        // Two loops, so that the texture-space one holds no shadow-map code at all.
+        if (push.texture_shadows != 0u) {
+            vec4 visibility = texture(shadow_visibility, tex);
+            for (int i = 0; i < int(frame.counts.x); ++i) {
+                Light l = frame.lights[i];
+                vec3 to_light;
+                vec3 e = light_irradiance(l, world_pos, to_light);
+                float s = kelemen_specular(beckmann_table, n, to_light, v, m, frame.material.w);
+                radiance += e * (rho_s * s * visibility[i]);
+            }
+        } else {
+            for (int i = 0; i < int(frame.counts.x); ++i) {
+                Light l = frame.lights[i];
+                vec3 to_light;
+                vec3 e = light_irradiance(l, world_pos, to_light);
+                float s = kelemen_specular(beckmann_table, n, to_light, v, m, frame.material.w);
+                radiance += e * (rho_s * s * shadow_factor(l, tsm[i], world_pos, world_normal));
+            }
         }
     }
     out_radiance = vec4(radiance, 1.0);

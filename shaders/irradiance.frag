@@ -7,7 +7,9 @@
 //   blurs both along with the irradiance;
 // - the translucent-shadow-map term (ch. 14.5.1): thickness from the nearest light-facing surface
 //   (along this surface's normal: the light's path through the object times -N.L), that surface's
-//   (u, v), and how far this surface faces away from the light.
+//   (u, v), and how far this surface faces away from the light;
+// - each light's shadow visibility (shadow_factor, the 3x3 PCF), for the final pass's specular
+//   (issue 12: one bilinear fetch there instead of 9 shadow-map fetches per light per pixel).
 #include "frame.glsl"
 #include "lighting.glsl"
 layout(set = 0, binding = 1) uniform sampler2D tsm[MAX_LIGHTS];
@@ -23,6 +25,7 @@ layout(location = 3) in vec2 tex;
 layout(location = 0) out vec4 out_irradiance;   // rgb: E * albedo^mix; a: coverage
 layout(location = 1) out vec4 out_stretch;      // xy: texels per mm along U, V; z: thickness mm; w: its weight
 layout(location = 2) out vec4 out_tsm_term;     // x: thickness / range, yz: light-facing (u, v), w: weight (0 = none)
+layout(location = 3) out vec4 out_visibility;   // component i: light i's shadow_factor (1 past the frame's lights)
 // RGBA16 UNORM (or RGBA32F where unsupported): the thickness over this range, clamped to 1
 // (skin_render::formats::TSM_TERM_THICKNESS_RANGE_MM; the final pass reads only (u, v) and w).
 const float TSM_TERM_THICKNESS_RANGE_MM = 100.0;
@@ -40,13 +43,17 @@ void main() {
     float thickness = 1e30;
     vec2 far_uv = vec2(0.0);
     float facing = 0.0;
+    // RGBA8 UNORM (MAX_LIGHTS = 4): a 9-tap PCF value k / 9 is stored to within 1/510.
+    vec4 visibility = vec4(1.0);
     for (int i = 0; i < int(frame.counts.x); ++i) {
         Light l = frame.lights[i];
         vec3 to_light;
         vec3 e = light_irradiance(l, world_pos, to_light);
         float ndotl = max(dot(n, to_light), 0.0);
         float energy = specular ? rho_dt(rho_dt_table, ndotl, m, rho_s) : 1.0;
-        irradiance += e * ndotl * energy * shadow_factor(l, tsm[i], world_pos, world_normal);
+        float shadow = shadow_factor(l, tsm[i], world_pos, world_normal);
+        visibility[i] = shadow;
+        irradiance += e * ndotl * energy * shadow;
 
         // Only a surface that faces away from the light receives light through the object: where it
         // faces the light, it is itself the light-facing surface and the local blur already counts
@@ -87,4 +94,5 @@ void main() {
     bool through = thickness < 1e29;
     out_tsm_term = through ? vec4(min(thickness / TSM_TERM_THICKNESS_RANGE_MM, 1.0), far_uv, facing) : vec4(0.0);
     out_stretch = vec4(texels_per_mm, through ? thickness : 0.0, through ? facing : 0.0);
+    out_visibility = visibility;
 }

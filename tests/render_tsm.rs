@@ -509,10 +509,16 @@ fn ear_flap_shows_the_slab_law_colour() {
 /// in RGBA32F (same
 /// renderer): the RMS of their difference over the RMS of the RGBA32F image, and each frame's
 /// graph memory. `None` (after a SKIPPED line) where the device lacks the smaller format.
+///
+/// The final pass filters the shadow maps per pixel here (`set_texture_space_shadows(false)`), so
+/// that every map lives until the final pass: with the specular's shadows in texture space (the
+/// default) the maps die after the irradiance pass, and in RGBA32F the accumulated sum (RGBA32F
+/// too) takes over one map's device image, which hides part of the saving in the aliased bytes.
 fn term_format_change(label: &str, text: &str) -> Option<(f64, GraphMemory, GraphMemory)> {
     let s = scene(text, Path::new("."), label);
     let ctx = skin_vk::testing::test_context(label);
     let mut r = Renderer::new(&ctx, &s).expect("renderer");
+    r.set_texture_space_shadows(false);
     let frame = |r: &mut Renderer| {
         let options = FrameOptions {
             readback: true,

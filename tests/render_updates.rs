@@ -278,8 +278,15 @@ fn structural_changes_render_like_a_fresh_renderer_and_rebuild_only_what_changed
         ctx.live_object_count()
     );
     // The seams-off irradiance pipeline (which also writes the stretch map), with its layout and
-    // set layout.
-    assert_eq!(extra, 3, "objects beyond the seams-off pipeline variant");
+    // set layout; and in each of the 2 slots' transient pools the seams-off frame's shadow
+    // visibility, image and view: without the dilation, which fills it in place as a storage
+    // image, its usage differs from the seams-on frames' (skin-render passes/seams.rs), so it
+    // is an image of its own until the pool evicts it.
+    assert_eq!(
+        extra,
+        3 + 2 * 2,
+        "objects beyond the seams-off pipeline variant"
+    );
     r.destroy(&ctx);
     ctx.finish().expect("validation messages or leaks");
 }

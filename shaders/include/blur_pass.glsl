@@ -33,22 +33,56 @@
 // step's input; and it filters the thickness ("high-frequency changes in depth can cause
 // artifacts"), so each Gaussian's light through the object uses the thickness averaged over that
 // Gaussian's own footprint.
+//
+// With BLUR_ACCUMULATE (blur_chain_acc.comp, a U pass on the accumulation image's grid) the pass also adds
+// its input's share of the final pass's sum at its own texel (accumulate.glsl), bindings 4 to 6.
+//
+// With BLUR_TILED (blur_tiled.glsl, `Renderer::set_tiled_blur(true)`) the same kernels and the same
+// sums are evaluated from a workgroup-shared tile of the input line instead of a sampler fetch per
+// tap; this file's main() is the untiled pass (blur.comp, and the chain by default).
 #ifndef BLUR_PASS_GLSL
 #define BLUR_PASS_GLSL
 
+#ifndef BLUR_TILED
 layout(local_size_x = 8, local_size_y = 8) in;
+#endif
 layout(set = 0, binding = 0) uniform sampler2D src;
 layout(set = 0, binding = 1) uniform sampler2D stretch;
 layout(set = 0, binding = 2, rgba16f) uniform writeonly image2D dst;
 #ifdef BLUR_CHAIN
 layout(set = 0, binding = 3, rgba16f) uniform writeonly image2D stretch_dst;
 #endif
+#ifdef BLUR_ACCUMULATE
+layout(set = 0, binding = 4, rgba32f) uniform image2D acc;   // the final pass's sum so far (accumulate.glsl)
+layout(set = 0, binding = 5) uniform sampler2D tsm_term;
+layout(set = 0, binding = 6) uniform sampler2D transmission;
+#endif
 layout(push_constant) uniform Push {
     vec2 direction;          // (1, 0) for U, (0, 1) for V
     float sigma_mm;
     float texels_per_mm;     // used when the stretch map is off
     uint flags;              // BLUR_USE_STRETCH | BLUR_COVERAGE | BLUR_DENSE
+#ifdef BLUR_ACCUMULATE
+    uint acc_gaussian;       // i (the transmission table's row)
+    uint acc_flags;          // ACCUMULATE_INIT | ACCUMULATE_TSM
+    uint acc_pad;
+    vec4 acc_weight;         // rgb: w_i, a: v_i mm^2 (offset 32)
+#endif
 } push;
+
+#ifdef BLUR_ACCUMULATE
+// Chain texture i = this pass's input (blur_chain_acc.comp).
+#define ACC_BLURRED src
+#define ACC_STRETCH stretch
+#define ACC_STRETCH0 stretch
+#define ACC_TSM_TERM tsm_term
+#define ACC_TRANSMISSION transmission
+#define ACC_IMAGE acc
+#define ACC_WEIGHT push.acc_weight
+#define ACC_GAUSSIAN push.acc_gaussian
+#define ACC_FLAGS push.acc_flags
+#include "accumulate.glsl"
+#endif
 
 const float SEVEN_TAP[4] = SEVEN_TAP_WEIGHTS;
 
@@ -176,6 +210,56 @@ Kernel choose_kernel(float sigma, bool dense, float phase) {
     return K;
 }
 
+// The sums of one output texel over its taps: tap k (kernel weight g, the input's value s and its
+// stretch-and-thickness st at the tap) adds to each as below.
+struct Taps {
+    vec3 sum;
+    float wsum;
+    float coverage_sum;   // the blurred coverage, carried to the next pass
+    float plain_sum;
+#ifdef BLUR_CHAIN
+    vec2 stretch_sum;
+    float stretch_w, thickness_sum, thickness_w;
+#endif
+};
+
+Taps no_taps() {
+#ifdef BLUR_CHAIN
+    return Taps(vec3(0.0), 0.0, 0.0, 0.0, vec2(0.0), 0.0, 0.0, 0.0);
+#else
+    return Taps(vec3(0.0), 0.0, 0.0, 0.0);
+#endif
+}
+
+void add_tap(inout Taps a, float g, bool coverage, vec4 s, vec4 st) {
+    float w = g * (coverage ? s.a : 1.0);
+    a.sum += w * s.rgb;
+    a.wsum += w;
+    a.coverage_sum += g * s.a;
+    a.plain_sum += g;
+#ifdef BLUR_CHAIN
+    a.stretch_sum += (g * s.a) * st.xy;
+    a.stretch_w += g * s.a;
+    a.thickness_sum += (g * st.w) * st.z;
+    a.thickness_w += g * st.w;
+#endif
+}
+
+// Alpha out = the blurred coverage (not the centre's): the next pass then weights by it, so U then V
+// is the 2D normalised convolution G * (rgb a) / G * a (cpu_reference::coverage_blur), chains compose,
+// and texels just outside an island get the island's values instead of black, which the final
+// pass's bilinear lookups at UV seams would otherwise mix in (a dark line along every seam). The
+// stretch and the thickness weight compose the same way. `scale`: output texels per input texel.
+void store_taps(ivec2 p, Taps a, vec2 scale) {
+    imageStore(dst, p, vec4(a.wsum > 0.0 ? a.sum / a.wsum : vec3(0.0), a.coverage_sum / a.plain_sum));
+#ifdef BLUR_CHAIN
+    imageStore(stretch_dst, p, vec4(a.stretch_w > 0.0 ? scale * a.stretch_sum / a.stretch_w : vec2(0.0),
+                                    a.thickness_w > 0.0 ? a.thickness_sum / a.thickness_w : 0.0,
+                                    a.thickness_w / a.plain_sum));
+#endif
+}
+
+#ifndef BLUR_TILED
 void main() {
     ivec2 size = imageSize(dst);
     ivec2 in_size = textureSize(src, 0);
@@ -195,40 +279,20 @@ void main() {
     Kernel K = choose_kernel(push.sigma_mm * tpm, (push.flags & BLUR_DENSE) != 0u, phase);
     vec2 step_uv = push.direction * K.h / vec2(in_size);
 
-    vec3 sum = vec3(0.0);
-    float wsum = 0.0;
-    float coverage_sum = 0.0, plain_sum = 0.0;   // the blurred coverage, carried to the next pass
-#ifdef BLUR_CHAIN
-    vec2 stretch_sum = vec2(0.0);
-    float stretch_w = 0.0, thickness_sum = 0.0, thickness_w = 0.0;
-#endif
+    Taps a = no_taps();
     for (int k = -K.n; k <= K.n; ++k) {
         vec2 t = uv + float(k) * step_uv;
-        vec4 s = texture(src, t);
-        float g = kernel_weight(K, k);
-        float w = g * (coverage ? s.a : 1.0);
-        sum += w * s.rgb;
-        wsum += w;
-        coverage_sum += g * s.a;
-        plain_sum += g;
 #ifdef BLUR_CHAIN
         vec4 st = texture(stretch, t);
-        stretch_sum += (g * s.a) * st.xy;
-        stretch_w += g * s.a;
-        thickness_sum += (g * st.w) * st.z;
-        thickness_w += g * st.w;
+#else
+        vec4 st = vec4(0.0);
 #endif
+        add_tap(a, kernel_weight(K, k), coverage, texture(src, t), st);
     }
-    // Alpha out = the blurred coverage (not the centre's): the next pass then weights by it, so U then V
-    // is the 2D normalised convolution G * (rgb a) / G * a (cpu_reference::coverage_blur), chains compose,
-    // and texels just outside an island get the island's values instead of black, which the final
-    // pass's bilinear lookups at UV seams would otherwise mix in (a dark line along every seam). The
-    // stretch and the thickness weight compose the same way.
-    imageStore(dst, p, vec4(wsum > 0.0 ? sum / wsum : vec3(0.0), coverage_sum / plain_sum));
-#ifdef BLUR_CHAIN
-    imageStore(stretch_dst, p, vec4(stretch_w > 0.0 ? scale * stretch_sum / stretch_w : vec2(0.0),
-                                    thickness_w > 0.0 ? thickness_sum / thickness_w : 0.0,
-                                    thickness_w / plain_sum));
+    store_taps(p, a, scale);
+#ifdef BLUR_ACCUMULATE
+    accumulate_texel(p);   // blur_chain.rs folds only where size == imageSize(acc)
 #endif
 }
+#endif
 #endif

@@ -86,7 +86,11 @@ pub struct Args {
     /// pair with its spread. Each is `key=value[,key=value...]` (keys tsm, stretch, seams,
     /// specular, reduced_blur: on/off; irradiance_size, shadow_size: texels; aliasing: on/off, the
     /// renderer's aliasing of the frame graph's transients; accumulate: on/off, the final pass's
-    /// sum accumulated during the blur chain) or `scene` for the scene as it is.
+    /// sum accumulated during the blur chain; tiled_blur: on/off, the blur chain's passes from
+    /// workgroup-shared tiles, off by default; texture_shadows: on/off, the final pass's specular
+    /// shadows from the irradiance pass's texture-space visibility; fold_accumulate: on/off, each
+    /// share of the accumulated sum added by the next blur U pass, off by default) or `scene` for the scene as it
+    /// is.
     #[arg(long, num_args = 2, value_names = ["A", "B"])]
     compare: Vec<String>,
     /// Run with the Khronos validation layer and synchronization validation (slow; timings are
@@ -1320,6 +1324,9 @@ fn compare(ctx: &Context, plan: &Plan, args: &Args) -> anyhow::Result<()> {
                 .with_context(|| format!("variant {}", v.name))?;
             r.set_transient_aliasing(v.aliasing());
             r.set_accumulated_final(v.accumulate());
+            r.set_tiled_blur(v.tiled_blur());
+            r.set_texture_space_shadows(v.texture_shadows());
+            r.set_fold_accumulate(v.fold_accumulate());
             let warm = (0..plan.warmup)
                 .try_for_each(|f| r.render(ctx, f, FrameOptions::default()).map(|_| ()));
             let bytes = ctx

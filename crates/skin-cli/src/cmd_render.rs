@@ -20,7 +20,7 @@ pub struct Args {
     /// Also write a tonemapped sRGB PNG preview here.
     #[arg(long)]
     png: Option<PathBuf>,
-    /// Write every intermediate (irradiance, stretch, blur1..N, stretch1..N, tsm0.., tsm_term, final) as EXR into this folder
+    /// Write every intermediate (irradiance, stretch, blur1..N, stretch1..N, tsm0.., tsm_term, shadow_visibility, final) as EXR into this folder
     /// (and as PNG previews too when --png is given).
     #[arg(long)]
     dump_passes: Option<PathBuf>,

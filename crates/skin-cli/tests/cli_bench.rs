@@ -1,22 +1,11 @@
 //! `skin bench --quick` end to end on the default device (lavapipe here), with sync validation on
 //! (any validation message or leaked object makes the command fail).
 
-use std::process::Command;
+mod common;
 
 use serde_json::Value;
 
-fn skin(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_skin"))
-        .args(args)
-        .output()
-        .expect("run skin")
-}
-
-fn f(v: &Value, key: &str) -> f64 {
-    v[key]
-        .as_f64()
-        .unwrap_or_else(|| panic!("{key} is not a number in {v}"))
-}
+use common::{arg, fails, num as f, ok, ok_json, read_json, temp_dir};
 
 /// Passes of one frame of the default scene (renderer.rs module docs): a TSM per light,
 /// irradiance (with the stretch map), dilate (seams on), U/V blurs for Gaussians 2..6 of d'Eon's
@@ -27,7 +16,7 @@ fn expected_passes(lights: usize) -> Vec<String> {
         p.push(s.into());
     }
     // Each chain texture's share of the final sum is accumulated right after it is made
-    // (skin-render passes/accumulate.rs).
+    // (skin-render passes/accumulate.rs; not folded into the next U pass, the default).
     for i in 1..=5 {
         p.push(format!("blur{i}_u"));
         p.push(format!("blur{i}_v"));
@@ -54,22 +43,18 @@ fn expected_screen_passes(lights: usize) -> Vec<String> {
 
 #[test]
 fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_allocation() {
-    let dir = std::env::temp_dir().join(format!("skin-cli-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("bench");
     let (json, svg) = (dir.join("out.json"), dir.join("breakdown.svg"));
-    let out = skin(&[
+    let common::Ran { stdout, stderr } = ok(&[
         "bench",
         "--quick",
         "--validate",
         "--no-accuracy",
         "--json",
-        json.to_str().unwrap(),
+        arg(&json),
         "--chart",
-        svg.to_str().unwrap(),
+        arg(&svg),
     ]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stdout}\n{stderr}");
     // Header, progress and the tables.
     assert!(
         stdout.contains("device: ") && stdout.contains("machine: "),
@@ -99,7 +84,7 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
     }
 
     assert!(stdout.contains("accuracy: skipped"), "{stdout}");
-    let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let v = read_json(&json);
     assert!(v["accuracy"].is_null(), "--no-accuracy: {}", v["accuracy"]);
     assert_eq!(
         v["allocation_growth_total"], 0,
@@ -317,10 +302,9 @@ fn quick_bench_writes_json_with_positive_consistent_numbers_and_no_steady_state_
 /// recomputed here from the samples in the JSON, the pass only A has (seams off drops dilate).
 #[test]
 fn quick_compare_interleaves_two_variants_and_reports_their_paired_ratio() {
-    let dir = std::env::temp_dir().join(format!("skin-cli-compare-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("bench-compare");
     let json = dir.join("compare.json");
-    let out = skin(&[
+    let stdout = ok(&[
         "bench",
         "--quick",
         "--validate",
@@ -328,11 +312,9 @@ fn quick_compare_interleaves_two_variants_and_reports_their_paired_ratio() {
         "scene",
         "seams=off",
         "--json",
-        json.to_str().unwrap(),
-    ]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stdout}\n{stderr}");
+        arg(&json),
+    ])
+    .stdout;
     for needle in [
         "B / A",
         "A = scene, B = seams=off",
@@ -344,7 +326,7 @@ fn quick_compare_interleaves_two_variants_and_reports_their_paired_ratio() {
             "stdout lacks {needle:?}:\n{stdout}"
         );
     }
-    let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let v = read_json(&json);
     assert_eq!(v["pairs"], 3, "--quick --compare counts 3 pairs");
     let samples = |side: &str, key: &str| -> Vec<f64> {
         v[side][key]
@@ -389,54 +371,39 @@ fn quick_compare_interleaves_two_variants_and_reports_their_paired_ratio() {
 
 #[test]
 fn bench_rejects_bad_flags_naming_them() {
-    let out = skin(&["bench", "--quick", "--compare", "seams=maybe", "scene"]);
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = fails(&["bench", "--quick", "--compare", "seams=maybe", "scene"]);
     assert!(
         err.contains("--compare") && err.contains("seams=maybe"),
         "{err}"
     );
-    let out = skin(&["bench", "--config", "3light", "--quick"]);
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = fails(&["bench", "--config", "3light", "--quick"]);
     assert!(
         err.contains("--config 3light") && err.contains("2light-tsm"),
         "{err}"
     );
-    let out = skin(&["bench", "--quick", "--accuracy-size", "8"]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--accuracy-size 8"));
-    let out = skin(&["bench", "--quick", "--accuracy-gaussians", "deon-skin"]);
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = fails(&["bench", "--quick", "--accuracy-size", "8"]);
+    assert!(err.contains("--accuracy-size 8"), "{err}");
+    let err = fails(&["bench", "--quick", "--accuracy-gaussians", "deon-skin"]);
     assert!(
         err.contains("--accuracy-gaussians deon-skin") && err.contains("not a physical preset"),
         "{err}"
     );
-    let out = skin(&["bench", "--warmup", "0", "--quick"]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--warmup 0"));
-    let out = skin(&["bench", "--frames", "0", "--quick"]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--frames 0"));
+    let err = fails(&["bench", "--warmup", "0", "--quick"]);
+    assert!(err.contains("--warmup 0"), "{err}");
+    let err = fails(&["bench", "--frames", "0", "--quick"]);
+    assert!(err.contains("--frames 0"), "{err}");
 }
 
 /// `skin compare REFERENCE TEST --mask lit --json` of two EXR files.
 fn compare_json(reference: &std::path::Path, test: &std::path::Path) -> Value {
-    let out = skin(&[
+    ok_json(&[
         "compare",
-        reference.to_str().unwrap(),
-        test.to_str().unwrap(),
+        arg(reference),
+        arg(test),
         "--mask",
         "lit",
         "--json",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    ])
 }
 
 /// The accuracy rows of `skin bench --quick` (64², reference quality 0.25, irradiance 128): each
@@ -446,24 +413,20 @@ fn compare_json(reference: &std::path::Path, test: &std::path::Path) -> Value {
 /// frame time is its setup plus its sums. Sync validation on the real-time renders.
 #[test]
 fn quick_bench_accuracy_rows_match_skin_compare_of_their_images() {
-    let dir = std::env::temp_dir().join(format!("skin-cli-bench-acc-{}", std::process::id()));
+    let dir = temp_dir("bench-acc");
     let images = dir.join("images");
-    std::fs::create_dir_all(&dir).unwrap();
     let json = dir.join("out.json");
-    let out = skin(&[
+    let common::Ran { stdout, stderr } = ok(&[
         "bench",
         "--quick",
         "--validate",
         "--config",
         "2light-tsm",
         "--accuracy-images",
-        images.to_str().unwrap(),
+        arg(&images),
         "--json",
-        json.to_str().unwrap(),
+        arg(&json),
     ]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stdout}\n{stderr}");
     assert!(stderr.contains("bench accuracy [ 1/10]"), "{stderr}");
     for needle in [
         "accuracy: then per scene (default) the brute-force reference at 64x64, quality 0.25",
@@ -477,7 +440,7 @@ fn quick_bench_accuracy_rows_match_skin_compare_of_their_images() {
             "stdout lacks {needle:?}:\n{stdout}"
         );
     }
-    let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let v = read_json(&json);
     let acc = &v["accuracy"];
     assert_eq!(
         (acc["width"].as_u64(), acc["height"].as_u64()),
@@ -566,14 +529,7 @@ fn quick_bench_accuracy_rows_match_skin_compare_of_their_images() {
             let m = &row["metrics"];
             assert_eq!(m["pixels"], c["pixels"], "{row}");
             assert!(f(m, "rmse") > 0.0, "real time is not the reference: {row}");
-            for key in [
-                "rmse",
-                "mean_relative_error",
-                "max_error",
-                "p99_error",
-                "flip_mean",
-                "flip_p99",
-            ] {
+            for key in common::COMPARE_METRICS {
                 let (bench, compare) = (f(m, key), f(&c, key));
                 assert!(
                     (bench - compare).abs() <= 1e-9 * compare.abs().max(1e-12),

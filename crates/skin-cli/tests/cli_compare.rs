@@ -2,22 +2,11 @@
 //! RMSE and relative error in the JSON, the difference image is written (and only on success), and
 //! bad input (size mismatch, NaN, a file that is not an EXR, a bad --mask) fails naming the cause.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn skin(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_skin"))
-        .args(args)
-        .output()
-        .expect("run skin")
-}
+use std::path::Path;
 
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("skin-cli-compare-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{arg, fails, ok, ok_json, temp_dir};
 
 fn write_exr(path: &Path, w: u32, h: u32, f: impl Fn(u32, u32) -> [f32; 4]) {
     let mut rgba = Vec::new();
@@ -29,42 +18,17 @@ fn write_exr(path: &Path, w: u32, h: u32, f: impl Fn(u32, u32) -> [f32; 4]) {
     skin_io::write_exr_rgba(path, w, h, &rgba, skin_io::Precision::Half).unwrap();
 }
 
-fn json(out: &std::process::Output) -> serde_json::Value {
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "skin compare failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("not JSON ({e}): {stdout}"))
-}
-
 #[test]
 fn identical_files_give_zero_and_an_offset_gives_its_rmse() {
-    let dir = temp_dir("ok");
+    let dir = temp_dir("compare-ok");
     let (a, b, c) = (dir.join("a.exr"), dir.join("b.exr"), dir.join("c.exr"));
     write_exr(&a, 48, 32, |x, y| {
         [0.1 + 0.01 * x as f32, 0.05 * (y % 7) as f32, 0.2, 1.0]
     });
     std::fs::copy(&a, &b).unwrap();
     let diff = dir.join("diff.png");
-    let out = skin(&[
-        "compare",
-        a.to_str().unwrap(),
-        b.to_str().unwrap(),
-        "--json",
-        "--diff",
-        diff.to_str().unwrap(),
-    ]);
-    let v = json(&out);
-    for key in [
-        "rmse",
-        "mean_relative_error",
-        "max_error",
-        "p99_error",
-        "flip_mean",
-        "flip_p99",
-    ] {
+    let v = ok_json(&["compare", arg(&a), arg(&b), "--json", "--diff", arg(&diff)]);
+    for key in common::COMPARE_METRICS {
         assert_eq!(v[key].as_f64(), Some(0.0), "{key}: {v}");
     }
     assert_eq!(v["pixels"].as_u64(), Some(48 * 32));
@@ -78,14 +42,7 @@ fn identical_files_give_zero_and_an_offset_gives_its_rmse() {
     // 0.25 -> 0.3125 in every channel (both exact in half floats).
     write_exr(&a, 16, 16, |_, _| [0.25, 0.25, 0.25, 1.0]);
     write_exr(&c, 16, 16, |_, _| [0.3125, 0.3125, 0.3125, 1.0]);
-    let v = json(&skin(&[
-        "compare",
-        a.to_str().unwrap(),
-        c.to_str().unwrap(),
-        "--json",
-        "--mask",
-        "lit",
-    ]));
+    let v = ok_json(&["compare", arg(&a), arg(&c), "--json", "--mask", "lit"]);
     assert_eq!(v["rmse"].as_f64(), Some(0.0625), "{v}");
     assert_eq!(v["mean_relative_error"].as_f64(), Some(0.25));
     assert_eq!(v["max_error"].as_f64(), Some(0.0625));
@@ -94,8 +51,7 @@ fn identical_files_give_zero_and_an_offset_gives_its_rmse() {
     assert!(v["flip_mean"].as_f64().unwrap() > 0.0);
 
     // The text report names every metric.
-    let out = skin(&["compare", a.to_str().unwrap(), c.to_str().unwrap()]);
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = ok(&["compare", arg(&a), arg(&c)]).stdout;
     for needle in [
         "RMSE",
         "mean relative error",
@@ -110,7 +66,7 @@ fn identical_files_give_zero_and_an_offset_gives_its_rmse() {
 
 #[test]
 fn bad_input_names_the_cause_and_writes_no_picture() {
-    let dir = temp_dir("bad");
+    let dir = temp_dir("compare-bad");
     let (a, small, nan, junk) = (
         dir.join("a.exr"),
         dir.join("small.exr"),
@@ -129,26 +85,20 @@ fn bad_input_names_the_cause_and_writes_no_picture() {
     std::fs::write(&junk, b"not an exr").unwrap();
     let missing = dir.join("missing.exr");
     let diff = dir.join("diff.png");
-    let d = diff.to_str().unwrap();
+    let d = arg(&diff);
     let cases: [(Vec<&str>, Vec<&str>); 5] = [
         (
-            vec![a.to_str().unwrap(), small.to_str().unwrap()],
+            vec![arg(&a), arg(&small)],
             vec!["size mismatch", "a.exr is 8 x 8", "small.exr is 8 x 4"],
         ),
         (
-            vec![a.to_str().unwrap(), nan.to_str().unwrap()],
+            vec![arg(&a), arg(&nan)],
             vec!["nan.exr", "pixel (3, 5) channel G is NaN"],
         ),
+        (vec![arg(&junk), arg(&a)], vec!["junk.exr"]),
+        (vec![arg(&a), arg(&missing)], vec!["missing.exr"]),
         (
-            vec![junk.to_str().unwrap(), a.to_str().unwrap()],
-            vec!["junk.exr"],
-        ),
-        (
-            vec![a.to_str().unwrap(), missing.to_str().unwrap()],
-            vec!["missing.exr"],
-        ),
-        (
-            vec![a.to_str().unwrap(), a.to_str().unwrap(), "--mask", "some"],
+            vec![arg(&a), arg(&a), "--mask", "some"],
             vec!["mask", "some"],
         ),
     ];
@@ -156,9 +106,7 @@ fn bad_input_names_the_cause_and_writes_no_picture() {
         let mut args = vec!["compare"];
         args.extend(&files);
         args.extend(["--diff", d]);
-        let out = skin(&args);
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success(), "{args:?} should fail");
+        let stderr = fails(&args);
         for needle in needles {
             assert!(
                 stderr.contains(needle),
@@ -175,7 +123,7 @@ fn bad_input_names_the_cause_and_writes_no_picture() {
 /// panel and a coloured block in the difference panel; a crop outside the image is an error.
 #[test]
 fn montage_places_reference_test_and_difference() {
-    let dir = temp_dir("montage");
+    let dir = temp_dir("compare-montage");
     let (a, b) = (dir.join("a.exr"), dir.join("b.exr"));
     write_exr(&a, 20, 10, |_, _| [0.2, 0.2, 0.2, 1.0]);
     write_exr(&b, 20, 10, |x, y| {
@@ -186,17 +134,8 @@ fn montage_places_reference_test_and_difference() {
         }
     });
     let m = dir.join("m.png");
-    let (a_s, b_s, m_s) = (
-        a.to_str().unwrap(),
-        b.to_str().unwrap(),
-        m.to_str().unwrap(),
-    );
-    let out = skin(&["compare", a_s, b_s, "--montage", m_s]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let (a_s, b_s, m_s) = (arg(&a), arg(&b), arg(&m));
+    ok(&["compare", a_s, b_s, "--montage", m_s]);
     let png = image::open(&m).unwrap().into_rgb8();
     assert_eq!(png.dimensions(), (3 * 20 + 2 * 4, 10));
     assert_eq!(
@@ -220,7 +159,7 @@ fn montage_places_reference_test_and_difference() {
     );
     assert_eq!(png.get_pixel(48, 0).0, [0, 0, 0], "no difference elsewhere");
 
-    let out = skin(&[
+    ok(&[
         "compare",
         a_s,
         b_s,
@@ -231,11 +170,6 @@ fn montage_places_reference_test_and_difference() {
         "--zoom",
         "5",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let png = image::open(&m).unwrap().into_rgb8();
     assert_eq!(png.dimensions(), (3 * 15 + 2 * 4, 10));
     // Pixel (5, 4) is crop pixel (1, 1): the block [5, 10) x [5, 10) of the test panel (at x 19).
@@ -243,10 +177,8 @@ fn montage_places_reference_test_and_difference() {
     assert_eq!(png.get_pixel(19 + 9, 9).0, speck);
     assert_ne!(png.get_pixel(19 + 4, 5).0, speck);
 
-    let out = skin(&["compare", a_s, b_s, "--montage", m_s, "--crop", "18,0,4,4"]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("leaves the 20 x 10 image"));
-    let out = skin(&["compare", a_s, b_s, "--crop", "0,0,4,4"]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--montage"));
+    let err = fails(&["compare", a_s, b_s, "--montage", m_s, "--crop", "18,0,4,4"]);
+    assert!(err.contains("leaves the 20 x 10 image"), "{err}");
+    let err = fails(&["compare", a_s, b_s, "--crop", "0,0,4,4"]);
+    assert!(err.contains("--montage"), "{err}");
 }

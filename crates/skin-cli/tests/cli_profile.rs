@@ -1,31 +1,17 @@
 //! `skin profile` end to end.
 
-use std::process::Command;
+mod common;
 
-fn skin(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_skin"))
-        .args(args)
-        .output()
-        .expect("run skin")
-}
+use common::{arg, fails, ok, ok_json, ok_with_env, read_json, temp_dir};
 
-fn skin_cached(args: &[&str], cache: &std::path::Path) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_skin"))
-        .args(args)
-        .env("SKIN_MC_CACHE", cache)
-        .output()
-        .expect("run skin")
-}
-
-fn temp_dir(tag: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("skin-cli-profile-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// `skin args` with its Monte Carlo cache in `cache`, asserted to succeed; its stdout.
+fn ok_cached(args: &[&str], cache: &std::path::Path) -> String {
+    ok_with_env(args, &[("SKIN_MC_CACHE", cache.as_os_str())]).stdout
 }
 
 #[test]
 fn material_json_has_the_keys_and_jensen_rd() {
-    let out = skin(&[
+    let v = ok_json(&[
         "profile",
         "--material",
         "skin1",
@@ -33,12 +19,6 @@ fn material_json_has_the_keys_and_jensen_rd() {
         "dipole",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
     for key in [
         "rd",
         "td",
@@ -81,7 +61,7 @@ fn material_json_has_the_keys_and_jensen_rd() {
 
 #[test]
 fn negative_sigma_a_fails_naming_the_parameter() {
-    let out = skin(&[
+    let err = fails(&[
         "profile",
         "--sigma-a",
         "-1,0.17,0.48",
@@ -90,17 +70,14 @@ fn negative_sigma_a_fails_naming_the_parameter() {
         "--eta",
         "1.3",
     ]);
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("sigma_a"), "{err}");
 }
 
 #[test]
 fn bad_counts_and_eta_fail_with_messages() {
-    let out = skin(&["profile", "--material", "skin1", "--gaussians", "17"]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("gaussians"));
-    let out = skin(&[
+    let err = fails(&["profile", "--material", "skin1", "--gaussians", "17"]);
+    assert!(err.contains("gaussians"), "{err}");
+    let err = fails(&[
         "profile",
         "--sigma-a",
         "0.03,0.17,0.48",
@@ -109,9 +86,9 @@ fn bad_counts_and_eta_fail_with_messages() {
         "--eta",
         "0",
     ]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("eta"));
-    let out = skin(&[
+    assert!(err.contains("eta"), "{err}");
+    // 0.5 mm is thinner than 1/sigma_t' = 1.3 mm.
+    let err = fails(&[
         "profile",
         "--sigma-a",
         "0.032,0.17,0.48",
@@ -122,19 +99,14 @@ fn bad_counts_and_eta_fail_with_messages() {
         "--thickness",
         "0.5",
     ]);
-    assert!(
-        !out.status.success(),
-        "0.5 mm is thinner than 1/sigma_t' = 1.3 mm"
-    );
-    assert!(String::from_utf8_lossy(&out.stderr).contains("mean free path"));
-    let out = skin(&["profile", "--material", "nope"]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown material"));
+    assert!(err.contains("mean free path"), "{err}");
+    let err = fails(&["profile", "--material", "nope"]);
+    assert!(err.contains("unknown material"), "{err}");
 }
 
 #[test]
 fn slab_from_coefficients_has_transmittance() {
-    let out = skin(&[
+    let v = ok_json(&[
         "profile",
         "--sigma-a",
         "0.032,0.17,0.48",
@@ -146,20 +118,13 @@ fn slab_from_coefficients_has_transmittance() {
         "3",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let (rd, td) = (v["rd"][0].as_f64().unwrap(), v["td"][0].as_f64().unwrap());
     assert!(td > 0.0 && rd + td < 1.0, "rd {rd} td {td}");
 }
 
 #[test]
 fn layers_file_plot_and_time() {
-    let dir = std::env::temp_dir().join(format!("skin-cli-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("profile-layers");
     let toml = dir.join("layers.toml");
     std::fs::write(
         &toml,
@@ -168,20 +133,15 @@ fn layers_file_plot_and_time() {
     )
     .unwrap();
     let svg = dir.join("fit.svg");
-    let out = skin(&[
+    let text = ok(&[
         "profile",
         "--layers",
-        toml.to_str().unwrap(),
+        arg(&toml),
         "--plot",
-        svg.to_str().unwrap(),
+        arg(&svg),
         "--time",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
+    ])
+    .stdout;
     assert!(
         text.contains("Rd") && text.contains("time: profile"),
         "{text}"
@@ -194,9 +154,7 @@ fn layers_file_plot_and_time() {
         "[[layer]]\nsigma_a = [0.1, 0.1, 0.1]\nsigma_s_prime = [1, 1, 1]\neta = 1.4\nthick = 2\n",
     )
     .unwrap();
-    let out = skin(&["profile", "--layers", toml.to_str().unwrap()]);
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = fails(&["profile", "--layers", arg(&toml)]);
     assert!(
         err.contains("layers.toml") && err.contains("thick"),
         "{err}"
@@ -206,13 +164,7 @@ fn layers_file_plot_and_time() {
 
 #[test]
 fn default_model_is_the_shipped_monte_carlo_profile() {
-    let out = skin(&["profile", "--material", "skin1", "--json"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = ok_json(&["profile", "--material", "skin1", "--json"]);
     assert_eq!(v["model"], "mc");
     assert_eq!(v["fit_r_min_mm"].as_f64().unwrap(), 0.05);
     assert_eq!(v["mc"]["source"], "from the shipped data");
@@ -235,9 +187,9 @@ fn default_model_is_the_shipped_monte_carlo_profile() {
 
 #[test]
 fn several_models_are_compared_and_plotted_on_one_chart() {
-    let dir = temp_dir("models");
+    let dir = temp_dir("profile-models");
     let svg = dir.join("models.svg");
-    let out = skin_cached(
+    let stdout = ok_cached(
         &[
             "profile",
             "--material",
@@ -246,16 +198,11 @@ fn several_models_are_compared_and_plotted_on_one_chart() {
             "pbd,dipole,mc",
             "--json",
             "--plot",
-            svg.to_str().unwrap(),
+            arg(&svg),
         ],
         &dir,
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     assert_eq!(v["model"], "pbd");
     let errs = &v["errors_vs_mc"];
     for m in ["pbd", "dipole"] {
@@ -284,25 +231,20 @@ fn several_models_are_compared_and_plotted_on_one_chart() {
         .collect();
     assert!(left.is_empty(), "{left:?}");
     // bad names and scopes are errors naming the model
-    let out = skin(&["profile", "--material", "skin1", "--model", "diffusion"]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("profile model 'diffusion' is unknown"));
-    let out = skin(&["profile", "--material", "skin3", "--model", "pbd"]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("multipole or mc"));
+    let err = fails(&["profile", "--material", "skin1", "--model", "diffusion"]);
+    assert!(
+        err.contains("profile model 'diffusion' is unknown"),
+        "{err}"
+    );
+    let err = fails(&["profile", "--material", "skin3", "--model", "pbd"]);
+    assert!(err.contains("multipole or mc"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
 fn compare_presets_and_generate_mc_data() {
-    let dir = temp_dir("compare");
-    let out = skin_cached(&["profile", "--compare-presets", "--photons", "4096"], &dir);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let table = String::from_utf8_lossy(&out.stdout);
+    let dir = temp_dir("profile-compare");
+    let table = ok_cached(&["profile", "--compare-presets", "--photons", "4096"], &dir);
     for preset in ["skin1", "skin2", "marble", "apple", "potato", "skin3"] {
         assert!(
             table.contains(&format!("| {preset} | index-matched |")),
@@ -315,23 +257,17 @@ fn compare_presets_and_generate_mc_data() {
     }
     assert!(table.contains("| pbd |") && table.contains("| multipole |"));
     let file = dir.join("mc.json");
-    let out = skin_cached(
+    ok_cached(
         &[
             "profile",
             "--generate-mc-data",
-            file.to_str().unwrap(),
+            arg(&file),
             "--photons",
             "4096",
         ],
         &dir,
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let data: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let data = read_json(&file);
     assert_eq!(data["presets"].as_array().unwrap().len(), 6);
     assert_eq!(data["presets"][0]["profile"]["photons"], 4096);
     std::fs::remove_dir_all(&dir).ok();

@@ -1,13 +1,8 @@
 //! `skin proof` end to end on the default device (lavapipe here), with sync validation on.
 
-use std::process::Command;
+mod common;
 
-fn skin(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_skin"))
-        .args(args)
-        .output()
-        .expect("run skin")
-}
+use common::{arg, fails, ok, temp_dir};
 
 /// Width and height from a PNG's IHDR chunk (bytes 16..24, big-endian).
 fn png_size(bytes: &[u8]) -> (u32, u32) {
@@ -18,17 +13,16 @@ fn png_size(bytes: &[u8]) -> (u32, u32) {
 
 #[test]
 fn proof_writes_exr_png_dot_and_prints_graph_and_timings() {
-    let dir = std::env::temp_dir().join(format!("skin-cli-proof-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("proof");
     let (exr, png, dot) = (dir.join("p.exr"), dir.join("p.png"), dir.join("g.dot"));
-    let out = skin(&[
+    let stdout = ok(&[
         "proof",
         "--out",
-        exr.to_str().unwrap(),
+        arg(&exr),
         "--png",
-        png.to_str().unwrap(),
+        arg(&png),
         "--dot",
-        dot.to_str().unwrap(),
+        arg(&dot),
         "--size",
         "64",
         "--sigma",
@@ -36,13 +30,8 @@ fn proof_writes_exr_png_dot_and_prints_graph_and_timings() {
         "--frames",
         "3",
         "--validate",
-    ]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ])
+    .stdout;
     for pass in ["mesh", "blur_u", "blur_v", "composite"] {
         assert!(stdout.contains(pass), "stdout lacks {pass}:\n{stdout}");
     }
@@ -75,11 +64,9 @@ fn proof_writes_exr_png_dot_and_prints_graph_and_timings() {
 
 #[test]
 fn proof_rejects_zero_size_and_negative_sigma_naming_them() {
-    let out = skin(&["proof", "--out", "never.exr", "--size", "0"]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--size"));
-    let out = skin(&["proof", "--out", "never.exr", "--sigma", "-1"]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--sigma"));
+    let err = fails(&["proof", "--out", "never.exr", "--size", "0"]);
+    assert!(err.contains("--size"), "{err}");
+    let err = fails(&["proof", "--out", "never.exr", "--sigma", "-1"]);
+    assert!(err.contains("--sigma"), "{err}");
     assert!(!std::path::Path::new("never.exr").exists());
 }

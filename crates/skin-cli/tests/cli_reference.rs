@@ -4,22 +4,9 @@
 //! reference is an error naming the option.
 
 use std::f64::consts::PI;
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
 
-fn skin(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_skin"))
-        .args(args)
-        .output()
-        .expect("run skin")
-}
-
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("skin-cli-reference-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{arg, fails, ok, ok_json, temp_dir};
 
 /// An 80 mm square skin1 plane filling a 24 x 16 image, directional E = 2, specular off.
 fn plane_scene(method: &str) -> String {
@@ -56,43 +43,34 @@ fn plane_scene(method: &str) -> String {
 
 #[test]
 fn reference_method_writes_the_real_time_layout_and_rd_e_over_pi() {
-    let dir = temp_dir("plane");
+    let dir = temp_dir("reference-plane");
     let scene = dir.join("plane.toml");
     std::fs::write(&scene, plane_scene("reference")).unwrap();
     let (reference, texture) = (dir.join("reference.exr"), dir.join("texture.exr"));
-    let out = skin(&[
+    let png = dir.join("reference.png");
+    let stdout = ok(&[
         "render",
         "--scene",
-        scene.to_str().unwrap(),
+        arg(&scene),
         "--out",
-        reference.to_str().unwrap(),
+        arg(&reference),
         "--png",
-        dir.join("reference.png").to_str().unwrap(),
-    ]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+        arg(&png),
+    ])
+    .stdout;
     assert!(stdout.contains("reference"), "{stdout}");
     assert!(dir.join("reference.png").is_file());
 
     // The same scene through the GPU path (the flag overrides the file).
-    let out = skin(&[
+    ok(&[
         "render",
         "--scene",
-        scene.to_str().unwrap(),
+        arg(&scene),
         "--method",
         "texture",
         "--out",
-        texture.to_str().unwrap(),
+        arg(&texture),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
 
     let (w, h, r) = skin_io::read_exr_rgba(&reference).unwrap();
     let (tw, th, t) = skin_io::read_exr_rgba(&texture).unwrap();
@@ -120,18 +98,7 @@ fn reference_method_writes_the_real_time_layout_and_rd_e_over_pi() {
         .all(|(a, b)| a[3] == 1.0 && b[3] == 1.0));
 
     // skin compare reads both; the flat plane agrees closely.
-    let out = skin(&[
-        "compare",
-        reference.to_str().unwrap(),
-        texture.to_str().unwrap(),
-        "--json",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = ok_json(&["compare", arg(&reference), arg(&texture), "--json"]);
     let rel = v["mean_relative_error"].as_f64().unwrap();
     eprintln!(
         "skin1 plane: texture space vs reference: mean relative error {:.3} %",
@@ -144,12 +111,11 @@ fn reference_method_writes_the_real_time_layout_and_rd_e_over_pi() {
 
 #[test]
 fn options_that_do_not_apply_to_the_reference_are_errors() {
-    let dir = temp_dir("bad");
+    let dir = temp_dir("reference-bad");
     let scene = dir.join("plane.toml");
     std::fs::write(&scene, plane_scene("reference")).unwrap();
     let exr = dir.join("never.exr");
-    let s = scene.to_str().unwrap();
-    let e = exr.to_str().unwrap();
+    let (s, e) = (arg(&scene), arg(&exr));
     let bad = dir.join("bad.toml");
     std::fs::write(&bad, plane_scene("raytraced")).unwrap();
     let cases: [(Vec<&str>, Vec<&str>); 3] = [
@@ -161,7 +127,7 @@ fn options_that_do_not_apply_to_the_reference_are_errors() {
                 "--out",
                 e,
                 "--dump-passes",
-                dir.to_str().unwrap(),
+                arg(&dir),
             ],
             vec!["--dump-passes", "reference"],
         ),
@@ -178,14 +144,12 @@ fn options_that_do_not_apply_to_the_reference_are_errors() {
             vec!["quality 0"],
         ),
         (
-            vec!["render", "--scene", bad.to_str().unwrap(), "--out", e],
+            vec!["render", "--scene", arg(&bad), "--out", e],
             vec!["bad.toml", "raytraced"],
         ),
     ];
     for (args, needles) in cases {
-        let out = skin(&args);
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success(), "{args:?} should fail");
+        let stderr = fails(&args);
         for needle in needles {
             assert!(
                 stderr.contains(needle),

@@ -3,32 +3,22 @@
 //! fails with a message naming the cause and leaves no output file behind, and the same input gives
 //! the same bytes. (The bad-input corpus is `corpus.rs`.)
 
+mod common;
+
 use std::path::Path;
-use std::process::Command;
 
-fn skin(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_skin"))
-        .args(args)
-        .output()
-        .expect("run skin")
-}
-
-fn temp_dir(tag: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("skin-cli-render-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{arg, fails, ok, temp_dir};
 
 #[test]
 fn default_scene_renders_and_dumps_every_pass() {
-    let dir = temp_dir("ok");
+    let dir = temp_dir("render-ok");
     let (exr, passes) = (dir.join("frame.exr"), dir.join("passes"));
-    let out = skin(&[
+    let stderr = ok(&[
         "render",
         "--out",
-        exr.to_str().unwrap(),
+        arg(&exr),
         "--dump-passes",
-        passes.to_str().unwrap(),
+        arg(&passes),
         "--width",
         "96",
         "--height",
@@ -38,9 +28,8 @@ fn default_scene_renders_and_dumps_every_pass() {
         "--shadow-size",
         "256",
         "--validate",
-    ]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "skin render failed: {stderr}");
+    ])
+    .stderr;
     assert!(
         !stderr.contains("warning:"),
         "the default scene warns: {stderr}"
@@ -59,8 +48,10 @@ fn default_scene_renders_and_dumps_every_pass() {
     );
 
     // The default scene: two lights, d'Eon's six Gaussians (blur1..blur5, each with its blurred
-    // stretch map stretch1..stretch5).
+    // stretch map stretch1..stretch5), the final pass's sum accumulated during the chain, the
+    // lights' shadow visibility for the specular.
     let mut names = vec!["irradiance", "stretch", "tsm_term", "final", "tsm0", "tsm1"];
+    names.extend(["accumulated", "shadow_visibility"]);
     names.extend(["blur1", "blur2", "blur3", "blur4", "blur5"]);
     names.extend(["stretch1", "stretch2", "stretch3", "stretch4", "stretch5"]);
     for name in names {
@@ -78,24 +69,86 @@ fn default_scene_renders_and_dumps_every_pass() {
         !passes.join("blur6.exr").exists(),
         "six Gaussians give five blur textures"
     );
+    accumulated_is_the_weighted_sum_plus_tsm_light(&passes);
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// d'Eon's published six-Gaussian skin weights (GPU Gems 3 table 14-1; the default scene's
+/// `preset = "deon-skin"`), Gaussian i's (r, g, b).
+const DEON_WEIGHTS: [[f32; 3]; 6] = [
+    [0.233, 0.455, 0.649],
+    [0.100, 0.336, 0.344],
+    [0.118, 0.198, 0.0],
+    [0.113, 0.007, 0.007],
+    [0.358, 0.004, 0.0],
+    [0.078, 0.0, 0.0],
+];
+
+/// `accumulated.exr` against the dumped chain (skin-render passes/accumulate.rs):
+/// acc(q) = sum_i w_i B_i(q) + [tsm] sum_i T_i fade_i term.w(q) B_i(term.yz(q)), B_0 the (dilated)
+/// irradiance and B_i = blur{i}, all at the irradiance's size here (no reduced chain), so every
+/// B_i is read at q's own texel. Where the TSM term's weight term.w is 0 no light comes through
+/// and acc.rgb is the weighted sum alone, to within float rounding (six products and sums in
+/// f32: 8 * 6 ulp of the sum of |w_i B_i|); elsewhere the light through adds, never takes away.
+fn accumulated_is_the_weighted_sum_plus_tsm_light(passes: &Path) {
+    let read = |name: &str| {
+        let (_, _, rgba) = skin_io::read_exr_rgba(passes.join(format!("{name}.exr")))
+            .unwrap_or_else(|e| panic!("{name}.exr: {e}"));
+        rgba
+    };
+    let acc = read("accumulated");
+    let term = read("tsm_term");
+    let b: Vec<Vec<f32>> = std::iter::once(read("irradiance"))
+        .chain((1..6).map(|i| read(&format!("blur{i}"))))
+        .collect();
+    let (mut unlit_texels, mut lit_through, mut worst) = (0, 0, 0.0f32);
+    for q in 0..acc.len() / 4 {
+        for c in 0..3 {
+            let terms = (0..6).map(|i| DEON_WEIGHTS[i][c] * b[i][q * 4 + c]);
+            let sum: f32 = terms.clone().sum();
+            let tol = 8.0 * 6.0 * f32::EPSILON * terms.map(f32::abs).sum::<f32>();
+            let got = acc[q * 4 + c];
+            assert!(got.is_finite(), "accumulated texel {q} channel {c}: {got}");
+            if term[q * 4 + 3] == 0.0 {
+                assert!(
+                    (got - sum).abs() <= tol,
+                    "texel {q} channel {c} (no TSM light): accumulated {got}, sum w_i B_i {sum}"
+                );
+                worst = worst.max((got - sum).abs() / sum.abs().max(f32::MIN_POSITIVE));
+            } else {
+                assert!(
+                    got >= sum - tol,
+                    "texel {q} channel {c}: accumulated {got} < sum w_i B_i {sum}"
+                );
+                if got > sum + tol {
+                    lit_through += 1;
+                }
+            }
+        }
+        unlit_texels += usize::from(term[q * 4 + 3] == 0.0);
+    }
+    eprintln!(
+        "accumulated: {unlit_texels} texels without TSM light (worst relative difference \
+         {worst:e}), {lit_through} channels lit through"
+    );
+    // Both cases occur, so both checks above ran: measured 2416 of the 16384 texels without TSM
+    // light (equal to the sum to the bit), 455 channels lit through.
+    assert!(
+        unlit_texels >= 1000,
+        "{unlit_texels} texels without TSM light"
+    );
+    assert!(lit_through > 0, "no texel gets TSM light");
 }
 
 #[test]
 fn bad_input_names_the_cause_and_writes_nothing() {
-    let dir = temp_dir("bad");
+    let dir = temp_dir("render-bad");
     let exr = dir.join("never.exr");
-    let exr_arg = exr.to_str().unwrap();
+    let exr_arg = arg(&exr);
     let missing = dir.join("missing.toml");
     let cases: [(Vec<&str>, &str); 3] = [
         (
-            vec![
-                "render",
-                "--scene",
-                missing.to_str().unwrap(),
-                "--out",
-                exr_arg,
-            ],
+            vec!["render", "--scene", arg(&missing), "--out", exr_arg],
             "missing.toml",
         ),
         (vec!["render", "--width", "0", "--out", exr_arg], "--width"),
@@ -105,9 +158,7 @@ fn bad_input_names_the_cause_and_writes_nothing() {
         ),
     ];
     for (args, needle) in cases {
-        let out = skin(&args);
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success(), "{args:?} should fail");
+        let stderr = fails(&args);
         assert!(
             stderr.contains(needle),
             "{args:?}: error should name {needle}: {stderr}"
@@ -116,7 +167,7 @@ fn bad_input_names_the_cause_and_writes_nothing() {
     }
     // An output folder that does not exist: the render runs, the write fails cleanly, no file appears.
     let nowhere = dir.join("no/such/dir/frame.exr");
-    let out = skin(&[
+    let stderr = fails(&[
         "render",
         "--width",
         "32",
@@ -125,11 +176,10 @@ fn bad_input_names_the_cause_and_writes_nothing() {
         "--irradiance-size",
         "64",
         "--out",
-        nowhere.to_str().unwrap(),
+        arg(&nowhere),
         "--validate",
     ]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("frame.exr"));
+    assert!(stderr.contains("frame.exr"), "{stderr}");
     assert!(!Path::new(&nowhere).exists());
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -139,18 +189,18 @@ fn bad_input_names_the_cause_and_writes_nothing() {
 /// not trivially constant.
 #[test]
 fn identical_input_gives_identical_bytes() {
-    let dir = temp_dir("determinism");
+    let dir = temp_dir("render-determinism");
     let run = |name: &str| {
         let (exr, png) = (
             dir.join(format!("{name}.exr")),
             dir.join(format!("{name}.png")),
         );
-        let out = skin(&[
+        ok(&[
             "render",
             "--out",
-            exr.to_str().unwrap(),
+            arg(&exr),
             "--png",
-            png.to_str().unwrap(),
+            arg(&png),
             "--width",
             "64",
             "--height",
@@ -160,11 +210,6 @@ fn identical_input_gives_identical_bytes() {
             "--shadow-size",
             "128",
         ]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
         (std::fs::read(&exr).unwrap(), std::fs::read(&png).unwrap())
     };
     let (exr_a, png_a) = run("a");

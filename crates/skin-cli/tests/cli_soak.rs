@@ -2,22 +2,9 @@
 //! 10,000-frame run in BENCHMARKS.md, under sync validation (any validation message or leaked
 //! object makes the command fail), and the same checks shown to fail on an injected leak.
 
-use std::process::Command;
+mod common;
 
-use serde_json::Value;
-
-fn skin(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_skin"))
-        .args(args)
-        .output()
-        .expect("run skin")
-}
-
-fn temp_dir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("skin-cli-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{arg, fails, ok, read_json, temp_dir};
 
 /// 300 frames, 100 of them warm-up, a sample every 25, validation on. Memory is held to the
 /// command's 1 %; the frame time only to 250 %: on this shared 2-core machine the wall time of
@@ -27,7 +14,7 @@ fn temp_dir(name: &str) -> std::path::PathBuf {
 fn a_short_soak_under_validation_holds_memory_and_objects_flat() {
     let dir = temp_dir("soak");
     let (json, svg) = (dir.join("soak.json"), dir.join("soak.svg"));
-    let out = skin(&[
+    let stdout = ok(&[
         "soak",
         "--frames",
         "300",
@@ -39,17 +26,15 @@ fn a_short_soak_under_validation_holds_memory_and_objects_flat() {
         "--frame-time-tolerance",
         "250",
         "--json",
-        json.to_str().unwrap(),
+        arg(&json),
         "--chart",
-        svg.to_str().unwrap(),
-    ]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
+        arg(&svg),
+    ])
+    .stdout;
     println!("{stdout}");
-    assert!(out.status.success(), "{stdout}\n{stderr}");
     assert!(stdout.contains("soak passed: 300 frames"), "{stdout}");
 
-    let report: Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let report = read_json(&json);
     assert_eq!(report["frames"], 300);
     assert_eq!(report["validation"], true);
     assert_eq!(report["allocations_after_warmup"], 0);
@@ -97,7 +82,7 @@ fn a_short_soak_under_validation_holds_memory_and_objects_flat() {
 /// live objects.
 #[test]
 fn a_leak_fails_the_soak_with_a_message_naming_what_grew() {
-    let out = skin(&[
+    let stderr = fails(&[
         "soak",
         "--frames",
         "60",
@@ -109,9 +94,6 @@ fn a_leak_fails_the_soak_with_a_message_naming_what_grew() {
         "1000",
         "--inject-leak",
     ]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "{stdout}\n{stderr}");
     for needle in [
         "error: soak failed: ",
         "device allocations grew",

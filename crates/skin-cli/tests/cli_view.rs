@@ -14,11 +14,15 @@
 //!
 //! Without Xvfb the window tests print `SKIPPED: ...` (and fail under CI, which installs it).
 
+mod common;
+
 use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Output, Stdio};
 use std::sync::mpsc;
 use std::time::Duration;
+
+use common::temp_dir;
 
 /// A private X server for one test, stopped when dropped.
 struct Xvfb {
@@ -96,12 +100,6 @@ fn skin(args: &[&str], display: Option<&str>) -> Output {
     cmd.env_remove("WAYLAND_DISPLAY")
         .output()
         .expect("run skin")
-}
-
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("skin-cli-view-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 fn text(out: &Output) -> (String, String) {
@@ -199,7 +197,7 @@ fn scripted_run_with_resizes_matches_the_headless_render() {
     let Some(x) = display_or_skip(test) else {
         return;
     };
-    let dir = temp_dir("script");
+    let dir = temp_dir("view-script");
     let (script_path, shot) = (dir.join("run.toml"), dir.join("shot.exr"));
     std::fs::write(&script_path, script()).unwrap();
     let common = [
@@ -389,7 +387,7 @@ fn code_difference(shot: &[f32], radiance: &[f32]) -> CodeDifference {
 
 #[test]
 fn bad_input_is_refused_before_a_window_opens() {
-    let dir = temp_dir("bad");
+    let dir = temp_dir("view-bad");
     let bad_key = dir.join("bad-key.toml");
     std::fs::write(&bad_key, "[[step]]\nframe = 0\nkeys = [\"x\"]\n").unwrap();
     let late = dir.join("late.toml");

@@ -180,8 +180,13 @@ pub fn configure(
 /// written `key=value[,key=value...]` (or `scene` for the scene as it is). Keys: the `[render]`
 /// switches `tsm`, `stretch`, `seams`, `specular`, `reduced_blur` (`on`/`off`/`true`/`false`),
 /// sizes `irradiance_size`, `shadow_size` (texels), the renderer's `aliasing` of the frame
-/// graph's transients (`Renderer::set_transient_aliasing`; not a scene setting) and its
-/// `accumulate` of the final pass's sum during the chain (`Renderer::set_accumulated_final`).
+/// graph's transients (`Renderer::set_transient_aliasing`; not a scene setting), its
+/// `accumulate` of the final pass's sum during the chain (`Renderer::set_accumulated_final`),
+/// its `tiled_blur`, the chain's passes from workgroup-shared tiles (`Renderer::set_tiled_blur`;
+/// off unless a variant turns it on, as in the renderer), its `texture_shadows`, the final
+/// pass's specular shadows from the texture-space visibility
+/// (`Renderer::set_texture_space_shadows`) and its `fold_accumulate` of each share of that sum
+/// into the next U pass (`Renderer::set_fold_accumulate`).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Variant {
     /// The text it was parsed from (how it is named in the output).
@@ -200,10 +205,13 @@ pub enum VariantKey {
     ShadowSize,
     Aliasing,
     Accumulate,
+    TiledBlur,
+    TextureShadows,
+    FoldAccumulate,
 }
 
 impl VariantKey {
-    const ALL: [(&'static str, VariantKey); 9] = [
+    const ALL: [(&'static str, VariantKey); 12] = [
         ("tsm", VariantKey::Tsm),
         ("stretch", VariantKey::Stretch),
         ("seams", VariantKey::Seams),
@@ -213,6 +221,9 @@ impl VariantKey {
         ("shadow_size", VariantKey::ShadowSize),
         ("aliasing", VariantKey::Aliasing),
         ("accumulate", VariantKey::Accumulate),
+        ("tiled_blur", VariantKey::TiledBlur),
+        ("texture_shadows", VariantKey::TextureShadows),
+        ("fold_accumulate", VariantKey::FoldAccumulate),
     ];
 
     fn is_switch(self) -> bool {
@@ -285,7 +296,11 @@ impl Variant {
                 VariantKey::ReducedBlur => r.reduced_blur = v != 0,
                 VariantKey::IrradianceSize => r.irradiance_size = v,
                 VariantKey::ShadowSize => r.shadow_size = v,
-                VariantKey::Aliasing | VariantKey::Accumulate => {}
+                VariantKey::Aliasing
+                | VariantKey::Accumulate
+                | VariantKey::TiledBlur
+                | VariantKey::TextureShadows
+                | VariantKey::FoldAccumulate => {}
             }
         }
         out
@@ -299,6 +314,26 @@ impl Variant {
     /// Whether the renderer accumulates the final pass's sum during the chain (default on).
     pub fn accumulate(&self) -> bool {
         self.renderer_switch(VariantKey::Accumulate)
+    }
+
+    /// Whether the renderer folds each accumulation share into the next U pass (default off).
+    pub fn fold_accumulate(&self) -> bool {
+        self.settings
+            .iter()
+            .any(|&(k, v)| k == VariantKey::FoldAccumulate && v != 0)
+    }
+
+    /// Whether the renderer's blur chain reads its taps from workgroup-shared tiles (default off).
+    pub fn tiled_blur(&self) -> bool {
+        self.settings
+            .iter()
+            .any(|&(k, v)| k == VariantKey::TiledBlur && v != 0)
+    }
+
+    /// Whether the final pass's specular shadows come from the texture-space visibility
+    /// (default on).
+    pub fn texture_shadows(&self) -> bool {
+        self.renderer_switch(VariantKey::TextureShadows)
     }
 
     /// A renderer setting that is on unless this variant turns it off.
@@ -638,17 +673,11 @@ impl CopyFloor {
             .write(&mut dst_h, ImageWrite::StorageCompute);
         let (s, d, pipeline) = (src_h, dst_h, &*pipeline);
         pass.record(move |pc| {
-            harness::bind(pc.ctx, pc.cmd, pipeline);
-            harness::push_descriptors(
-                pc.ctx,
-                pc.cmd,
-                pipeline,
-                &[
-                    Descriptor::Sampled(pc.image(s).view, sampler),
-                    Descriptor::Storage(pc.image(d).view),
-                ],
-            );
-            harness::dispatch_2d(pc.ctx, pc.cmd, n, n, 8);
+            let descriptors = [
+                Descriptor::Sampled(pc.image(s).view, sampler),
+                Descriptor::Storage(pc.image(d).view),
+            ];
+            harness::record_compute(pc, pipeline, &descriptors, None, (n, n), 8);
         });
         rg.export_image(dst_h, ImageState::TRANSFER_SRC);
         let compiled = rg.compile().map_err(HarnessError::from)?;
@@ -771,6 +800,19 @@ mod tests {
         let off = Variant::parse("accumulate=off").unwrap();
         assert!(!off.accumulate() && off.aliasing() && off.apply(&scene) == scene);
         assert!(Variant::parse("scene").unwrap().accumulate());
+        // And tiled_blur, which is off unless turned on.
+        let on = Variant::parse("tiled_blur=on").unwrap();
+        assert!(on.tiled_blur() && on.accumulate() && on.apply(&scene) == scene);
+        assert!(!Variant::parse("scene").unwrap().tiled_blur());
+        assert!(!Variant::parse("tiled_blur=off").unwrap().tiled_blur());
+        // And texture_shadows.
+        let off = Variant::parse("texture_shadows=off").unwrap();
+        assert!(!off.texture_shadows() && off.accumulate() && off.apply(&scene) == scene);
+        assert!(Variant::parse("scene").unwrap().texture_shadows());
+        // And fold_accumulate, off unless turned on.
+        let on = Variant::parse("fold_accumulate=on").unwrap();
+        assert!(on.fold_accumulate() && on.accumulate() && on.apply(&scene) == scene);
+        assert!(!Variant::parse("scene").unwrap().fold_accumulate());
         for (text, needle) in [
             ("seams", "key=value"),
             ("blur=on", "unknown key \"blur\""),

@@ -1,5 +1,5 @@
 //! What a display shows: the final radiance, or any intermediate by the name `--dump-passes`
-//! writes it under, through an exposure and a tone curve, as a pass of the frame graph
+//! writes it under (all but the RGBA32F `accumulated`), through an exposure and a tone curve, as a pass of the frame graph
 //! (`passes/display.rs`), so a viewer or an engine's debug view gets display-ready pixels from
 //! the same recorded frame. Set with [`crate::renderer::Renderer::set_display`]; without a
 //! display the final pass writes linear radiance into the target as before.

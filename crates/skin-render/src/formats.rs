@@ -143,6 +143,15 @@ pub fn renderer_format_uses() -> Vec<FormatUse> {
             F::SAMPLED_IMAGE | F::SAMPLED_IMAGE_FILTER_LINEAR | F::BLIT_SRC | F::BLIT_DST,
             "normal and specular maps (mipmapped by linear blits, sampled linearly)",
         ),
+        u(
+            crate::passes::VISIBILITY,
+            F::COLOR_ATTACHMENT
+                | F::STORAGE_IMAGE
+                | F::SAMPLED_IMAGE
+                | F::SAMPLED_IMAGE_FILTER_LINEAR
+                | F::TRANSFER_SRC,
+            "the lights' shadow visibility in texture space (rendered, dilated by compute, sampled linearly)",
+        ),
     ]
 }
 

@@ -3,7 +3,8 @@
 //! - pipelines from a [`Program`] of `skin_shaders::interface` ([`compute_pipeline`],
 //!   [`graphics_pipeline`] with [`GraphicsTargets`]; vertex input from [`mesh::Vertex`]);
 //! - one-line command helpers: [`bind`], [`push_descriptors`] (binding = slice index),
-//!   [`push_constants`], [`dispatch_2d`], [`draw_indexed`];
+//!   [`push_constants`], [`dispatch_2d`], [`draw_indexed`], and [`record_compute`], the four a
+//!   compute pass records (bind, descriptors, push constants, dispatch) in one call;
 //! - persistent images a graph imports and exports every frame ([`TrackedImage`]) and copies
 //!   of any graph image, transient or not, for readback ([`Captures`]);
 //! - [`run_graph`]: submit a compiled graph with GPU timestamps per pass, wait, resolve;
@@ -14,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 use skin_graph::{
     execute, CompiledGraph, ExecError, GraphError, Handle, Image as GImage, ImageRead, ImageWrite,
-    RenderGraph, TransientPool,
+    PassContext, RenderGraph, TransientPool,
 };
 use skin_io::{IoError, Precision};
 use skin_shaders::interface::{self, Pod, Program};
@@ -394,17 +395,59 @@ pub fn push_constants<T: Pod>(
     pipeline: &Pipeline,
     value: &T,
 ) {
+    push_constant_bytes(ctx, cmd, pipeline, value.as_bytes());
+}
+
+/// Push `bytes` (a program's push struct as [`Pod::as_bytes`] gives it) as the pipeline's push
+/// constants (offset 0, the pipeline's stages).
+fn push_constant_bytes(ctx: &Context, cmd: vk::CommandBuffer, pipeline: &Pipeline, bytes: &[u8]) {
     // SAFETY: `cmd` is recording; the layout has one push-constant range at offset 0 over
-    // `push_constant_stages` sized by the program's push struct (checked by reflection).
+    // `push_constant_stages` sized by the program's push struct (checked by reflection), and
+    // `bytes` is that struct's bytes.
     unsafe {
         ctx.device().cmd_push_constants(
             cmd,
             pipeline.layout,
             pipeline.push_constant_stages,
             0,
-            value.as_bytes(),
+            bytes,
         )
     };
+}
+
+/// Record one compute pass's commands, the sequence every compute pass of the frame repeats: bind
+/// `pipeline`, push `descriptors` (descriptor `i` to binding `i`, as [`push_descriptors`]), push
+/// `push` as the push constants when given (a [`Pod`] value's [`Pod::as_bytes`]; `None` for a
+/// program without them), and dispatch `local`×`local` work groups over `width`×`height`
+/// invocations ([`dispatch_2d`]).
+pub fn record_compute(
+    pc: &PassContext<'_>,
+    pipeline: &Pipeline,
+    descriptors: &[Descriptor<'_>],
+    push: Option<&[u8]>,
+    (width, height): (u32, u32),
+    local: u32,
+) {
+    let groups = (width.div_ceil(local), height.div_ceil(local));
+    record_compute_groups(pc, pipeline, descriptors, push, groups);
+}
+
+/// [`record_compute`] with the work groups counted by the caller: `x`×`y` of them (a pass
+/// whose groups are not square tiles of its image, like the tiled blur's lines).
+pub fn record_compute_groups(
+    pc: &PassContext<'_>,
+    pipeline: &Pipeline,
+    descriptors: &[Descriptor<'_>],
+    push: Option<&[u8]>,
+    (x, y): (u32, u32),
+) {
+    bind(pc.ctx, pc.cmd, pipeline);
+    push_descriptors(pc.ctx, pc.cmd, pipeline, descriptors);
+    if let Some(bytes) = push {
+        push_constant_bytes(pc.ctx, pc.cmd, pipeline, bytes);
+    }
+    // SAFETY: `cmd` is recording with `pipeline` (compute) bound and its descriptors pushed.
+    unsafe { pc.ctx.device().cmd_dispatch(pc.cmd, x, y, 1) };
 }
 
 /// Dispatch enough `local`×`local` work groups to cover `width`×`height` invocations.

@@ -15,12 +15,12 @@ use skin_graph::{
     ColorLoad, DepthLoad, GraphCache, Handle, Image as GImage, ImageInfo, ImageRead, ImageWrite,
     RenderGraph, TransientPool,
 };
-use skin_shaders::interface::{BlurPush, ProofMeshPush, BLUR, PROOF_COMPOSITE, PROOF_MESH};
+use skin_shaders::interface::{BlurPush, Pod, ProofMeshPush, BLUR, PROOF_COMPOSITE, PROOF_MESH};
 use skin_vk::{vk, Buffer, Context, GpuTimer, Image, ImageDesc, Pipeline, Sampler};
 
 use crate::harness::{
-    self, bind, dispatch_2d, draw_indexed, push_constants, push_descriptors, Captures, Descriptor,
-    GraphicsTargets, HarnessError, TrackedImage,
+    self, bind, draw_indexed, push_constants, push_descriptors, record_compute, Captures,
+    Descriptor, GraphicsTargets, HarnessError, TrackedImage,
 };
 use crate::mesh::{Mesh, Vertex};
 
@@ -414,19 +414,13 @@ impl ProofFrame {
             .write(&mut composite, ImageWrite::StorageCompute);
         let (s, b, c) = (sharp, blurred, composite);
         pass.record(move |pc| {
-            let (ctx, cmd) = (pc.ctx, pc.cmd);
-            bind(ctx, cmd, composite_pipeline);
-            push_descriptors(
-                ctx,
-                cmd,
-                composite_pipeline,
-                &[
-                    Descriptor::Sampled(pc.image(s).view, sampler),
-                    Descriptor::Sampled(pc.image(b).view, sampler),
-                    Descriptor::Storage(pc.image(c).view),
-                ],
-            );
-            dispatch_2d(ctx, cmd, width, height, LOCAL_SIZE);
+            let descriptors = [
+                Descriptor::Sampled(pc.image(s).view, sampler),
+                Descriptor::Sampled(pc.image(b).view, sampler),
+                Descriptor::Storage(pc.image(c).view),
+            ];
+            let size = (width, height);
+            record_compute(pc, composite_pipeline, &descriptors, None, size, LOCAL_SIZE);
         });
 
         t.sharp.export(&mut rg, sharp);
@@ -486,20 +480,20 @@ fn blur_pass<'r>(
         .write(dst, ImageWrite::StorageCompute);
     let dst = *dst;
     pass.record(move |pc| {
-        let (ctx, cmd) = (pc.ctx, pc.cmd);
-        bind(ctx, cmd, pipeline);
-        push_descriptors(
-            ctx,
-            cmd,
+        let descriptors = [
+            Descriptor::Sampled(pc.image(src).view, sampler),
+            Descriptor::Sampled(pc.image(stand_in).view, sampler),
+            Descriptor::Storage(pc.image(dst).view),
+        ];
+        let push = Some(push.as_bytes());
+        record_compute(
+            pc,
             pipeline,
-            &[
-                Descriptor::Sampled(pc.image(src).view, sampler),
-                Descriptor::Sampled(pc.image(stand_in).view, sampler),
-                Descriptor::Storage(pc.image(dst).view),
-            ],
+            &descriptors,
+            push,
+            (width, height),
+            LOCAL_SIZE,
         );
-        push_constants(ctx, cmd, pipeline, &push);
-        dispatch_2d(ctx, cmd, width, height, LOCAL_SIZE);
     });
 }
 

@@ -4,14 +4,17 @@
 //! 1. `shadow`: `tsm{i}`, a shadow / translucent shadow map per light;
 //! 2. `irradiance`: lights with shadows, environment, normal map, rho_dt, albedo^mix; the
 //!    stretch map (every frame, so it follows a deforming mesh) with the thickness; the TSM term;
-//! 3. `seams` (seams on): `dilate` the irradiance into the empty texels around the UV islands;
+//!    each light's shadow visibility for the final pass's specular;
+//! 3. `seams` (seams on): `dilate` the irradiance and the shadow visibility into the empty
+//!    texels around the UV islands;
 //! 4. `blur_chain`: per Gaussian after the first `blur{i}_u/v`, the stretch map blurred along;
 //!    after each chain texture i, `accumulate{i}` adds its share of the final pass's weighted sum
 //!    and TSM transmission into one texture-space image ([`Renderer::set_accumulated_final`],
 //!    default on), so each chain texture dies once the next step has read it;
 //! 5. `final_pass`: the accumulated sum (or, without accumulation, the weighted sum and TSM
-//!    transmission from every chain texture), albedo^(1-mix), specular; linear radiance, into
-//!    the frame's [`FrameTarget`];
+//!    transmission from every chain texture), albedo^(1-mix), specular (shadowed by the
+//!    texture-space visibility, [`Renderer::set_texture_space_shadows`], default on, or by each
+//!    light's shadow map per pixel); linear radiance, into the frame's [`FrameTarget`];
 //! 6. with a display set ([`Renderer::set_display`], for viewers): the final pass renders into a
 //!    transient image and `display` draws it, or an intermediate, into the target through an
 //!    exposure and a tone curve.
@@ -285,6 +288,15 @@ pub struct Renderer {
     /// The final pass's diffuse sum accumulated during the blur chain (the default;
     /// [`Renderer::set_accumulated_final`]).
     accumulate: bool,
+    /// Each share of that sum added by the U pass that reads its chain texture where possible
+    /// (off by default: slower on lavapipe; [`Renderer::set_fold_accumulate`]).
+    fold_accumulate: bool,
+    /// The blur chain's passes read their taps from workgroup-shared tiles (off by default;
+    /// [`Renderer::set_tiled_blur`]).
+    tiled_blur: bool,
+    /// The final pass's specular shadows from the irradiance pass's texture-space visibility
+    /// (the default; [`Renderer::set_texture_space_shadows`]).
+    texture_shadows: bool,
     /// The format of the shadow maps and the TSM term on this device
     /// ([`crate::formats::device_tsm_format`]) and the note when it had to fall back.
     device_tsm: (vk::Format, Option<String>),
@@ -396,6 +408,9 @@ impl Renderer {
             graph_memory: GraphMemory::default(),
             aliasing: true,
             accumulate: true,
+            fold_accumulate: false,
+            tiled_blur: false,
+            texture_shadows: true,
             device_tsm,
             full_precision_tsm: false,
             raster_floor: false,
@@ -451,6 +466,40 @@ impl Renderer {
     /// the same picture (`tests/render_accumulate.rs`) with more memory.
     pub fn set_accumulated_final(&mut self, on: bool) {
         self.accumulate = on;
+    }
+
+    /// With the sum accumulated, whether chain texture i's share is added by step i + 1's U pass
+    /// (`blur_chain_acc.comp`), which reads texture i around every texel anyway, wherever that
+    /// pass's output grid is the sum's (full resolution, not halving; untiled passes), instead of
+    /// by a pass `accumulate{i}` of its own. The last texture, and those the fold cannot take,
+    /// keep their pass. The same sums (`tests/render_accumulate.rs`). Default off: on lavapipe,
+    /// idle, the folded frame's texture-space passes took 1.11x as long (BENCHMARKS.md, "Issue 12:
+    /// the final sum accumulated during the chain"); measure it on a GPU before turning it on.
+    pub fn set_fold_accumulate(&mut self, on: bool) {
+        self.fold_accumulate = on;
+    }
+
+    /// Whether the blur chain's passes read their taps from a workgroup-shared tile of the input
+    /// line (`blur_chain_tiled.comp`, one texelFetch per input texel and texture) or each tap
+    /// from the sampler (`blur_chain.comp`, two bilinear fetches per tap; the default). The same
+    /// kernels and the same picture up to the bilinear weights' rounding
+    /// (`tests/render_tiled_blur.rs`). Off by default: on lavapipe (Mesa 22.3) the tiled passes
+    /// take about twice as long (`BENCHMARKS.md`), since llvmpipe reads workgroup memory lane by
+    /// lane; on a GPU, where shared memory is the cheap path, measure before turning it on.
+    pub fn set_tiled_blur(&mut self, on: bool) {
+        self.tiled_blur = on;
+    }
+
+    /// Whether the final pass's specular takes each light's shadow from the irradiance pass's
+    /// shadow visibility in texture space (default on, issue 12): the same 3x3 PCF
+    /// (`shadow_factor`) the diffuse light took, at the irradiance's resolution (dilated with
+    /// seams on), one bilinear fetch at the pixel's (u, v) for all lights, and the shadow maps
+    /// die after the irradiance pass. Off, the final pass filters each light's shadow map at
+    /// the pixel's own position (9 fetches a light): sharper shadow edges in the specular at
+    /// more cost and memory (`tests/render_texture_shadows.rs` bounds the difference). The
+    /// screen-space method always filters per pixel.
+    pub fn set_texture_space_shadows(&mut self, on: bool) {
+        self.texture_shadows = on;
     }
 
     /// The format of the translucent shadow maps and of the TSM term the irradiance pass hands
@@ -787,6 +836,7 @@ impl Renderer {
                 tsm_format: self.tsm_format(),
                 screen: (scene.render.method == RenderMethod::Screen)
                     .then_some((scene.camera.width, scene.camera.height)),
+                accumulated: self.accumulate,
             };
             dump::create_targets(ctx, &layout)?
         } else {
@@ -1039,6 +1089,9 @@ impl Renderer {
             indices: &res.indices,
             index_count: res.index_count,
             accumulate: self.accumulate,
+            fold_accumulate: self.fold_accumulate,
+            tiled_blur: self.tiled_blur,
+            texture_shadows: self.texture_shadows,
         };
         let target_image = target.as_image();
         let mut rg = RenderGraph::new();
@@ -1196,10 +1249,10 @@ fn declare_frame<'r>(
 
     let tsm = shadow::declare(rg, f, scene.lights.len(), r.shadow_size);
     let lit = irradiance::declare(rg, f, n, &tsm);
-    let irradiance = if r.seams {
-        seams::declare(rg, f, n, lit.irradiance)
+    let (irradiance, visibility) = if r.seams {
+        seams::declare(rg, f, n, lit.irradiance, lit.visibility)
     } else {
-        lit.irradiance
+        (lit.irradiance, lit.visibility)
     };
     let mut acc = f.accumulate.then(|| Accumulator {
         n,
@@ -1210,11 +1263,7 @@ fn declare_frame<'r>(
         accumulated: None,
     });
     let settings = chain_settings(state);
-    let chain = blur_chain::declare(rg, f, &settings, irradiance, lit.stretch, |rg, i, b, s| {
-        if let Some(acc) = acc.as_mut() {
-            acc.add(rg, f, i, b, s);
-        }
-    });
+    let chain = blur_chain::declare(rg, f, &settings, irradiance, lit.stretch, acc.as_mut());
 
     // The intermediates by the names `--dump-passes` writes them under.
     let mut named: Vec<(String, Handle<GraphImage>)> = Vec::new();
@@ -1222,15 +1271,18 @@ fn declare_frame<'r>(
     named.push(("stretch".into(), lit.stretch));
     named.push(("irradiance".into(), irradiance));
     named.push(("tsm_term".into(), lit.tsm_term));
+    named.push(("shadow_visibility".into(), visibility));
     named.extend(chain.named());
 
     let mut out = rg.import_image(target_image, target.initial);
+    let accumulated = acc.and_then(|a| a.accumulated);
     let final_inputs = final_pass::Inputs {
         chain: &chain.textures,
         tsm: &tsm,
+        visibility: f.texture_shadows.then_some(visibility),
         tsm_term: lit.tsm_term,
         stretch: &chain.stretch,
-        accumulated: acc.and_then(|a| a.accumulated),
+        accumulated,
     };
     let size = (target.extent.width, target.extent.height);
     match display {
@@ -1250,5 +1302,8 @@ fn declare_frame<'r>(
         }
     }
     rg.export_image(out, target.final_state);
+    // `accumulated` is dumped but not a display source (an RGBA32F image: the display's
+    // plans sample RGBA16F or the TSM formats).
+    named.extend(accumulated.map(|h| ("accumulated".to_string(), h)));
     dump::declare(rg, dumps, &named);
 }

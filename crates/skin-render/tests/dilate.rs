@@ -5,6 +5,11 @@
 //! (lavapipe, sync validation): the head scan's UV layout as coverage (CPU raster,
 //! `texture_gutter::uv_coverage`) with hashed colours in the islands, at the irradiance's 1024² and
 //! at a size that is no multiple of the 8x8 workgroup (the tiles' apron clamps at the edges).
+//!
+//! The same pass fills the lights' shadow visibility (RGBA8 UNORM, issue 12) over the texels the
+//! irradiance covers: checked against the same window's mean computed here, covered texels kept
+//! exactly, filled ones within one 8-bit step (the spec lets a float-to-UNORM conversion round to
+//! either neighbour).
 
 use half::f16;
 use skin_graph::{ImageRead, ImageState, ImageWrite, RenderGraph, TransientPool};
@@ -62,47 +67,102 @@ fn hashed(i: u64) -> f32 {
     ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32 * 4.0
 }
 
-/// Runs `pipeline` over the `w` x `h` RGBA16F `texels`; returns the output as f32 (exact from f16).
-fn dilate(ctx: &Context, pipeline: &Pipeline, w: u32, h: u32, texels: &[u8]) -> Vec<f32> {
+/// Runs `pipeline` over the `w` x `h` RGBA16F `texels` and RGBA8 UNORM `visibility`; returns
+/// both outputs as f32 (exact from f16 and from 8 bits).
+fn dilate(
+    ctx: &Context,
+    pipeline: &Pipeline,
+    (w, h): (u32, u32),
+    texels: &[u8],
+    visibility: &[u8],
+) -> (Vec<f32>, Vec<f32>) {
     let sampler = harness::linear_clamp_sampler(ctx, "nearest").expect("sampler");
     let format = vk::Format::R16G16B16A16_SFLOAT;
-    let src = ctx
-        .upload_image(
-            &ImageDesc::new("irradiance", w, h, format, vk::ImageUsageFlags::SAMPLED),
-            texels,
-        )
-        .expect("upload");
+    let vformat = vk::Format::R8G8B8A8_UNORM;
+    let sampled = vk::ImageUsageFlags::SAMPLED;
+    let upload = |name: &str, format, texels: &[u8]| {
+        ctx.upload_image(&ImageDesc::new(name, w, h, format, sampled), texels)
+            .expect("upload")
+    };
+    let src = upload("irradiance", format, texels);
     let usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC;
     let out = TrackedImage::new(ctx, &ImageDesc::new("dilated", w, h, format, usage)).unwrap();
+    // The visibility is dilated in place: uploaded into the image the pass then reads back.
+    let vis_desc = ImageDesc::new("visibility", w, h, vformat, usage | sampled);
+    let vis = ctx.upload_image(&vis_desc, visibility).expect("upload");
     let mut pool = TransientPool::new();
     {
         let mut rg = RenderGraph::new();
         let s = rg.import_image(&src, ImageState::SHADER_READ);
         let mut d = out.import(&mut rg);
+        let mut vd = rg.import_image(&vis, ImageState::SHADER_READ);
         let mut pass = rg.add_pass("dilate");
         pass.read(&s, ImageRead::SampledCompute)
-            .write(&mut d, ImageWrite::StorageCompute);
-        let dst = d;
+            .write(&mut d, ImageWrite::StorageCompute)
+            .write(&mut vd, ImageWrite::StorageReadWriteCompute);
+        let (dst, vdst) = (d, vd);
         let sampler = sampler.raw;
         pass.record(move |pc| {
             harness::bind(pc.ctx, pc.cmd, pipeline);
             let descriptors = [
                 Descriptor::Sampled(pc.image(s).view, sampler),
                 Descriptor::Storage(pc.image(dst).view),
+                Descriptor::Storage(pc.image(vdst).view),
             ];
             harness::push_descriptors(pc.ctx, pc.cmd, pipeline, &descriptors);
             harness::dispatch_2d(pc.ctx, pc.cmd, w, h, 8);
         });
         out.export(&mut rg, d);
+        rg.export_image(vd, ImageState::TRANSFER_SRC);
         let compiled = rg.compile().expect("compile");
         harness::run_graph(ctx, compiled, &mut pool, None).expect("run");
     }
     let data = out.read(ctx).expect("read");
+    let vdata = ctx
+        .read_image_rgba_f32(&vis, ImageState::TRANSFER_SRC)
+        .expect("read");
     pool.destroy(ctx);
     out.destroy(ctx);
+    ctx.destroy_image(vis);
     ctx.destroy_image(src);
     ctx.destroy_sampler(sampler);
-    data
+    (data, vdata)
+}
+
+/// `dilate.comp`'s visibility, computed here: a covered texel's own value; an empty one the mean
+/// of the covered texels of its 5x5 window (coordinates clamped to the image, as the tiles do, so
+/// an edge texel counts as often as the window reaches past it), 1 with none.
+fn expected_visibility(covered: &[bool], visibility: &[u8], n: usize) -> Vec<f64> {
+    let mut out = vec![0.0; 4 * n * n];
+    for y in 0..n {
+        for x in 0..n {
+            let i = y * n + x;
+            for c in 0..4 {
+                out[4 * i + c] = if covered[i] {
+                    f64::from(visibility[4 * i + c]) / 255.0
+                } else {
+                    let (mut sum, mut count) = (0.0, 0.0);
+                    for dy in -2i64..=2 {
+                        for dx in -2i64..=2 {
+                            let qx = (x as i64 + dx).clamp(0, n as i64 - 1) as usize;
+                            let qy = (y as i64 + dy).clamp(0, n as i64 - 1) as usize;
+                            let q = qy * n + qx;
+                            if covered[q] {
+                                sum += f64::from(visibility[4 * q + c]) / 255.0;
+                                count += 1.0;
+                            }
+                        }
+                    }
+                    if count > 0.0 {
+                        sum / count
+                    } else {
+                        1.0
+                    }
+                };
+            }
+        }
+    }
+    out
 }
 
 #[test]
@@ -128,8 +188,36 @@ fn tiled_dilate_is_bit_identical_to_the_per_texel_one_on_the_head_scan() {
             })
             .flatten()
             .collect();
-        let a = dilate(&ctx, &per_texel, n, n, &texels);
-        let b = dilate(&ctx, &tiled, n, n, &texels);
+        // Hashed 8-bit visibility in the islands, 0 outside (what the irradiance pass leaves
+        // there does not matter: only covered texels are read).
+        let visibility: Vec<u8> = covered
+            .iter()
+            .enumerate()
+            .flat_map(|(i, &c)| {
+                let i = 4 * i as u64 + (1 << 40);
+                [0, 1, 2, 3].map(|k| if c { (hashed(i + k) * 63.75) as u8 } else { 0 })
+            })
+            .collect();
+        let (a, _) = dilate(&ctx, &per_texel, (n, n), &texels, &visibility);
+        let (b, vis) = dilate(&ctx, &tiled, (n, n), &texels, &visibility);
+        let expected = expected_visibility(&covered, &visibility, n as usize);
+        let (mut worst, mut kept_exactly) = (0.0f64, true);
+        for (i, (&got, &want)) in vis.iter().zip(&expected).enumerate() {
+            let d = (f64::from(got) - want).abs();
+            worst = worst.max(d);
+            // A covered texel's 8 bits unchanged (read back as f32 k / 255).
+            kept_exactly &= !covered[i / 4] || (got * 255.0).round() as u8 == visibility[i];
+        }
+        eprintln!(
+            "dilate {n}²: visibility within {:.3} of an 8-bit step of the window mean",
+            worst * 255.0
+        );
+        assert!(kept_exactly, "covered visibility texels changed at {n}²");
+        assert!(
+            worst <= 1.0 / 255.0 + 1e-6,
+            "dilated visibility {:.3} 8-bit steps from the window mean at {n}²",
+            worst * 255.0
+        );
         let differ = a
             .iter()
             .zip(&b)

@@ -26,6 +26,19 @@ pub const ACCUMULATE_TSM: u32 = 2;
 /// Most taps on either side of the centre in the dense kernel. GLSL: `BLUR_MAX_DENSE_TAPS`.
 pub const BLUR_MAX_DENSE_TAPS: u32 = 24;
 
+/// `blur_chain_tiled.comp`: output texels per workgroup, consecutive along the pass's direction
+/// (`blur_tiled.glsl`). GLSL: `BLUR_TILE`.
+pub const BLUR_TILE: u32 = 128;
+/// `blur_chain_tiled.comp`: input texels the workgroup's shared tile holds, its core (BLUR_TILE, or
+/// 2 BLUR_TILE where the pass halves the resolution) and the aprons either side: 436 texels each at
+/// full resolution, 372 when halving. At 16 bytes a texel (both textures' channels as halves) the
+/// tile is 16000 bytes, within the 16 KiB of workgroup memory every Vulkan device has. A tap
+/// reaches at most 3.5 sigma texels (the dense kernel; the seven taps 3 h = 2.9 sigma), so at 1024²
+/// d'Eon's widest step (sigma = sqrt(7.41 - 1.99) mm) stays in the tile wherever the stretch along
+/// the direction is below 436 / 2.9 / 2.33 = 65 texels per mm; beyond, the tap falls back to the
+/// sampler. GLSL: `BLUR_TILE_TEXELS`.
+pub const BLUR_TILE_TEXELS: u32 = 1000;
+
 /// The thickness scale of the thin-region table's axis, t = d / (d + d0) (mm): texels crowd
 /// below it (`skin_render::transmission`). GLSL: `TRANSMISSION_D0_MM`.
 pub const TRANSMISSION_D0_MM: f32 = 4.0;
@@ -158,6 +171,8 @@ pub fn glsl_defines() -> Vec<(&'static str, String)> {
         ("ACCUMULATE_INIT", format!("{ACCUMULATE_INIT}u")),
         ("ACCUMULATE_TSM", format!("{ACCUMULATE_TSM}u")),
         ("BLUR_MAX_DENSE_TAPS", format!("{BLUR_MAX_DENSE_TAPS}")),
+        ("BLUR_TILE", format!("{BLUR_TILE}")),
+        ("BLUR_TILE_TEXELS", format!("{BLUR_TILE_TEXELS}")),
         ("TRANSMISSION_D0_MM", format!("{TRANSMISSION_D0_MM:?}")),
     ]
 }

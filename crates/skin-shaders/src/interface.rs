@@ -96,6 +96,32 @@ pub const BLUR_CHAIN: Program = Program {
     bindings: &[b(0, S, 1), b(1, S, 1), b(2, I, 1), b(3, I, 1)],
     push_constant_bytes: std::mem::size_of::<BlurPush>() as u32,
 };
+/// The same pass with its taps read from a workgroup-shared tile (`blur_chain_tiled.comp`): one
+/// workgroup per [`BLUR_TILE`] output texels along the pass's direction.
+pub const BLUR_CHAIN_TILED: Program = Program {
+    name: "blur-chain-tiled",
+    modules: &["blur_chain_tiled.comp"],
+    bindings: &[b(0, S, 1), b(1, S, 1), b(2, I, 1), b(3, I, 1)],
+    push_constant_bytes: std::mem::size_of::<BlurPush>() as u32,
+};
+/// A blur chain U pass that also adds its input's share of the final pass's diffuse sum into the
+/// accumulation image (`blur_chain_acc.comp`, `passes/accumulate.rs`): [`BLUR_CHAIN`]'s bindings,
+/// then (acc, TSM term, transmission table); the rendered stretch is binding 1 (the first share is
+/// texture 0's).
+pub const BLUR_CHAIN_ACC: Program = Program {
+    name: "blur-chain-acc",
+    modules: &["blur_chain_acc.comp"],
+    bindings: &[
+        b(0, S, 1),
+        b(1, S, 1),
+        b(2, I, 1),
+        b(3, I, 1),
+        b(4, I, 1),
+        b(5, S, 1),
+        b(6, S, 1),
+    ],
+    push_constant_bytes: std::mem::size_of::<BlurAccumulatePush>() as u32,
+};
 /// One chain texture's share of the final pass's diffuse sum added into the accumulation image
 /// (`passes/accumulate.rs`): (B_i, S_i, acc, rendered stretch, TSM term, transmission table).
 pub const ACCUMULATE: Program = Program {
@@ -111,10 +137,11 @@ pub const ACCUMULATE: Program = Program {
     ],
     push_constant_bytes: std::mem::size_of::<AccumulatePush>() as u32,
 };
+/// Seams: (irradiance, dilated irradiance, shadow visibility dilated in place).
 pub const DILATE: Program = Program {
     name: "dilate",
     modules: &["dilate.comp"],
-    bindings: &[b(0, S, 1), b(1, I, 1)],
+    bindings: &[b(0, S, 1), b(1, I, 1), b(2, I, 1)],
     push_constant_bytes: 0,
 };
 pub const COPY: Program = Program {
@@ -139,6 +166,7 @@ pub const FINAL: Program = Program {
         b(9, S, MAX_GAUSSIANS as u32),
         b(10, S, 1),
         b(11, S, 1),
+        b(12, S, 1),
     ],
     push_constant_bytes: std::mem::size_of::<FinalPush>() as u32,
 };
@@ -210,6 +238,8 @@ pub const PROGRAMS: &[Program] = &[
     IRRADIANCE,
     BLUR,
     BLUR_CHAIN,
+    BLUR_CHAIN_TILED,
+    BLUR_CHAIN_ACC,
     ACCUMULATE,
     DILATE,
     COPY,
@@ -256,7 +286,7 @@ pub struct BlurPush {
     /// [`BLUR_USE_STRETCH`], [`BLUR_COVERAGE`], [`BLUR_DENSE`].
     pub flags: u32,
 }
-pub use crate::constants::{BLUR_COVERAGE, BLUR_DENSE, BLUR_USE_STRETCH};
+pub use crate::constants::{BLUR_COVERAGE, BLUR_DENSE, BLUR_TILE, BLUR_USE_STRETCH};
 
 /// `accumulate.comp` push constants.
 #[repr(C)]
@@ -271,6 +301,22 @@ pub struct AccumulatePush {
 }
 pub use crate::constants::{ACCUMULATE_INIT, ACCUMULATE_TSM};
 
+/// `blur_chain_acc.comp` push constants: the blur pass's, then the accumulation's (std430: the
+/// vec4 at offset 32, after one padding word).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct BlurAccumulatePush {
+    pub blur: BlurPush,
+    /// i: the transmission table's row.
+    pub gaussian: u32,
+    /// [`ACCUMULATE_INIT`], [`ACCUMULATE_TSM`].
+    pub flags: u32,
+    pub pad: u32,
+    /// rgb: the Gaussian's weights w_i; a: its variance v_i (mm²).
+    pub weight: [f32; 4],
+}
+const _: () = assert!(std::mem::offset_of!(BlurAccumulatePush, weight) == 32);
+
 /// `final.frag` push constants.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default)]
@@ -278,6 +324,9 @@ pub struct FinalPush {
     /// 1: the diffuse sum is read from the accumulation image (binding 11); 0: summed from the
     /// chain's textures in the final pass.
     pub accumulated: u32,
+    /// 1: the specular's shadows are read from the irradiance pass's shadow visibility in
+    /// texture space (binding 12); 0: the 3x3 PCF of each light's shadow map (binding 8) per pixel.
+    pub texture_shadows: u32,
 }
 
 /// `display.frag` push constants.
@@ -406,6 +455,7 @@ unsafe impl Pod for ScreenUniforms {}
 unsafe impl Pod for ShadowPush {}
 unsafe impl Pod for BlurPush {}
 unsafe impl Pod for AccumulatePush {}
+unsafe impl Pod for BlurAccumulatePush {}
 unsafe impl Pod for FinalPush {}
 unsafe impl Pod for ProofMeshPush {}
 unsafe impl Pod for DisplayPush {}

@@ -11,6 +11,16 @@
 //! distance from q to its light-facing (u, v), which the fade of every later Gaussian needs, so the
 //! rendered stretch map dies after the first step too.
 //!
+//! Folded (off by default, slower on lavapipe; `Renderer::set_fold_accumulate`): step i + 1's U pass already reads
+//! texture i and its stretch around every texel, so where that pass's output grid is the sum's
+//! (texture i and the step's output both n x n: full resolution, not halving; the untiled passes)
+//! it adds Gaussian i's share at its own texel too (`blur_chain_acc.comp`, [`Accumulator::begin`]
+//! and [`Accumulator::declare`] on the blur pass) instead of a pass `accumulate{i}` of its own.
+//! Both run the same code (`include/accumulate.glsl`) on the same inputs in the same order, so
+//! the sums are the same (`tests/render_accumulate.rs`: bit for bit on lavapipe). The last
+//! texture (no U pass reads it), a texture whose next step halves (`[render] reduced_blur`) and
+//! the tiled blur (`Renderer::set_tiled_blur`, not folded) keep the pass.
+//!
 //! What moves against summing in the final pass: the final pass interpolates the finished sum
 //! bilinearly instead of each factor (the same for the weighted sum, which is linear in the
 //! textures; for the TSM light a product of factors, which differ only where they change within a
@@ -19,8 +29,10 @@
 //! and the plate's lit edge of `tests/render_screen.rs` came out 0.2 % darker, outside that test's
 //! bound; RGBA32F costs 8 MiB more at the paper's row (16 MiB for the image instead of 8).
 
-use skin_graph::{Handle, Image as GraphImage, ImageInfo, ImageRead, ImageWrite, RenderGraph};
-use skin_shaders::interface::{self as si, AccumulatePush};
+use skin_graph::{
+    Handle, Image as GraphImage, ImageInfo, ImageRead, ImageWrite, PassDecl, RenderGraph,
+};
+use skin_shaders::interface::{self as si, AccumulatePush, Pod};
 use skin_vk::{Context, Pipeline};
 
 use super::{FrameInputs, RGBA32F};
@@ -46,7 +58,63 @@ pub(crate) struct Accumulator<'a> {
     pub accumulated: Option<Handle<GraphImage>>,
 }
 
+/// Gaussian i's share of one frame's sum, as a pass declares and records it.
+#[derive(Clone, Copy)]
+pub(crate) struct Share {
+    /// The sum (after [`Accumulator::declare`], at the version this pass writes).
+    pub acc: Handle<GraphImage>,
+    /// The first share: it starts the sum (and its distances).
+    pub init: bool,
+    /// The TSM term (`None` without TSM).
+    pub term: Option<Handle<GraphImage>>,
+    pub push: AccumulatePush,
+}
+
 impl Accumulator<'_> {
+    /// Gaussian i's share: the sum's image (created at the first share) and its push constants.
+    pub fn begin(&mut self, rg: &mut RenderGraph<'_>, i: usize) -> Share {
+        let init = self.accumulated.is_none();
+        let n = self.n;
+        let acc = match self.accumulated {
+            Some(h) => h,
+            None => rg.create_image(ImageInfo::new("accumulated", n, n, RGBA32F)),
+        };
+        let (variance, w) = self.gaussians[i];
+        let init_flag = if init { si::ACCUMULATE_INIT } else { 0 };
+        let tsm_flag = if self.tsm { si::ACCUMULATE_TSM } else { 0 };
+        Share {
+            acc,
+            init,
+            term: self.tsm.then_some(self.tsm_term),
+            push: AccumulatePush {
+                weight: [w[0], w[1], w[2], variance],
+                gaussian: i as u32,
+                flags: init_flag | tsm_flag,
+            },
+        }
+    }
+
+    /// Declares on `pass` what the share reads and writes besides its chain texture and that
+    /// texture's stretch (the TSM term; the sum), and keeps the sum's new version.
+    pub fn declare(&mut self, pass: &mut PassDecl<'_>, share: &mut Share) {
+        if let Some(h) = &share.term {
+            pass.read(h, ImageRead::SampledCompute);
+        }
+        let write = if share.init {
+            ImageWrite::StorageCompute
+        } else {
+            ImageWrite::StorageReadWriteCompute
+        };
+        pass.write(&mut share.acc, write);
+        self.accumulated = Some(share.acc);
+    }
+
+    /// Whether a U pass reading chain texture i's `stretch` may carry the first share
+    /// (`blur_chain_acc.comp` reads the rendered stretch as that pass's own stretch binding).
+    pub fn foldable_first(&self, stretch: Handle<GraphImage>) -> bool {
+        self.accumulated.is_some() || !self.tsm || stretch == self.stretch0
+    }
+
     /// The pass `accumulate{i}`: Gaussian i's share from chain texture `blurred` (any size; read
     /// at each full-resolution texel's centre) and its stretch-and-thickness texture `stretch`.
     pub fn add<'r>(
@@ -58,58 +126,34 @@ impl Accumulator<'_> {
         stretch: Handle<GraphImage>,
     ) {
         let n = self.n;
-        let init = self.accumulated.is_none();
-        let mut acc = match self.accumulated {
-            Some(h) => h,
-            None => rg.create_image(ImageInfo::new("accumulated", n, n, RGBA32F)),
-        };
-        let (variance, w) = self.gaussians[i];
-        let init_flag = if init { si::ACCUMULATE_INIT } else { 0 };
-        let tsm_flag = if self.tsm { si::ACCUMULATE_TSM } else { 0 };
-        let push = AccumulatePush {
-            weight: [w[0], w[1], w[2], variance],
-            gaussian: i as u32,
-            flags: init_flag | tsm_flag,
-        };
+        let mut share = self.begin(rg, i);
         // What the shader does not read is bound to an image the pass reads anyway (every binding
         // must hold a valid descriptor), so that the pass keeps nothing else alive.
-        let term = self.tsm.then_some(self.tsm_term);
-        let stretch0 = (init && self.tsm).then_some(self.stretch0);
+        let stretch0 = (share.init && self.tsm).then_some(self.stretch0);
 
         let mut pass = rg.add_pass(format!("accumulate{i}"));
         pass.read(&blurred, ImageRead::SampledCompute)
             .read(&stretch, ImageRead::SampledCompute);
-        for h in term.iter().chain(&stretch0) {
+        if let Some(h) = &stretch0 {
             pass.read(h, ImageRead::SampledCompute);
         }
-        let write = if init {
-            ImageWrite::StorageCompute
-        } else {
-            ImageWrite::StorageReadWriteCompute
-        };
-        pass.write(&mut acc, write);
-        self.accumulated = Some(acc);
+        self.declare(&mut pass, &mut share);
+        let (acc, term, push) = (share.acc, share.term, share.push);
         pass.record(move |pc| {
             let pipeline = f.pipelines.accumulate;
             let view = |h: Option<Handle<GraphImage>>, or: Handle<GraphImage>| {
                 pc.image(h.unwrap_or(or)).view
             };
-            harness::bind(pc.ctx, pc.cmd, pipeline);
-            harness::push_descriptors(
-                pc.ctx,
-                pc.cmd,
-                pipeline,
-                &[
-                    Descriptor::Sampled(pc.image(blurred).view, f.linear),
-                    Descriptor::Sampled(pc.image(stretch).view, f.linear),
-                    Descriptor::Storage(pc.image(acc).view),
-                    Descriptor::Sampled(view(stretch0, stretch), f.nearest),
-                    Descriptor::Sampled(view(term, blurred), f.nearest),
-                    Descriptor::Sampled(f.textures.transmission.view, f.linear),
-                ],
-            );
-            harness::push_constants(pc.ctx, pc.cmd, pipeline, &push);
-            harness::dispatch_2d(pc.ctx, pc.cmd, n, n, 8);
+            let descriptors = [
+                Descriptor::Sampled(pc.image(blurred).view, f.linear),
+                Descriptor::Sampled(pc.image(stretch).view, f.linear),
+                Descriptor::Storage(pc.image(acc).view),
+                Descriptor::Sampled(view(stretch0, stretch), f.nearest),
+                Descriptor::Sampled(view(term, blurred), f.nearest),
+                Descriptor::Sampled(f.textures.transmission.view, f.linear),
+            ];
+            let push = Some(push.as_bytes());
+            harness::record_compute(pc, pipeline, &descriptors, push, (n, n), 8);
         });
     }
 }

@@ -18,16 +18,37 @@
 //! of it is a smooth interpolation. A step that halves does so in its U pass along U and in its V
 //! pass along V, each tap set still of variance exactly sigma^2 (`blur_pass.glsl`, phase 0.5), so
 //! the chain's variances add as before; what changes is only the grid the result is kept on.
+//!
+//! Each pass runs `blur_chain.comp`, two sampler fetches per tap, or with
+//! `Renderer::set_tiled_blur(true)` `blur_chain_tiled.comp`: a workgroup of [`si::BLUR_TILE`]
+//! output texels along the pass's direction loads its stretch of the input line, and the apron
+//! its taps reach, into workgroup memory once and sums its taps from there (`blur_tiled.glsl`).
+//! Same kernels, same sums (`tests/render_tiled_blur.rs`); on lavapipe the tiled passes take
+//! twice as long, so they are off by default.
+//!
+//! With the final sum accumulated ([`super::accumulate`]) and `Renderer::set_fold_accumulate`
+//! (the default), a U pass on the sum's grid whose input is chain texture i runs
+//! `blur_chain_acc.comp` and adds texture i's share as well ([`declare`]); the tiled passes are
+//! not folded.
 
 use skin_graph::{Handle, Image as GraphImage, ImageInfo, ImageRead, ImageWrite, RenderGraph};
-use skin_shaders::interface::{self as si, BlurPush};
+use skin_shaders::interface::{self as si, BlurAccumulatePush, BlurPush, Pod};
 use skin_vk::{Context, Pipeline};
 
+use super::accumulate::{Accumulator, Share};
 use super::{FrameInputs, RGBA16F};
 use crate::harness::{self, Descriptor, HarnessError};
 
 pub(crate) fn pipeline(ctx: &Context) -> Result<Pipeline, HarnessError> {
     harness::compute_pipeline(ctx, &si::BLUR_CHAIN)
+}
+
+pub(crate) fn accumulate_pipeline(ctx: &Context) -> Result<Pipeline, HarnessError> {
+    harness::compute_pipeline(ctx, &si::BLUR_CHAIN_ACC)
+}
+
+pub(crate) fn tiled_pipeline(ctx: &Context) -> Result<Pipeline, HarnessError> {
+    harness::compute_pipeline(ctx, &si::BLUR_CHAIN_TILED)
 }
 
 /// How the chain runs this frame.
@@ -112,7 +133,9 @@ struct Pair {
     stretch: Handle<GraphImage>,
 }
 
-/// One blur pass `src` -> `dst` (new versions of both images of the pair, `w` x `h`).
+/// One blur pass `src` -> `dst` (new versions of both images of the pair, `w` x `h`); with
+/// `fold = Some((acc, i))` it also adds chain texture i's (`src`'s) share into the sum.
+#[allow(clippy::too_many_arguments)] // each is one of the pass's inputs; a struct would only rename them
 fn blur_pass<'r>(
     rg: &mut RenderGraph<'r>,
     f: FrameInputs<'r>,
@@ -121,29 +144,70 @@ fn blur_pass<'r>(
     src: Pair,
     dst: &mut Pair,
     push: BlurPush,
+    fold: Option<(&mut Accumulator<'_>, usize)>,
 ) {
+    // A folded share: its sum image is created (first share) before the pass is declared.
+    let mut share: Option<Share> = None;
+    let mut fold = fold;
+    if let Some((acc, i)) = fold.as_mut() {
+        share = Some(acc.begin(rg, *i));
+    }
     let mut pass = rg.add_pass(name);
     pass.read(&src.image, ImageRead::SampledCompute)
         .read(&src.stretch, ImageRead::SampledCompute)
         .write(&mut dst.image, ImageWrite::StorageCompute)
         .write(&mut dst.stretch, ImageWrite::StorageCompute);
+    if let (Some((acc, _)), Some(share)) = (fold, share.as_mut()) {
+        acc.declare(&mut pass, share);
+    }
     let dst = *dst;
+    let tiled = f.tiled_blur;
     pass.record(move |pc| {
-        let pipeline = f.pipelines.blur;
-        harness::bind(pc.ctx, pc.cmd, pipeline);
-        harness::push_descriptors(
-            pc.ctx,
-            pc.cmd,
-            pipeline,
-            &[
-                Descriptor::Sampled(pc.image(src.image).view, f.linear),
-                Descriptor::Sampled(pc.image(src.stretch).view, f.linear),
-                Descriptor::Storage(pc.image(dst.image).view),
-                Descriptor::Storage(pc.image(dst.stretch).view),
-            ],
-        );
-        harness::push_constants(pc.ctx, pc.cmd, pipeline, &push);
-        harness::dispatch_2d(pc.ctx, pc.cmd, w, h, 8);
+        let descriptors = [
+            Descriptor::Sampled(pc.image(src.image).view, f.linear),
+            Descriptor::Sampled(pc.image(src.stretch).view, f.linear),
+            Descriptor::Storage(pc.image(dst.image).view),
+            Descriptor::Storage(pc.image(dst.stretch).view),
+        ];
+        if let Some(share) = share {
+            // blur_chain_acc.comp: the blur's bindings, then the sum, the TSM term (without TSM
+            // the input, which the shader then does not read) and the transmission table.
+            let term = pc.image(share.term.unwrap_or(src.image)).view;
+            let descriptors = [
+                descriptors[0],
+                descriptors[1],
+                descriptors[2],
+                descriptors[3],
+                Descriptor::Storage(pc.image(share.acc).view),
+                Descriptor::Sampled(term, f.nearest),
+                Descriptor::Sampled(f.textures.transmission.view, f.linear),
+            ];
+            let push = BlurAccumulatePush {
+                blur: push,
+                gaussian: share.push.gaussian,
+                flags: share.push.flags,
+                pad: 0,
+                weight: share.push.weight,
+            };
+            let bytes = Some(push.as_bytes());
+            let pipeline = f.pipelines.blur_acc;
+            harness::record_compute(pc, pipeline, &descriptors, bytes, (w, h), 8);
+            return;
+        }
+        let bytes = Some(push.as_bytes());
+        if tiled {
+            // One workgroup per BLUR_TILE texels along the direction (x), one line each (y).
+            let (along, lines) = if push.direction[1] > 0.0 {
+                (h, w)
+            } else {
+                (w, h)
+            };
+            let groups = (along.div_ceil(si::BLUR_TILE), lines);
+            let pipeline = f.pipelines.blur_tiled;
+            harness::record_compute_groups(pc, pipeline, &descriptors, bytes, groups);
+        } else {
+            harness::record_compute(pc, f.pipelines.blur, &descriptors, bytes, (w, h), 8);
+        }
     });
 }
 
@@ -157,18 +221,35 @@ fn new_pair(rg: &mut RenderGraph<'_>, (w, h): (u32, u32), image: String, stretch
 
 /// One separable step per Gaussian after the first, each a U pass then a V pass through
 /// transients; a step that halves the resolution ([`texture_sizes`]) halves U in its U pass and
-/// V in its V pass. `made(rg, i, texture, stretch)` is called as soon as texture i (0 = the
-/// irradiance) and its stretch-and-thickness texture are declared, before the next step reads
-/// them (where `accumulate` adds its pass).
+/// V in its V pass.
+///
+/// With `acc`, each texture i's share of the final pass's sum is added into it
+/// ([`super::accumulate`]): with `f.fold_accumulate` (and the untiled passes) by the next step's
+/// U pass wherever that pass's output grid is the sum's (texture i and step i + 1's output both
+/// n x n: `blur_chain_acc.comp`), else by a pass `accumulate{i}` of its own right after texture i
+/// is declared (always for the last texture, which no U pass reads).
 pub(crate) fn declare<'r>(
     rg: &mut RenderGraph<'r>,
     f: FrameInputs<'r>,
     s: &Settings<'_>,
     irradiance: Handle<GraphImage>,
     stretch: Handle<GraphImage>,
-    mut made: impl FnMut(&mut RenderGraph<'r>, usize, Handle<GraphImage>, Handle<GraphImage>),
+    mut acc: Option<&mut Accumulator<'_>>,
 ) -> BlurChain {
     let sizes = texture_sizes(s);
+    let steps = s.gaussians.len().saturating_sub(1);
+    // Texture i's share goes into step i + 1's U pass (output sizes[i + 1] x sizes[i]).
+    let folded = |i: usize| {
+        f.fold_accumulate && !f.tiled_blur && i < steps && sizes[i] == s.n && sizes[i + 1] == s.n
+    };
+    let made =
+        |rg: &mut RenderGraph<'r>, acc: &mut Option<&mut Accumulator<'_>>, i: usize, b, st| {
+            if let Some(acc) = acc.as_mut() {
+                if !(folded(i) && acc.foldable_first(st)) {
+                    acc.add(rg, f, i, b, st);
+                }
+            }
+        };
     let coverage = if s.seams { si::BLUR_COVERAGE } else { 0 };
     let use_stretch = if s.stretch { si::BLUR_USE_STRETCH } else { 0 };
     let sigma = |i: usize| (s.gaussians[i + 1].0 - s.gaussians[i].0).max(0.0).sqrt();
@@ -181,8 +262,8 @@ pub(crate) fn declare<'r>(
         textures: vec![irradiance],
         stretch: vec![stretch],
     };
-    made(rg, 0, irradiance, stretch);
-    for i in 0..s.gaussians.len().saturating_sub(1) {
+    made(rg, &mut acc, 0, irradiance, stretch);
+    for i in 0..steps {
         // The first step reads the unblurred irradiance, sharp at the texel level (BLUR_DENSE).
         let dense = if i == 0 { si::BLUR_DENSE } else { 0 };
         let k = i + 1;
@@ -203,27 +284,17 @@ pub(crate) fn declare<'r>(
             format!("stretch{k}_tmp"),
         );
         let mut out = new_pair(rg, out_size, format!("blur{k}"), format!("stretch{k}"));
-        blur_pass(
-            rg,
-            f,
-            tmp_size,
-            format!("blur{k}_u"),
-            last,
-            &mut tmp,
-            push(0),
-        );
-        blur_pass(
-            rg,
-            f,
-            out_size,
-            format!("blur{k}_v"),
-            tmp,
-            &mut out,
-            push(1),
-        );
+        let fold = match acc.as_deref_mut() {
+            Some(a) if folded(i) && a.foldable_first(last.stretch) => Some((a, i)),
+            _ => None,
+        };
+        let u_name = format!("blur{k}_u");
+        blur_pass(rg, f, tmp_size, u_name, last, &mut tmp, push(0), fold);
+        let v_name = format!("blur{k}_v");
+        blur_pass(rg, f, out_size, v_name, tmp, &mut out, push(1), None);
         chain.textures.push(out.image);
         chain.stretch.push(out.stretch);
-        made(rg, k, out.image, out.stretch);
+        made(rg, &mut acc, k, out.image, out.stretch);
         last = out;
     }
     chain

@@ -5,7 +5,7 @@
 use skin_graph::{Handle, Image as GraphImage, ImageRead, ImageState, ImageWrite, RenderGraph};
 use skin_vk::{vk, Context, Image, ImageDesc, VkError};
 
-use super::RGBA16F;
+use super::{RGBA16F, RGBA32F};
 use crate::formats::TSM_TERM_THICKNESS_RANGE_MM;
 use crate::harness;
 
@@ -20,11 +20,16 @@ pub(crate) struct Layout {
     pub tsm_format: vk::Format,
     /// A screen-method frame at this target size: its images instead of the texture-space ones.
     pub screen: Option<(u32, u32)>,
+    /// The final pass's sum is accumulated during the chain (`Renderer::set_accumulated_final`):
+    /// dump `accumulated` too (texture-space frames only).
+    pub accumulated: bool,
 }
 
 /// One copy target per intermediate, in the order the frame declares them: `tsm{i}`,
-/// `stretch`, `irradiance`, `tsm_term`, `blur{i}`, `stretch{i}` (a screen frame: `tsm{i}` and
-/// [`super::screen::DUMPS`]). On failure destroys those already made.
+/// `stretch`, `irradiance`, `tsm_term`, `shadow_visibility`, `blur{i}`, `stretch{i}`, then
+/// `accumulated` (RGBA32F, as [`super::accumulate`] makes it) when the frame accumulates its sum
+/// (a screen frame: `tsm{i}` and [`super::screen::DUMPS`]). On failure destroys those already
+/// made.
 pub(crate) fn create_targets(ctx: &Context, l: &Layout) -> Result<Vec<(String, Image)>, VkError> {
     let (n, s) = (l.irradiance_size, l.shadow_size);
     let mut names: Vec<(String, (u32, u32), vk::Format)> = Vec::new();
@@ -39,12 +44,16 @@ pub(crate) fn create_targets(ctx: &Context, l: &Layout) -> Result<Vec<(String, I
         names.push(("stretch".into(), (n, n), RGBA16F));
         names.push(("irradiance".into(), (n, n), RGBA16F));
         names.push(("tsm_term".into(), (n, n), l.tsm_format));
+        names.push(("shadow_visibility".into(), (n, n), super::VISIBILITY));
         let chain = l.chain_sizes.iter().enumerate().skip(1);
         for (i, &m) in chain.clone() {
             names.push((format!("blur{i}"), (m, m), RGBA16F));
         }
         for (i, &m) in chain {
             names.push((format!("stretch{i}"), (m, m), RGBA16F));
+        }
+        if l.accumulated {
+            names.push(("accumulated".into(), (n, n), RGBA32F));
         }
     }
     let usage = vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC;

@@ -8,6 +8,10 @@
 //! Linear radiance, depth-tested against a transient depth image. By default the sum (everything
 //! before albedo) was accumulated in texture space during the chain ([`super::accumulate`]) and
 //! this pass reads it from one texture; without, it sums the chain's textures itself.
+//! By default too, the specular's shadows are the irradiance pass's shadow visibility, read at
+//! this pixel's (u, v) with one bilinear fetch for all lights
+//! ([`crate::renderer::Renderer::set_texture_space_shadows`], issue 12), so this pass does not
+//! read the shadow maps; without, it filters each light's shadow map itself (3x3 PCF a light).
 
 use skin_graph::{
     ColorLoad, DepthLoad, Handle, Image as GraphImage, ImageInfo, ImageRead, RenderGraph,
@@ -27,8 +31,11 @@ pub(crate) fn pipeline(ctx: &Context, format: vk::Format) -> Result<Pipeline, Ha
 pub(crate) struct Inputs<'a> {
     /// The blur chain: texture 0 (irradiance) then one per Gaussian after the first.
     pub chain: &'a [Handle<GraphImage>],
-    /// Shadow / translucent shadow map per light.
+    /// Shadow / translucent shadow map per light (read only without `visibility`).
     pub tsm: &'a [Handle<GraphImage>],
+    /// The lights' shadow visibility in texture space (dilated with seams on): when given, the
+    /// specular's shadows are read from it instead of filtering `tsm` per pixel.
+    pub visibility: Option<Handle<GraphImage>>,
     /// The irradiance pass's TSM term.
     pub tsm_term: Handle<GraphImage>,
     /// The stretch-and-thickness texture of each chain texture (thickness per Gaussian; the
@@ -62,12 +69,18 @@ pub(crate) fn declare<'r>(
             Some(inputs.tsm_term),
         ),
     };
-    let tsm = inputs.tsm.to_vec();
+    // With the shadows in texture space the shadow maps are not read here either, so they die
+    // after the irradiance pass.
+    let visibility = inputs.visibility;
+    let tsm = match visibility {
+        Some(_) => Vec::new(),
+        None => inputs.tsm.to_vec(),
+    };
     for h in chain.iter().chain(&tsm).chain(&stretch).chain(&tsm_term) {
         pass.read(h, ImageRead::SampledFragment);
     }
-    if let Some(acc) = &accumulated {
-        pass.read(acc, ImageRead::SampledFragment);
+    for h in accumulated.iter().chain(&visibility) {
+        pass.read(h, ImageRead::SampledFragment);
     }
     let load = clear.map_or(ColorLoad::Load, ColorLoad::Clear);
     pass.color_attachment(target, load)
@@ -85,6 +98,7 @@ pub(crate) fn declare<'r>(
         let view_or_black = |h: Option<Handle<GraphImage>>| h.map_or(black, |h| pc.image(h).view);
         let push = FinalPush {
             accumulated: u32::from(accumulated.is_some()),
+            texture_shadows: u32::from(visibility.is_some()),
         };
         harness::bind(pc.ctx, pc.cmd, pipeline);
         harness::push_descriptors(
@@ -104,6 +118,7 @@ pub(crate) fn declare<'r>(
                 Descriptor::SampledArray(&stretch_views),
                 Descriptor::Sampled(t.transmission.view, f.linear),
                 Descriptor::Sampled(view_or_black(accumulated), f.linear),
+                Descriptor::Sampled(view_or_black(visibility), f.linear),
             ],
         );
         harness::push_constants(pc.ctx, pc.cmd, pipeline, &push);

@@ -9,7 +9,10 @@
 //!   light-facing surface, that surface's (u, v), and how far this surface faces away from the
 //!   light, in [`crate::formats::TSM_FORMAT`] (RGBA16 UNORM: the (u, v) to 2^-16 of the map,
 //!   where half floats rounded it by up to two texels at 4096; the thickness over
-//!   [`crate::formats::TSM_TERM_THICKNESS_RANGE_MM`]), or RGBA32F where the device lacks it.
+//!   [`crate::formats::TSM_TERM_THICKNESS_RANGE_MM`]), or RGBA32F where the device lacks it;
+//! - each light's shadow visibility, the very `shadow_factor` (3x3 PCF) its irradiance took, in
+//!   [`super::VISIBILITY`] (RGBA8 UNORM, light i in component i, 1 past the frame's lights), so
+//!   that the final pass's specular reads its shadows with one bilinear fetch (issue 12).
 
 use skin_graph::{ColorLoad, Handle, Image as GraphImage, ImageInfo, ImageRead, RenderGraph};
 use skin_shaders::interface::{self as si, MAX_LIGHTS};
@@ -17,7 +20,7 @@ use skin_vk::{Context, Pipeline};
 
 use skin_vk::vk;
 
-use super::{uv_targets, FrameInputs, RGBA16F};
+use super::{uv_targets, FrameInputs, RGBA16F, VISIBILITY};
 use crate::harness::{self, Descriptor, HarnessError};
 
 /// The pass's pipeline, its TSM term rendered in `tsm_format`.
@@ -29,7 +32,7 @@ pub(crate) fn pipeline(
     harness::graphics_pipeline(
         ctx,
         &si::IRRADIANCE,
-        &uv_targets(&[RGBA16F, RGBA16F, tsm_format], seams),
+        &uv_targets(&[RGBA16F, RGBA16F, tsm_format, VISIBILITY], seams),
     )
 }
 
@@ -42,9 +45,13 @@ pub(crate) struct Irradiance {
     /// x: thickness / [`crate::formats::TSM_TERM_THICKNESS_RANGE_MM`], yz: (u, v) where the light
     /// entered, w: weight (0 = no transmission).
     pub tsm_term: Handle<GraphImage>,
+    /// Component i: light i's shadow visibility (`shadow_factor`, 1 = lit); written every
+    /// frame, read by the final pass only with [`FrameInputs::texture_shadows`] (otherwise it
+    /// lives for this pass alone and aliases other transients).
+    pub visibility: Handle<GraphImage>,
 }
 
-/// The `irradiance` pass into three `n`² images, reading the lights' shadow maps `tsm`.
+/// The `irradiance` pass into four `n`² images, reading the lights' shadow maps `tsm`.
 pub(crate) fn declare<'r>(
     rg: &mut RenderGraph<'r>,
     f: FrameInputs<'r>,
@@ -55,13 +62,15 @@ pub(crate) fn declare<'r>(
     let mut stretch = rg.create_image(ImageInfo::new("stretch", n, n, RGBA16F));
     let format = f.pipelines.tsm_format;
     let mut tsm_term = rg.create_image(ImageInfo::new("tsm_term", n, n, format));
+    let mut visibility = rg.create_image(ImageInfo::new("shadow_visibility", n, n, VISIBILITY));
     let mut pass = rg.add_pass("irradiance");
     for map in tsm {
         pass.read(map, ImageRead::SampledFragment);
     }
     pass.color_attachment(&mut irradiance, ColorLoad::Clear([0.0; 4]))
         .color_attachment(&mut stretch, ColorLoad::Clear([0.0; 4]))
-        .color_attachment(&mut tsm_term, ColorLoad::Clear([0.0; 4]));
+        .color_attachment(&mut tsm_term, ColorLoad::Clear([0.0; 4]))
+        .color_attachment(&mut visibility, ColorLoad::Clear([1.0; 4]));
     let tsm = tsm.to_vec();
     pass.record(move |pc| {
         let pipeline = f.pipelines.irradiance;
@@ -82,6 +91,7 @@ pub(crate) fn declare<'r>(
         irradiance,
         stretch,
         tsm_term,
+        visibility,
     }
 }
 

@@ -4,11 +4,11 @@
 //! | file | passes | what (REFERENCE.md s. 3) |
 //! |---|---|---|
 //! | [`shadow`] | `tsm{i}` | shadow / translucent shadow map per light: depth and (u, v) of the light-facing surface |
-//! | [`irradiance`] | `irradiance` | lights, shadows, environment, rho_dt, albedo^mix into UV space; the stretch map with the thickness; the TSM term |
-//! | [`seams`] | `dilate` | fill the empty texels around UV islands so the blurs do not bleed black |
-//! | [`blur_chain`] | `blur{i}_{u,v}` | the stretch-corrected separable Gaussian chain, blurring the stretch map and thickness along (the wide Gaussians on n/2, n/4 textures with `[render] reduced_blur`) |
-//! | [`accumulate`] | `accumulate{i}` | after each chain texture: its share of the weighted sum and of the TSM transmission added into one texture-space image (issue 12), so the chain's textures die early |
-//! | [`final_pass`] | `final` | weighted sum (or the accumulated one), TSM transmission, albedo^(1-mix), specular |
+//! | [`irradiance`] | `irradiance` | lights, shadows, environment, rho_dt, albedo^mix into UV space; the stretch map with the thickness; the TSM term; each light's shadow visibility for the specular |
+//! | [`seams`] | `dilate` | fill the empty texels around UV islands (irradiance and shadow visibility) so the blurs and the final pass's lookups do not read black |
+//! | [`blur_chain`] | `blur{i}_{u,v}` | the stretch-corrected separable Gaussian chain, blurring the stretch map and thickness along (the wide Gaussians on n/2, n/4 textures with `[render] reduced_blur`; from workgroup-shared tiles with `Renderer::set_tiled_blur`) |
+//! | [`accumulate`] | `accumulate{i}` | after each chain texture: its share of the weighted sum and of the TSM transmission added into one texture-space image (issue 12), so the chain's textures die early; with `Renderer::set_fold_accumulate` (off by default) folded into the next step's U pass where that runs on the sum's grid (`blur_chain_acc.comp`), so at full resolution only the last texture's pass remains |
+//! | [`final_pass`] | `final` | weighted sum (or the accumulated one), TSM transmission, albedo^(1-mix), specular (its shadows from the texture-space visibility, or per pixel) |
 //! | [`dump`] | `dump {name}` | copies of intermediates for `--dump-passes` (tools, not the paper) |
 //! | [`display`] | `display` | an image of the frame through exposure and a tone curve into the target (the viewer, not the paper) |
 //!
@@ -41,6 +41,12 @@ use crate::material_textures::Textures;
 pub(crate) const RGBA16F: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 /// The translucent shadow maps' and the TSM term's fallback format ([`crate::formats::TSM_FALLBACK`]).
 pub(crate) const RGBA32F: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+/// The lights' shadow visibility in texture space (irradiance pass to final pass, issue 12): one
+/// light's 3x3 PCF value k / 9 per component, [`skin_shaders::interface::MAX_LIGHTS`] = 4 of
+/// them. 8 bits hold each to within 1/510, far below the lookup's own error (the map is sampled
+/// bilinearly at the irradiance's resolution instead of filtered per pixel); every feature used
+/// (rendered, stored by the dilation, sampled linearly, copied out) is required by Vulkan.
+pub(crate) const VISIBILITY: vk::Format = vk::Format::R8G8B8A8_UNORM;
 /// Depth format of the camera and light passes.
 pub(crate) const DEPTH: vk::Format = vk::Format::D32_SFLOAT;
 
@@ -74,6 +80,10 @@ pub(crate) struct Pipelines {
     /// Per translucent-shadow-map format.
     shadow: Vec<(vk::Format, Pipeline)>,
     blur: Pipeline,
+    /// The blur chain's passes from workgroup-shared tiles ([`blur_chain`]).
+    blur_tiled: Pipeline,
+    /// The blur chain's U pass with an accumulation share folded in ([`accumulate`]).
+    blur_acc: Pipeline,
     accumulate: Pipeline,
     dilate: Pipeline,
     /// Per seams setting (conservative raster) and TSM term format.
@@ -92,6 +102,8 @@ pub(crate) struct FramePipelines<'r> {
     /// The format `shadow` renders the translucent shadow maps in and `irradiance` the TSM term.
     pub tsm_format: vk::Format,
     pub blur: &'r Pipeline,
+    pub blur_tiled: &'r Pipeline,
+    pub blur_acc: &'r Pipeline,
     pub accumulate: &'r Pipeline,
     pub dilate: &'r Pipeline,
     pub final_: &'r Pipeline,
@@ -107,16 +119,20 @@ impl Pipelines {
         seams: bool,
         tsm_format: vk::Format,
     ) -> Result<Pipelines, HarnessError> {
-        let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 3] = [
+        let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 5] = [
             &|| blur_chain::pipeline(ctx),
+            &|| blur_chain::tiled_pipeline(ctx),
+            &|| blur_chain::accumulate_pipeline(ctx),
             &|| accumulate::pipeline(ctx),
             &|| seams::pipeline(ctx),
         ];
-        let [blur, accumulate, dilate] =
+        let [blur, blur_tiled, blur_acc, accumulate, dilate] =
             harness::create_all(ctx, makers, Context::destroy_pipeline)?;
         let mut p = Pipelines {
             shadow: Vec::new(),
             blur,
+            blur_tiled,
+            blur_acc,
             accumulate,
             dilate,
             uv: Vec::new(),
@@ -211,6 +227,8 @@ impl Pipelines {
             irradiance: &uv.irradiance,
             tsm_format,
             blur: &self.blur,
+            blur_tiled: &self.blur_tiled,
+            blur_acc: &self.blur_acc,
             accumulate: &self.accumulate,
             dilate: &self.dilate,
             final_: &final_.1,
@@ -219,7 +237,13 @@ impl Pipelines {
     }
 
     pub fn destroy(self, ctx: &Context) {
-        for p in [self.blur, self.accumulate, self.dilate] {
+        for p in [
+            self.blur,
+            self.blur_tiled,
+            self.blur_acc,
+            self.accumulate,
+            self.dilate,
+        ] {
             ctx.destroy_pipeline(p);
         }
         for uv in self.uv {
@@ -254,6 +278,14 @@ pub(crate) struct FrameInputs<'r> {
     pub index_count: u32,
     /// The final pass's diffuse sum accumulated during the chain ([`accumulate`]).
     pub accumulate: bool,
+    /// With `accumulate`, each share added by the U pass that reads its chain texture where
+    /// that pass runs on the sum's grid, not by a pass of its own ([`blur_chain::declare`]).
+    pub fold_accumulate: bool,
+    /// The blur chain's passes from workgroup-shared tiles ([`blur_chain`]).
+    pub tiled_blur: bool,
+    /// The final pass's specular shadows read from the irradiance pass's shadow visibility
+    /// ([`irradiance::Irradiance::visibility`]) instead of each light's shadow map per pixel.
+    pub texture_shadows: bool,
 }
 
 impl FrameInputs<'_> {

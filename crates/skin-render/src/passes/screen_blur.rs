@@ -5,7 +5,7 @@
 //! tangent plane (follow-surface term).
 
 use skin_graph::{Handle, Image as GraphImage, ImageInfo, ImageRead, ImageWrite, RenderGraph};
-use skin_shaders::interface::ScreenBlurPush;
+use skin_shaders::interface::{Pod, ScreenBlurPush};
 
 use super::screen::ScreenInputs;
 use super::{FrameInputs, RGBA16F};
@@ -57,19 +57,14 @@ fn blur_pass<'r>(
     let dst = *dst;
     pass.record(move |pc| {
         let pipeline = s.pipelines.blur;
-        harness::bind(pc.ctx, pc.cmd, pipeline);
-        harness::push_descriptors(
-            pc.ctx,
-            pc.cmd,
-            pipeline,
-            &[
-                Descriptor::Sampled(pc.image(src).view, f.linear),
-                Descriptor::Sampled(pc.image(depth).view, f.nearest),
-                Descriptor::Storage(pc.image(dst).view),
-                Descriptor::Uniform(s.uniforms),
-            ],
-        );
-        harness::push_constants(pc.ctx, pc.cmd, pipeline, &ScreenBlurPush { axis });
-        harness::dispatch_2d(pc.ctx, pc.cmd, width, height, 8);
+        let descriptors = [
+            Descriptor::Sampled(pc.image(src).view, f.linear),
+            Descriptor::Sampled(pc.image(depth).view, f.nearest),
+            Descriptor::Storage(pc.image(dst).view),
+            Descriptor::Uniform(s.uniforms),
+        ];
+        let push = ScreenBlurPush { axis };
+        let size = (width, height);
+        harness::record_compute(pc, pipeline, &descriptors, Some(push.as_bytes()), size, 8);
     });
 }
