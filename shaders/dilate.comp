@@ -10,7 +10,10 @@
 // memory (2.25 fetches a texel), and every window is read from there: an empty texel used to fetch
 // all 25 texels of its window itself. The apron clamps at the image's edges exactly as the per-texel
 // fetches did, and each window is summed in the same order (rows, then columns within a row), so the
-// output is bit for bit what the per-texel version wrote (crates/skin-render/tests/dilate.rs).
+// output is bit for bit what the per-texel version wrote (crates/skin-render/tests/dilate.rs). The
+// visibility is not tiled: only empty texels need it, and only their covered neighbours', so an empty
+// texel loads those from the image itself (a second shared tile loaded it for every texel of every
+// group and doubled the pass on lavapipe, BENCHMARKS.md).
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 0, binding = 0) uniform sampler2D src;
 layout(set = 0, binding = 1, rgba16f) uniform writeonly image2D dst;
@@ -18,7 +21,6 @@ layout(set = 0, binding = 2, rgba8) uniform image2D visibility;
 
 const int GROUP = 8, APRON = 2, TILE = GROUP + 2 * APRON;
 shared vec4 tile[TILE * TILE];
-shared vec4 visibility_tile[TILE * TILE];
 
 void main() {
     ivec2 size = imageSize(dst);
@@ -27,7 +29,6 @@ void main() {
     for (int i = int(gl_LocalInvocationIndex); i < TILE * TILE; i += GROUP * GROUP) {
         ivec2 q = clamp(origin + ivec2(i % TILE, i / TILE), ivec2(0), size - 1);
         tile[i] = texelFetch(src, q, 0);
-        visibility_tile[i] = tile[i].a > 0.0 ? imageLoad(visibility, q) : vec4(0.0);
     }
     barrier();
 
@@ -41,9 +42,12 @@ void main() {
         float n = 0.0;
         for (int y = -2; y <= 2; ++y)
             for (int x = -2; x <= 2; ++x) {
-                int k = (l.y + y) * TILE + l.x + x;
-                vec4 s = tile[k];
-                if (s.a > 0.0) { sum += s.rgb; vsum += visibility_tile[k]; n += 1.0; }
+                vec4 s = tile[(l.y + y) * TILE + l.x + x];
+                if (s.a > 0.0) {
+                    sum += s.rgb;
+                    vsum += imageLoad(visibility, clamp(p + ivec2(x, y), ivec2(0), size - 1));
+                    n += 1.0;
+                }
             }
         c = vec4(n > 0.0 ? sum / n : vec3(0.0), 0.0);
         // Nothing covered within 2 texels: no bilinear lookup of a covered point reads it.
