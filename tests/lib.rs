@@ -239,11 +239,23 @@ pub fn edge_ramp(x: f64, texel_mm: f64) -> f64 {
 /// Renders `frames` of `scene` with every intermediate dumped, on a fresh validated context, then
 /// destroys everything and requires `ctx.finish()` to report no validation message and no leak.
 pub fn render(label: &str, scene: &Scene, frames: &[u32]) -> Rendered {
+    render_with(label, scene, frames, |_, _| {})
+}
+
+/// [`render`], calling `set(renderer, frame)` before each frame: one renderer rendering a scene
+/// several ways (a switch on in one frame, off in the next).
+pub fn render_with(
+    label: &str,
+    scene: &Scene,
+    frames: &[u32],
+    mut set: impl FnMut(&mut Renderer, u32),
+) -> Rendered {
     let ctx = skin_vk::testing::test_context(label);
     let mut renderer =
         Renderer::new(&ctx, scene).unwrap_or_else(|e| panic!("{label}: Renderer::new: {e}"));
     let mut outputs = Vec::new();
     for &f in frames {
+        set(&mut renderer, f);
         let out = renderer
             .render(
                 &ctx,
@@ -266,6 +278,29 @@ pub fn render(label: &str, scene: &Scene, frames: &[u32]) -> Rendered {
         mean_texels_per_mm,
         frames: outputs,
     }
+}
+
+/// `s` at the paper's row (d'Eon et al. 2007's timings): 1024² irradiance, shadow maps and image,
+/// with `reduced_blur` as given.
+pub fn paper_row(mut s: Scene, reduced_blur: bool) -> Scene {
+    s.render.irradiance_size = 1024;
+    s.render.shadow_size = 1024;
+    s.camera.width = 1024;
+    s.camera.height = 1024;
+    s.render.reduced_blur = reduced_blur;
+    s
+}
+
+/// The default scene (the head scan: key and back light, translucent shadow maps, stretch, seams)
+/// at [`paper_row`].
+pub fn head_at_paper_row(reduced_blur: bool) -> Scene {
+    let s = Scene::default_scene().expect("the default scene (the head scan)");
+    let r = &s.render;
+    assert!(
+        r.tsm && r.stretch && r.seams && s.lights.len() == 2,
+        "the default scene: key + back light, TSM, stretch, seams"
+    );
+    paper_row(s, reduced_blur)
 }
 
 /// `2 int_0^1 max(0, 1 - rho_s a(mu)) mu dmu`, a the Kelemen / Szirmay-Kalos lobe's albedo
@@ -450,6 +485,23 @@ pub fn luminance(c: [f32; 4]) -> f64 {
     0.2126 * c[0] as f64 + 0.7152 * c[1] as f64 + 0.0722 * c[2] as f64
 }
 
+/// RMS of the RGB difference over the RMS of `reference`, over the pixels whose reference
+/// luminance exceeds 1e-3, and how many pixels that is.
+pub fn relative_rms(test: &RgbaImage, reference: &RgbaImage) -> (f64, usize) {
+    let (mut se, mut s2, mut count) = (0.0, 0.0, 0);
+    for (a, b) in test.data.iter().zip(&reference.data) {
+        if luminance(*b) <= 1e-3 {
+            continue;
+        }
+        count += 1;
+        for ch in 0..3 {
+            se += (f64::from(a[ch]) - f64::from(b[ch])).powi(2);
+            s2 += f64::from(b[ch]).powi(2);
+        }
+    }
+    ((se / s2).sqrt(), count)
+}
+
 /// Whether every RGB value is finite.
 pub fn all_finite(img: &RgbaImage) -> bool {
     img.data
@@ -629,4 +681,38 @@ f 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n\
 f 5/5/1 6/6/1 7/7/1\nf 5/5/1 7/7/1 8/8/1\n";
     let path = dir.join("plate.obj");
     std::fs::write(&path, obj).unwrap_or_else(|e| panic!("write {}: {e}", path.display()));
+}
+
+/// The plate of [`write_plate_over_ground`] seen from 160 mm straight above (`size`² pixels, 28
+/// degrees), lit by a directional light of irradiance `e0` from 45 degrees (travelling +x and down),
+/// no environment, d'Eon's preset, 512² irradiance and 1024² shadow maps, as scene TOML. `material`
+/// and `render` are appended to those sections.
+pub fn plate_over_ground_toml(size: u32, e0: f64, material: &str, render: &str) -> String {
+    format!(
+        r#"
+        [camera]
+        position = [0.0, 0.0, 160.0]
+        target = [0.0, 0.0, 0.0]
+        up = [0.0, 1.0, 0.0]
+        fov_y_deg = 28.0
+        width = {size}
+        height = {size}
+        [[light]]
+        kind = "directional"
+        direction = [0.70710678, 0.0, -0.70710678]
+        irradiance = [{e0}, {e0}, {e0}]
+        [environment]
+        constant = [0.0, 0.0, 0.0]
+        [mesh]
+        obj = "plate.obj"
+        scale = 1.0
+        [material]
+        preset = "deon-skin"
+        {material}
+        [render]
+        irradiance_size = 512
+        shadow_size = 1024
+        {render}
+        "#
+    )
 }

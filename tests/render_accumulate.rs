@@ -36,7 +36,7 @@
 use skin_render::cpu_reference::RgbaImage;
 use skin_render::renderer::{FrameOptions, GraphMemory, Renderer};
 use skin_render::Scene;
-use skin_tests::{luminance, TwoLightSphere};
+use skin_tests::{head_at_paper_row, luminance, TwoLightSphere};
 
 const MIB: u64 = 1024 * 1024;
 
@@ -205,17 +205,6 @@ fn check(tag: &str, both: &Both, rms_bound: f64, min_pixels: usize) {
     );
 }
 
-fn head(reduced: bool) -> Scene {
-    let mut s = Scene::default_scene().expect("the default scene (the head scan)");
-    assert!(s.render.tsm && s.lights.len() == 2, "key + back light, TSM");
-    s.render.irradiance_size = 1024;
-    s.render.shadow_size = 1024;
-    s.camera.width = 1024;
-    s.camera.height = 1024;
-    s.render.reduced_blur = reduced;
-    s
-}
-
 fn sphere(reduced: bool) -> Scene {
     let mut s = TwoLightSphere {
         size: 192,
@@ -231,7 +220,7 @@ fn sphere(reduced: bool) -> Scene {
 /// The head at the paper's row, full-resolution chain; and the graph's images there.
 #[test]
 fn head_scan_accumulated_matches_the_final_pass_sum_and_fits_90_mib() {
-    let both = render_both("accumulate_head", &head(false));
+    let both = render_both("accumulate_head", &head_at_paper_row(false));
     check("head, reduced_blur off", &both, HEAD_RMS, 200_000);
     assert_eq!(both.chain_sizes, [1024; 5]);
     check_fold("head, reduced_blur off", &both, 1);
@@ -262,7 +251,7 @@ fn head_scan_accumulated_matches_the_final_pass_sum_and_fits_90_mib() {
 
 #[test]
 fn head_scan_accumulated_matches_with_reduced_blur() {
-    let both = render_both("accumulate_head_reduced", &head(true));
+    let both = render_both("accumulate_head_reduced", &head_at_paper_row(true));
     check("head, reduced_blur on", &both, HEAD_REDUCED_RMS, 200_000);
     assert_eq!(both.chain_sizes, [1024, 1024, 1024, 1024, 512]);
     // Textures 0 to 3 fold; 4 (its next step halves) and 5 (the last) keep their passes.

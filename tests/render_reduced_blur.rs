@@ -23,7 +23,7 @@
 
 use skin_render::cpu_reference::RgbaImage;
 use skin_render::Scene;
-use skin_tests::{final_image, luminance, render, temp_dir, write_png, Rendered};
+use skin_tests::{final_image, relative_rms, render, temp_dir, write_png, Rendered};
 
 const N: u32 = 1024;
 
@@ -49,23 +49,6 @@ fn chain_sizes(r: &Rendered) -> Vec<u32> {
         .collect();
     sizes.sort();
     sizes.into_iter().map(|(_, w)| w).collect()
-}
-
-/// RMS of the RGB difference over the RMS of `reference`, over the pixels where the reference's
-/// luminance exceeds 1e-3; and how many pixels that is.
-fn relative_rms(test: &RgbaImage, reference: &RgbaImage) -> (f64, usize) {
-    let (mut se, mut s2, mut count) = (0.0, 0.0, 0);
-    for (a, b) in test.data.iter().zip(&reference.data) {
-        if luminance(*b) <= 1e-3 {
-            continue;
-        }
-        count += 1;
-        for ch in 0..3 {
-            se += (a[ch] as f64 - b[ch] as f64).powi(2);
-            s2 += (b[ch] as f64).powi(2);
-        }
-    }
-    ((se / s2).sqrt(), count)
 }
 
 fn write_failure_images(tag: &str, test: &RgbaImage, reference: &RgbaImage) {

@@ -16,52 +16,22 @@
 //!    (convex: nothing shadows its specular) the same image bit for bit.
 
 use glam::Vec3;
-use skin_render::cpu_reference::RgbaImage;
-use skin_render::renderer::{FrameOptions, FrameOutput, Renderer};
+use skin_render::renderer::FrameOutput;
 use skin_render::tables::{ks_specular_brdf, SKIN_F0};
 use skin_render::Scene;
-use skin_tests::{dump, final_image, luminance, pixel_on_plane_z0, project, scene, TwoLightSphere};
+use skin_tests::{
+    dump, final_image, head_at_paper_row, pixel_on_plane_z0, project, relative_rms, render_with,
+    scene, TwoLightSphere,
+};
 
 /// Frame 0 with texture-space shadows on, frame 1 off (every intermediate dumped), on one
 /// renderer; validation messages or leaks fail.
 fn render_both(label: &str, scene: &Scene) -> (FrameOutput, FrameOutput) {
-    let ctx = skin_vk::testing::test_context(label);
-    let mut r = Renderer::new(&ctx, scene).unwrap_or_else(|e| panic!("{label}: {e}"));
-    let mut frame = |f: u32, on: bool| {
-        r.set_texture_space_shadows(on);
-        r.render(
-            &ctx,
-            f,
-            FrameOptions {
-                readback: true,
-                dump_passes: true,
-            },
-        )
-        .unwrap_or_else(|e| panic!("{label}: frame {f}: {e}"))
-    };
-    let on = frame(0, true);
-    let off = frame(1, false);
-    r.destroy(&ctx);
-    ctx.finish()
-        .unwrap_or_else(|e| panic!("{label}: validation messages or leaks: {e}"));
+    let r = render_with(label, scene, &[0, 1], |r, f| {
+        r.set_texture_space_shadows(f == 0)
+    });
+    let [on, off]: [FrameOutput; 2] = r.frames.try_into().expect("two frames");
     (on, off)
-}
-
-/// RMS of the RGB difference over the RMS of `reference`, over the pixels whose reference
-/// luminance is above 1e-3, and how many pixels that is.
-fn relative_rms(test: &RgbaImage, reference: &RgbaImage) -> (f64, usize) {
-    let (mut se, mut s2, mut count) = (0.0, 0.0, 0);
-    for (a, b) in test.data.iter().zip(&reference.data) {
-        if luminance(*b) <= 1e-3 {
-            continue;
-        }
-        count += 1;
-        for c in 0..3 {
-            se += (f64::from(a[c]) - f64::from(b[c])).powi(2);
-            s2 += f64::from(b[c]).powi(2);
-        }
-    }
-    ((se / s2).sqrt(), count)
 }
 
 #[test]
@@ -69,36 +39,11 @@ fn plate_shadow_on_the_specular_from_texture_space_matches_the_lobe_and_the_per_
     let dir = skin_tests::temp_dir("texture-shadows");
     skin_tests::write_plate_over_ground(&dir);
     let (e0, rho_s, m) = (2.0f64, 1.0f64, 0.4f64);
-    let toml = format!(
-        r#"
-        [camera]
-        position = [0.0, 0.0, 160.0]
-        target = [0.0, 0.0, 0.0]
-        up = [0.0, 1.0, 0.0]
-        fov_y_deg = 28.0
-        width = 384
-        height = 384
-        [[light]]
-        kind = "directional"
-        direction = [0.70710678, 0.0, -0.70710678]
-        irradiance = [{e0}, {e0}, {e0}]
-        [environment]
-        constant = [0.0, 0.0, 0.0]
-        [mesh]
-        obj = "plate.obj"
-        scale = 1.0
-        [material]
-        preset = "deon-skin"
-        albedo = [0.0, 0.0, 0.0]
-        mix = 0.5
-        rho_s = {rho_s}
-        roughness = {m}
-        [render]
-        irradiance_size = 512
-        shadow_size = 1024
-        specular = true
-        tsm = false
-        "#
+    let toml = skin_tests::plate_over_ground_toml(
+        384,
+        e0,
+        &format!("albedo = [0.0, 0.0, 0.0]\nmix = 0.5\nrho_s = {rho_s}\nroughness = {m}"),
+        "specular = true\ntsm = false",
     );
     let s = scene(&toml, &dir, "texture_shadows_plate");
     let (on_frame, off_frame) = render_both("texture_shadows_plate", &s);
@@ -228,16 +173,6 @@ fn plate_shadow_on_the_specular_from_texture_space_matches_the_lobe_and_the_per_
     std::fs::remove_dir_all(&dir).ok();
 }
 
-fn head() -> Scene {
-    let mut s = Scene::default_scene().expect("the default scene (the head scan)");
-    assert!(s.render.tsm && s.lights.len() == 2, "key + back light, TSM");
-    s.render.irradiance_size = 1024;
-    s.render.shadow_size = 1024;
-    s.camera.width = 1024;
-    s.camera.height = 1024;
-    s
-}
-
 /// The whole image on vs off within `bound` (relative RMS over the lit pixels); `None`: equal
 /// bit for bit.
 fn check_whole_image(label: &str, scene: &Scene, bound: Option<f64>, min_pixels: usize) {
@@ -260,7 +195,12 @@ fn check_whole_image(label: &str, scene: &Scene, bound: Option<f64>, min_pixels:
 
 #[test]
 fn head_scan_texture_space_shadows_match_the_per_pixel_pcf() {
-    check_whole_image("texture_shadows_head", &head(), Some(HEAD_RMS), 200_000);
+    check_whole_image(
+        "texture_shadows_head",
+        &head_at_paper_row(false),
+        Some(HEAD_RMS),
+        200_000,
+    );
 }
 
 /// A convex sphere shadows none of itself where the specular lobe reaches (N.L > 0 at the

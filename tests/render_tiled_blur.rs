@@ -24,10 +24,12 @@
 //! (the dense kernel's reach; the seven taps reach 2.9 sigma) fits the apron: asserted per step.
 
 use skin_render::cpu_reference::RgbaImage;
-use skin_render::renderer::{FrameOptions, FrameOutput, Renderer};
+use skin_render::renderer::FrameOutput;
 use skin_render::Scene;
 use skin_shaders::constants::{BLUR_TILE, BLUR_TILE_TEXELS};
-use skin_tests::{dump, final_image, luminance, TwoLightSphere};
+use skin_tests::{
+    dump, final_image, head_at_paper_row, luminance, paper_row, render_with, TwoLightSphere,
+};
 
 /// One scene rendered both ways, and what the fallback bound needs.
 struct Both {
@@ -39,37 +41,19 @@ struct Both {
 }
 
 fn render_both(label: &str, scene: &Scene) -> Both {
-    let ctx = skin_vk::testing::test_context(label);
-    let mut r = Renderer::new(&ctx, scene).unwrap_or_else(|e| panic!("{label}: {e}"));
-    let frame = |r: &mut Renderer, f: u32, tiled: bool| {
-        r.set_tiled_blur(tiled);
-        r.render(
-            &ctx,
-            f,
-            FrameOptions {
-                readback: true,
-                dump_passes: true,
-            },
-        )
-        .unwrap_or_else(|e| panic!("{label}: frame {f}: {e}"))
-    };
-    let untiled = frame(&mut r, 0, false);
-    let tiled = frame(&mut r, 1, true);
+    let r = render_with(label, scene, &[0, 1], |r, f| r.set_tiled_blur(f == 1));
     let step_sigma_mm = r
-        .material()
+        .material
         .blur_increments()
         .iter()
         .map(|v| v.max(0.0).sqrt())
         .collect();
-    let mean_texels_per_mm = r.mean_texels_per_mm();
-    r.destroy(&ctx);
-    ctx.finish()
-        .unwrap_or_else(|e| panic!("{label}: validation messages or leaks: {e}"));
+    let [untiled, tiled]: [FrameOutput; 2] = r.frames.try_into().expect("two frames");
     Both {
         tiled,
         untiled,
         step_sigma_mm,
-        mean_texels_per_mm,
+        mean_texels_per_mm: r.mean_texels_per_mm,
     }
 }
 
@@ -225,31 +209,16 @@ fn assert_no_fallback(tag: &str, both: &Both) -> f64 {
     worst
 }
 
-fn paper_row(mut s: Scene, reduced: bool) -> Scene {
-    s.render.irradiance_size = 1024;
-    s.render.shadow_size = 1024;
-    s.camera.width = 1024;
-    s.camera.height = 1024;
-    s.render.reduced_blur = reduced;
-    s
-}
-
-fn head(reduced: bool) -> Scene {
-    let s = Scene::default_scene().expect("the default scene (the head scan)");
-    assert!(s.render.tsm && s.render.stretch && s.render.seams);
-    paper_row(s, reduced)
-}
-
 #[test]
 fn head_scan_tiled_matches_untiled_at_the_paper_row() {
-    let both = render_both("tiled_head", &head(false));
+    let both = render_both("tiled_head", &head_at_paper_row(false));
     check("head", &both, HEAD_CHAIN, HEAD_FINAL);
     assert_no_fallback("head", &both);
 }
 
 #[test]
 fn head_scan_tiled_matches_untiled_with_reduced_blur() {
-    let both = render_both("tiled_head_reduced", &head(true));
+    let both = render_both("tiled_head_reduced", &head_at_paper_row(true));
     assert!(
         both.tiled
             .dumps

@@ -646,34 +646,11 @@ fn tsm_off_still_shadows_and_changes_only_transmission() {
     skin_tests::write_plate_over_ground(&dir);
     let e0 = 2.0f64;
     let toml = |method: &str, tsm: bool| {
-        format!(
-            r#"
-            [camera]
-            position = [0.0, 0.0, 160.0]
-            target = [0.0, 0.0, 0.0]
-            up = [0.0, 1.0, 0.0]
-            fov_y_deg = 28.0
-            width = 96
-            height = 96
-            [[light]]
-            kind = "directional"
-            direction = [0.70710678, 0.0, -0.70710678]
-            irradiance = [{e0}, {e0}, {e0}]
-            [environment]
-            constant = [0.0, 0.0, 0.0]
-            [mesh]
-            obj = "plate.obj"
-            scale = 1.0
-            [material]
-            preset = "deon-skin"
-            albedo = [1.0, 1.0, 1.0]
-            [render]
-            method = "{method}"
-            irradiance_size = 512
-            shadow_size = 1024
-            specular = false
-            tsm = {tsm}
-            "#
+        skin_tests::plate_over_ground_toml(
+            96,
+            e0,
+            "albedo = [1.0, 1.0, 1.0]",
+            &format!("method = \"{method}\"\nspecular = false\ntsm = {tsm}"),
         )
     };
     let rd: [f64; 3] = std::array::from_fn(|c| {

@@ -70,6 +70,10 @@ const LIT: [Binding; 6] = [
     b(5, S, 1),
 ];
 
+/// Bindings 0 to 3 of every pass of the skin's blur chain: (irradiance, stretch and thickness) in,
+/// the same blurred out.
+const CHAIN: [Binding; 4] = [b(0, S, 1), b(1, S, 1), b(2, I, 1), b(3, I, 1)];
+
 pub const SHADOW: Program = Program {
     name: "shadow",
     modules: &["shadow.vert", "shadow.frag"],
@@ -93,7 +97,7 @@ pub const BLUR: Program = Program {
 pub const BLUR_CHAIN: Program = Program {
     name: "blur-chain",
     modules: &["blur_chain.comp"],
-    bindings: &[b(0, S, 1), b(1, S, 1), b(2, I, 1), b(3, I, 1)],
+    bindings: &CHAIN,
     push_constant_bytes: std::mem::size_of::<BlurPush>() as u32,
 };
 /// The same pass with its taps read from a workgroup-shared tile (`blur_chain_tiled.comp`): one
@@ -101,7 +105,7 @@ pub const BLUR_CHAIN: Program = Program {
 pub const BLUR_CHAIN_TILED: Program = Program {
     name: "blur-chain-tiled",
     modules: &["blur_chain_tiled.comp"],
-    bindings: &[b(0, S, 1), b(1, S, 1), b(2, I, 1), b(3, I, 1)],
+    bindings: &CHAIN,
     push_constant_bytes: std::mem::size_of::<BlurPush>() as u32,
 };
 /// A blur chain U pass that also adds its input's share of the final pass's diffuse sum into the
@@ -111,15 +115,7 @@ pub const BLUR_CHAIN_TILED: Program = Program {
 pub const BLUR_CHAIN_ACC: Program = Program {
     name: "blur-chain-acc",
     modules: &["blur_chain_acc.comp"],
-    bindings: &[
-        b(0, S, 1),
-        b(1, S, 1),
-        b(2, I, 1),
-        b(3, I, 1),
-        b(4, I, 1),
-        b(5, S, 1),
-        b(6, S, 1),
-    ],
+    bindings: &concat::<4, 3, 7>(CHAIN, [b(4, I, 1), b(5, S, 1), b(6, S, 1)]),
     push_constant_bytes: std::mem::size_of::<BlurAccumulatePush>() as u32,
 };
 /// One chain texture's share of the final pass's diffuse sum added into the accumulation image
