@@ -39,6 +39,17 @@ fn head_scan() -> Scene {
     s
 }
 
+/// `s` with skin1's material (its Monte Carlo profile, fitted by 6 Gaussians unless a variant
+/// says otherwise), labelled so.
+fn with_skin1(mut s: Scene) -> Scene {
+    s.material.profile = ProfileSource::Preset {
+        name: "skin1".into(),
+        gaussian_count: 6,
+    };
+    s.label = format!("{} with preset skin1", s.label);
+    s
+}
+
 /// Every variant of `variants` against one reference of `scene`, on one validated context.
 fn rows(label: &str, scene: &Scene, variants: &[Variant]) -> Vec<Row> {
     let reference = reference_image(scene, 1.0, false).unwrap_or_else(|e| panic!("{e}"));
@@ -88,12 +99,7 @@ fn procedural_head_rows_within_their_bounds() {
 /// skin1 (its Monte Carlo profile) fitted by 4, 6 and 8 Gaussians, against skin1's reference.
 #[test]
 fn procedural_head_skin1_rows_within_their_bounds() {
-    let mut s = procedural_head();
-    s.material.profile = ProfileSource::Preset {
-        name: "skin1".into(),
-        gaussian_count: 6,
-    };
-    s.label = format!("{} with preset skin1", s.label);
+    let s = with_skin1(procedural_head());
     let r = rows(
         "bounds procedural head skin1",
         &s,
@@ -118,12 +124,7 @@ fn head_scan_rows_within_their_bounds() {
 /// The head scan with skin1 fitted by 4, 6 and 8 Gaussians, against skin1's reference.
 #[test]
 fn head_scan_skin1_rows_within_their_bounds() {
-    let mut s = head_scan();
-    s.material.profile = ProfileSource::Preset {
-        name: "skin1".into(),
-        gaussian_count: 6,
-    };
-    s.label = format!("{} with preset skin1", s.label);
+    let s = with_skin1(head_scan());
     let r = rows("bounds head scan skin1", &s, &Variant::gaussian_counts());
     check("head scan, skin1", &r, &[0.02720, 0.02715, 0.02720]);
 }
