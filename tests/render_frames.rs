@@ -76,8 +76,8 @@ fn apply(r: &mut Renderer, i: &FrameInput) {
         .expect("vertices");
 }
 
-/// A fresh renderer's readback render of `input` at the target's size.
-fn fresh_render(ctx: &Context, scene: &Scene, input: &FrameInput) -> Vec<f32> {
+/// A fresh renderer's readback render of `input` (or of the scene as it is) at the target's size.
+fn fresh_render(ctx: &Context, scene: &Scene, input: Option<&FrameInput>) -> Vec<f32> {
     let mut r = Renderer::with_options(
         ctx,
         scene,
@@ -86,7 +86,9 @@ fn fresh_render(ctx: &Context, scene: &Scene, input: &FrameInput) -> Vec<f32> {
         },
     )
     .expect("fresh renderer");
-    apply(&mut r, input);
+    if let Some(input) = input {
+        apply(&mut r, input);
+    }
     let out = r
         .render(
             ctx,
@@ -181,7 +183,7 @@ fn engine_records_frames_in_flight_without_allocating_or_waiting() {
     assert!(t.gpu_ms >= sum * 0.999, "the frame scope spans its passes");
 
     let last = engine.read(&ctx, (FRAMES - 1) as usize % IN_FLIGHT);
-    let fresh = fresh_render(&ctx, &scene, last_input.as_ref().expect("frames ran"));
+    let fresh = fresh_render(&ctx, &scene, Some(last_input.as_ref().expect("frames ran")));
     let (max, at) = max_abs_diff(&last, &fresh);
     let lit = lit_fraction(&last);
     eprintln!(
@@ -237,7 +239,7 @@ fn library_queue_submission_waits_only_to_reuse_a_slot() {
     let last = ctx
         .read_image_rgba_f32(&engine.targets[last_slot], ImageState::TRANSFER_SRC)
         .expect("read");
-    let fresh = fresh_render(&ctx, &scene, last_input.as_ref().expect("frames ran"));
+    let fresh = fresh_render(&ctx, &scene, Some(last_input.as_ref().expect("frames ran")));
     let (max, _) = max_abs_diff(&last, &fresh);
     eprintln!("submit: last frame vs fresh render: max |diff| {max:.3e}");
     assert_eq!(max, 0.0);
@@ -293,6 +295,17 @@ fn the_slot_contract_is_checked() {
     engine.submit(&ctx, 1);
     engine.wait_all(&ctx);
     assert_eq!(renderer.poll(&ctx).expect("poll"), Some(3));
+
+    // Frame 0, the first, was to list the seams' gutter tiles (passes/seams.rs) and never ran:
+    // frame 2 must have listed them instead, so its image is a fresh renderer's first frame.
+    let (max, at) = max_abs_diff(&engine.read(&ctx, 0), &fresh_render(&ctx, &scene, None));
+    eprintln!(
+        "frame 2 after discarding frame 0 vs a fresh render: max |diff| {max:.3e} (pixel {at})"
+    );
+    assert_eq!(
+        max, 0.0,
+        "frame 2 differs from a fresh render of the same state"
+    );
 
     engine.destroy(&ctx);
     renderer.destroy(&ctx);

@@ -5,8 +5,9 @@
 //! 2. `irradiance`: lights with shadows, environment, normal map, rho_dt, albedo^mix; the
 //!    stretch map (every frame, so it follows a deforming mesh) with the thickness; the TSM term;
 //!    each light's shadow visibility for the final pass's specular;
-//! 3. `seams` (seams on): `dilate` the irradiance and the shadow visibility into the empty
-//!    texels around the UV islands;
+//! 3. `seams` (seams on): `dilate` the irradiance and the shadow visibility, in place, into the
+//!    empty texels around the UV islands, over the tiles `gutter_tiles` listed once for the
+//!    irradiance size (the first frame at that size lists them);
 //! 4. `blur_chain`: per Gaussian after the first `blur{i}_u/v`, the stretch map blurred along;
 //!    after each chain texture i, `accumulate{i}` adds its share of the final pass's weighted sum
 //!    and TSM transmission into one texture-space image ([`Renderer::set_accumulated_final`],
@@ -309,6 +310,9 @@ pub struct Renderer {
     raster_floor_pipelines: Vec<(vk::Format, Pipeline)>,
     /// How recorded frames reach their target (`None`: linear radiance, no display pass).
     display: Option<Display>,
+    /// The seams' gutter tiles per irradiance size, listed by the first frame at that size and
+    /// kept (the mesh's UVs never change; [`seams`]).
+    gutter_tiles: Vec<seams::GutterTiles>,
 }
 
 impl Renderer {
@@ -415,6 +419,7 @@ impl Renderer {
             full_precision_tsm: false,
             raster_floor: false,
             raster_floor_pipelines: Vec::new(),
+            gutter_tiles: Vec::new(),
             display: None,
         })
     }
@@ -905,7 +910,17 @@ impl Renderer {
     /// Forget frame `frame`, recorded but never submitted (so its slot can be reused). Returns
     /// whether it was the slot's pending frame.
     pub fn discard_frame(&mut self, frame: u64) -> bool {
+        self.unlist_gutter_tiles(frame);
         self.slots.discard(frame)
+    }
+
+    /// Frame `frame` will not run: gutter tiles it was to list are listed by the next frame.
+    fn unlist_gutter_tiles(&mut self, frame: u64) {
+        for g in &mut self.gutter_tiles {
+            if g.listed_by == Some(frame) {
+                g.listed_by = None;
+            }
+        }
     }
 
     /// The index after the last recorded frame (0 before the first).
@@ -929,6 +944,9 @@ impl Renderer {
         self.ring.destroy(ctx);
         for (_, p) in self.raster_floor_pipelines {
             ctx.destroy_pipeline(p);
+        }
+        for g in self.gutter_tiles {
+            g.destroy(ctx);
         }
         self.slots.destroy(ctx);
         self.output.destroy(ctx);
@@ -1001,6 +1019,7 @@ impl Renderer {
             }
         };
         if let Err(e) = self.ring.submit(ctx, slot, waits, signals) {
+            self.unlist_gutter_tiles(frame);
             self.slots.discard(frame);
             return Err(e.into());
         }
@@ -1019,7 +1038,39 @@ impl Renderer {
         Ok(())
     }
 
+    /// Whether this frame dilates the seams (a texture-space frame with seams on), over the
+    /// gutter tiles of its irradiance size.
+    fn dilates(&self) -> bool {
+        let r = &self.state.scene.render;
+        r.seams && r.method != RenderMethod::Screen && !self.raster_floor
+    }
+
+    /// [`Renderer::record_frame_with`], with the gutter tiles of the frame's irradiance size
+    /// created first where it dilates and they are new; a frame that fails keeps none it made.
     fn record_frame(
+        &mut self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        target: &FrameTarget,
+        frame: u64,
+        dumps: &[(String, Image)],
+    ) -> Result<RecordedFrame, RenderError> {
+        let n = self.state.scene.render.irradiance_size;
+        let new_gutter = self.dilates() && !self.gutter_tiles.iter().any(|g| g.n == n);
+        if new_gutter {
+            self.gutter_tiles.push(seams::GutterTiles::new(ctx, n)?);
+        }
+        let recorded = self.record_frame_with(ctx, cmd, target, frame, dumps);
+        if recorded.is_err() && new_gutter {
+            // Recorded into no submitted command buffer: no GPU use to wait for.
+            if let Some(g) = self.gutter_tiles.pop() {
+                g.destroy(ctx);
+            }
+        }
+        recorded
+    }
+
+    fn record_frame_with(
         &mut self,
         ctx: &Context,
         cmd: vk::CommandBuffer,
@@ -1058,6 +1109,10 @@ impl Renderer {
             let p = crate::bench::raster_floor_pipeline(ctx, target.format)?;
             self.raster_floor_pipelines.push((target.format, p));
         }
+        // A texture-space frame with seams dilates over the gutter tiles of its irradiance size
+        // (made by record_frame).
+        let n = self.state.scene.render.irradiance_size;
+        let dilates = self.dilates();
         let slot_index = self.slots.claim(ctx, frame)?;
 
         let state = &self.state;
@@ -1088,6 +1143,7 @@ impl Renderer {
             vertices: &slot.vertices,
             indices: &res.indices,
             index_count: res.index_count,
+            gutter: self.gutter_tiles.iter().find(|g| dilates && g.n == n),
             accumulate: self.accumulate,
             fold_accumulate: self.fold_accumulate,
             tiled_blur: self.tiled_blur,
@@ -1147,6 +1203,11 @@ impl Renderer {
             imported_bytes: plan.imported_image_bytes(),
         };
         execute(compiled, ctx, cmd, &mut slot.pool, Some(&mut slot.timer))?;
+        if let Some(g) = self.gutter_tiles.iter_mut().find(|g| dilates && g.n == n) {
+            // This frame's graph lists them unless an earlier frame did (its export keeps
+            // the listing passes whatever else is culled).
+            g.listed_by.get_or_insert(frame);
+        }
         slot.end_frame(ctx, cmd);
         self.slots.recorded(slot_index, frame);
         Ok(RecordedFrame {
@@ -1249,10 +1310,9 @@ fn declare_frame<'r>(
 
     let tsm = shadow::declare(rg, f, scene.lights.len(), r.shadow_size);
     let lit = irradiance::declare(rg, f, n, &tsm);
-    let (irradiance, visibility) = if r.seams {
-        seams::declare(rg, f, n, lit.irradiance, lit.visibility)
-    } else {
-        (lit.irradiance, lit.visibility)
+    let (irradiance, visibility) = match f.gutter {
+        Some(gutter) if r.seams => seams::declare(rg, f, gutter, lit.irradiance, lit.visibility),
+        _ => (lit.irradiance, lit.visibility),
     };
     let mut acc = f.accumulate.then(|| Accumulator {
         n,

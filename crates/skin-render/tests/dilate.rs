@@ -1,10 +1,13 @@
-//! `dilate.comp` (seams on) reads each workgroup's texels and their 2-texel apron into shared memory
-//! once, where every empty texel used to fetch its whole 5x5 window. It must write bit for bit
-//! what the per-texel version wrote: that version's source is kept here ([`PER_TEXEL_DILATE`], the
-//! shader as of d7c082a), compiled at run time, and both run on the same input on the GPU
-//! (lavapipe, sync validation): the head scan's UV layout as coverage (CPU raster,
+//! `dilate.comp` (seams on) fills, in place, only the 8x8 tiles that `gutter_tiles.comp` listed once
+//! for the mesh (passes/seams.rs), each from a workgroup-shared tile of its covered texels and their
+//! 2-texel apron, where every empty texel used to fetch its whole 5x5 window in a pass over every
+//! texel. It must write bit for bit what that per-texel pass wrote: its source is kept here
+//! ([`PER_TEXEL_DILATE`], the shader as of d7c082a), compiled at run time, and both run on the same
+//! input on the GPU (lavapipe, sync validation): the head scan's UV layout as coverage (CPU raster,
 //! `texture_gutter::uv_coverage`) with hashed colours in the islands, at the irradiance's 1024² and
-//! at a size that is no multiple of the 8x8 workgroup (the tiles' apron clamps at the edges).
+//! at a size that is no multiple of the 8x8 workgroup (the tiles' apron clamps at the edges). The
+//! list itself must be the tiles with an empty texel and a covered one within 2 texels, counted
+//! here on the CPU from the same coverage.
 //!
 //! The same pass fills the lights' shadow visibility (RGBA8 UNORM, issue 12) over the texels the
 //! irradiance covers: checked against the same window's mean computed here, covered texels kept
@@ -12,10 +15,17 @@
 //! either neighbour).
 
 use half::f16;
-use skin_graph::{ImageRead, ImageState, ImageWrite, RenderGraph, TransientPool};
+use skin_graph::{
+    BufferRead, BufferState, BufferWrite, ImageRead, ImageState, ImageWrite, RenderGraph,
+    TransientPool,
+};
 use skin_render::harness::{self, Descriptor, TrackedImage};
+use skin_shaders::constants::{GUTTER_ENTRY_WORDS, GUTTER_HEADER_WORDS};
 use skin_shaders::interface as si;
-use skin_vk::{testing::test_context, vk, ComputePipelineDesc, Context, ImageDesc, Pipeline};
+use skin_vk::{
+    testing::test_context, vk, BufferDesc, ComputePipelineDesc, Context, ImageDesc, MemoryLocation,
+    Pipeline,
+};
 
 /// `shaders/dilate.comp` before the shared-memory tiles: each empty texel fetches its own window.
 const PER_TEXEL_DILATE: &str = r#"#version 460
@@ -48,7 +58,8 @@ fn per_texel_pipeline(ctx: &Context) -> Pipeline {
     std::fs::write(dir.join("dilate_per_texel.comp"), PER_TEXEL_DILATE).expect("write shader");
     let spirv = skin_shaders::compile_from_disk(&dir, "dilate_per_texel.comp").expect("compile");
     std::fs::remove_dir_all(&dir).ok();
-    let bindings = harness::descriptor_bindings(&si::DILATE).expect("bindings");
+    // A sampled source and a storage destination: the copy floor's interface.
+    let bindings = harness::descriptor_bindings(&si::COPY).expect("bindings");
     ctx.create_compute_pipeline(&ComputePipelineDesc {
         name: "dilate_per_texel",
         spirv: &spirv,
@@ -67,66 +78,204 @@ fn hashed(i: u64) -> f32 {
     ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32 * 4.0
 }
 
-/// Runs `pipeline` over the `w` x `h` RGBA16F `texels` and RGBA8 UNORM `visibility`; returns
-/// both outputs as f32 (exact from f16 and from 8 bits).
-fn dilate(
-    ctx: &Context,
-    pipeline: &Pipeline,
-    (w, h): (u32, u32),
-    texels: &[u8],
-    visibility: &[u8],
-) -> (Vec<f32>, Vec<f32>) {
+/// The images one run of the dilation starts from: the w x h RGBA16F `texels` (alpha: coverage)
+/// and RGBA8 UNORM `visibility`.
+struct Input<'a> {
+    size: (u32, u32),
+    texels: &'a [u8],
+    visibility: &'a [u8],
+}
+
+/// The per-texel dilation (`PER_TEXEL_DILATE`, over every texel, into a new image); returns its
+/// output as f32 (exact from f16).
+fn dilate_every_texel(ctx: &Context, pipeline: &Pipeline, input: &Input) -> Vec<f32> {
+    let (w, h) = input.size;
     let sampler = harness::linear_clamp_sampler(ctx, "nearest").expect("sampler");
     let format = vk::Format::R16G16B16A16_SFLOAT;
-    let vformat = vk::Format::R8G8B8A8_UNORM;
     let sampled = vk::ImageUsageFlags::SAMPLED;
-    let upload = |name: &str, format, texels: &[u8]| {
-        ctx.upload_image(&ImageDesc::new(name, w, h, format, sampled), texels)
-            .expect("upload")
-    };
-    let src = upload("irradiance", format, texels);
+    let src = ctx
+        .upload_image(
+            &ImageDesc::new("irradiance", w, h, format, sampled),
+            input.texels,
+        )
+        .expect("upload");
     let usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC;
     let out = TrackedImage::new(ctx, &ImageDesc::new("dilated", w, h, format, usage)).unwrap();
-    // The visibility is dilated in place: uploaded into the image the pass then reads back.
-    let vis_desc = ImageDesc::new("visibility", w, h, vformat, usage | sampled);
-    let vis = ctx.upload_image(&vis_desc, visibility).expect("upload");
     let mut pool = TransientPool::new();
     {
         let mut rg = RenderGraph::new();
         let s = rg.import_image(&src, ImageState::SHADER_READ);
         let mut d = out.import(&mut rg);
-        let mut vd = rg.import_image(&vis, ImageState::SHADER_READ);
-        let mut pass = rg.add_pass("dilate");
+        let mut pass = rg.add_pass("dilate_every_texel");
         pass.read(&s, ImageRead::SampledCompute)
-            .write(&mut d, ImageWrite::StorageCompute)
-            .write(&mut vd, ImageWrite::StorageReadWriteCompute);
-        let (dst, vdst) = (d, vd);
+            .write(&mut d, ImageWrite::StorageCompute);
+        let dst = d;
         let sampler = sampler.raw;
         pass.record(move |pc| {
             harness::bind(pc.ctx, pc.cmd, pipeline);
             let descriptors = [
                 Descriptor::Sampled(pc.image(s).view, sampler),
                 Descriptor::Storage(pc.image(dst).view),
-                Descriptor::Storage(pc.image(vdst).view),
             ];
             harness::push_descriptors(pc.ctx, pc.cmd, pipeline, &descriptors);
             harness::dispatch_2d(pc.ctx, pc.cmd, w, h, 8);
         });
         out.export(&mut rg, d);
-        rg.export_image(vd, ImageState::TRANSFER_SRC);
         let compiled = rg.compile().expect("compile");
         harness::run_graph(ctx, compiled, &mut pool, None).expect("run");
     }
     let data = out.read(ctx).expect("read");
-    let vdata = ctx
-        .read_image_rgba_f32(&vis, ImageState::TRANSFER_SRC)
-        .expect("read");
     pool.destroy(ctx);
     out.destroy(ctx);
-    ctx.destroy_image(vis);
     ctx.destroy_image(src);
     ctx.destroy_sampler(sampler);
-    (data, vdata)
+    data
+}
+
+/// What the renderer's seams run (passes/seams.rs): `gutter_tiles.comp` lists the tiles with
+/// work, then `dilate.comp` fills them in place by an indirect dispatch. Returns the irradiance
+/// and the visibility after it as f32 (exact from f16 and from 8 bits) and the listed tiles
+/// (x, y), read back from the list.
+fn dilate_listed(
+    ctx: &Context,
+    (list, dilate): (&Pipeline, &Pipeline),
+    input: &Input,
+) -> (Vec<f32>, Vec<f32>, Vec<(u32, u32)>) {
+    let (w, h) = input.size;
+    let sampler = harness::linear_clamp_sampler(ctx, "nearest").expect("sampler");
+    let usage = vk::ImageUsageFlags::SAMPLED
+        | vk::ImageUsageFlags::STORAGE
+        | vk::ImageUsageFlags::TRANSFER_SRC;
+    let upload = |name: &str, format, texels: &[u8]| {
+        ctx.upload_image(&ImageDesc::new(name, w, h, format, usage), texels)
+            .expect("upload")
+    };
+    let irr = upload("irradiance", vk::Format::R16G16B16A16_SFLOAT, input.texels);
+    let vis = upload("visibility", vk::Format::R8G8B8A8_UNORM, input.visibility);
+    let tiles_per_side = w.max(h).div_ceil(8);
+    let words = GUTTER_HEADER_WORDS + GUTTER_ENTRY_WORDS * tiles_per_side * tiles_per_side;
+    let tiles = ctx
+        .create_buffer(&BufferDesc {
+            name: "gutter_tiles".into(),
+            size: 4 * u64::from(words),
+            usage: vk::BufferUsageFlags::STORAGE_BUFFER
+                | vk::BufferUsageFlags::INDIRECT_BUFFER
+                | vk::BufferUsageFlags::TRANSFER_DST,
+            location: MemoryLocation::GpuToCpu,
+        })
+        .expect("buffer");
+    let mut pool = TransientPool::new();
+    {
+        let mut rg = RenderGraph::new();
+        let mut ih = rg.import_image(&irr, ImageState::SHADER_READ);
+        let mut vh = rg.import_image(&vis, ImageState::SHADER_READ);
+        let mut th = rg.import_buffer(&tiles, BufferState::NONE);
+        let mut reset = rg.add_pass("gutter_tiles_reset");
+        reset.write(&mut th, BufferWrite::TransferDst);
+        let t = th;
+        reset.record(move |pc| {
+            // SAFETY: recording outside a render pass; TRANSFER_DST buffer; the graph orders it.
+            unsafe {
+                pc.ctx
+                    .device()
+                    .cmd_fill_buffer(pc.cmd, pc.buffer(t).raw, 0, vk::WHOLE_SIZE, 0)
+            };
+        });
+        let mut build = rg.add_pass("gutter_tiles");
+        build
+            .read(&ih, ImageRead::SampledCompute)
+            .write(&mut th, BufferWrite::StorageReadWriteCompute);
+        let (i, t, sampler) = (ih, th, sampler.raw);
+        build.record(move |pc| {
+            let descriptors = [
+                Descriptor::Sampled(pc.image(i).view, sampler),
+                Descriptor::StorageBuffer(pc.buffer(t)),
+            ];
+            harness::record_compute(pc, list, &descriptors, None, (w, h), 8);
+        });
+        let mut pass = rg.add_pass("dilate");
+        pass.read(&th, BufferRead::IndirectArgs)
+            .read(&th, BufferRead::StorageCompute)
+            .write(&mut ih, ImageWrite::StorageReadWriteCompute)
+            .write(&mut vh, ImageWrite::StorageReadWriteCompute);
+        let (i, v, t) = (ih, vh, th);
+        pass.record(move |pc| {
+            let descriptors = [
+                Descriptor::Storage(pc.image(i).view),
+                Descriptor::Storage(pc.image(v).view),
+                Descriptor::StorageBuffer(pc.buffer(t)),
+            ];
+            harness::bind(pc.ctx, pc.cmd, dilate);
+            harness::push_descriptors(pc.ctx, pc.cmd, dilate, &descriptors);
+            // SAFETY: compute pipeline bound, descriptors pushed; an INDIRECT_BUFFER that starts
+            // with the dispatch the listing wrote (the graph's barrier makes it visible).
+            unsafe {
+                pc.ctx
+                    .device()
+                    .cmd_dispatch_indirect(pc.cmd, pc.buffer(t).raw, 0)
+            };
+        });
+        rg.export_image(ih, ImageState::TRANSFER_SRC);
+        rg.export_image(vh, ImageState::TRANSFER_SRC);
+        let host = BufferState {
+            stage: vk::PipelineStageFlags2::HOST,
+            access: vk::AccessFlags2::HOST_READ,
+        };
+        rg.export_buffer(th, host);
+        let compiled = rg.compile().expect("compile");
+        harness::run_graph(ctx, compiled, &mut pool, None).expect("run");
+    }
+    let read = |image| {
+        ctx.read_image_rgba_f32(image, ImageState::TRANSFER_SRC)
+            .expect("read")
+    };
+    let (irradiance, visibility) = (read(&irr), read(&vis));
+    let bytes = tiles.mapped_slice().expect("host-visible list");
+    let word = |k: u32| {
+        let k = 4 * k as usize;
+        u32::from_le_bytes(bytes[k..k + 4].try_into().unwrap())
+    };
+    assert_eq!(
+        (word(1), word(2)),
+        (1, 1),
+        "the indirect dispatch's y and z"
+    );
+    let listed = (0..word(0))
+        .map(|k| {
+            let t = word(GUTTER_HEADER_WORDS + GUTTER_ENTRY_WORDS * k);
+            (t & 0xffff, t >> 16)
+        })
+        .collect();
+    pool.destroy(ctx);
+    ctx.destroy_buffer(tiles);
+    ctx.destroy_image(irr);
+    ctx.destroy_image(vis);
+    ctx.destroy_sampler(sampler);
+    (irradiance, visibility, listed)
+}
+
+/// The 8x8 tiles of an `n`² coverage with work for the dilation, as gutter_tiles.comp decides:
+/// an empty texel of their own and a covered one in their window (the tile and 2 texels around
+/// it, clamped to the image).
+fn tiles_with_work(covered: &[bool], n: usize) -> Vec<(u32, u32)> {
+    let at = |x: i64, y: i64| {
+        let (x, y) = (x.clamp(0, n as i64 - 1), y.clamp(0, n as i64 - 1));
+        covered[y as usize * n + x as usize]
+    };
+    let mut out = Vec::new();
+    let side = n.div_ceil(8) as i64;
+    for ty in 0..side {
+        for tx in 0..side {
+            let (x0, y0) = (8 * tx, 8 * ty);
+            let own_empty = (y0..(y0 + 8).min(n as i64))
+                .any(|y| (x0..(x0 + 8).min(n as i64)).any(|x| !at(x, y)));
+            let near_covered = (y0 - 2..y0 + 10).any(|y| (x0 - 2..x0 + 10).any(|x| at(x, y)));
+            if own_empty && near_covered {
+                out.push((tx as u32, ty as u32));
+            }
+        }
+    }
+    out
 }
 
 /// `dilate.comp`'s visibility, computed here: a covered texel's own value; an empty one the mean
@@ -166,14 +315,16 @@ fn expected_visibility(covered: &[bool], visibility: &[u8], n: usize) -> Vec<f64
 }
 
 #[test]
-fn tiled_dilate_is_bit_identical_to_the_per_texel_one_on_the_head_scan() {
+fn listed_dilate_is_bit_identical_to_the_per_texel_one_on_the_head_scan() {
     let scene = skin_render::Scene::default_scene().expect("the default scene (the head scan)");
     let mesh = scene.mesh.build().expect("head.obj");
     let ctx = test_context("dilate");
-    let tiled = harness::compute_pipeline(&ctx, &si::DILATE).expect("dilate pipeline");
+    let list = harness::compute_pipeline(&ctx, &si::GUTTER_TILES).expect("gutter_tiles pipeline");
+    let dilate = harness::compute_pipeline(&ctx, &si::DILATE).expect("dilate pipeline");
     let per_texel = per_texel_pipeline(&ctx);
     for n in [1024u32, 250] {
         let covered = skin_render::texture_gutter::uv_coverage(&mesh, n, n);
+        // Hashed colours in the islands, 0 outside: the irradiance pass's clear value.
         let texels: Vec<u8> = covered
             .iter()
             .enumerate()
@@ -188,18 +339,36 @@ fn tiled_dilate_is_bit_identical_to_the_per_texel_one_on_the_head_scan() {
             })
             .flatten()
             .collect();
-        // Hashed 8-bit visibility in the islands, 0 outside (what the irradiance pass leaves
-        // there does not matter: only covered texels are read).
+        // Hashed 8-bit visibility in the islands, 1 outside (the irradiance pass's clear value,
+        // which the texels away from every island keep).
         let visibility: Vec<u8> = covered
             .iter()
             .enumerate()
             .flat_map(|(i, &c)| {
                 let i = 4 * i as u64 + (1 << 40);
-                [0, 1, 2, 3].map(|k| if c { (hashed(i + k) * 63.75) as u8 } else { 0 })
+                [0, 1, 2, 3].map(|k| {
+                    if c {
+                        (hashed(i + k) * 63.75) as u8
+                    } else {
+                        255
+                    }
+                })
             })
             .collect();
-        let (a, _) = dilate(&ctx, &per_texel, (n, n), &texels, &visibility);
-        let (b, vis) = dilate(&ctx, &tiled, (n, n), &texels, &visibility);
+        let input = Input {
+            size: (n, n),
+            texels: &texels,
+            visibility: &visibility,
+        };
+        let a = dilate_every_texel(&ctx, &per_texel, &input);
+        let (b, vis, mut listed) = dilate_listed(&ctx, (&list, &dilate), &input);
+        listed.sort_unstable_by_key(|&(x, y)| (y, x));
+        let want = tiles_with_work(&covered, n as usize);
+        let all = n.div_ceil(8).pow(2);
+        eprintln!("dilate {n}²: {} of {all} tiles listed", listed.len());
+        assert_eq!(listed, want, "gutter_tiles.comp's list at {n}²");
+        assert!(listed.len() < all as usize / 2, "most tiles have no gutter");
+
         let expected = expected_visibility(&covered, &visibility, n as usize);
         let (mut worst, mut kept_exactly) = (0.0f64, true);
         for (i, (&got, &want)) in vis.iter().zip(&expected).enumerate() {
@@ -238,9 +407,10 @@ fn tiled_dilate_is_bit_identical_to_the_per_texel_one_on_the_head_scan() {
             filled > 1000.min(empty / 4),
             "the input exercises the dilation"
         );
-        assert_eq!(differ, 0, "tiled and per-texel dilate differ at {n}²");
+        assert_eq!(differ, 0, "listed and per-texel dilate differ at {n}²");
     }
     ctx.destroy_pipeline(per_texel);
-    ctx.destroy_pipeline(tiled);
+    ctx.destroy_pipeline(dilate);
+    ctx.destroy_pipeline(list);
     ctx.finish().expect("no validation messages, no leaks");
 }

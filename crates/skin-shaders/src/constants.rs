@@ -39,6 +39,15 @@ pub const BLUR_TILE: u32 = 128;
 /// sampler. GLSL: `BLUR_TILE_TEXELS`.
 pub const BLUR_TILE_TEXELS: u32 = 1000;
 
+/// `gutter_tiles.comp` / `dilate.comp` (seams): words (u32) before the tile list in the gutter
+/// tiles buffer, the `VkDispatchIndirectCommand` dilate runs by (x = listed tiles, y = z = 1) and
+/// one word of padding. GLSL: `GUTTER_HEADER_WORDS`.
+pub const GUTTER_HEADER_WORDS: u32 = 4;
+/// Words per listed 8x8 tile: its position (x | y << 16, in tiles) and the coverage of its 12x12
+/// window (the tile and the dilation's 2-texel apron, clamped at the edges) as 144 bits in five
+/// words, bit i of word i / 32 for window texel i = 12 y + x. GLSL: `GUTTER_ENTRY_WORDS`.
+pub const GUTTER_ENTRY_WORDS: u32 = 6;
+
 /// The thickness scale of the thin-region table's axis, t = d / (d + d0) (mm): texels crowd
 /// below it (`skin_render::transmission`). GLSL: `TRANSMISSION_D0_MM`.
 pub const TRANSMISSION_D0_MM: f32 = 4.0;
@@ -173,6 +182,8 @@ pub fn glsl_defines() -> Vec<(&'static str, String)> {
         ("BLUR_MAX_DENSE_TAPS", format!("{BLUR_MAX_DENSE_TAPS}")),
         ("BLUR_TILE", format!("{BLUR_TILE}")),
         ("BLUR_TILE_TEXELS", format!("{BLUR_TILE_TEXELS}")),
+        ("GUTTER_HEADER_WORDS", format!("{GUTTER_HEADER_WORDS}u")),
+        ("GUTTER_ENTRY_WORDS", format!("{GUTTER_ENTRY_WORDS}u")),
         ("TRANSMISSION_D0_MM", format!("{TRANSMISSION_D0_MM:?}")),
     ]
 }

@@ -40,7 +40,9 @@ const fn b(binding: u32, kind: DescriptorKind, count: u32) -> Binding {
         count,
     }
 }
-use DescriptorKind::{SampledImage as S, StorageImage as I, UniformBuffer as U};
+use DescriptorKind::{
+    SampledImage as S, StorageBuffer as B, StorageImage as I, UniformBuffer as U,
+};
 
 /// `first` then `then`, as one array of `N` = `A` + `B` bindings (a table that extends another).
 const fn concat<const A: usize, const B: usize, const N: usize>(
@@ -133,11 +135,18 @@ pub const ACCUMULATE: Program = Program {
     ],
     push_constant_bytes: std::mem::size_of::<AccumulatePush>() as u32,
 };
-/// Seams: (irradiance, dilated irradiance, shadow visibility dilated in place).
+/// Seams, once per mesh and irradiance size: (irradiance, the gutter tiles buffer it lists).
+pub const GUTTER_TILES: Program = Program {
+    name: "gutter_tiles",
+    modules: &["gutter_tiles.comp"],
+    bindings: &[b(0, S, 1), b(1, B, 1)],
+    push_constant_bytes: 0,
+};
+/// Seams: (irradiance and shadow visibility, both dilated in place; the gutter tiles buffer).
 pub const DILATE: Program = Program {
     name: "dilate",
     modules: &["dilate.comp"],
-    bindings: &[b(0, S, 1), b(1, I, 1), b(2, I, 1)],
+    bindings: &[b(0, I, 1), b(1, I, 1), b(2, B, 1)],
     push_constant_bytes: 0,
 };
 pub const COPY: Program = Program {
@@ -237,6 +246,7 @@ pub const PROGRAMS: &[Program] = &[
     BLUR_CHAIN_TILED,
     BLUR_CHAIN_ACC,
     ACCUMULATE,
+    GUTTER_TILES,
     DILATE,
     COPY,
     FINAL,

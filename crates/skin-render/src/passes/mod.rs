@@ -5,7 +5,7 @@
 //! |---|---|---|
 //! | [`shadow`] | `tsm{i}` | shadow / translucent shadow map per light: depth and (u, v) of the light-facing surface |
 //! | [`irradiance`] | `irradiance` | lights, shadows, environment, rho_dt, albedo^mix into UV space; the stretch map with the thickness; the TSM term; each light's shadow visibility for the specular |
-//! | [`seams`] | `dilate` | fill the empty texels around UV islands (irradiance and shadow visibility) so the blurs and the final pass's lookups do not read black |
+//! | [`seams`] | `dilate` (the first frame at an irradiance size also `gutter_tiles_reset`, `gutter_tiles`) | fill the empty texels around UV islands (irradiance and shadow visibility, in place) so the blurs and the final pass's lookups do not read black, over the 8x8 tiles with a gutter, listed once per mesh and irradiance size |
 //! | [`blur_chain`] | `blur{i}_{u,v}` | the stretch-corrected separable Gaussian chain, blurring the stretch map and thickness along (the wide Gaussians on n/2, n/4 textures with `[render] reduced_blur`; from workgroup-shared tiles with `Renderer::set_tiled_blur`) |
 //! | [`accumulate`] | `accumulate{i}` | after each chain texture: its share of the weighted sum and of the TSM transmission added into one texture-space image (issue 12), so the chain's textures die early; with `Renderer::set_fold_accumulate` (off by default) folded into the next step's U pass where that runs on the sum's grid (`blur_chain_acc.comp`), so at full resolution only the last texture's pass remains |
 //! | [`final_pass`] | `final` | weighted sum (or the accumulated one), TSM transmission, albedo^(1-mix), specular (its shadows from the texture-space visibility, or per pixel) |
@@ -85,6 +85,7 @@ pub(crate) struct Pipelines {
     /// The blur chain's U pass with an accumulation share folded in ([`accumulate`]).
     blur_acc: Pipeline,
     accumulate: Pipeline,
+    gutter_tiles: Pipeline,
     dilate: Pipeline,
     /// Per seams setting (conservative raster) and TSM term format.
     uv: Vec<UvPipelines>,
@@ -105,6 +106,7 @@ pub(crate) struct FramePipelines<'r> {
     pub blur_tiled: &'r Pipeline,
     pub blur_acc: &'r Pipeline,
     pub accumulate: &'r Pipeline,
+    pub gutter_tiles: &'r Pipeline,
     pub dilate: &'r Pipeline,
     pub final_: &'r Pipeline,
     /// With a display: the display pass's (the final pass then renders RGBA16F).
@@ -119,14 +121,15 @@ impl Pipelines {
         seams: bool,
         tsm_format: vk::Format,
     ) -> Result<Pipelines, HarnessError> {
-        let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 5] = [
+        let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 6] = [
             &|| blur_chain::pipeline(ctx),
             &|| blur_chain::tiled_pipeline(ctx),
             &|| blur_chain::accumulate_pipeline(ctx),
             &|| accumulate::pipeline(ctx),
+            &|| seams::gutter_tiles_pipeline(ctx),
             &|| seams::pipeline(ctx),
         ];
-        let [blur, blur_tiled, blur_acc, accumulate, dilate] =
+        let [blur, blur_tiled, blur_acc, accumulate, gutter_tiles, dilate] =
             harness::create_all(ctx, makers, Context::destroy_pipeline)?;
         let mut p = Pipelines {
             shadow: Vec::new(),
@@ -134,6 +137,7 @@ impl Pipelines {
             blur_tiled,
             blur_acc,
             accumulate,
+            gutter_tiles,
             dilate,
             uv: Vec::new(),
             final_: Vec::new(),
@@ -230,6 +234,7 @@ impl Pipelines {
             blur_tiled: &self.blur_tiled,
             blur_acc: &self.blur_acc,
             accumulate: &self.accumulate,
+            gutter_tiles: &self.gutter_tiles,
             dilate: &self.dilate,
             final_: &final_.1,
             display,
@@ -242,6 +247,7 @@ impl Pipelines {
             self.blur_tiled,
             self.blur_acc,
             self.accumulate,
+            self.gutter_tiles,
             self.dilate,
         ] {
             ctx.destroy_pipeline(p);
@@ -276,6 +282,9 @@ pub(crate) struct FrameInputs<'r> {
     pub vertices: &'r Buffer,
     pub indices: &'r Buffer,
     pub index_count: u32,
+    /// With seams on: the gutter tiles of the frame's irradiance size ([`seams`]), listed by
+    /// this frame unless [`seams::GutterTiles::listed`].
+    pub gutter: Option<&'r seams::GutterTiles>,
     /// The final pass's diffuse sum accumulated during the chain ([`accumulate`]).
     pub accumulate: bool,
     /// With `accumulate`, each share added by the U pass that reads its chain texture where

@@ -2,43 +2,181 @@
 //! texels in a 5x5 window, keeping their coverage at 0 (`dilate.comp`), so that bilinear lookups
 //! at island borders do not fetch black and the coverage-aware blurs see no dark rim
 //! (REFERENCE.md s. 3, "Seams"). The lights' shadow visibility is filled the same way in the
-//! same pass, over the texels the irradiance covers, for the final pass's bilinear lookup: in
-//! place (covered texels are only read, empty ones only written), so it costs no second image.
+//! same pass, over the texels the irradiance covers, for the final pass's bilinear lookup.
+//!
+//! Both images are filled in place, and only in the 8x8 tiles that have work: an empty texel of
+//! their own and a covered one within 2 texels. Which tiles those are depends only on the UV
+//! islands' coverage, which the UV-space raster gives the same every frame for a mesh whose UVs
+//! and triangles do not change (deforming it moves positions only), so `gutter_tiles` lists them
+//! once per irradiance size ([`GutterTiles`], issue 12's "seam dilation precomputed once per
+//! mesh"): the first frame at a size clears the list (`gutter_tiles_reset`) and builds it from
+//! that frame's irradiance coverage, and every frame's `dilate` runs one workgroup per listed
+//! tile through an indirect dispatch. Every texel outside them already holds what the pass would
+//! write: a covered texel its own value, an empty one with nothing covered within 2 texels the
+//! irradiance pass's clear values (colour 0, visibility 1), which [`irradiance::declare`] must keep.
+//!
+//! [`irradiance::declare`]: super::irradiance::declare
 
-use skin_graph::{Handle, Image as GraphImage, ImageInfo, ImageRead, ImageWrite, RenderGraph};
+use skin_graph::{
+    BufferRead, BufferState, BufferWrite, Handle, Image as GraphImage, ImageRead, ImageWrite,
+    RenderGraph,
+};
+use skin_shaders::constants::{GUTTER_ENTRY_WORDS, GUTTER_HEADER_WORDS};
 use skin_shaders::interface as si;
-use skin_vk::{Context, Pipeline};
+use skin_vk::{vk, Buffer, BufferDesc, Context, MemoryLocation, Pipeline, VkError};
 
-use super::{FrameInputs, RGBA16F};
+use super::FrameInputs;
 use crate::harness::{self, Descriptor, HarnessError};
+
+/// Side of the tiles `gutter_tiles.comp` lists and `dilate.comp` fills (`include/gutter.glsl`).
+pub const GUTTER_TILE: u32 = 8;
 
 pub(crate) fn pipeline(ctx: &Context) -> Result<Pipeline, HarnessError> {
     harness::compute_pipeline(ctx, &si::DILATE)
 }
 
-/// The `dilate` pass over the `n`² `irradiance` (into a new image) and the shadow `visibility`
-/// (in place); returns the dilated irradiance and the visibility's new version.
+pub(crate) fn gutter_tiles_pipeline(ctx: &Context) -> Result<Pipeline, HarnessError> {
+    harness::compute_pipeline(ctx, &si::GUTTER_TILES)
+}
+
+/// The state the gutter tiles are in once listed, in which every later frame imports them: read
+/// as `dilate`'s indirect dispatch and by its shader.
+const TILES_READ: BufferState = BufferState {
+    stage: vk::PipelineStageFlags2::from_raw(
+        vk::PipelineStageFlags2::DRAW_INDIRECT.as_raw()
+            | vk::PipelineStageFlags2::COMPUTE_SHADER.as_raw(),
+    ),
+    access: vk::AccessFlags2::from_raw(
+        vk::AccessFlags2::INDIRECT_COMMAND_READ.as_raw()
+            | vk::AccessFlags2::SHADER_STORAGE_READ.as_raw(),
+    ),
+};
+
+/// The list of the tiles `dilate` fills at one irradiance size `n` (layout in
+/// `include/gutter.glsl`), kept by the renderer for its life: the mesh's UVs never change.
+pub struct GutterTiles {
+    pub n: u32,
+    pub buffer: Buffer,
+    /// The recorded frame that lists the tiles (every later frame only reads them); `None`
+    /// until one is, and again if that frame is discarded unsubmitted.
+    pub listed_by: Option<u64>,
+}
+
+impl GutterTiles {
+    /// Bytes of the list at irradiance size `n`: the header and room for every tile.
+    pub fn bytes(n: u32) -> u64 {
+        let tiles = u64::from(n.div_ceil(GUTTER_TILE)).pow(2);
+        4 * (u64::from(GUTTER_HEADER_WORDS) + u64::from(GUTTER_ENTRY_WORDS) * tiles)
+    }
+
+    /// An empty (not yet listed) list for irradiance size `n`.
+    pub fn new(ctx: &Context, n: u32) -> Result<GutterTiles, VkError> {
+        let buffer = ctx.create_buffer(&BufferDesc {
+            name: format!("gutter_tiles {n}"),
+            size: Self::bytes(n),
+            usage: vk::BufferUsageFlags::STORAGE_BUFFER
+                | vk::BufferUsageFlags::INDIRECT_BUFFER
+                | vk::BufferUsageFlags::TRANSFER_DST,
+            location: MemoryLocation::GpuOnly,
+        })?;
+        Ok(GutterTiles {
+            n,
+            buffer,
+            listed_by: None,
+        })
+    }
+
+    /// Whether an earlier frame lists the tiles, so that this one only reads them.
+    pub fn listed(&self) -> bool {
+        self.listed_by.is_some()
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        ctx.destroy_buffer(self.buffer);
+    }
+}
+
+/// The `n`² `irradiance`'s gutter tiles (listed by this frame's passes unless `gutter.listed()`),
+/// then the `dilate` pass over them, in place on the `irradiance` and the shadow `visibility`;
+/// returns both images' new versions.
 pub(crate) fn declare<'r>(
+    rg: &mut RenderGraph<'r>,
+    f: FrameInputs<'r>,
+    gutter: &'r GutterTiles,
+    mut irradiance: Handle<GraphImage>,
+    mut visibility: Handle<GraphImage>,
+) -> (Handle<GraphImage>, Handle<GraphImage>) {
+    let n = gutter.n;
+    let built = gutter.listed();
+    let mut tiles = rg.import_buffer(
+        &gutter.buffer,
+        if built { TILES_READ } else { BufferState::NONE },
+    );
+    if !built {
+        declare_listing(rg, f, n, irradiance, &mut tiles);
+    }
+    let mut pass = rg.add_pass("dilate");
+    pass.read(&tiles, BufferRead::IndirectArgs)
+        .read(&tiles, BufferRead::StorageCompute)
+        .write(&mut irradiance, ImageWrite::StorageReadWriteCompute)
+        .write(&mut visibility, ImageWrite::StorageReadWriteCompute);
+    pass.record(move |pc| {
+        let pipeline = f.pipelines.dilate;
+        let descriptors = [
+            Descriptor::Storage(pc.image(irradiance).view),
+            Descriptor::Storage(pc.image(visibility).view),
+            Descriptor::StorageBuffer(pc.buffer(tiles)),
+        ];
+        harness::bind(pc.ctx, pc.cmd, pipeline);
+        harness::push_descriptors(pc.ctx, pc.cmd, pipeline, &descriptors);
+        // SAFETY: `cmd` is recording with the compute pipeline bound and its descriptors pushed;
+        // the buffer has INDIRECT_BUFFER usage and begins with a VkDispatchIndirectCommand
+        // (offset 0, 4-byte aligned), made visible to the indirect stage by the graph's barrier.
+        unsafe {
+            pc.ctx
+                .device()
+                .cmd_dispatch_indirect(pc.cmd, pc.buffer(tiles).raw, 0)
+        };
+    });
+    if !built {
+        // Leaves the list readable by the frames after this one (a barrier after the last pass).
+        rg.export_buffer(tiles, TILES_READ);
+    }
+    (irradiance, visibility)
+}
+
+/// `gutter_tiles_reset` (the list's header to zero) and `gutter_tiles` (the tiles listed from
+/// the coverage of this frame's `irradiance`).
+fn declare_listing<'r>(
     rg: &mut RenderGraph<'r>,
     f: FrameInputs<'r>,
     n: u32,
     irradiance: Handle<GraphImage>,
-    mut visibility: Handle<GraphImage>,
-) -> (Handle<GraphImage>, Handle<GraphImage>) {
-    let mut dilated = rg.create_image(ImageInfo::new("irradiance_dilated", n, n, RGBA16F));
-    let mut pass = rg.add_pass("dilate");
-    pass.read(&irradiance, ImageRead::SampledCompute)
-        .write(&mut dilated, ImageWrite::StorageCompute)
-        .write(&mut visibility, ImageWrite::StorageReadWriteCompute);
-    pass.record(move |pc| {
-        let pipeline = f.pipelines.dilate;
-        let (src, dst) = (pc.image(irradiance).view, pc.image(dilated).view);
-        let descriptors = [
-            Descriptor::Sampled(src, f.nearest),
-            Descriptor::Storage(dst),
-            Descriptor::Storage(pc.image(visibility).view),
-        ];
-        harness::record_compute(pc, pipeline, &descriptors, None, (n, n), 8);
+    tiles: &mut Handle<skin_graph::Buffer>,
+) {
+    let mut reset = rg.add_pass("gutter_tiles_reset");
+    reset.write(tiles, BufferWrite::TransferDst);
+    let cleared = *tiles;
+    reset.record(move |pc| {
+        // SAFETY: `cmd` is recording outside a render pass; the buffer has TRANSFER_DST usage
+        // and the graph's barrier orders this fill after every earlier use.
+        unsafe {
+            pc.ctx
+                .device()
+                .cmd_fill_buffer(pc.cmd, pc.buffer(cleared).raw, 0, vk::WHOLE_SIZE, 0)
+        };
     });
-    (dilated, visibility)
+    let mut build = rg.add_pass("gutter_tiles");
+    build
+        .read(&irradiance, ImageRead::SampledCompute)
+        .write(tiles, BufferWrite::StorageReadWriteCompute);
+    let listed = *tiles;
+    build.record(move |pc| {
+        let descriptors = [
+            Descriptor::Sampled(pc.image(irradiance).view, f.nearest),
+            Descriptor::StorageBuffer(pc.buffer(listed)),
+        ];
+        let pipeline = f.pipelines.gutter_tiles;
+        harness::record_compute(pc, pipeline, &descriptors, None, (n, n), GUTTER_TILE);
+    });
 }
