@@ -16,6 +16,8 @@ pub mod material;
 mod material_textures;
 pub mod mesh;
 mod passes;
+/// The seams' passes, for tests that run them on their own inputs (`tests/dilate.rs`).
+pub use passes::seams;
 pub mod proof;
 pub mod renderer;
 pub mod scene;

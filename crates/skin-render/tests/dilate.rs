@@ -15,11 +15,9 @@
 //! either neighbour).
 
 use half::f16;
-use skin_graph::{
-    BufferRead, BufferState, BufferWrite, ImageRead, ImageState, ImageWrite, RenderGraph,
-    TransientPool,
-};
+use skin_graph::{BufferState, ImageRead, ImageState, ImageWrite, RenderGraph, TransientPool};
 use skin_render::harness::{self, Descriptor, TrackedImage};
+use skin_render::seams;
 use skin_shaders::constants::{GUTTER_ENTRY_WORDS, GUTTER_HEADER_WORDS};
 use skin_shaders::interface as si;
 use skin_vk::{
@@ -132,8 +130,9 @@ fn dilate_every_texel(ctx: &Context, pipeline: &Pipeline, input: &Input) -> Vec<
     data
 }
 
-/// What the renderer's seams run (passes/seams.rs): `gutter_tiles.comp` lists the tiles with
-/// work, then `dilate.comp` fills them in place by an indirect dispatch. Returns the irradiance
+/// What the renderer's seams run, declared by the same functions (passes/seams.rs):
+/// `gutter_tiles.comp` lists the tiles with work, then `dilate.comp` fills them in place by an
+/// indirect dispatch. Returns the irradiance
 /// and the visibility after it as f32 (exact from f16 and from 8 bits) and the listed tiles
 /// (x, y), read back from the list.
 fn dilate_listed(
@@ -152,12 +151,11 @@ fn dilate_listed(
     };
     let irr = upload("irradiance", vk::Format::R16G16B16A16_SFLOAT, input.texels);
     let vis = upload("visibility", vk::Format::R8G8B8A8_UNORM, input.visibility);
-    let tiles_per_side = w.max(h).div_ceil(8);
-    let words = GUTTER_HEADER_WORDS + GUTTER_ENTRY_WORDS * tiles_per_side * tiles_per_side;
+    assert_eq!(w, h, "the list covers a square irradiance");
     let tiles = ctx
         .create_buffer(&BufferDesc {
             name: "gutter_tiles".into(),
-            size: 4 * u64::from(words),
+            size: seams::GutterTiles::bytes(w),
             usage: vk::BufferUsageFlags::STORAGE_BUFFER
                 | vk::BufferUsageFlags::INDIRECT_BUFFER
                 | vk::BufferUsageFlags::TRANSFER_DST,
@@ -170,51 +168,8 @@ fn dilate_listed(
         let mut ih = rg.import_image(&irr, ImageState::SHADER_READ);
         let mut vh = rg.import_image(&vis, ImageState::SHADER_READ);
         let mut th = rg.import_buffer(&tiles, BufferState::NONE);
-        let mut reset = rg.add_pass("gutter_tiles_reset");
-        reset.write(&mut th, BufferWrite::TransferDst);
-        let t = th;
-        reset.record(move |pc| {
-            // SAFETY: recording outside a render pass; TRANSFER_DST buffer; the graph orders it.
-            unsafe {
-                pc.ctx
-                    .device()
-                    .cmd_fill_buffer(pc.cmd, pc.buffer(t).raw, 0, vk::WHOLE_SIZE, 0)
-            };
-        });
-        let mut build = rg.add_pass("gutter_tiles");
-        build
-            .read(&ih, ImageRead::SampledCompute)
-            .write(&mut th, BufferWrite::StorageReadWriteCompute);
-        let (i, t, sampler) = (ih, th, sampler.raw);
-        build.record(move |pc| {
-            let descriptors = [
-                Descriptor::Sampled(pc.image(i).view, sampler),
-                Descriptor::StorageBuffer(pc.buffer(t)),
-            ];
-            harness::record_compute(pc, list, &descriptors, None, (w, h), 8);
-        });
-        let mut pass = rg.add_pass("dilate");
-        pass.read(&th, BufferRead::IndirectArgs)
-            .read(&th, BufferRead::StorageCompute)
-            .write(&mut ih, ImageWrite::StorageReadWriteCompute)
-            .write(&mut vh, ImageWrite::StorageReadWriteCompute);
-        let (i, v, t) = (ih, vh, th);
-        pass.record(move |pc| {
-            let descriptors = [
-                Descriptor::Storage(pc.image(i).view),
-                Descriptor::Storage(pc.image(v).view),
-                Descriptor::StorageBuffer(pc.buffer(t)),
-            ];
-            harness::bind(pc.ctx, pc.cmd, dilate);
-            harness::push_descriptors(pc.ctx, pc.cmd, dilate, &descriptors);
-            // SAFETY: compute pipeline bound, descriptors pushed; an INDIRECT_BUFFER that starts
-            // with the dispatch the listing wrote (the graph's barrier makes it visible).
-            unsafe {
-                pc.ctx
-                    .device()
-                    .cmd_dispatch_indirect(pc.cmd, pc.buffer(t).raw, 0)
-            };
-        });
+        seams::declare_listing(&mut rg, list, sampler.raw, ih, &mut th);
+        seams::declare_dilate(&mut rg, dilate, th, &mut ih, &mut vh);
         rg.export_image(ih, ImageState::TRANSFER_SRC);
         rg.export_image(vh, ImageState::TRANSFER_SRC);
         let host = BufferState {

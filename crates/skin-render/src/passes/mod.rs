@@ -29,7 +29,7 @@ pub(crate) mod screen;
 pub(crate) mod screen_blur;
 pub(crate) mod screen_final;
 pub(crate) mod screen_lit;
-pub(crate) mod seams;
+pub mod seams;
 pub(crate) mod shadow;
 
 use skin_vk::{vk, Buffer, Context, Pipeline};

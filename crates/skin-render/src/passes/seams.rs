@@ -18,8 +18,8 @@
 //! [`irradiance::declare`]: super::irradiance::declare
 
 use skin_graph::{
-    BufferRead, BufferState, BufferWrite, Handle, Image as GraphImage, ImageRead, ImageWrite,
-    RenderGraph,
+    Buffer as GraphBuffer, BufferRead, BufferState, BufferWrite, Handle, Image as GraphImage,
+    ImageRead, ImageWrite, RenderGraph,
 };
 use skin_shaders::constants::{GUTTER_ENTRY_WORDS, GUTTER_HEADER_WORDS};
 use skin_shaders::interface as si;
@@ -106,53 +106,35 @@ pub(crate) fn declare<'r>(
     mut irradiance: Handle<GraphImage>,
     mut visibility: Handle<GraphImage>,
 ) -> (Handle<GraphImage>, Handle<GraphImage>) {
-    let n = gutter.n;
-    let built = gutter.listed();
-    let mut tiles = rg.import_buffer(
-        &gutter.buffer,
-        if built { TILES_READ } else { BufferState::NONE },
-    );
-    if !built {
-        declare_listing(rg, f, n, irradiance, &mut tiles);
+    let listed = gutter.listed();
+    let state = if listed {
+        TILES_READ
+    } else {
+        BufferState::NONE
+    };
+    let mut tiles = rg.import_buffer(&gutter.buffer, state);
+    let p = f.pipelines;
+    if !listed {
+        declare_listing(rg, p.gutter_tiles, f.nearest, irradiance, &mut tiles);
     }
-    let mut pass = rg.add_pass("dilate");
-    pass.read(&tiles, BufferRead::IndirectArgs)
-        .read(&tiles, BufferRead::StorageCompute)
-        .write(&mut irradiance, ImageWrite::StorageReadWriteCompute)
-        .write(&mut visibility, ImageWrite::StorageReadWriteCompute);
-    pass.record(move |pc| {
-        let pipeline = f.pipelines.dilate;
-        let descriptors = [
-            Descriptor::Storage(pc.image(irradiance).view),
-            Descriptor::Storage(pc.image(visibility).view),
-            Descriptor::StorageBuffer(pc.buffer(tiles)),
-        ];
-        harness::bind(pc.ctx, pc.cmd, pipeline);
-        harness::push_descriptors(pc.ctx, pc.cmd, pipeline, &descriptors);
-        // SAFETY: `cmd` is recording with the compute pipeline bound and its descriptors pushed;
-        // the buffer has INDIRECT_BUFFER usage and begins with a VkDispatchIndirectCommand
-        // (offset 0, 4-byte aligned), made visible to the indirect stage by the graph's barrier.
-        unsafe {
-            pc.ctx
-                .device()
-                .cmd_dispatch_indirect(pc.cmd, pc.buffer(tiles).raw, 0)
-        };
-    });
-    if !built {
+    declare_dilate(rg, p.dilate, tiles, &mut irradiance, &mut visibility);
+    if !listed {
         // Leaves the list readable by the frames after this one (a barrier after the last pass).
         rg.export_buffer(tiles, TILES_READ);
     }
     (irradiance, visibility)
 }
 
-/// `gutter_tiles_reset` (the list's header to zero) and `gutter_tiles` (the tiles listed from
-/// the coverage of this frame's `irradiance`).
-fn declare_listing<'r>(
+/// `gutter_tiles_reset` (the whole `tiles` buffer to zero) and `gutter_tiles` (`pipeline`, from
+/// [`si::GUTTER_TILES`]: the tiles listed from the coverage of the square `irradiance`, read with
+/// the `nearest` sampler), the list's layout in `include/gutter.glsl`; `tiles` must hold
+/// [`GutterTiles::bytes`] of the irradiance's size.
+pub fn declare_listing<'r>(
     rg: &mut RenderGraph<'r>,
-    f: FrameInputs<'r>,
-    n: u32,
+    pipeline: &'r Pipeline,
+    nearest: vk::Sampler,
     irradiance: Handle<GraphImage>,
-    tiles: &mut Handle<skin_graph::Buffer>,
+    tiles: &mut Handle<GraphBuffer>,
 ) {
     let mut reset = rg.add_pass("gutter_tiles_reset");
     reset.write(tiles, BufferWrite::TransferDst);
@@ -172,11 +154,46 @@ fn declare_listing<'r>(
         .write(tiles, BufferWrite::StorageReadWriteCompute);
     let listed = *tiles;
     build.record(move |pc| {
+        let image = pc.image(irradiance);
         let descriptors = [
-            Descriptor::Sampled(pc.image(irradiance).view, f.nearest),
+            Descriptor::Sampled(image.view, nearest),
             Descriptor::StorageBuffer(pc.buffer(listed)),
         ];
-        let pipeline = f.pipelines.gutter_tiles;
-        harness::record_compute(pc, pipeline, &descriptors, None, (n, n), GUTTER_TILE);
+        let (w, h) = (image.desc.width, image.desc.height);
+        harness::record_compute(pc, pipeline, &descriptors, None, (w, h), GUTTER_TILE);
+    });
+}
+
+/// The `dilate` pass (`pipeline`, from [`si::DILATE`]) over the tiles `tiles` lists (by an
+/// indirect dispatch), in place on the `irradiance` and the shadow `visibility`.
+pub fn declare_dilate<'r>(
+    rg: &mut RenderGraph<'r>,
+    pipeline: &'r Pipeline,
+    tiles: Handle<GraphBuffer>,
+    irradiance: &mut Handle<GraphImage>,
+    visibility: &mut Handle<GraphImage>,
+) {
+    let mut pass = rg.add_pass("dilate");
+    pass.read(&tiles, BufferRead::IndirectArgs)
+        .read(&tiles, BufferRead::StorageCompute)
+        .write(irradiance, ImageWrite::StorageReadWriteCompute)
+        .write(visibility, ImageWrite::StorageReadWriteCompute);
+    let (irradiance, visibility) = (*irradiance, *visibility);
+    pass.record(move |pc| {
+        let descriptors = [
+            Descriptor::Storage(pc.image(irradiance).view),
+            Descriptor::Storage(pc.image(visibility).view),
+            Descriptor::StorageBuffer(pc.buffer(tiles)),
+        ];
+        harness::bind(pc.ctx, pc.cmd, pipeline);
+        harness::push_descriptors(pc.ctx, pc.cmd, pipeline, &descriptors);
+        // SAFETY: `cmd` is recording with the compute pipeline bound and its descriptors pushed;
+        // the buffer has INDIRECT_BUFFER usage and begins with a VkDispatchIndirectCommand
+        // (offset 0, 4-byte aligned), made visible to the indirect stage by the graph's barrier.
+        unsafe {
+            pc.ctx
+                .device()
+                .cmd_dispatch_indirect(pc.cmd, pc.buffer(tiles).raw, 0)
+        };
     });
 }
