@@ -312,6 +312,52 @@ fn the_slot_contract_is_checked() {
     ctx.finish().expect("validation messages or leaks");
 }
 
+/// The seams' gutter tiles are listed by the first frame at an irradiance size (passes/seams.rs)
+/// and by every frame recorded before one that listed them is known to have finished: frame 1,
+/// recorded while frame 0 is pending, lists them too, so discarding frame 0 afterwards and
+/// submitting frame 1 alone still gives a fresh renderer's image. The head scan from behind at
+/// irradiance 256, whose back-midline UV seam shows the dilation (`render_head_scan.rs`).
+#[test]
+fn a_frame_recorded_before_the_first_finished_does_not_rely_on_it() {
+    let ctx = skin_vk::testing::test_context("render_frames_discard_first");
+    let mut scene = Scene::default_scene().expect("the default scene (the head scan)");
+    scene.camera = Camera {
+        position: [0.0, 20.0, -650.0],
+        target: [0.0, -20.0, -80.0],
+        up: [0.0, 1.0, 0.0],
+        fov_y_deg: 30.0,
+        width: SIZE,
+        height: SIZE,
+    };
+    (scene.render.irradiance_size, scene.render.shadow_size) = (256, 256);
+    let mut renderer = Renderer::new(&ctx, &scene).expect("renderer");
+    let mut engine = EngineFrames::new(&ctx, 2, SIZE, SIZE, vk::Format::R16G16B16A16_SFLOAT);
+    for f in 0..2 {
+        let cmd = engine.begin(&ctx, f);
+        renderer
+            .record(&ctx, cmd, &engine.target(f), f as u64)
+            .unwrap_or_else(|e| panic!("frame {f}: {e}"));
+        if f == 0 {
+            engine.end_unsubmitted(&ctx, 0);
+        }
+    }
+    assert!(renderer.discard_frame(0));
+    engine.submit(&ctx, 1);
+    engine.wait_all(&ctx);
+    assert_eq!(renderer.poll(&ctx).expect("poll"), Some(1));
+    let (max, at) = max_abs_diff(&engine.read(&ctx, 1), &fresh_render(&ctx, &scene, None));
+    eprintln!(
+        "frame 1 with frame 0 discarded vs a fresh render: max |diff| {max:.3e} (pixel {at})"
+    );
+    assert_eq!(
+        max, 0.0,
+        "frame 1 differs from a fresh render of the same state"
+    );
+    engine.destroy(&ctx);
+    renderer.destroy(&ctx);
+    ctx.finish().expect("validation messages or leaks");
+}
+
 /// sRGB encoding of linear `x` in [0, 1] (IEC 61966-2-1).
 fn srgb_encode(x: f64) -> f64 {
     if x <= 0.003_130_8 {

@@ -293,6 +293,12 @@ impl FrameSlots {
         Ok(self.completed)
     }
 
+    /// The newest frame seen to have finished (every earlier one submitted has too), as of the
+    /// last collect; without polling.
+    pub fn completed(&self) -> Option<u64> {
+        self.completed
+    }
+
     /// The oldest frame recorded whose completion has not been seen (call [`FrameSlots::poll`]
     /// first to see the latest).
     pub fn oldest_pending(&self) -> Option<u64> {

@@ -92,8 +92,8 @@ use crate::material_textures::{self, MapTexels, TextureTexels, Textures};
 use crate::mesh::Mesh;
 use crate::passes::screen::{self, ScreenInputs};
 use crate::passes::{
-    accumulate::Accumulator, blur_chain, display, dump, final_pass, irradiance, seams, shadow,
-    FrameInputs, Pipelines, RGBA16F,
+    accumulate::Accumulator, blur_chain, display, dump, final_pass, irradiance, seams,
+    seams::FrameGutter, shadow, FrameInputs, Pipelines, RGBA16F,
 };
 use crate::scene::{Camera, Environment, EnvironmentSource, Light, RenderMethod, Scene};
 use crate::screen_kernel::{focal_length_px, ScreenKernel};
@@ -914,12 +914,10 @@ impl Renderer {
         self.slots.discard(frame)
     }
 
-    /// Frame `frame` will not run: gutter tiles it was to list are listed by the next frame.
+    /// Frame `frame` will not run: gutter tiles it was to list are listed by later frames.
     fn unlist_gutter_tiles(&mut self, frame: u64) {
         for g in &mut self.gutter_tiles {
-            if g.listed_by == Some(frame) {
-                g.listed_by = None;
-            }
+            g.forget(frame);
         }
     }
 
@@ -1114,6 +1112,15 @@ impl Renderer {
         let n = self.state.scene.render.irradiance_size;
         let dilates = self.dilates();
         let slot_index = self.slots.claim(ctx, frame)?;
+        let completed = self.slots.completed();
+        let gutter = self
+            .gutter_tiles
+            .iter_mut()
+            .find(|g| dilates && g.n == n)
+            .map(|g| FrameGutter {
+                list: g.frame_lists(completed),
+                tiles: g,
+            });
 
         let state = &self.state;
         let slot = self.slots.get_mut(slot_index);
@@ -1143,7 +1150,7 @@ impl Renderer {
             vertices: &slot.vertices,
             indices: &res.indices,
             index_count: res.index_count,
-            gutter: self.gutter_tiles.iter().find(|g| dilates && g.n == n),
+            gutter,
             accumulate: self.accumulate,
             fold_accumulate: self.fold_accumulate,
             tiled_blur: self.tiled_blur,
@@ -1203,10 +1210,12 @@ impl Renderer {
             imported_bytes: plan.imported_image_bytes(),
         };
         execute(compiled, ctx, cmd, &mut slot.pool, Some(&mut slot.timer))?;
-        if let Some(g) = self.gutter_tiles.iter_mut().find(|g| dilates && g.n == n) {
-            // This frame's graph lists them unless an earlier frame did (its export keeps
-            // the listing passes whatever else is culled).
-            g.listed_by.get_or_insert(frame);
+        if let Some(g) = gutter {
+            // (The listing's export keeps its passes whatever else the graph culls.)
+            let listed = g.list;
+            if let Some(g) = self.gutter_tiles.iter_mut().find(|g| g.n == n) {
+                g.recorded(frame, listed);
+            }
         }
         slot.end_frame(ctx, cmd);
         self.slots.recorded(slot_index, frame);

@@ -282,9 +282,9 @@ pub(crate) struct FrameInputs<'r> {
     pub vertices: &'r Buffer,
     pub indices: &'r Buffer,
     pub index_count: u32,
-    /// With seams on: the gutter tiles of the frame's irradiance size ([`seams`]), listed by
-    /// this frame unless [`seams::GutterTiles::listed`].
-    pub gutter: Option<&'r seams::GutterTiles>,
+    /// With seams on: the gutter tiles of the frame's irradiance size ([`seams`]) and whether
+    /// this frame lists them.
+    pub gutter: Option<seams::FrameGutter<'r>>,
     /// The final pass's diffuse sum accumulated during the chain ([`accumulate`]).
     pub accumulate: bool,
     /// With `accumulate`, each share added by the U pass that reads its chain texture where

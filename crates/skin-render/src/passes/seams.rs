@@ -10,8 +10,9 @@
 //! and triangles do not change (deforming it moves positions only), so `gutter_tiles` lists them
 //! once per irradiance size ([`GutterTiles`], issue 12's "seam dilation precomputed once per
 //! mesh"): the first frame at a size clears the list (`gutter_tiles_reset`) and builds it from
-//! that frame's irradiance coverage, and every frame's `dilate` runs one workgroup per listed
-//! tile through an indirect dispatch. Every texel outside them already holds what the pass would
+//! that frame's irradiance coverage (and so does every frame until one that did is known to have
+//! finished), and every frame's `dilate` runs one workgroup per listed tile through an indirect
+//! dispatch. Every texel outside them already holds what the pass would
 //! write: a covered texel its own value, an empty one with nothing covered within 2 texels the
 //! irradiance pass's clear values (colour 0, visibility 1), which [`irradiance::declare`] must keep.
 //!
@@ -54,12 +55,20 @@ const TILES_READ: BufferState = BufferState {
 
 /// The list of the tiles `dilate` fills at one irradiance size `n` (layout in
 /// `include/gutter.glsl`), kept by the renderer for its life: the mesh's UVs never change.
+///
+/// Every frame lists the tiles again until a frame that listed them is known to have finished
+/// on the GPU ([`GutterTiles::frame_lists`]): with frames in flight, a frame recorded before
+/// that cannot rely on an earlier one, which may yet be discarded unsubmitted. Frames run in
+/// submission order on one queue, so each listing follows the previous frame's reads.
 pub struct GutterTiles {
     pub n: u32,
     pub buffer: Buffer,
-    /// The recorded frame that lists the tiles (every later frame only reads them); `None`
-    /// until one is, and again if that frame is discarded unsubmitted.
-    pub listed_by: Option<u64>,
+    /// A frame that listed them has finished: every later frame only reads them.
+    listed: bool,
+    /// Recorded frames that list them, not known to have finished nor discarded.
+    listers: Vec<u64>,
+    /// A frame was recorded with them (its graph leaves them in [`TILES_READ`]).
+    used: bool,
 }
 
 impl GutterTiles {
@@ -82,13 +91,38 @@ impl GutterTiles {
         Ok(GutterTiles {
             n,
             buffer,
-            listed_by: None,
+            listed: false,
+            listers: Vec::new(),
+            used: false,
         })
     }
 
-    /// Whether an earlier frame lists the tiles, so that this one only reads them.
-    pub fn listed(&self) -> bool {
-        self.listed_by.is_some()
+    /// Whether the next frame must list the tiles, `completed` being the newest frame known to
+    /// have finished.
+    pub fn frame_lists(&mut self, completed: Option<u64>) -> bool {
+        if !self.listed
+            && self
+                .listers
+                .iter()
+                .any(|&f| completed.is_some_and(|c| f <= c))
+        {
+            self.listed = true;
+            self.listers.clear();
+        }
+        !self.listed
+    }
+
+    /// Frame `frame` was recorded with the list, listing it if `listed`.
+    pub fn recorded(&mut self, frame: u64, listed: bool) {
+        self.used = true;
+        if listed {
+            self.listers.push(frame);
+        }
+    }
+
+    /// Frame `frame` will never run (discarded, or its submission failed).
+    pub fn forget(&mut self, frame: u64) {
+        self.listers.retain(|&f| f != frame);
     }
 
     pub fn destroy(self, ctx: &Context) {
@@ -96,29 +130,36 @@ impl GutterTiles {
     }
 }
 
-/// The `n`² `irradiance`'s gutter tiles (listed by this frame's passes unless `gutter.listed()`),
-/// then the `dilate` pass over them, in place on the `irradiance` and the shadow `visibility`;
-/// returns both images' new versions.
+/// The gutter tiles a frame dilates over, and whether it lists them first.
+#[derive(Clone, Copy)]
+pub(crate) struct FrameGutter<'r> {
+    pub tiles: &'r GutterTiles,
+    pub list: bool,
+}
+
+/// The `irradiance`'s gutter tiles (listed by this frame's passes if `gutter.list`), then the
+/// `dilate` pass over them, in place on the `irradiance` and the shadow `visibility`; returns
+/// both images' new versions.
 pub(crate) fn declare<'r>(
     rg: &mut RenderGraph<'r>,
     f: FrameInputs<'r>,
-    gutter: &'r GutterTiles,
+    gutter: FrameGutter<'r>,
     mut irradiance: Handle<GraphImage>,
     mut visibility: Handle<GraphImage>,
 ) -> (Handle<GraphImage>, Handle<GraphImage>) {
-    let listed = gutter.listed();
-    let state = if listed {
+    let g = gutter.tiles;
+    let state = if g.used {
         TILES_READ
     } else {
         BufferState::NONE
     };
-    let mut tiles = rg.import_buffer(&gutter.buffer, state);
+    let mut tiles = rg.import_buffer(&g.buffer, state);
     let p = f.pipelines;
-    if !listed {
+    if gutter.list {
         declare_listing(rg, p.gutter_tiles, f.nearest, irradiance, &mut tiles);
     }
     declare_dilate(rg, p.dilate, tiles, &mut irradiance, &mut visibility);
-    if !listed {
+    if gutter.list {
         // Leaves the list readable by the frames after this one (a barrier after the last pass).
         rg.export_buffer(tiles, TILES_READ);
     }
