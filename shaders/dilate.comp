@@ -19,7 +19,7 @@
 // The visibility is not tiled: only empty texels need it, and only their covered neighbours', so an
 // empty texel loads those from the image itself.
 #include "gutter.glsl"
-layout(local_size_x = 8, local_size_y = 8) in;
+layout(local_size_x = GUTTER_TILE, local_size_y = GUTTER_TILE) in;
 layout(set = 0, binding = 0, rgba16f) uniform image2D irradiance;
 layout(set = 0, binding = 1, rgba8) uniform image2D visibility;
 layout(set = 0, binding = 2, std430) readonly buffer Tiles { uint words[]; } tiles;
@@ -34,7 +34,7 @@ void main() {
     uint mask[GUTTER_MASK_WORDS];
     for (uint w = 0u; w < GUTTER_MASK_WORDS; ++w) mask[w] = tiles.words[e + 1u + w];
 
-    for (int i = int(gl_LocalInvocationIndex); i < GUTTER_WINDOW * GUTTER_WINDOW; i += GUTTER_GROUP * GUTTER_GROUP) {
+    for (int i = int(gl_LocalInvocationIndex); i < GUTTER_WINDOW * GUTTER_WINDOW; i += GUTTER_TILE * GUTTER_TILE) {
         if ((mask[i / 32] & (1u << (i % 32))) != 0u) {
             ivec2 local = ivec2(i % GUTTER_WINDOW, i / GUTTER_WINDOW);
             window[i] = imageLoad(irradiance, gutter_texel(tile, local, size));
@@ -42,7 +42,7 @@ void main() {
     }
     barrier();
 
-    ivec2 p = tile * GUTTER_GROUP + ivec2(gl_LocalInvocationID.xy);
+    ivec2 p = tile * GUTTER_TILE + ivec2(gl_LocalInvocationID.xy);
     if (any(greaterThanEqual(p, size))) return;
     ivec2 l = ivec2(gl_LocalInvocationID.xy) + GUTTER_APRON;
     int centre = l.y * GUTTER_WINDOW + l.x;

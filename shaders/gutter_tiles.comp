@@ -9,7 +9,7 @@
 // The header must be zero before (passes/seams.rs fills the buffer); the first workgroup sets
 // the dispatch's y and z to 1 and every listed tile adds one to x.
 #include "gutter.glsl"
-layout(local_size_x = 8, local_size_y = 8) in;
+layout(local_size_x = GUTTER_TILE, local_size_y = GUTTER_TILE) in;
 layout(set = 0, binding = 0) uniform sampler2D irradiance;   // a: coverage
 layout(set = 0, binding = 1, std430) buffer Tiles { uint words[]; } tiles;
 
@@ -24,15 +24,15 @@ void main() {
     if (li == 0u) own_empty = 0u;
     barrier();
 
-    for (int i = int(li); i < GUTTER_WINDOW * GUTTER_WINDOW; i += GUTTER_GROUP * GUTTER_GROUP) {
+    for (int i = int(li); i < GUTTER_WINDOW * GUTTER_WINDOW; i += GUTTER_TILE * GUTTER_TILE) {
         ivec2 local = ivec2(i % GUTTER_WINDOW, i / GUTTER_WINDOW);
         bool covered = texelFetch(irradiance, gutter_texel(tile, local, size), 0).a > 0.0;
         if (covered) atomicOr(window_mask[i / 32], 1u << (i % 32));
         // The tile's own texels (inside the image: the last tiles of a size no multiple of 8
         // overhang it, and the clamp repeats the edge there).
-        ivec2 own = tile * GUTTER_GROUP + local - GUTTER_APRON;
+        ivec2 own = tile * GUTTER_TILE + local - GUTTER_APRON;
         bool is_own = all(greaterThanEqual(local, ivec2(GUTTER_APRON)))
-                   && all(lessThan(local, ivec2(GUTTER_APRON + GUTTER_GROUP)))
+                   && all(lessThan(local, ivec2(GUTTER_APRON + GUTTER_TILE)))
                    && all(lessThan(own, size));
         if (is_own && !covered) atomicOr(own_empty, 1u);
     }

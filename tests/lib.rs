@@ -303,6 +303,19 @@ pub fn head_at_paper_row(reduced_blur: bool) -> Scene {
     paper_row(s, reduced_blur)
 }
 
+/// The head scan seen from behind, `width` x `height`: its main UV seam runs down the back
+/// midline, where the seams' dilation and coverage-aware blurs show (`render_head_scan.rs`).
+pub fn head_scan_back_camera(width: u32, height: u32) -> Camera {
+    Camera {
+        position: [0.0, 20.0, -650.0],
+        target: [0.0, -20.0, -80.0],
+        up: [0.0, 1.0, 0.0],
+        fov_y_deg: 30.0,
+        width,
+        height,
+    }
+}
+
 /// `2 int_0^1 max(0, 1 - rho_s a(mu)) mu dmu`, a the Kelemen / Szirmay-Kalos lobe's albedo
 /// (`skin_render::tables::specular_albedo`, F0 = 0.028): the cosine-weighted mean of the diffuse
 /// transmission factor, by the midpoint rule at 1000 points of t = mu^2 (2 mu dmu = dt), finer

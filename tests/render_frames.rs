@@ -18,7 +18,7 @@ use skin_render::renderer::{
 };
 use skin_render::scene::{Camera, Light};
 use skin_render::{Mesh, Scene};
-use skin_tests::{max_abs_diff, two_light_sphere, EngineFrames};
+use skin_tests::{head_scan_back_camera, max_abs_diff, two_light_sphere, EngineFrames};
 use skin_vk::{vk, BlockingWait, Context};
 
 const SIZE: u32 = 96;
@@ -321,14 +321,7 @@ fn the_slot_contract_is_checked() {
 fn a_frame_recorded_before_the_first_finished_does_not_rely_on_it() {
     let ctx = skin_vk::testing::test_context("render_frames_discard_first");
     let mut scene = Scene::default_scene().expect("the default scene (the head scan)");
-    scene.camera = Camera {
-        position: [0.0, 20.0, -650.0],
-        target: [0.0, -20.0, -80.0],
-        up: [0.0, 1.0, 0.0],
-        fov_y_deg: 30.0,
-        width: SIZE,
-        height: SIZE,
-    };
+    scene.camera = head_scan_back_camera(SIZE, SIZE);
     (scene.render.irradiance_size, scene.render.shadow_size) = (256, 256);
     let mut renderer = Renderer::new(&ctx, &scene).expect("renderer");
     let mut engine = EngineFrames::new(&ctx, 2, SIZE, SIZE, vk::Format::R16G16B16A16_SFLOAT);

@@ -10,20 +10,13 @@
 use std::collections::BTreeSet;
 
 use glam::Vec3;
-use skin_render::scene::{Camera, Light};
+use skin_render::scene::Light;
 use skin_render::Scene;
-use skin_tests::{all_finite, final_image, luminance, project, render};
+use skin_tests::{all_finite, final_image, head_scan_back_camera, luminance, project, render};
 
 fn back_view(seams: bool) -> Scene {
     let mut s = Scene::default_scene().expect("the default scene (the head scan)");
-    s.camera = Camera {
-        position: [0.0, 20.0, -650.0],
-        target: [0.0, -20.0, -80.0],
-        up: [0.0, 1.0, 0.0],
-        fov_y_deg: 30.0,
-        width: 256,
-        height: 256,
-    };
+    s.camera = head_scan_back_camera(256, 256);
     // Two lights from behind, either side of the midline, so the seam is evenly lit.
     s.lights = vec![
         Light::Point {

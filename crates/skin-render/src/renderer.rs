@@ -1113,14 +1113,14 @@ impl Renderer {
         let dilates = self.dilates();
         let slot_index = self.slots.claim(ctx, frame)?;
         let completed = self.slots.completed();
-        let gutter = self
-            .gutter_tiles
-            .iter_mut()
-            .find(|g| dilates && g.n == n)
-            .map(|g| FrameGutter {
-                list: g.frame_lists(completed),
-                tiles: g,
-            });
+        let gutter_index = self.gutter_tiles.iter().position(|g| dilates && g.n == n);
+        let gutter = gutter_index.map(|i| {
+            let list = self.gutter_tiles[i].frame_lists(completed);
+            FrameGutter {
+                list,
+                tiles: &self.gutter_tiles[i],
+            }
+        });
 
         let state = &self.state;
         let slot = self.slots.get_mut(slot_index);
@@ -1210,12 +1210,10 @@ impl Renderer {
             imported_bytes: plan.imported_image_bytes(),
         };
         execute(compiled, ctx, cmd, &mut slot.pool, Some(&mut slot.timer))?;
-        if let Some(g) = gutter {
+        if let (Some(i), Some(g)) = (gutter_index, gutter) {
             // (The listing's export keeps its passes whatever else the graph culls.)
             let listed = g.list;
-            if let Some(g) = self.gutter_tiles.iter_mut().find(|g| g.n == n) {
-                g.recorded(frame, listed);
-            }
+            self.gutter_tiles[i].recorded(frame, listed);
         }
         slot.end_frame(ctx, cmd);
         self.slots.recorded(slot_index, frame);

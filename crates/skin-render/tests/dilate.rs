@@ -18,7 +18,7 @@ use half::f16;
 use skin_graph::{BufferState, ImageRead, ImageState, ImageWrite, RenderGraph, TransientPool};
 use skin_render::harness::{self, Descriptor, TrackedImage};
 use skin_render::seams;
-use skin_shaders::constants::{GUTTER_ENTRY_WORDS, GUTTER_HEADER_WORDS};
+use skin_shaders::constants::{GUTTER_APRON, GUTTER_ENTRY_WORDS, GUTTER_HEADER_WORDS, GUTTER_TILE};
 use skin_shaders::interface as si;
 use skin_vk::{
     testing::test_context, vk, BufferDesc, ComputePipelineDesc, Context, ImageDesc, MemoryLocation,
@@ -209,22 +209,24 @@ fn dilate_listed(
     (irradiance, visibility, listed)
 }
 
-/// The 8x8 tiles of an `n`² coverage with work for the dilation, as gutter_tiles.comp decides:
-/// an empty texel of their own and a covered one in their window (the tile and 2 texels around
-/// it, clamped to the image).
+/// The GUTTER_TILE² (8x8) tiles of an `n`² coverage with work for the dilation, as
+/// gutter_tiles.comp decides: an empty texel of their own and a covered one in their window (the
+/// tile and GUTTER_APRON = 2 texels around it, clamped to the image).
 fn tiles_with_work(covered: &[bool], n: usize) -> Vec<(u32, u32)> {
     let at = |x: i64, y: i64| {
         let (x, y) = (x.clamp(0, n as i64 - 1), y.clamp(0, n as i64 - 1));
         covered[y as usize * n + x as usize]
     };
+    let (tile, apron) = (i64::from(GUTTER_TILE), i64::from(GUTTER_APRON));
     let mut out = Vec::new();
-    let side = n.div_ceil(8) as i64;
+    let side = n.div_ceil(tile as usize) as i64;
     for ty in 0..side {
         for tx in 0..side {
-            let (x0, y0) = (8 * tx, 8 * ty);
-            let own_empty = (y0..(y0 + 8).min(n as i64))
-                .any(|y| (x0..(x0 + 8).min(n as i64)).any(|x| !at(x, y)));
-            let near_covered = (y0 - 2..y0 + 10).any(|y| (x0 - 2..x0 + 10).any(|x| at(x, y)));
+            let (x0, y0) = (tile * tx, tile * ty);
+            let own_empty = (y0..(y0 + tile).min(n as i64))
+                .any(|y| (x0..(x0 + tile).min(n as i64)).any(|x| !at(x, y)));
+            let window = |o: i64| o - apron..o + tile + apron;
+            let near_covered = window(y0).any(|y| window(x0).any(|x| at(x, y)));
             if own_empty && near_covered {
                 out.push((tx as u32, ty as u32));
             }
@@ -234,7 +236,7 @@ fn tiles_with_work(covered: &[bool], n: usize) -> Vec<(u32, u32)> {
 }
 
 /// `dilate.comp`'s visibility, computed here: a covered texel's own value; an empty one the mean
-/// of the covered texels of its 5x5 window (coordinates clamped to the image, as the tiles do, so
+/// of the covered texels of its 5x5 window (GUTTER_APRON = 2 either side) (coordinates clamped to the image, as the tiles do, so
 /// an edge texel counts as often as the window reaches past it), 1 with none.
 fn expected_visibility(covered: &[bool], visibility: &[u8], n: usize) -> Vec<f64> {
     let mut out = vec![0.0; 4 * n * n];
@@ -246,8 +248,9 @@ fn expected_visibility(covered: &[bool], visibility: &[u8], n: usize) -> Vec<f64
                     f64::from(visibility[4 * i + c]) / 255.0
                 } else {
                     let (mut sum, mut count) = (0.0, 0.0);
-                    for dy in -2i64..=2 {
-                        for dx in -2i64..=2 {
+                    let apron = i64::from(GUTTER_APRON);
+                    for dy in -apron..=apron {
+                        for dx in -apron..=apron {
                             let qx = (x as i64 + dx).clamp(0, n as i64 - 1) as usize;
                             let qy = (y as i64 + dy).clamp(0, n as i64 - 1) as usize;
                             let q = qy * n + qx;
@@ -319,7 +322,7 @@ fn listed_dilate_is_bit_identical_to_the_per_texel_one_on_the_head_scan() {
         let (b, vis, mut listed) = dilate_listed(&ctx, (&list, &dilate), &input);
         listed.sort_unstable_by_key(|&(x, y)| (y, x));
         let want = tiles_with_work(&covered, n as usize);
-        let all = n.div_ceil(8).pow(2);
+        let all = n.div_ceil(GUTTER_TILE).pow(2);
         eprintln!("dilate {n}²: {} of {all} tiles listed", listed.len());
         assert_eq!(listed, want, "gutter_tiles.comp's list at {n}²");
         assert!(listed.len() < all as usize / 2, "most tiles have no gutter");

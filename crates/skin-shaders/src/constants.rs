@@ -39,14 +39,23 @@ pub const BLUR_TILE: u32 = 128;
 /// sampler. GLSL: `BLUR_TILE_TEXELS`.
 pub const BLUR_TILE_TEXELS: u32 = 1000;
 
+/// `gutter_tiles.comp` / `dilate.comp` (seams): side of the tiles the gutter is listed in and
+/// dilated by, one workgroup each (`include/gutter.glsl`). GLSL: `GUTTER_TILE`.
+pub const GUTTER_TILE: u32 = 8;
+/// The dilation's reach in texels: an empty texel takes the mean of the covered ones in its
+/// (2 GUTTER_APRON + 1)² window, so a tile's window is its own texels and this apron around them.
+/// GLSL: `GUTTER_APRON`.
+pub const GUTTER_APRON: u32 = 2;
+/// Side of a listed tile's window: the tile and the apron either side (12).
+pub const GUTTER_WINDOW: u32 = GUTTER_TILE + 2 * GUTTER_APRON;
 /// `gutter_tiles.comp` / `dilate.comp` (seams): words (u32) before the tile list in the gutter
 /// tiles buffer, the `VkDispatchIndirectCommand` dilate runs by (x = listed tiles, y = z = 1) and
 /// one word of padding. GLSL: `GUTTER_HEADER_WORDS`.
 pub const GUTTER_HEADER_WORDS: u32 = 4;
-/// Words per listed 8x8 tile: its position (x | y << 16, in tiles) and the coverage of its 12x12
-/// window (the tile and the dilation's 2-texel apron, clamped at the edges) as 144 bits in five
-/// words, bit i of word i / 32 for window texel i = 12 y + x. GLSL: `GUTTER_ENTRY_WORDS`.
-pub const GUTTER_ENTRY_WORDS: u32 = 6;
+/// Words per listed tile: its position (x | y << 16, in tiles) and the coverage of its window
+/// (clamped at the edges) as one bit per texel, bit i of word 1 + i / 32 for window texel
+/// i = GUTTER_WINDOW y + x: 1 + 144 / 32 rounded up = 6. GLSL: `GUTTER_ENTRY_WORDS`.
+pub const GUTTER_ENTRY_WORDS: u32 = 1 + (GUTTER_WINDOW * GUTTER_WINDOW).div_ceil(32);
 
 /// The thickness scale of the thin-region table's axis, t = d / (d + d0) (mm): texels crowd
 /// below it (`skin_render::transmission`). GLSL: `TRANSMISSION_D0_MM`.
@@ -182,6 +191,8 @@ pub fn glsl_defines() -> Vec<(&'static str, String)> {
         ("BLUR_MAX_DENSE_TAPS", format!("{BLUR_MAX_DENSE_TAPS}")),
         ("BLUR_TILE", format!("{BLUR_TILE}")),
         ("BLUR_TILE_TEXELS", format!("{BLUR_TILE_TEXELS}")),
+        ("GUTTER_TILE", format!("{GUTTER_TILE}")),
+        ("GUTTER_APRON", format!("{GUTTER_APRON}")),
         ("GUTTER_HEADER_WORDS", format!("{GUTTER_HEADER_WORDS}u")),
         ("GUTTER_ENTRY_WORDS", format!("{GUTTER_ENTRY_WORDS}u")),
         ("TRANSMISSION_D0_MM", format!("{TRANSMISSION_D0_MM:?}")),

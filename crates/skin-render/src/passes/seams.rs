@@ -22,15 +22,12 @@ use skin_graph::{
     Buffer as GraphBuffer, BufferRead, BufferState, BufferWrite, Handle, Image as GraphImage,
     ImageRead, ImageWrite, RenderGraph,
 };
-use skin_shaders::constants::{GUTTER_ENTRY_WORDS, GUTTER_HEADER_WORDS};
+use skin_shaders::constants::{GUTTER_ENTRY_WORDS, GUTTER_HEADER_WORDS, GUTTER_TILE};
 use skin_shaders::interface as si;
 use skin_vk::{vk, Buffer, BufferDesc, Context, MemoryLocation, Pipeline, VkError};
 
 use super::FrameInputs;
 use crate::harness::{self, Descriptor, HarnessError};
-
-/// Side of the tiles `gutter_tiles.comp` lists and `dilate.comp` fills (`include/gutter.glsl`).
-pub const GUTTER_TILE: u32 = 8;
 
 pub(crate) fn pipeline(ctx: &Context) -> Result<Pipeline, HarnessError> {
     harness::compute_pipeline(ctx, &si::DILATE)
