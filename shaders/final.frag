@@ -18,10 +18,12 @@ layout(set = 0, binding = 9) uniform sampler2D stretch[MAX_GAUSSIANS]; // xy: te
 layout(set = 0, binding = 10) uniform sampler2D transmission; // row i: Gaussian i's weight over t = d / (d + d0)
 layout(set = 0, binding = 11) uniform sampler2D accumulated; // rgb: the diffuse sum accumulate.comp built during the chain
 layout(set = 0, binding = 12) uniform sampler2D shadow_visibility; // component i: light i's shadow_factor in texture space
-layout(push_constant) uniform Push {
-    uint accumulated; // 1: `diffuse` is read from `accumulated` (bindings 1, 2, 9 unused); 0: summed here
-    uint texture_shadows; // 1: the specular's shadows from `shadow_visibility` (binding 8 unused); 0: PCF here
-} push;
+// Fixed per pipeline (skin_shaders::interface::FinalVariant), so that the path not taken is
+// compiled out: llvmpipe runs both sides of a branch under a lane mask (issue 12).
+// true: `diffuse` is read from `accumulated` (bindings 1, 2, 9 unused); false: summed here.
+layout(constant_id = 0) const bool ACCUMULATED = true;
+// true: the specular's shadows from `shadow_visibility` (binding 8 unused); false: PCF here.
+layout(constant_id = 1) const bool TEXTURE_SHADOWS = true;
 
 layout(location = 0) in vec3 world_pos;
 layout(location = 1) in vec3 world_normal;
@@ -56,7 +58,7 @@ vec3 chain_sum() {
 }
 
 void main() {
-    vec3 diffuse = push.accumulated != 0u ? texture(accumulated, tex).rgb : chain_sum();
+    vec3 diffuse = ACCUMULATED ? texture(accumulated, tex).rgb : chain_sum();
     vec3 albedo = texture(albedo_map, tex).rgb;
     diffuse *= albedo_power(albedo, 1.0 - frame.material.z);
 
@@ -84,8 +86,9 @@ void main() {
         // Each light's shadow: the irradiance pass's shadow_factor at the texels around this
         // pixel's (u, v), bilinearly (dilated into the gutters with seams on), one fetch for all
         // lights (issue 12); or the same 3x3 PCF at this pixel's own position, 9 fetches a light.
-        // Two loops, so that the texture-space one holds no shadow-map code at all.
-        if (push.texture_shadows != 0u) {
+        // Two loops, one per TEXTURE_SHADOWS variant, so that the texture-space one holds no
+        // shadow-map code at all.
+        if (TEXTURE_SHADOWS) {
             vec4 visibility = texture(shadow_visibility, tex);
             for (int i = 0; i < int(frame.counts.x); ++i) {
                 Light l = frame.lights[i];

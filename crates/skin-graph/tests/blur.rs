@@ -125,6 +125,7 @@ fn ping_pong_blur_fragment_and_compute_matches_cpu() {
             depth_write: false,
             blend_additive: false,
             conservative_raster: false,
+            specialization: &[],
         })
         .unwrap();
     let comp = common::blur_compute_pipeline(&ctx);

@@ -64,6 +64,7 @@ fn depth_pipeline(ctx: &Context, format: vk::Format) -> Pipeline {
         depth_write: true,
         blend_additive: false,
         conservative_raster: false,
+        specialization: &[],
     })
     .unwrap()
 }
@@ -337,6 +338,7 @@ fn depth_tested_read_only_and_sampled_with_a_two_stage_uniform() {
             depth_write: false,
             blend_additive: false,
             conservative_raster: false,
+            specialization: &[],
         })
         .unwrap();
     let sampler = common::nearest_sampler(&ctx);

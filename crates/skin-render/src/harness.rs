@@ -125,6 +125,8 @@ pub struct GraphicsTargets {
     pub conservative_raster: bool,
     /// Read [`Vertex`] buffers at binding 0 (false: no vertex input, e.g. a full-screen triangle).
     pub mesh_vertices: bool,
+    /// The program's specialization constants, `constant_id = i` being `specialization[i]`.
+    pub specialization: Vec<u32>,
 }
 
 impl GraphicsTargets {
@@ -139,6 +141,7 @@ impl GraphicsTargets {
             blend_additive: false,
             conservative_raster: false,
             mesh_vertices: true,
+            specialization: Vec::new(),
         }
     }
     /// Add a depth attachment with depth test and write on.
@@ -152,6 +155,11 @@ impl GraphicsTargets {
         self.cull = cull;
         self
     }
+    /// Set the specialization constants (`constant_id = i` is `values[i]`).
+    pub fn with_specialization(mut self, values: &[u32]) -> Self {
+        self.specialization = values.to_vec();
+        self
+    }
 }
 
 fn program_name(program: &Program) -> &'static str {
@@ -160,6 +168,15 @@ fn program_name(program: &Program) -> &'static str {
 
 /// A compute pipeline for a program with one `.comp` module.
 pub fn compute_pipeline(ctx: &Context, program: &Program) -> Result<Pipeline, HarnessError> {
+    specialized_compute_pipeline(ctx, program, &[])
+}
+
+/// [`compute_pipeline`] with specialization constants, `constant_id = i` being `values[i]`.
+pub fn specialized_compute_pipeline(
+    ctx: &Context,
+    program: &Program,
+    values: &[u32],
+) -> Result<Pipeline, HarnessError> {
     let [module] = program.modules else {
         return Err(HarnessError::Program {
             program: program.name,
@@ -182,6 +199,7 @@ pub fn compute_pipeline(ctx: &Context, program: &Program) -> Result<Pipeline, Ha
         spirv: shader.spirv,
         bindings: &bindings,
         push_constant_bytes: program.push_constant_bytes,
+        specialization: values,
     })?)
 }
 
@@ -235,6 +253,7 @@ pub fn graphics_pipeline(
         depth_write: targets.depth_write,
         blend_additive: targets.blend_additive,
         conservative_raster: targets.conservative_raster,
+        specialization: &targets.specialization,
     })?)
 }
 

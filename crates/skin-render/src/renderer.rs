@@ -74,7 +74,7 @@
 use std::time::Instant;
 
 use skin_graph::{execute, GraphCache, Handle, Image as GraphImage, ImageInfo, RenderGraph};
-use skin_shaders::interface::{ScreenUniforms, MAX_GAUSSIANS};
+use skin_shaders::interface::{FinalVariant, ScreenUniforms, MAX_GAUSSIANS};
 use skin_vk::{vk, Buffer, Context, FrameRing, Image, ImageDesc, Pipeline, Sampler, SamplerDesc};
 
 use crate::display::FrameDisplay;
@@ -1036,6 +1036,14 @@ impl Renderer {
         Ok(())
     }
 
+    /// The final pass's paths this frame takes: the accumulated sum, the texture-space shadows.
+    fn final_variant(&self) -> FinalVariant {
+        FinalVariant {
+            accumulated: self.accumulate,
+            texture_shadows: self.texture_shadows,
+        }
+    }
+
     /// Whether this frame dilates the seams (a texture-space frame with seams on), over the
     /// gutter tiles of its irradiance size.
     fn dilates(&self) -> bool {
@@ -1082,17 +1090,25 @@ impl Renderer {
         let with_display = self.display.is_some();
         let screen = self.state.scene.render.method == RenderMethod::Screen;
         let tsm_format = self.tsm_format();
+        let final_variant = self.final_variant();
         let pipelines = &mut self.res.pipelines;
         if pipelines
-            .for_frame(seams, tsm_format, target.format, with_display)
+            .for_frame(
+                seams,
+                tsm_format,
+                target.format,
+                with_display,
+                final_variant,
+            )
             .is_none()
         {
             target.check_device_support(ctx)?;
             pipelines.ensure_uv(ctx, seams, tsm_format)?;
             if with_display {
                 pipelines.ensure_display(ctx, target.format)?;
+                pipelines.ensure_final(ctx, RGBA16F, final_variant)?;
             } else {
-                pipelines.ensure_final(ctx, target.format)?;
+                pipelines.ensure_final(ctx, target.format, final_variant)?;
             }
         }
         if screen {
@@ -1133,7 +1149,13 @@ impl Renderer {
         let res = &self.res;
         let pipelines = res
             .pipelines
-            .for_frame(seams, tsm_format, target.format, with_display)
+            .for_frame(
+                seams,
+                tsm_format,
+                target.format,
+                with_display,
+                final_variant,
+            )
             .ok_or_else(|| {
                 RenderError::Unsupported(format!(
                     "no pipelines for seams = {seams} and a {:?} target",

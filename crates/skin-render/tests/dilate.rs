@@ -63,6 +63,7 @@ fn per_texel_pipeline(ctx: &Context) -> Pipeline {
         spirv: &spirv,
         bindings: &bindings,
         push_constant_bytes: 0,
+        specialization: &[],
     })
     .expect("pipeline")
 }

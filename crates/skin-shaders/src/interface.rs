@@ -173,7 +173,7 @@ pub const FINAL: Program = Program {
         b(11, S, 1),
         b(12, S, 1),
     ],
-    push_constant_bytes: std::mem::size_of::<FinalPush>() as u32,
+    push_constant_bytes: 0,
 };
 /// The bench's raster floor of the final pass (`skin_render::bench`): the mesh from the camera,
 /// one sampled texture.
@@ -323,16 +323,27 @@ pub struct BlurAccumulatePush {
 }
 const _: () = assert!(std::mem::offset_of!(BlurAccumulatePush, weight) == 32);
 
-/// `final.frag` push constants.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default)]
-pub struct FinalPush {
-    /// 1: the diffuse sum is read from the accumulation image (binding 11); 0: summed from the
-    /// chain's textures in the final pass.
-    pub accumulated: u32,
-    /// 1: the specular's shadows are read from the irradiance pass's shadow visibility in
-    /// texture space (binding 12); 0: the 3x3 PCF of each light's shadow map (binding 8) per pixel.
-    pub texture_shadows: u32,
+/// `final.frag`'s specialization constants, fixed per pipeline: which of its two ways each part of
+/// the pass takes. Constants and not push constants so that the path not taken is compiled out: a
+/// CPU device (llvmpipe) runs both sides of every branch under a lane mask, and there the unused
+/// chain sum and per-pixel PCF cost 2.8x the rest of the pass (issue 12); a GPU keeps fewer
+/// registers for it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct FinalVariant {
+    /// `constant_id = 0`, `ACCUMULATED`: the diffuse sum is read from the accumulation image
+    /// (binding 11); false: summed from the chain's textures in the final pass.
+    pub accumulated: bool,
+    /// `constant_id = 1`, `TEXTURE_SHADOWS`: the specular's shadows are read from the irradiance
+    /// pass's shadow visibility in texture space (binding 12); false: the 3x3 PCF of each light's
+    /// shadow map (binding 8) per pixel.
+    pub texture_shadows: bool,
+}
+
+impl FinalVariant {
+    /// The constants in `constant_id` order.
+    pub fn constants(self) -> [u32; 2] {
+        [u32::from(self.accumulated), u32::from(self.texture_shadows)]
+    }
 }
 
 /// `display.frag` push constants.
@@ -462,7 +473,6 @@ unsafe impl Pod for ShadowPush {}
 unsafe impl Pod for BlurPush {}
 unsafe impl Pod for AccumulatePush {}
 unsafe impl Pod for BlurAccumulatePush {}
-unsafe impl Pod for FinalPush {}
 unsafe impl Pod for ProofMeshPush {}
 unsafe impl Pod for DisplayPush {}
 unsafe impl Pod for FrameUniforms {}

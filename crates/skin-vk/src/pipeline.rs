@@ -64,6 +64,8 @@ pub struct GraphicsPipelineDesc<'a> {
     pub blend_additive: bool,
     /// Overestimating conservative rasterization; ignored when unsupported.
     pub conservative_raster: bool,
+    /// Specialization constants of both stages: `constant_id = i` is `specialization[i]`.
+    pub specialization: &'a [u32],
 }
 
 /// A compute pipeline (entry point `main`).
@@ -73,6 +75,24 @@ pub struct ComputePipelineDesc<'a> {
     pub spirv: &'a [u32],
     pub bindings: &'a [DescriptorBinding],
     pub push_constant_bytes: u32,
+    /// Specialization constants: `constant_id = i` is `specialization[i]`.
+    pub specialization: &'a [u32],
+}
+
+/// `values` as specialization constants `constant_id = i`, 4 bytes each (a 32-bit int, uint or
+/// bool constant; a bool is false for 0): the map entries and the data they point into.
+fn specialization(values: &[u32]) -> (Vec<vk::SpecializationMapEntry>, Vec<u8>) {
+    let entries = (0..values.len() as u32)
+        .map(|i| vk::SpecializationMapEntry {
+            constant_id: i,
+            offset: 4 * i,
+            size: 4,
+        })
+        .collect();
+    (
+        entries,
+        values.iter().flat_map(|v| v.to_ne_bytes()).collect(),
+    )
 }
 
 /// A pipeline with its layout: set 0 is a push-descriptor set, plus one push-constant range
@@ -263,12 +283,17 @@ impl Context {
                 return Err(e);
             }
         };
+        let (entries, data) = specialization(d.specialization);
+        let specialization = vk::SpecializationInfo::default()
+            .map_entries(&entries)
+            .data(&data);
         let info = [vk::ComputePipelineCreateInfo::default()
             .stage(
                 vk::PipelineShaderStageCreateInfo::default()
                     .stage(vk::ShaderStageFlags::COMPUTE)
                     .module(module)
-                    .name(ENTRY),
+                    .name(ENTRY)
+                    .specialization_info(&specialization),
             )
             .layout(layout)];
         let call = "vkCreateComputePipelines";
@@ -320,15 +345,21 @@ impl Context {
                     return Err(e);
                 }
             };
+        let (entries, data) = specialization(d.specialization);
+        let specialization = vk::SpecializationInfo::default()
+            .map_entries(&entries)
+            .data(&data);
         let shader_stages = [
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::VERTEX)
                 .module(vs)
-                .name(ENTRY),
+                .name(ENTRY)
+                .specialization_info(&specialization),
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::FRAGMENT)
                 .module(fs)
-                .name(ENTRY),
+                .name(ENTRY)
+                .specialization_info(&specialization),
         ];
         let vb = [vk::VertexInputBindingDescription {
             binding: 0,

@@ -36,6 +36,7 @@ fn compute_fills_an_image_with_the_expected_pattern_and_is_timed() {
             spirv: &spirv,
             bindings: &bindings,
             push_constant_bytes: 4,
+            specialization: &[],
         })
         .unwrap();
     let mut timer = GpuTimer::new(&ctx, 4).unwrap();
@@ -154,6 +155,7 @@ fn additive_draws_with_depth_accumulate_exactly() {
             depth_write: true,
             blend_additive: true,
             conservative_raster: true,
+            specialization: &[],
         })
         .unwrap();
     // Dyadic values: every sum below is exact in half precision.
@@ -264,6 +266,7 @@ fn pipelines_share_the_context_cache_and_are_counted() {
         spirv: &spirv,
         bindings: &bindings,
         push_constant_bytes: 4,
+        specialization: &[],
     };
     let a = ctx.create_compute_pipeline(&desc).unwrap();
     let b = ctx.create_compute_pipeline(&desc).unwrap();

@@ -97,6 +97,7 @@ pub fn blur_compute_pipeline(ctx: &Context) -> Pipeline {
             },
         ],
         push_constant_bytes: 8,
+        specialization: &[],
     })
     .unwrap()
 }

@@ -16,15 +16,20 @@
 use skin_graph::{
     ColorLoad, DepthLoad, Handle, Image as GraphImage, ImageInfo, ImageRead, RenderGraph,
 };
-use skin_shaders::interface::{self as si, FinalPush, MAX_GAUSSIANS, MAX_LIGHTS};
+use skin_shaders::interface::{self as si, FinalVariant, MAX_GAUSSIANS, MAX_LIGHTS};
 use skin_vk::{vk, Context, Pipeline};
 
 use super::{camera_targets, FrameInputs, DEPTH};
 use crate::harness::{self, Descriptor, HarnessError};
 
-/// The final pass's pipeline for a colour target of `format`.
-pub(crate) fn pipeline(ctx: &Context, format: vk::Format) -> Result<Pipeline, HarnessError> {
-    harness::graphics_pipeline(ctx, &si::FINAL, &camera_targets(&[format]))
+/// The final pass's pipeline for a colour target of `format`, taking the paths `variant` names.
+pub(crate) fn pipeline(
+    ctx: &Context,
+    format: vk::Format,
+    variant: FinalVariant,
+) -> Result<Pipeline, HarnessError> {
+    let targets = camera_targets(&[format]).with_specialization(&variant.constants());
+    harness::graphics_pipeline(ctx, &si::FINAL, &targets)
 }
 
 /// The graph images the final pass samples.
@@ -48,6 +53,8 @@ pub(crate) struct Inputs<'a> {
 
 /// The `final` pass into `target` (`width` x `height`; its colour format is the one
 /// `f.pipelines.final_` was built for), cleared to `clear` first or drawn over its contents.
+/// `inputs.accumulated` and `inputs.visibility` are given exactly where that pipeline's
+/// [`FinalVariant`] reads them (`f.accumulate`, `f.texture_shadows`).
 pub(crate) fn declare<'r>(
     rg: &mut RenderGraph<'r>,
     f: FrameInputs<'r>,
@@ -96,10 +103,6 @@ pub(crate) fn declare<'r>(
         let stretch_views = f.padded_views(&views(&stretch), MAX_GAUSSIANS, f.linear);
         let black = f.textures.black.view;
         let view_or_black = |h: Option<Handle<GraphImage>>| h.map_or(black, |h| pc.image(h).view);
-        let push = FinalPush {
-            accumulated: u32::from(accumulated.is_some()),
-            texture_shadows: u32::from(visibility.is_some()),
-        };
         harness::bind(pc.ctx, pc.cmd, pipeline);
         harness::push_descriptors(
             pc.ctx,
@@ -121,7 +124,6 @@ pub(crate) fn declare<'r>(
                 Descriptor::Sampled(view_or_black(visibility), f.linear),
             ],
         );
-        harness::push_constants(pc.ctx, pc.cmd, pipeline, &push);
         f.draw_mesh(pc.ctx, pc.cmd);
         pc.end_rendering();
     });

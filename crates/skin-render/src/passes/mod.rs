@@ -32,6 +32,7 @@ pub(crate) mod screen_lit;
 pub mod seams;
 pub(crate) mod shadow;
 
+use skin_shaders::interface::FinalVariant;
 use skin_vk::{vk, Buffer, Context, Pipeline};
 
 use crate::harness::{self, GraphicsTargets, HarnessError};
@@ -72,10 +73,18 @@ pub(crate) struct UvPipelines {
     pub irradiance: Pipeline,
 }
 
+/// The final pass's variant a new renderer draws with: the sum accumulated during the chain and
+/// the specular's shadows from texture space (`Renderer::set_accumulated_final`,
+/// `Renderer::set_texture_space_shadows`).
+const DEFAULT_FINAL: FinalVariant = FinalVariant {
+    accumulated: true,
+    texture_shadows: true,
+};
+
 /// Every pipeline the frame may use. The texture-space raster passes exist once per
-/// conservative-raster setting (seams on / off) and TSM term format, the final pass and the
-/// display pass once per target colour format; each variant is built when first needed and kept, so toggling back
-/// costs nothing.
+/// conservative-raster setting (seams on / off) and TSM term format, the final pass once per
+/// target colour format and [`FinalVariant`], the display pass once per target colour format;
+/// each variant is built when first needed and kept, so toggling back costs nothing.
 pub(crate) struct Pipelines {
     /// Per translucent-shadow-map format.
     shadow: Vec<(vk::Format, Pipeline)>,
@@ -89,7 +98,7 @@ pub(crate) struct Pipelines {
     dilate: Pipeline,
     /// Per seams setting (conservative raster) and TSM term format.
     uv: Vec<UvPipelines>,
-    final_: Vec<(vk::Format, Pipeline)>,
+    final_: Vec<((vk::Format, FinalVariant), Pipeline)>,
     display: Vec<(vk::Format, Pipeline)>,
     /// The screen method's, built when a frame first uses it.
     pub screen: screen::ScreenPipelines,
@@ -146,7 +155,7 @@ impl Pipelines {
         };
         let more = p
             .ensure_uv(ctx, seams, tsm_format)
-            .and_then(|()| p.ensure_final(ctx, RGBA16F));
+            .and_then(|()| p.ensure_final(ctx, RGBA16F, DEFAULT_FINAL));
         match more {
             Ok(()) => Ok(p),
             Err(e) => {
@@ -185,11 +194,16 @@ impl Pipelines {
             .find(|p| p.seams == seams && p.tsm_format == tsm_format)
     }
 
-    /// Build the final pass's pipeline for a `format` target unless it exists.
-    pub fn ensure_final(&mut self, ctx: &Context, format: vk::Format) -> Result<(), HarnessError> {
-        if !self.final_.iter().any(|(f, _)| *f == format) {
-            let pipeline = final_pass::pipeline(ctx, format)?;
-            self.final_.push((format, pipeline));
+    /// Build the final pass's pipeline for a `format` target and `variant` unless it exists.
+    pub fn ensure_final(
+        &mut self,
+        ctx: &Context,
+        format: vk::Format,
+        variant: FinalVariant,
+    ) -> Result<(), HarnessError> {
+        if !self.final_.iter().any(|(k, _)| *k == (format, variant)) {
+            let pipeline = final_pass::pipeline(ctx, format, variant)?;
+            self.final_.push(((format, variant), pipeline));
         }
         Ok(())
     }
@@ -216,6 +230,7 @@ impl Pipelines {
         tsm_format: vk::Format,
         format: vk::Format,
         with_display: bool,
+        variant: FinalVariant,
     ) -> Option<FramePipelines<'_>> {
         let uv = self.uv_for(seams, tsm_format)?;
         let shadow = self.shadow.iter().find(|(f, _)| *f == tsm_format)?;
@@ -225,7 +240,10 @@ impl Pipelines {
         } else {
             (format, None)
         };
-        let final_ = self.final_.iter().find(|(f, _)| *f == final_format)?;
+        let final_ = self
+            .final_
+            .iter()
+            .find(|(k, _)| *k == (final_format, variant))?;
         Some(FramePipelines {
             shadow: &shadow.1,
             irradiance: &uv.irradiance,
@@ -255,11 +273,12 @@ impl Pipelines {
         for uv in self.uv {
             ctx.destroy_pipeline(uv.irradiance);
         }
-        for (_, p) in self
+        let per_format = self.display.into_iter().chain(self.shadow);
+        for p in self
             .final_
             .into_iter()
-            .chain(self.display)
-            .chain(self.shadow)
+            .map(|(_, p)| p)
+            .chain(per_format.map(|(_, p)| p))
         {
             ctx.destroy_pipeline(p);
         }
