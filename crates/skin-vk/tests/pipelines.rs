@@ -1,4 +1,5 @@
-//! Compute and graphics pipelines with push descriptors and push constants, timed with GpuTimer.
+//! Compute and graphics pipelines with push descriptors, push constants and specialization
+//! constants, timed with GpuTimer.
 
 mod common;
 
@@ -13,12 +14,14 @@ const FILL_BINDINGS: [DescriptorBinding; 1] = [DescriptorBinding {
     stages: vk::ShaderStageFlags::COMPUTE,
 }];
 
-#[test]
-fn compute_fills_an_image_with_the_expected_pattern_and_is_timed() {
-    let ctx = test_context("compute_fill");
-    // Not a multiple of the 8x8 work group: the shader's bounds check matters.
-    let (w, h) = (37u32, 21u32);
-    let scale = 0.125f32; // a power of two: x * scale is exact in f32
+/// The fill pattern's size: not a multiple of the 8x8 work group, so the shader's bounds check
+/// matters; and its scale, a power of two, so that x * scale is exact in f32.
+const FILL: (u32, u32, f32) = (37, 21, 0.125);
+
+/// Runs `fill.comp` over a `FILL`-sized RGBA32F image with `specialization`, timed; returns the
+/// image read back and the timer's scopes.
+fn run_fill(ctx: &Context, specialization: &[u32]) -> (Vec<f32>, Vec<(String, f64)>) {
+    let (w, h, scale) = FILL;
     let img = ctx
         .create_image(&ImageDesc::new(
             "fill-target",
@@ -36,16 +39,16 @@ fn compute_fills_an_image_with_the_expected_pattern_and_is_timed() {
             spirv: &spirv,
             bindings: &bindings,
             push_constant_bytes: 4,
-            specialization: &[],
+            specialization,
         })
         .unwrap();
-    let mut timer = GpuTimer::new(&ctx, 4).unwrap();
+    let mut timer = GpuTimer::new(ctx, 4).unwrap();
     ctx.submit_and_wait(|cmd| {
-        timer.reset(&ctx, cmd);
-        timer.begin(&ctx, cmd, "fill");
+        timer.reset(ctx, cmd);
+        timer.begin(ctx, cmd, "fill");
         ctx.cmd_begin_label(cmd, "fill");
         common::barrier(
-            &ctx,
+            ctx,
             cmd,
             &img,
             ImageState::UNDEFINED,
@@ -81,34 +84,65 @@ fn compute_fills_an_image_with_the_expected_pattern_and_is_timed() {
                 .cmd_dispatch(cmd, w.div_ceil(8), h.div_ceil(8), 1);
         }
         ctx.cmd_end_label(cmd);
-        timer.end(&ctx, cmd);
+        timer.end(ctx, cmd);
     })
     .unwrap();
-    let times = timer.resolve(&ctx).unwrap();
+    let times = timer.resolve(ctx).unwrap();
+    let back = ctx
+        .read_image_rgba_f32(&img, ImageState::COMPUTE_STORAGE_WRITE)
+        .unwrap();
+    timer.destroy(ctx);
+    ctx.destroy_pipeline(pipe);
+    ctx.destroy_image(img);
+    (back, times)
+}
+
+/// `fill.comp`'s texel (x, y) with its constants OFFSET and CHECKER.
+fn fill_texel(x: u32, y: u32, offset: i32, checker: bool) -> [f32; 4] {
+    let scale = FILL.2;
+    let check = if checker { ((x + y) % 2) as f32 } else { 1.0 };
+    [
+        x as f32 * scale + offset as f32,
+        y as f32 * scale,
+        check,
+        scale,
+    ]
+}
+
+fn assert_fill(back: &[f32], offset: i32, checker: bool) {
+    let (w, h, _) = FILL;
+    for y in 0..h {
+        for x in 0..w {
+            let i = ((y * w + x) * 4) as usize;
+            let want = fill_texel(x, y, offset, checker);
+            assert_eq!(&back[i..i + 4], &want, "texel ({x}, {y})");
+        }
+    }
+}
+
+#[test]
+fn compute_fills_an_image_with_the_expected_pattern_and_is_timed() {
+    let ctx = test_context("compute_fill");
+    let (back, times) = run_fill(&ctx, &[]);
     eprintln!("GPU times: {times:?}");
     assert_eq!(times.len(), 1);
     assert_eq!(times[0].0, "fill");
     assert!(times[0].1 > 0.0, "dispatch took {} ms", times[0].1);
     assert!(times[0].1 < 10_000.0, "dispatch took {} ms", times[0].1);
+    // Without specialization the constants keep their defaults (OFFSET 0, CHECKER true).
+    assert_fill(&back, 0, true);
+    common::finish(ctx);
+}
 
-    let back = ctx
-        .read_image_rgba_f32(&img, ImageState::COMPUTE_STORAGE_WRITE)
-        .unwrap();
-    for y in 0..h {
-        for x in 0..w {
-            let i = ((y * w + x) * 4) as usize;
-            let want = [
-                x as f32 * scale,
-                y as f32 * scale,
-                ((x + y) % 2) as f32,
-                scale,
-            ];
-            assert_eq!(&back[i..i + 4], &want, "texel ({x}, {y})");
-        }
-    }
-    timer.destroy(&ctx);
-    ctx.destroy_pipeline(pipe);
-    ctx.destroy_image(img);
+/// Specialization constants reach the shader: `constant_id = i` is `specialization[i]`, an int
+/// as its two's complement bits (-5) and a bool as 0 / nonzero.
+#[test]
+fn specialization_constants_set_the_shader_constants() {
+    let ctx = test_context("compute_specialized");
+    let (back, _) = run_fill(&ctx, &[(-5i32) as u32, 0]);
+    assert_fill(&back, -5, false);
+    let (back, _) = run_fill(&ctx, &[7, 1]);
+    assert_fill(&back, 7, true);
     common::finish(ctx);
 }
 
