@@ -93,7 +93,7 @@ use crate::mesh::Mesh;
 use crate::passes::screen::{self, ScreenInputs};
 use crate::passes::{
     accumulate::Accumulator, blur_chain, display, dump, final_pass, irradiance, seams,
-    seams::FrameGutter, shadow, FrameInputs, Pipelines, RGBA16F,
+    seams::FrameGutter, shadow, FrameInputs, PipelineKey, Pipelines, RGBA16F,
 };
 use crate::scene::{Camera, Environment, EnvironmentSource, Light, RenderMethod, Scene};
 use crate::screen_kernel::{focal_length_px, ScreenKernel};
@@ -1089,27 +1089,17 @@ impl Renderer {
         let seams = self.state.scene.render.seams;
         let with_display = self.display.is_some();
         let screen = self.state.scene.render.method == RenderMethod::Screen;
-        let tsm_format = self.tsm_format();
-        let final_variant = self.final_variant();
+        let key = PipelineKey {
+            seams,
+            tsm_format: self.tsm_format(),
+            target_format: target.format,
+            with_display,
+            final_variant: self.final_variant(),
+        };
         let pipelines = &mut self.res.pipelines;
-        if pipelines
-            .for_frame(
-                seams,
-                tsm_format,
-                target.format,
-                with_display,
-                final_variant,
-            )
-            .is_none()
-        {
+        if pipelines.for_frame(&key).is_none() {
             target.check_device_support(ctx)?;
-            pipelines.ensure_uv(ctx, seams, tsm_format)?;
-            if with_display {
-                pipelines.ensure_display(ctx, target.format)?;
-                pipelines.ensure_final(ctx, RGBA16F, final_variant)?;
-            } else {
-                pipelines.ensure_final(ctx, target.format, final_variant)?;
-            }
+            pipelines.ensure_for(ctx, &key)?;
         }
         if screen {
             pipelines.screen.ensure(ctx, target.format)?;
@@ -1147,21 +1137,12 @@ impl Renderer {
             state.mesh_generation,
         );
         let res = &self.res;
-        let pipelines = res
-            .pipelines
-            .for_frame(
-                seams,
-                tsm_format,
-                target.format,
-                with_display,
-                final_variant,
-            )
-            .ok_or_else(|| {
-                RenderError::Unsupported(format!(
-                    "no pipelines for seams = {seams} and a {:?} target",
-                    target.format
-                ))
-            })?;
+        let pipelines = res.pipelines.for_frame(&key).ok_or_else(|| {
+            RenderError::Unsupported(format!(
+                "no pipelines for seams = {seams} and a {:?} target",
+                target.format
+            ))
+        })?;
         slot.begin_frame(ctx, cmd)?;
         let inputs = FrameInputs {
             pipelines,

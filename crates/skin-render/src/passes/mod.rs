@@ -81,6 +81,29 @@ const DEFAULT_FINAL: FinalVariant = FinalVariant {
     texture_shadows: true,
 };
 
+/// What selects a frame's pipelines: the seams setting (conservative raster), the TSM term's
+/// format, the target's colour format, whether a display pass draws into the target (the final
+/// pass then renders RGBA16F), and the final pass's variant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct PipelineKey {
+    pub seams: bool,
+    pub tsm_format: vk::Format,
+    pub target_format: vk::Format,
+    pub with_display: bool,
+    pub final_variant: FinalVariant,
+}
+
+impl PipelineKey {
+    /// The colour format the final pass renders.
+    fn final_format(&self) -> vk::Format {
+        if self.with_display {
+            RGBA16F
+        } else {
+            self.target_format
+        }
+    }
+}
+
 /// Every pipeline the frame may use. The texture-space raster passes exist once per
 /// conservative-raster setting (seams on / off) and TSM term format, the final pass once per
 /// target colour format and [`FinalVariant`], the display pass once per target colour format;
@@ -165,6 +188,16 @@ impl Pipelines {
         }
     }
 
+    /// Build what a frame of `key` needs unless it exists: the shadow map and irradiance
+    /// pipelines, the display pass's with a display, the final pass's.
+    pub fn ensure_for(&mut self, ctx: &Context, key: &PipelineKey) -> Result<(), HarnessError> {
+        self.ensure_uv(ctx, key.seams, key.tsm_format)?;
+        if key.with_display {
+            self.ensure_display(ctx, key.target_format)?;
+        }
+        self.ensure_final(ctx, key.final_format(), key.final_variant)
+    }
+
     /// Build the shadow map pipeline for `tsm_format` and the irradiance pipeline for `seams`
     /// and `tsm_format` unless they exist.
     pub fn ensure_uv(
@@ -221,33 +254,26 @@ impl Pipelines {
         Ok(())
     }
 
-    /// The pipelines of a frame into a `format` target, `None` unless [`Pipelines::ensure_uv`]
-    /// and [`Pipelines::ensure_final`] (or, with a display, [`Pipelines::ensure_display`]) made
-    /// them.
-    pub fn for_frame(
-        &self,
-        seams: bool,
-        tsm_format: vk::Format,
-        format: vk::Format,
-        with_display: bool,
-        variant: FinalVariant,
-    ) -> Option<FramePipelines<'_>> {
-        let uv = self.uv_for(seams, tsm_format)?;
-        let shadow = self.shadow.iter().find(|(f, _)| *f == tsm_format)?;
-        let (final_format, display) = if with_display {
-            let display = self.display.iter().find(|(f, _)| *f == format)?;
-            (RGBA16F, Some(&display.1))
-        } else {
-            (format, None)
+    /// The pipelines of a frame of `key`, `None` unless [`Pipelines::ensure_for`] made them.
+    pub fn for_frame(&self, key: &PipelineKey) -> Option<FramePipelines<'_>> {
+        let uv = self.uv_for(key.seams, key.tsm_format)?;
+        let shadow = self.shadow.iter().find(|(f, _)| *f == key.tsm_format)?;
+        let display = match key.with_display {
+            true => Some(
+                &self
+                    .display
+                    .iter()
+                    .find(|(f, _)| *f == key.target_format)?
+                    .1,
+            ),
+            false => None,
         };
-        let final_ = self
-            .final_
-            .iter()
-            .find(|(k, _)| *k == (final_format, variant))?;
+        let final_key = (key.final_format(), key.final_variant);
+        let final_ = self.final_.iter().find(|(k, _)| *k == final_key)?;
         Some(FramePipelines {
             shadow: &shadow.1,
             irradiance: &uv.irradiance,
-            tsm_format,
+            tsm_format: key.tsm_format,
             blur: &self.blur,
             blur_tiled: &self.blur_tiled,
             blur_acc: &self.blur_acc,
