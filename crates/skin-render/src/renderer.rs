@@ -1062,11 +1062,17 @@ impl Renderer {
         dumps: &[(String, Image)],
     ) -> Result<RecordedFrame, RenderError> {
         let n = self.state.scene.render.irradiance_size;
-        let new_gutter = self.dilates() && !self.gutter_tiles.iter().any(|g| g.n == n);
-        if new_gutter {
-            self.gutter_tiles.push(seams::GutterTiles::new(ctx, n)?);
-        }
-        let recorded = self.record_frame_with(ctx, cmd, target, frame, dumps);
+        let mut new_gutter = false;
+        let gutter = match self.gutter_tiles.iter().position(|g| g.n == n) {
+            _ if !self.dilates() => None,
+            Some(i) => Some(i),
+            None => {
+                self.gutter_tiles.push(seams::GutterTiles::new(ctx, n)?);
+                new_gutter = true;
+                Some(self.gutter_tiles.len() - 1)
+            }
+        };
+        let recorded = self.record_frame_with(ctx, cmd, target, frame, dumps, gutter);
         if recorded.is_err() && new_gutter {
             // Recorded into no submitted command buffer: no GPU use to wait for.
             if let Some(g) = self.gutter_tiles.pop() {
@@ -1076,6 +1082,7 @@ impl Renderer {
         recorded
     }
 
+    /// Records the frame; `gutter_index`: the gutter tiles it dilates over (where it dilates).
     fn record_frame_with(
         &mut self,
         ctx: &Context,
@@ -1083,6 +1090,7 @@ impl Renderer {
         target: &FrameTarget,
         frame: u64,
         dumps: &[(String, Image)],
+        gutter_index: Option<usize>,
     ) -> Result<RecordedFrame, RenderError> {
         let started = Instant::now();
         target.check(ctx)?;
@@ -1113,13 +1121,8 @@ impl Renderer {
             let p = crate::bench::raster_floor_pipeline(ctx, target.format)?;
             self.raster_floor_pipelines.push((target.format, p));
         }
-        // A texture-space frame with seams dilates over the gutter tiles of its irradiance size
-        // (made by record_frame).
-        let n = self.state.scene.render.irradiance_size;
-        let dilates = self.dilates();
         let slot_index = self.slots.claim(ctx, frame)?;
         let completed = self.slots.completed();
-        let gutter_index = self.gutter_tiles.iter().position(|g| dilates && g.n == n);
         let gutter = gutter_index.map(|i| {
             let list = self.gutter_tiles[i].frame_lists(completed);
             FrameGutter {
@@ -1213,9 +1216,9 @@ impl Renderer {
             imported_bytes: plan.imported_image_bytes(),
         };
         execute(compiled, ctx, cmd, &mut slot.pool, Some(&mut slot.timer))?;
-        if let (Some(i), Some(g)) = (gutter_index, gutter) {
+        let listed = gutter.map(|g| g.list);
+        if let (Some(i), Some(listed)) = (gutter_index, listed) {
             // (The listing's export keeps its passes whatever else the graph culls.)
-            let listed = g.list;
             self.gutter_tiles[i].recorded(frame, listed);
         }
         slot.end_frame(ctx, cmd);
