@@ -210,6 +210,29 @@ Kernel choose_kernel(float sigma, bool dense, float phase) {
     return K;
 }
 
+// Specialization constant (skin_shaders::interface::BLUR_FIXED_TAPS): the pass has no dense kernel
+// (BLUR_DENSE unset), so every texel's kernel is the fine or the seven-tap one, summed in a loop of
+// seven taps of fixed length with constant indices (fixed_kernel; main() here and in blur_tiled.glsl).
+// llvmpipe runs both sides of a branch, and a loop as long as its longest lane: the general loop
+// (choose_kernel's dense paths, kernel_weight's table lookup and exp per tap) made the chain's passes
+// 1.4x-1.6x slower on lavapipe (issue 12, BENCHMARKS.md).
+layout(constant_id = 0) const bool FIXED_TAPS = false;
+
+// choose_kernel for a pass without dense kernels, as seven taps k = -3..3 at k h texels with weights
+// w[|k|] (w.x the centre's): the seven-tap kernel's own, or the fine kernel's 1, q, q^4 and 0 at +-3
+// (q = e^(-a), fine_a; a zero-weight tap adds exactly 0 to every sum), so that the tap loop has a
+// fixed length and constant indices (FIXED_TAPS).
+vec4 fixed_kernel(float sigma, float phase, out float h) {
+    if (phase == 0.0 && sigma < 1.0) {
+        // kernel_weight's e^(-a k^2), to the bit: the same sums as choose_kernel's loop.
+        float a = fine_a(sigma);
+        h = 1.0;
+        return vec4(1.0, exp(-a), exp(-a * 4.0), 0.0);
+    }
+    h = seven_tap_step(sigma, phase);
+    return vec4(SEVEN_TAP[0], SEVEN_TAP[1], SEVEN_TAP[2], SEVEN_TAP[3]);
+}
+
 // The sums of one output texel over its taps: tap k (kernel weight g, the input's value s and its
 // stretch-and-thickness st at the tap) adds to each as below.
 struct Taps {
@@ -260,6 +283,15 @@ void store_taps(ivec2 p, Taps a, vec2 scale) {
 }
 
 #ifndef BLUR_TILED
+// The stretch-and-thickness texture at a tap (the chain blurs it with the same taps).
+vec4 chain_stretch(vec2 t) {
+#ifdef BLUR_CHAIN
+    return texture(stretch, t);
+#else
+    return vec4(0.0);
+#endif
+}
+
 void main() {
     ivec2 size = imageSize(dst);
     ivec2 in_size = textureSize(src, 0);
@@ -276,18 +308,22 @@ void main() {
         if (s > 0.0) tpm = s;   // empty stretch texel: fall back to the mean
     }
     bool coverage = (push.flags & BLUR_COVERAGE) != 0u;
-    Kernel K = choose_kernel(push.sigma_mm * tpm, (push.flags & BLUR_DENSE) != 0u, phase);
-    vec2 step_uv = push.direction * K.h / vec2(in_size);
-
     Taps a = no_taps();
-    for (int k = -K.n; k <= K.n; ++k) {
-        vec2 t = uv + float(k) * step_uv;
-#ifdef BLUR_CHAIN
-        vec4 st = texture(stretch, t);
-#else
-        vec4 st = vec4(0.0);
-#endif
-        add_tap(a, kernel_weight(K, k), coverage, texture(src, t), st);
+    if (FIXED_TAPS) {
+        float h;
+        vec4 w = fixed_kernel(push.sigma_mm * tpm, phase, h);
+        vec2 step_uv = push.direction * h / vec2(in_size);
+        for (int k = -3; k <= 3; ++k) {
+            vec2 t = uv + float(k) * step_uv;
+            add_tap(a, w[abs(k)], coverage, texture(src, t), chain_stretch(t));
+        }
+    } else {
+        Kernel K = choose_kernel(push.sigma_mm * tpm, (push.flags & BLUR_DENSE) != 0u, phase);
+        vec2 step_uv = push.direction * K.h / vec2(in_size);
+        for (int k = -K.n; k <= K.n; ++k) {
+            vec2 t = uv + float(k) * step_uv;
+            add_tap(a, kernel_weight(K, k), coverage, texture(src, t), chain_stretch(t));
+        }
     }
     store_taps(p, a, scale);
 #ifdef BLUR_ACCUMULATE

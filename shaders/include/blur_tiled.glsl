@@ -8,8 +8,9 @@
 //     memory, one texelFetch each, the eight RGBA16F channels of a texel in one uvec4 of half
 //     pairs (exact: they are halves; and llvmpipe reads shared memory lane by lane, one loop per
 //     load, so one load a texel instead of two);
-//  2. each texel takes its stretch from the tile, chooses its kernel (choose_kernel, unchanged) and
-//     the workgroup takes the least and greatest input texel any of its taps touches;
+//  2. each texel takes its stretch from the tile, chooses its kernel (choose_kernel, or fixed_kernel
+//     with FIXED_TAPS, as blur_pass.glsl does) and the workgroup takes the least and greatest input
+//     texel any of its taps touches;
 //  3. loads only that apron beyond the core (at most BLUR_TILE_TEXELS in all);
 //  4. each texel sums its taps from the tile, each tap the bilinear mix the sampler would make:
 //     at input texel coordinate x = c + k h (c the output texel's centre in input texels, c = o, or
@@ -43,6 +44,24 @@ void load_texel(int slot, int i, int line, bool along_v, int in_len) {
 vec4 slot_src(uvec4 t) { return vec4(unpackHalf2x16(t.x), unpackHalf2x16(t.y)); }
 vec4 slot_stretch(uvec4 t) { return vec4(unpackHalf2x16(t.z), unpackHalf2x16(t.w)); }
 
+// Tap k (weight g) of the texel centred at input texel coordinate c: from the tile, or from the
+// sampler at t where its two texels are beyond it.
+void add_tile_tap(inout Taps a, float g, bool coverage, float c, int k, float h, int base, vec2 t) {
+    float x = c + float(k) * h;
+    float i = floor(x), f = x - i;
+    int s = int(i) - base;
+    vec4 v, st;
+    if (s >= 0 && s + 1 < BLUR_TILE_TEXELS) {
+        uvec4 t0 = tile[s], t1 = tile[s + 1];
+        v = mix(slot_src(t0), slot_src(t1), f);
+        st = mix(slot_stretch(t0), slot_stretch(t1), f);
+    } else {
+        v = texture(src, t);
+        st = texture(stretch, t);
+    }
+    add_tap(a, g, coverage, v, st);
+}
+
 void main() {
     ivec2 size = imageSize(dst);
     ivec2 in_size = textureSize(src, 0);
@@ -74,6 +93,7 @@ void main() {
     float c = float(o * ratio) + phase;
     bool coverage = (push.flags & BLUR_COVERAGE) != 0u;
     Kernel K = Kernel(0, 0.0, 0.0, true);
+    vec4 w = vec4(0.0);   // with FIXED_TAPS: the weights at |k| = 0..3 (fixed_kernel)
     if (inside) {
         int s = o * ratio - base;
         vec4 centre = slot_stretch(tile[s]);
@@ -83,7 +103,13 @@ void main() {
             float st = dot(centre.xy, push.direction);
             if (st > 0.0) tpm = st;   // empty stretch texel: fall back to the mean
         }
-        K = choose_kernel(push.sigma_mm * tpm, (push.flags & BLUR_DENSE) != 0u, phase);
+        if (FIXED_TAPS) {
+            float h;
+            w = fixed_kernel(push.sigma_mm * tpm, phase, h);
+            K = Kernel(3, h, 0.0, true);
+        } else {
+            K = choose_kernel(push.sigma_mm * tpm, (push.flags & BLUR_DENSE) != 0u, phase);
+        }
         float reach = float(K.n) * K.h;
         atomicMin(tile_lo, int(floor(c - reach)));
         atomicMax(tile_hi, int(floor(c + reach)) + 1);
@@ -101,26 +127,15 @@ void main() {
     }
     barrier();
 
-    // 4. The taps (blur_pass.glsl's loop, the sampler's bilinear mix done by hand).
+    // 4. The taps (blur_pass.glsl's loops, the sampler's bilinear mix done by hand).
     if (!inside) return;
     vec2 uv = (vec2(p) + 0.5) / vec2(size);
     vec2 step_uv = push.direction * K.h / vec2(in_size);
     Taps a = no_taps();
-    for (int k = -K.n; k <= K.n; ++k) {
-        float x = c + float(k) * K.h;
-        float i = floor(x), f = x - i;
-        int s = int(i) - base;
-        vec4 v, st;
-        if (s >= 0 && s + 1 < BLUR_TILE_TEXELS) {
-            uvec4 t0 = tile[s], t1 = tile[s + 1];
-            v = mix(slot_src(t0), slot_src(t1), f);
-            st = mix(slot_stretch(t0), slot_stretch(t1), f);
-        } else {
-            vec2 t = uv + float(k) * step_uv;
-            v = texture(src, t);
-            st = texture(stretch, t);
-        }
-        add_tap(a, kernel_weight(K, k), coverage, v, st);
+    if (FIXED_TAPS) {
+        for (int k = -3; k <= 3; ++k) add_tile_tap(a, w[abs(k)], coverage, c, k, K.h, base, uv + float(k) * step_uv);
+    } else {
+        for (int k = -K.n; k <= K.n; ++k) add_tile_tap(a, kernel_weight(K, k), coverage, c, k, K.h, base, uv + float(k) * step_uv);
     }
     store_taps(p, a, scale);
 }

@@ -53,6 +53,7 @@ pub(crate) struct FrameState {
     pub mesh_generation: u64,
     bounds: Bounds,
     mean_texels_per_mm: f32,
+    max_texels_per_mm: f32,
     /// The environment radiance as order-2 SH at intensity 1 (constant or projected map).
     environment_unit_sh: Sh9,
     environment_sh: Sh9,
@@ -218,6 +219,7 @@ impl FrameState {
             material,
             bounds: mesh.bounds(),
             mean_texels_per_mm: 0.0,
+            max_texels_per_mm: 0.0,
             mesh,
             mesh_generation: 0,
             environment_unit_sh,
@@ -231,6 +233,12 @@ impl FrameState {
     /// Texel density of the irradiance texture averaged over the mesh (used when stretch is off).
     pub fn mean_texels_per_mm(&self) -> f32 {
         self.mean_texels_per_mm
+    }
+
+    /// The most irradiance texels per mm along U or V of any triangle: no texel of the stretch
+    /// map, blurred or not, holds more.
+    pub fn max_texels_per_mm(&self) -> f32 {
+        self.max_texels_per_mm
     }
 
     /// Scale the environment (checked by the caller: finite, >= 0).
@@ -279,7 +287,9 @@ impl FrameState {
     fn mesh_changed(&mut self) {
         self.mesh_generation += 1;
         self.bounds = self.mesh.bounds();
-        self.mean_texels_per_mm = mean_texels_per_mm(&self.mesh, self.scene.render.irradiance_size);
+        let size = self.scene.render.irradiance_size;
+        self.mean_texels_per_mm = mean_texels_per_mm(&self.mesh, size);
+        self.max_texels_per_mm = max_texels_per_mm(&self.mesh, size);
     }
 
     /// The distances from light `index` (as a TSM stores them, `light_distance` in `frame.glsl`)
@@ -431,4 +441,45 @@ fn mean_texels_per_mm(mesh: &Mesh, size: u32) -> f32 {
         .sum();
     let area = mesh.surface_area().max(1e-12);
     (size as f64 * (uv_area / area).sqrt()) as f32
+}
+
+/// The most irradiance texels per mm along U or V over the mesh's triangles with a UV area. A
+/// triangle's position is affine in (u, v), P = P_a + J (uv - uv_a) with J = [e1 e2] [d1 d2]^-1
+/// (e: its world edges, d: its UV edges), so the stretch map's texels per mm there are
+/// size / |J column|: what `irradiance.frag` takes from the derivatives of the world position.
+fn max_texels_per_mm(mesh: &Mesh, size: u32) -> f32 {
+    let mut most = 0.0f64;
+    for t in mesh.indices.chunks_exact(3) {
+        let p = [0, 1, 2].map(|k| glam::DVec3::from(mesh.positions[t[k] as usize].map(f64::from)));
+        let uv = [0, 1, 2].map(|k| glam::DVec2::from(mesh.uvs[t[k] as usize].map(f64::from)));
+        let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
+        let (d1, d2) = (uv[1] - uv[0], uv[2] - uv[0]);
+        let det = d1.perp_dot(d2);
+        if det.abs() < 1e-18 {
+            continue; // no UV area: the triangle covers no texel
+        }
+        // [d1 d2]^-1 = [d2.y -d2.x; -d1.y d1.x] / det.
+        let du = (e1 * d2.y - e2 * d1.y) / det;
+        let dv = (e2 * d1.x - e1 * d2.x) / det;
+        for d in [du, dv] {
+            most = most.max(size as f64 / d.length().max(1e-12));
+        }
+    }
+    most as f32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 100 x 50 mm plane with u = 0.5 + x / 100 mm and v = 0.5 + 2 y / 50 mm: one UV unit is 100
+    /// mm along U and 25 mm along V, so at 1000 texels 10 and 40 texels per mm; the mean over the
+    /// area is their geometric mean, 1000 sqrt(UV area 2 / 5000 mm²) = 20.
+    #[test]
+    fn texel_density_of_a_stretched_plane() {
+        let mesh = Mesh::plane([100.0, 50.0], [1.0, 2.0], 4).unwrap();
+        let close = |a: f32, b: f32| (a - b).abs() < 1e-3 * b;
+        assert!(close(max_texels_per_mm(&mesh, 1000), 40.0));
+        assert!(close(mean_texels_per_mm(&mesh, 1000), 20.0));
+    }
 }

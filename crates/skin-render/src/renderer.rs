@@ -1301,6 +1301,7 @@ fn chain_settings(state: &FrameState) -> blur_chain::Settings<'_> {
         stretch: r.stretch,
         seams: r.seams,
         mean_texels_per_mm: state.mean_texels_per_mm(),
+        max_texels_per_mm: state.max_texels_per_mm(),
         reduced: r.reduced_blur,
     }
 }

@@ -8,7 +8,7 @@
 //! seven taps at 0.29-texel offsets (sigma 0.3 texels) came out at 2.45 sigma^2 (issue 13 item
 //! 17). The kernels now place their taps at whole-texel offsets where sigma is small, and they
 //! count the bilinear spread where the taps are spaced. So every path must give sigma^2 up to f16
-//! rounding.
+//! rounding, on the chain's fixed-length pipeline as on the general one.
 
 use half::f16;
 use skin_graph::{ImageRead, ImageState, ImageWrite, RenderGraph, TransientPool};
@@ -21,9 +21,11 @@ const H: u32 = 8;
 const LINE: u32 = 48;
 
 /// Blurs a one-texel-wide vertical line at x = LINE along U with `sigma` texels and `flags`;
-/// returns (weight sum, variance in texel^2) of the response along row 4.
-fn line_response(ctx: &Context, sigma: f32, flags: u32) -> (f64, f64) {
-    let pipeline = harness::compute_pipeline(ctx, &si::BLUR).expect("blur pipeline");
+/// returns (weight sum, variance in texel^2) of the response along row 4. `specialization`:
+/// the pipeline's constants (`[]`, or [`si::BLUR_FIXED_TAPS`] for the fixed-length tap loop).
+fn line_response(ctx: &Context, sigma: f32, flags: u32, specialization: &[u32]) -> (f64, f64) {
+    let pipeline = harness::specialized_compute_pipeline(ctx, &si::BLUR, specialization)
+        .expect("blur pipeline");
     let sampler = harness::linear_clamp_sampler(ctx, "linear").expect("sampler");
     let texels: Vec<u8> = (0..H)
         .flat_map(|_| 0..W)
@@ -99,9 +101,16 @@ fn every_kernel_adds_exactly_sigma_squared() {
     let ctx = test_context("blur_kernel");
     let mut worst = 0.0f64;
     let mut failures = Vec::new();
-    for (flags, path) in [(0, "7-tap"), (si::BLUR_DENSE, "dense")] {
+    // "fixed": the pipeline the chain runs its passes without dense kernels on (blur_pass.glsl
+    // FIXED_TAPS), the fine and seven-tap kernels in a loop of seven taps.
+    let paths: [(u32, &[u32], &str); 3] = [
+        (0, &[], "7-tap"),
+        (si::BLUR_DENSE, &[], "dense"),
+        (0, &si::BLUR_FIXED_TAPS, "fixed"),
+    ];
+    for (flags, specialization, path) in paths {
         for sigma in [0.3f32, 0.5, 0.7, 1.0, 1.5, 2.5, 4.0, 8.0] {
-            let (sum, var) = line_response(&ctx, sigma, flags);
+            let (sum, var) = line_response(&ctx, sigma, flags, specialization);
             let want = (sigma * sigma) as f64;
             let rel = var / want - 1.0;
             eprintln!(

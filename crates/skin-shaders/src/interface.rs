@@ -102,6 +102,11 @@ pub const BLUR_CHAIN: Program = Program {
     bindings: &CHAIN,
     push_constant_bytes: std::mem::size_of::<BlurPush>() as u32,
 };
+/// The blur programs' (`BLUR`, `BLUR_CHAIN`, `BLUR_CHAIN_TILED`, `BLUR_CHAIN_ACC`) specialization constant
+/// `constant_id = 0`, `FIXED_TAPS` (`blur_pass.glsl`): 1 for a pipeline that only runs passes
+/// without [`BLUR_DENSE`], whose kernels (the fine and the seven-tap ones) it sums in a loop of
+/// fixed length; 0 (the default) for any pass.
+pub const BLUR_FIXED_TAPS: [u32; 1] = [1];
 /// The same pass with its taps read from a workgroup-shared tile (`blur_chain_tiled.comp`): one
 /// workgroup per [`BLUR_TILE`] output texels along the pass's direction.
 pub const BLUR_CHAIN_TILED: Program = Program {

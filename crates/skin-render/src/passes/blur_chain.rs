@@ -39,16 +39,54 @@ use super::accumulate::{Accumulator, Share};
 use super::{FrameInputs, RGBA16F};
 use crate::harness::{self, Descriptor, HarnessError};
 
-pub(crate) fn pipeline(ctx: &Context) -> Result<Pipeline, HarnessError> {
-    harness::compute_pipeline(ctx, &si::BLUR_CHAIN)
+/// `blur_chain.comp`'s pipeline: with `fixed`, for passes without dense kernels
+/// ([`si::BLUR_FIXED_TAPS`]).
+pub(crate) fn pipeline(ctx: &Context, fixed: bool) -> Result<Pipeline, HarnessError> {
+    harness::specialized_compute_pipeline(ctx, &si::BLUR_CHAIN, taps(fixed))
 }
 
-pub(crate) fn accumulate_pipeline(ctx: &Context) -> Result<Pipeline, HarnessError> {
-    harness::compute_pipeline(ctx, &si::BLUR_CHAIN_ACC)
+/// `blur_chain_acc.comp`'s pipeline: with `fixed`, for passes without dense kernels.
+pub(crate) fn accumulate_pipeline(ctx: &Context, fixed: bool) -> Result<Pipeline, HarnessError> {
+    harness::specialized_compute_pipeline(ctx, &si::BLUR_CHAIN_ACC, taps(fixed))
 }
 
-pub(crate) fn tiled_pipeline(ctx: &Context) -> Result<Pipeline, HarnessError> {
-    harness::compute_pipeline(ctx, &si::BLUR_CHAIN_TILED)
+fn taps(fixed: bool) -> &'static [u32] {
+    if fixed {
+        &si::BLUR_FIXED_TAPS
+    } else {
+        &[]
+    }
+}
+
+/// A blur program's two pipelines: `fixed` ([`si::BLUR_FIXED_TAPS`]: the fine and seven-tap
+/// kernels in a loop of fixed length) for the passes without [`si::BLUR_DENSE`], which are all
+/// but the chain's first step unless its texels may reach a sigma of one texel
+/// ([`first_step_dense`]), and `general` for any pass. On lavapipe a pass on `general` takes
+/// 1.4x-1.6x as long as on `fixed` (BENCHMARKS.md, issue 12).
+pub(crate) struct BlurPipelines {
+    pub general: Pipeline,
+    pub fixed: Pipeline,
+}
+
+impl BlurPipelines {
+    /// The pipeline for a pass with these [`BlurPush::flags`].
+    pub fn for_flags(&self, flags: u32) -> &Pipeline {
+        if flags & si::BLUR_DENSE != 0 {
+            &self.general
+        } else {
+            &self.fixed
+        }
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        ctx.destroy_pipeline(self.general);
+        ctx.destroy_pipeline(self.fixed);
+    }
+}
+
+/// `blur_chain_tiled.comp`'s pipeline: with `fixed`, for passes without dense kernels.
+pub(crate) fn tiled_pipeline(ctx: &Context, fixed: bool) -> Result<Pipeline, HarnessError> {
+    harness::specialized_compute_pipeline(ctx, &si::BLUR_CHAIN_TILED, taps(fixed))
 }
 
 /// How the chain runs this frame.
@@ -63,6 +101,8 @@ pub(crate) struct Settings<'a> {
     pub seams: bool,
     /// Texel density averaged over the mesh, used where stretch correction is off.
     pub mean_texels_per_mm: f32,
+    /// The most texels per mm along U or V of any triangle, which bounds the stretch map.
+    pub max_texels_per_mm: f32,
     /// The wide Gaussians on reduced-resolution textures ([`texture_sizes`]).
     pub reduced: bool,
 }
@@ -93,6 +133,24 @@ pub(crate) fn texture_sizes(s: &Settings<'_>) -> Vec<u32> {
         sizes.push(s.n >> level);
     }
     sizes
+}
+
+/// Whether the first step (the unblurred irradiance's, `n` texels) may take a dense kernel at
+/// some texel, which `choose_kernel` (`blur_pass.glsl`) does only where its sigma is at least a
+/// texel and the step does not halve. No texel's stretch exceeds the mesh's largest density (the
+/// chain only averages the rendered stretch; 0.1 % covers its RGBA16F rounding), so below that the
+/// step's kernels are the fine ones and it runs on the fixed-taps pipeline too
+/// ([`BlurPipelines`]).
+fn first_step_dense(s: &Settings<'_>, sizes: &[u32]) -> bool {
+    let (Some(a), Some(b)) = (s.gaussians.first(), s.gaussians.get(1)) else {
+        return false;
+    };
+    let densest = match s.stretch {
+        true => s.max_texels_per_mm.max(s.mean_texels_per_mm),
+        false => s.mean_texels_per_mm,
+    };
+    let sigma_texels = (b.0 - a.0).max(0.0).sqrt() * densest * 1.001;
+    sizes[1] == sizes[0] && sigma_texels >= 1.0
 }
 
 /// What the chain produced.
@@ -190,7 +248,7 @@ fn blur_pass<'r>(
                 weight: share.push.weight,
             };
             let bytes = Some(push.as_bytes());
-            let pipeline = f.pipelines.blur_acc;
+            let pipeline = f.pipelines.blur_acc.for_flags(push.blur.flags);
             harness::record_compute(pc, pipeline, &descriptors, bytes, (w, h), 8);
             return;
         }
@@ -203,10 +261,11 @@ fn blur_pass<'r>(
                 (w, h)
             };
             let groups = (along.div_ceil(si::BLUR_TILE), lines);
-            let pipeline = f.pipelines.blur_tiled;
+            let pipeline = f.pipelines.blur_tiled.for_flags(push.flags);
             harness::record_compute_groups(pc, pipeline, &descriptors, bytes, groups);
         } else {
-            harness::record_compute(pc, f.pipelines.blur, &descriptors, bytes, (w, h), 8);
+            let pipeline = f.pipelines.blur.for_flags(push.flags);
+            harness::record_compute(pc, pipeline, &descriptors, bytes, (w, h), 8);
         }
     });
 }
@@ -237,6 +296,7 @@ pub(crate) fn declare<'r>(
     mut acc: Option<&mut Accumulator<'_>>,
 ) -> BlurChain {
     let sizes = texture_sizes(s);
+    let first_dense = first_step_dense(s, &sizes);
     let steps = s.gaussians.len().saturating_sub(1);
     // Texture i's share goes into step i + 1's U pass (output sizes[i + 1] x sizes[i]).
     let folded = |i: usize| {
@@ -265,7 +325,11 @@ pub(crate) fn declare<'r>(
     made(rg, &mut acc, 0, irradiance, stretch);
     for i in 0..steps {
         // The first step reads the unblurred irradiance, sharp at the texel level (BLUR_DENSE).
-        let dense = if i == 0 { si::BLUR_DENSE } else { 0 };
+        let dense = if i == 0 && first_dense {
+            si::BLUR_DENSE
+        } else {
+            0
+        };
         let k = i + 1;
         let (n_in, n_out) = (sizes[i], sizes[k]);
         // The mean density in the input's texels along the pass's direction: n_in for both (the
@@ -321,6 +385,7 @@ mod tests {
             stretch: true,
             seams: true,
             mean_texels_per_mm: texels_per_mm,
+            max_texels_per_mm: 2.0 * texels_per_mm,
             reduced,
         }
     }
@@ -350,6 +415,28 @@ mod tests {
         let sizes = |tpm| texture_sizes(&settings(1024, tpm, true));
         assert_eq!(sizes(2.0), [1024, 1024, 1024, 1024, 1024, 512]);
         assert_eq!(sizes(16.0), [1024, 512, 256, 256, 256, 256]);
+    }
+
+    /// d'Eon's first step, sqrt(0.0484 - 0.0064) = 0.205 mm, at most 2 x 4 texels/mm: 1.64 texels,
+    /// dense kernels possible; at most 2 x 2: 0.82 texels, only fine ones; where the step halves
+    /// (16 texels/mm with reduced_blur), the seven taps whatever its width.
+    #[test]
+    fn the_first_step_is_dense_only_where_a_texel_may_reach_sigma_one() {
+        let dense = |tpm, reduced| {
+            let s = settings(1024, tpm, reduced);
+            first_step_dense(&s, &texture_sizes(&s))
+        };
+        assert!(dense(4.0, false));
+        assert!(!dense(2.0, false));
+        assert!(!dense(16.0, true));
+        let off = Settings {
+            stretch: false,
+            ..settings(1024, 4.0, false)
+        };
+        assert!(
+            !first_step_dense(&off, &texture_sizes(&off)),
+            "the mean: 0.82 texels"
+        );
     }
 
     /// An odd side cannot halve exactly (each output texel would not sit between two input

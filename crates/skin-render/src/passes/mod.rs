@@ -32,6 +32,7 @@ pub(crate) mod screen_lit;
 pub mod seams;
 pub(crate) mod shadow;
 
+use blur_chain::BlurPipelines;
 use skin_shaders::interface::FinalVariant;
 use skin_vk::{vk, Buffer, Context, Pipeline};
 
@@ -111,11 +112,11 @@ impl PipelineKey {
 pub(crate) struct Pipelines {
     /// Per translucent-shadow-map format.
     shadow: Vec<(vk::Format, Pipeline)>,
-    blur: Pipeline,
+    blur: BlurPipelines,
     /// The blur chain's passes from workgroup-shared tiles ([`blur_chain`]).
-    blur_tiled: Pipeline,
+    blur_tiled: BlurPipelines,
     /// The blur chain's U pass with an accumulation share folded in ([`accumulate`]).
-    blur_acc: Pipeline,
+    blur_acc: BlurPipelines,
     accumulate: Pipeline,
     gutter_tiles: Pipeline,
     dilate: Pipeline,
@@ -134,9 +135,9 @@ pub(crate) struct FramePipelines<'r> {
     pub irradiance: &'r Pipeline,
     /// The format `shadow` renders the translucent shadow maps in and `irradiance` the TSM term.
     pub tsm_format: vk::Format,
-    pub blur: &'r Pipeline,
-    pub blur_tiled: &'r Pipeline,
-    pub blur_acc: &'r Pipeline,
+    pub blur: &'r BlurPipelines,
+    pub blur_tiled: &'r BlurPipelines,
+    pub blur_acc: &'r BlurPipelines,
     pub accumulate: &'r Pipeline,
     pub gutter_tiles: &'r Pipeline,
     pub dilate: &'r Pipeline,
@@ -153,21 +154,34 @@ impl Pipelines {
         seams: bool,
         tsm_format: vk::Format,
     ) -> Result<Pipelines, HarnessError> {
-        let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 6] = [
-            &|| blur_chain::pipeline(ctx),
-            &|| blur_chain::tiled_pipeline(ctx),
-            &|| blur_chain::accumulate_pipeline(ctx),
+        let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 9] = [
+            // Each blur program's general and fixed-taps pipelines (BlurPipelines).
+            &|| blur_chain::pipeline(ctx, false),
+            &|| blur_chain::pipeline(ctx, true),
+            &|| blur_chain::tiled_pipeline(ctx, false),
+            &|| blur_chain::tiled_pipeline(ctx, true),
+            &|| blur_chain::accumulate_pipeline(ctx, false),
+            &|| blur_chain::accumulate_pipeline(ctx, true),
             &|| accumulate::pipeline(ctx),
             &|| seams::gutter_tiles_pipeline(ctx),
             &|| seams::pipeline(ctx),
         ];
-        let [blur, blur_tiled, blur_acc, accumulate, gutter_tiles, dilate] =
+        let [blur, blur_fixed, tiled, tiled_fixed, acc, acc_fixed, accumulate, gutter_tiles, dilate] =
             harness::create_all(ctx, makers, Context::destroy_pipeline)?;
         let mut p = Pipelines {
             shadow: Vec::new(),
-            blur,
-            blur_tiled,
-            blur_acc,
+            blur: BlurPipelines {
+                general: blur,
+                fixed: blur_fixed,
+            },
+            blur_tiled: BlurPipelines {
+                general: tiled,
+                fixed: tiled_fixed,
+            },
+            blur_acc: BlurPipelines {
+                general: acc,
+                fixed: acc_fixed,
+            },
             accumulate,
             gutter_tiles,
             dilate,
@@ -286,14 +300,10 @@ impl Pipelines {
     }
 
     pub fn destroy(self, ctx: &Context) {
-        for p in [
-            self.blur,
-            self.blur_tiled,
-            self.blur_acc,
-            self.accumulate,
-            self.gutter_tiles,
-            self.dilate,
-        ] {
+        for blur in [self.blur, self.blur_tiled, self.blur_acc] {
+            blur.destroy(ctx);
+        }
+        for p in [self.accumulate, self.gutter_tiles, self.dilate] {
             ctx.destroy_pipeline(p);
         }
         for uv in self.uv {
