@@ -52,12 +52,21 @@ float shadow_factor(Light l, sampler2D tsm, vec3 p, vec3 geometric_normal) {
     if (!inside) return 1.0;
     float own = light_distance(l, q);
     float bias = l.shadow.x + SHADOW_SLOPE_TEXELS * tan_theta * l.shadow.w;
+    // The 3x3 texels (i - 1 .. i + 1, j - 1 .. j + 1) around texel (i, j), the one sc falls in, as
+    // four gathers of their stored distance (z): a gather at texel corner (a, b) returns texels
+    // (a - 1, b), (a, b), (a, b - 1), (a - 1, b - 1) in x, y, z, w, so corners (i, j), (i + 2, j),
+    // (i, j + 2) and (i + 2, j + 2) cover i - 1 .. i + 2 and the masks drop column and row i + 2
+    // (9 of the 16). Where the map holds no surface it holds the far side of the depth range (the
+    // shadow pass's clear), which lights every point in range. Four fetches a light instead of 9.
+    vec2 n = vec2(textureSize(tsm, 0));
+    vec2 corner = floor(sc * n);
+    const vec4 MASK[4] = vec4[4](vec4(1.0), vec4(1.0, 0.0, 0.0, 1.0), vec4(0.0, 0.0, 1.0, 1.0), vec4(0.0, 0.0, 0.0, 1.0));
     float lit = 0.0;
-    for (int y = -1; y <= 1; ++y)
-        for (int x = -1; x <= 1; ++x) {
-            vec4 t = texture(tsm, sc + vec2(x, y) * l.shadow.z);
-            lit += (t.w < 0.5 || own <= tsm_distance(l, t) + bias) ? 1.0 : 0.0;
-        }
+    for (int c = 0; c < 4; ++c) {
+        vec4 z = textureGather(tsm, (corner + 2.0 * vec2(c & 1, c >> 1)) / n, 2);
+        vec4 d = l.depth_range.x + z * l.depth_range.y;   // tsm_distance of each
+        lit += dot(MASK[c], vec4(lessThanEqual(vec4(own), d + bias)));
+    }
     return lit / 9.0;
 }
 

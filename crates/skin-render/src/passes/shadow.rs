@@ -13,6 +13,11 @@ use skin_vk::vk;
 use super::{camera_targets, FrameInputs, DEPTH};
 use crate::harness::{self, Descriptor, HarnessError};
 
+/// What a map texel that no surface covers holds: (u, v) 0, the far side of the light's depth
+/// range, so that `shadow_factor` (`lighting.glsl`) lights every point in range against it without
+/// reading w, and w = 0: no surface, so no light through it.
+const EMPTY_TSM_TEXEL: [f32; 4] = [0.0, 0.0, 1.0, 0.0];
+
 /// The pass's pipeline into a map of `format` ([`crate::formats::TSM_FORMAT`] or its fallback).
 pub(crate) fn pipeline(ctx: &Context, format: vk::Format) -> Result<Pipeline, HarnessError> {
     harness::graphics_pipeline(ctx, &si::SHADOW, &camera_targets(&[format]))
@@ -31,7 +36,7 @@ pub(crate) fn declare<'r>(
         let mut map = rg.create_image(ImageInfo::new(format!("tsm{i}"), size, size, format));
         let mut depth = rg.create_image(ImageInfo::new(format!("tsm{i}_depth"), size, size, DEPTH));
         let mut pass = rg.add_pass(format!("tsm{i}"));
-        pass.color_attachment(&mut map, ColorLoad::Clear([0.0; 4]))
+        pass.color_attachment(&mut map, ColorLoad::Clear(EMPTY_TSM_TEXEL))
             .depth_attachment(&mut depth, DepthLoad::Clear(1.0));
         pass.record(move |pc| {
             let pipeline = f.pipelines.shadow;
