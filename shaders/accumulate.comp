@@ -14,7 +14,7 @@ layout(set = 0, binding = 5) uniform sampler2D transmission;
 layout(push_constant) uniform Push {
     vec4 weight;      // rgb: w_i, a: v_i mm^2
     uint gaussian;    // i (the transmission table's row)
-    uint flags;       // ACCUMULATE_INIT | ACCUMULATE_TSM
+    uint pad;
 } push;
 
 #define ACC_BLURRED blurred
@@ -25,7 +25,7 @@ layout(push_constant) uniform Push {
 #define ACC_IMAGE acc
 #define ACC_WEIGHT push.weight
 #define ACC_GAUSSIAN push.gaussian
-#define ACC_FLAGS push.flags
+#define ACC_CONSTANT_ID 0
 #include "accumulate.glsl"
 
 void main() {

@@ -258,7 +258,7 @@ fn structural_changes_render_like_a_fresh_renderer_and_rebuild_only_what_changed
     expected.material = green;
     check(&mut r, &expected, "a new albedo");
 
-    // Back to the first state: the first image, and only the seams-off pipelines are extra.
+    // Back to the first state: the first image, and only the seams-off and TSM-off pipelines are extra.
     r.set_lights(&s.lights).expect("lights");
     r.set_toggles(RenderToggles {
         tsm: true,
@@ -278,14 +278,16 @@ fn structural_changes_render_like_a_fresh_renderer_and_rebuild_only_what_changed
         ctx.live_object_count()
     );
     // The seams-off irradiance pipeline (which also writes the stretch map), with its layout and
-    // set layout; and in each of the 2 slots' transient pools the seams-off frame's shadow
-    // visibility, image and view: without the dilation, which fills it in place as a storage
-    // image, its usage differs from the seams-on frames' (skin-render passes/seams.rs), so it
-    // is an image of its own until the pool evicts it.
+    // set layout; the TSM-off accumulation's four pipelines (one per share variant, each with its
+    // layout and set layout: skin-render passes/accumulate.rs, AccumulatePipelines); and in each
+    // of the 2 slots' transient pools the seams-off frame's shadow visibility, image and view:
+    // without the dilation, which fills it in place as a storage image, its usage differs from
+    // the seams-on frames' (skin-render passes/seams.rs), so it is an image of its own until the
+    // pool evicts it.
     assert_eq!(
         extra,
-        3 + 2 * 2,
-        "objects beyond the seams-off pipeline variant"
+        3 + 4 * 3 + 2 * 2,
+        "objects beyond the seams-off and TSM-off pipeline variants"
     );
     r.destroy(&ctx);
     ctx.finish().expect("validation messages or leaks");

@@ -64,8 +64,7 @@ layout(push_constant) uniform Push {
     uint flags;              // BLUR_USE_STRETCH | BLUR_COVERAGE | BLUR_DENSE
 #ifdef BLUR_ACCUMULATE
     uint acc_gaussian;       // i (the transmission table's row)
-    uint acc_flags;          // ACCUMULATE_INIT | ACCUMULATE_TSM
-    uint acc_pad;
+    uint acc_pad0, acc_pad1;
     vec4 acc_weight;         // rgb: w_i, a: v_i mm^2 (offset 32)
 #endif
 } push;
@@ -80,7 +79,7 @@ layout(push_constant) uniform Push {
 #define ACC_IMAGE acc
 #define ACC_WEIGHT push.acc_weight
 #define ACC_GAUSSIAN push.acc_gaussian
-#define ACC_FLAGS push.acc_flags
+#define ACC_CONSTANT_ID 1   // after FIXED_TAPS
 #include "accumulate.glsl"
 #endif
 

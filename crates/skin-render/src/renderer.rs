@@ -92,8 +92,10 @@ use crate::material_textures::{self, MapTexels, TextureTexels, Textures};
 use crate::mesh::Mesh;
 use crate::passes::screen::{self, ScreenInputs};
 use crate::passes::{
-    accumulate::Accumulator, blur_chain, display, dump, final_pass, irradiance, seams,
-    seams::FrameGutter, shadow, FrameInputs, PipelineKey, Pipelines, RGBA16F,
+    accumulate::{AccumulateKey, Accumulator},
+    blur_chain, display, dump, final_pass, irradiance, seams,
+    seams::FrameGutter,
+    shadow, FrameInputs, PipelineKey, Pipelines, RGBA16F,
 };
 use crate::scene::{Camera, Environment, EnvironmentSource, Light, RenderMethod, Scene};
 use crate::screen_kernel::{focal_length_px, ScreenKernel};
@@ -346,7 +348,11 @@ impl Renderer {
         let state = FrameState::new(scene, material, mesh)?;
 
         let device_tsm = crate::formats::device_tsm_format(ctx);
-        let pipelines = Pipelines::new(ctx, scene.render.seams, device_tsm.0)?;
+        let accumulate = AccumulateKey {
+            tsm: scene.render.tsm,
+            folded: false,
+        };
+        let pipelines = Pipelines::new(ctx, scene.render.seams, device_tsm.0, accumulate)?;
         let sampler = |name: &str, filter| SamplerDesc {
             name: name.into(),
             filter,
@@ -1103,6 +1109,10 @@ impl Renderer {
             target_format: target.format,
             with_display,
             final_variant: self.final_variant(),
+            accumulate: self.accumulate.then_some(AccumulateKey {
+                tsm: self.state.scene.render.tsm,
+                folded: self.fold_accumulate,
+            }),
         };
         let pipelines = &mut self.res.pipelines;
         if pipelines.for_frame(&key).is_none() {
@@ -1328,7 +1338,9 @@ fn declare_frame<'r>(
         Some(gutter) if r.seams => seams::declare(rg, f, gutter, lit.irradiance, lit.visibility),
         _ => (lit.irradiance, lit.visibility),
     };
-    let mut acc = f.accumulate.then(|| Accumulator {
+    let pipelines = f.pipelines.accumulate.filter(|_| f.accumulate);
+    let mut acc = pipelines.map(|pipelines| Accumulator {
+        pipelines,
         n,
         gaussians: &state.material.gaussians,
         tsm: r.tsm,

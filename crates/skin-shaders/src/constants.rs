@@ -16,13 +16,6 @@ pub const BLUR_COVERAGE: u32 = 2;
 /// GLSL: `BLUR_DENSE`.
 pub const BLUR_DENSE: u32 = 4;
 
-/// `accumulate.comp` flag: the first accumulation pass, which starts the sum (reads no previous
-/// one) and stores the distance to the light-facing (u, v). GLSL: `ACCUMULATE_INIT`.
-pub const ACCUMULATE_INIT: u32 = 1;
-/// `accumulate.comp` flag: add the light through thin regions (translucent shadow maps on).
-/// GLSL: `ACCUMULATE_TSM`.
-pub const ACCUMULATE_TSM: u32 = 2;
-
 /// Most taps on either side of the centre in the dense kernel. GLSL: `BLUR_MAX_DENSE_TAPS`.
 pub const BLUR_MAX_DENSE_TAPS: u32 = 24;
 
@@ -186,8 +179,6 @@ pub fn glsl_defines() -> Vec<(&'static str, String)> {
         ("BLUR_USE_STRETCH", format!("{BLUR_USE_STRETCH}u")),
         ("BLUR_COVERAGE", format!("{BLUR_COVERAGE}u")),
         ("BLUR_DENSE", format!("{BLUR_DENSE}u")),
-        ("ACCUMULATE_INIT", format!("{ACCUMULATE_INIT}u")),
-        ("ACCUMULATE_TSM", format!("{ACCUMULATE_TSM}u")),
         ("BLUR_MAX_DENSE_TAPS", format!("{BLUR_MAX_DENSE_TAPS}")),
         ("BLUR_TILE", format!("{BLUR_TILE}")),
         ("BLUR_TILE_TEXELS", format!("{BLUR_TILE_TEXELS}")),

@@ -307,22 +307,47 @@ pub struct AccumulatePush {
     pub weight: [f32; 4],
     /// i: the transmission table's row.
     pub gaussian: u32,
-    /// [`ACCUMULATE_INIT`], [`ACCUMULATE_TSM`].
-    pub flags: u32,
+    pub pad: u32,
 }
-pub use crate::constants::{ACCUMULATE_INIT, ACCUMULATE_TSM};
+
+/// `accumulate.glsl`'s specialization constants, fixed per pipeline: which share of the sum a pass
+/// adds (`passes/accumulate.rs`). Constants and not flags, so that what a share does not do is
+/// compiled out (llvmpipe runs both sides of a branch).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct AccumulateVariant {
+    /// `ACC_INIT`: the first share, which starts the sum (loads none) and stores each texel's
+    /// distance to its light-facing (u, v).
+    pub init: bool,
+    /// `ACC_FULL`: the chain texture has the sum's resolution (read at the texel; else
+    /// bilinearly at its centre, `[render] reduced_blur`).
+    pub full: bool,
+    /// `ACC_TSM`: add the light through thin regions (translucent shadow maps on).
+    pub tsm: bool,
+}
+
+impl AccumulateVariant {
+    /// `accumulate.comp`'s constants (`constant_id` 0 to 2).
+    pub fn constants(self) -> [u32; 3] {
+        [self.init, self.full, self.tsm].map(u32::from)
+    }
+
+    /// `blur_chain_acc.comp`'s: the blur's `FIXED_TAPS` ([`BLUR_FIXED_TAPS`]; `constant_id` 0),
+    /// then these (1 to 3).
+    pub fn with_blur_taps(self, fixed: bool) -> [u32; 4] {
+        let [init, full, tsm] = self.constants();
+        [u32::from(fixed), init, full, tsm]
+    }
+}
 
 /// `blur_chain_acc.comp` push constants: the blur pass's, then the accumulation's (std430: the
-/// vec4 at offset 32, after one padding word).
+/// vec4 at offset 32, after two padding words).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default)]
 pub struct BlurAccumulatePush {
     pub blur: BlurPush,
     /// i: the transmission table's row.
     pub gaussian: u32,
-    /// [`ACCUMULATE_INIT`], [`ACCUMULATE_TSM`].
-    pub flags: u32,
-    pub pad: u32,
+    pub pad: [u32; 2],
     /// rgb: the Gaussian's weights w_i; a: its variance v_i (mm²).
     pub weight: [f32; 4],
 }

@@ -32,18 +32,102 @@
 use skin_graph::{
     Handle, Image as GraphImage, ImageInfo, ImageRead, ImageWrite, PassDecl, RenderGraph,
 };
-use skin_shaders::interface::{self as si, AccumulatePush, Pod};
+use skin_shaders::interface::{self as si, AccumulatePush, AccumulateVariant, Pod};
 use skin_vk::{Context, Pipeline};
 
+use super::blur_chain::{self, BlurPipelines};
 use super::{FrameInputs, RGBA32F};
 use crate::harness::{self, Descriptor, HarnessError};
 
-pub(crate) fn pipeline(ctx: &Context) -> Result<Pipeline, HarnessError> {
-    harness::compute_pipeline(ctx, &si::ACCUMULATE)
+/// `accumulate.comp`'s pipeline for one share `variant`.
+fn pipeline(ctx: &Context, variant: AccumulateVariant) -> Result<Pipeline, HarnessError> {
+    harness::specialized_compute_pipeline(ctx, &si::ACCUMULATE, &variant.constants())
+}
+
+/// What selects a frame's accumulation pipelines: the TSM setting and whether shares are folded
+/// into the blur chain's U passes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct AccumulateKey {
+    pub tsm: bool,
+    pub folded: bool,
+}
+
+/// The accumulation's pipelines for one [`AccumulateKey`]: `accumulate.comp` for every share
+/// (first or not, chain texture at full resolution or not) and, when folded,
+/// `blur_chain_acc.comp` for the first share and the others (each with the blur's two
+/// [`BlurPipelines`]; a folded share's chain texture is always at full resolution).
+pub(crate) struct AccumulatePipelines {
+    pub key: AccumulateKey,
+    /// Index 2 init + full.
+    passes: [Pipeline; 4],
+    /// Index init.
+    pub folded: Option<[BlurPipelines; 2]>,
+}
+
+impl AccumulatePipelines {
+    /// Builds every pipeline of `key`; on failure destroys those already built.
+    pub fn new(ctx: &Context, key: AccumulateKey) -> Result<AccumulatePipelines, HarnessError> {
+        let variant = |init, full| AccumulateVariant {
+            init,
+            full,
+            tsm: key.tsm,
+        };
+        let mut made = Vec::new();
+        let mut build = || -> Result<(), HarnessError> {
+            for i in 0..4 {
+                made.push(pipeline(ctx, variant(i & 2 != 0, i & 1 != 0))?);
+            }
+            if key.folded {
+                for init in [false, true] {
+                    for fixed in [false, true] {
+                        let v = variant(init, true);
+                        made.push(blur_chain::accumulate_pipeline(ctx, v, fixed)?);
+                    }
+                }
+            }
+            Ok(())
+        };
+        if let Err(e) = build() {
+            for p in made {
+                ctx.destroy_pipeline(p);
+            }
+            return Err(e);
+        }
+        let mut made = made.into_iter();
+        let mut next = || made.next().expect("built above");
+        let passes = [next(), next(), next(), next()];
+        let folded = key.folded.then(|| {
+            [false, true].map(|_| BlurPipelines {
+                general: next(),
+                fixed: next(),
+            })
+        });
+        Ok(AccumulatePipelines {
+            key,
+            passes,
+            folded,
+        })
+    }
+
+    /// `accumulate.comp`'s pipeline for a share (the key's TSM setting).
+    pub fn pass(&self, init: bool, full: bool) -> &Pipeline {
+        &self.passes[2 * usize::from(init) + usize::from(full)]
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        for p in self.passes {
+            ctx.destroy_pipeline(p);
+        }
+        for b in self.folded.into_iter().flatten() {
+            b.destroy(ctx);
+        }
+    }
 }
 
 /// The accumulation of one frame: what every `accumulate{i}` pass reads besides its chain texture.
-pub(crate) struct Accumulator<'a> {
+pub(crate) struct Accumulator<'a, 'r> {
+    /// The frame's pipelines for it.
+    pub pipelines: &'r AccumulatePipelines,
     /// Texels per side of the accumulation image (the irradiance's).
     pub n: u32,
     /// `(variance mm², weights)` of each Gaussian, as the final pass would weigh them.
@@ -70,7 +154,7 @@ pub(crate) struct Share {
     pub push: AccumulatePush,
 }
 
-impl Accumulator<'_> {
+impl<'r> Accumulator<'_, 'r> {
     /// Gaussian i's share: the sum's image (created at the first share) and its push constants.
     pub fn begin(&mut self, rg: &mut RenderGraph<'_>, i: usize) -> Share {
         let init = self.accumulated.is_none();
@@ -80,8 +164,6 @@ impl Accumulator<'_> {
             None => rg.create_image(ImageInfo::new("accumulated", n, n, RGBA32F)),
         };
         let (variance, w) = self.gaussians[i];
-        let init_flag = if init { si::ACCUMULATE_INIT } else { 0 };
-        let tsm_flag = if self.tsm { si::ACCUMULATE_TSM } else { 0 };
         Share {
             acc,
             init,
@@ -89,7 +171,7 @@ impl Accumulator<'_> {
             push: AccumulatePush {
                 weight: [w[0], w[1], w[2], variance],
                 gaussian: i as u32,
-                flags: init_flag | tsm_flag,
+                pad: 0,
             },
         }
     }
@@ -115,15 +197,17 @@ impl Accumulator<'_> {
         self.accumulated.is_some() || !self.tsm || stretch == self.stretch0
     }
 
-    /// The pass `accumulate{i}`: Gaussian i's share from chain texture `blurred` (any size; read
-    /// at each full-resolution texel's centre) and its stretch-and-thickness texture `stretch`.
-    pub fn add<'r>(
+    /// The pass `accumulate{i}`: Gaussian i's share from chain texture `blurred` (`full`: at
+    /// the sum's resolution; else read at each full-resolution texel's centre) and its
+    /// stretch-and-thickness texture `stretch`.
+    pub fn add(
         &mut self,
         rg: &mut RenderGraph<'r>,
         f: FrameInputs<'r>,
         i: usize,
         blurred: Handle<GraphImage>,
         stretch: Handle<GraphImage>,
+        full: bool,
     ) {
         let n = self.n;
         let mut share = self.begin(rg, i);
@@ -139,8 +223,8 @@ impl Accumulator<'_> {
         }
         self.declare(&mut pass, &mut share);
         let (acc, term, push) = (share.acc, share.term, share.push);
+        let pipeline = self.pipelines.pass(share.init, full);
         pass.record(move |pc| {
-            let pipeline = f.pipelines.accumulate;
             let view = |h: Option<Handle<GraphImage>>, or: Handle<GraphImage>| {
                 pc.image(h.unwrap_or(or)).view
             };

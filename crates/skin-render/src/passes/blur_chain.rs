@@ -32,7 +32,7 @@
 //! not folded.
 
 use skin_graph::{Handle, Image as GraphImage, ImageInfo, ImageRead, ImageWrite, RenderGraph};
-use skin_shaders::interface::{self as si, BlurAccumulatePush, BlurPush, Pod};
+use skin_shaders::interface::{self as si, AccumulateVariant, BlurAccumulatePush, BlurPush, Pod};
 use skin_vk::{Context, Pipeline};
 
 use super::accumulate::{Accumulator, Share};
@@ -45,9 +45,15 @@ pub(crate) fn pipeline(ctx: &Context, fixed: bool) -> Result<Pipeline, HarnessEr
     harness::specialized_compute_pipeline(ctx, &si::BLUR_CHAIN, taps(fixed))
 }
 
-/// `blur_chain_acc.comp`'s pipeline: with `fixed`, for passes without dense kernels.
-pub(crate) fn accumulate_pipeline(ctx: &Context, fixed: bool) -> Result<Pipeline, HarnessError> {
-    harness::specialized_compute_pipeline(ctx, &si::BLUR_CHAIN_ACC, taps(fixed))
+/// `blur_chain_acc.comp`'s pipeline for one share `variant`: with `fixed`, for passes without
+/// dense kernels.
+pub(crate) fn accumulate_pipeline(
+    ctx: &Context,
+    variant: AccumulateVariant,
+    fixed: bool,
+) -> Result<Pipeline, HarnessError> {
+    let constants = variant.with_blur_taps(fixed);
+    harness::specialized_compute_pipeline(ctx, &si::BLUR_CHAIN_ACC, &constants)
 }
 
 fn taps(fixed: bool) -> &'static [u32] {
@@ -202,20 +208,24 @@ fn blur_pass<'r>(
     src: Pair,
     dst: &mut Pair,
     push: BlurPush,
-    fold: Option<(&mut Accumulator<'_>, usize)>,
+    fold: Option<(&mut Accumulator<'_, 'r>, usize)>,
 ) {
-    // A folded share: its sum image is created (first share) before the pass is declared.
-    let mut share: Option<Share> = None;
+    // A folded share: its sum image is created (first share) before the pass is declared, and
+    // its pipelines are those of its variant (declare folds only where they exist).
+    let mut share: Option<(Share, &'r BlurPipelines)> = None;
     let mut fold = fold;
     if let Some((acc, i)) = fold.as_mut() {
-        share = Some(acc.begin(rg, *i));
+        let s = acc.begin(rg, *i);
+        if let Some(folded) = &acc.pipelines.folded {
+            share = Some((s, &folded[usize::from(s.init)]));
+        }
     }
     let mut pass = rg.add_pass(name);
     pass.read(&src.image, ImageRead::SampledCompute)
         .read(&src.stretch, ImageRead::SampledCompute)
         .write(&mut dst.image, ImageWrite::StorageCompute)
         .write(&mut dst.stretch, ImageWrite::StorageCompute);
-    if let (Some((acc, _)), Some(share)) = (fold, share.as_mut()) {
+    if let (Some((acc, _)), Some((share, _))) = (fold, share.as_mut()) {
         acc.declare(&mut pass, share);
     }
     let dst = *dst;
@@ -227,7 +237,7 @@ fn blur_pass<'r>(
             Descriptor::Storage(pc.image(dst.image).view),
             Descriptor::Storage(pc.image(dst.stretch).view),
         ];
-        if let Some(share) = share {
+        if let Some((share, pipelines)) = share {
             // blur_chain_acc.comp: the blur's bindings, then the sum, the TSM term (without TSM
             // the input, which the shader then does not read) and the transmission table.
             let term = pc.image(share.term.unwrap_or(src.image)).view;
@@ -243,12 +253,11 @@ fn blur_pass<'r>(
             let push = BlurAccumulatePush {
                 blur: push,
                 gaussian: share.push.gaussian,
-                flags: share.push.flags,
-                pad: 0,
+                pad: [0; 2],
                 weight: share.push.weight,
             };
             let bytes = Some(push.as_bytes());
-            let pipeline = f.pipelines.blur_acc.for_flags(push.blur.flags);
+            let pipeline = pipelines.for_flags(push.blur.flags);
             harness::record_compute(pc, pipeline, &descriptors, bytes, (w, h), 8);
             return;
         }
@@ -293,20 +302,26 @@ pub(crate) fn declare<'r>(
     s: &Settings<'_>,
     irradiance: Handle<GraphImage>,
     stretch: Handle<GraphImage>,
-    mut acc: Option<&mut Accumulator<'_>>,
+    mut acc: Option<&mut Accumulator<'_, 'r>>,
 ) -> BlurChain {
     let sizes = texture_sizes(s);
     let first_dense = first_step_dense(s, &sizes);
     let steps = s.gaussians.len().saturating_sub(1);
     // Texture i's share goes into step i + 1's U pass (output sizes[i + 1] x sizes[i]).
+    let can_fold = acc.as_ref().is_some_and(|a| a.pipelines.folded.is_some());
     let folded = |i: usize| {
-        f.fold_accumulate && !f.tiled_blur && i < steps && sizes[i] == s.n && sizes[i + 1] == s.n
+        f.fold_accumulate
+            && can_fold
+            && !f.tiled_blur
+            && i < steps
+            && sizes[i] == s.n
+            && sizes[i + 1] == s.n
     };
     let made =
-        |rg: &mut RenderGraph<'r>, acc: &mut Option<&mut Accumulator<'_>>, i: usize, b, st| {
+        |rg: &mut RenderGraph<'r>, acc: &mut Option<&mut Accumulator<'_, 'r>>, i: usize, b, st| {
             if let Some(acc) = acc.as_mut() {
                 if !(folded(i) && acc.foldable_first(st)) {
-                    acc.add(rg, f, i, b, st);
+                    acc.add(rg, f, i, b, st, sizes[i] == s.n);
                 }
             }
         };

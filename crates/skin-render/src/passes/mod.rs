@@ -32,6 +32,7 @@ pub(crate) mod screen_lit;
 pub mod seams;
 pub(crate) mod shadow;
 
+use accumulate::{AccumulateKey, AccumulatePipelines};
 use blur_chain::BlurPipelines;
 use skin_shaders::interface::FinalVariant;
 use skin_vk::{vk, Buffer, Context, Pipeline};
@@ -92,6 +93,8 @@ pub(crate) struct PipelineKey {
     pub target_format: vk::Format,
     pub with_display: bool,
     pub final_variant: FinalVariant,
+    /// With the final pass's sum accumulated during the chain.
+    pub accumulate: Option<AccumulateKey>,
 }
 
 impl PipelineKey {
@@ -115,9 +118,8 @@ pub(crate) struct Pipelines {
     blur: BlurPipelines,
     /// The blur chain's passes from workgroup-shared tiles ([`blur_chain`]).
     blur_tiled: BlurPipelines,
-    /// The blur chain's U pass with an accumulation share folded in ([`accumulate`]).
-    blur_acc: BlurPipelines,
-    accumulate: Pipeline,
+    /// The accumulation's, per [`AccumulateKey`] ([`accumulate`]).
+    accumulate: Vec<AccumulatePipelines>,
     gutter_tiles: Pipeline,
     dilate: Pipeline,
     /// Per seams setting (conservative raster) and TSM term format.
@@ -137,8 +139,8 @@ pub(crate) struct FramePipelines<'r> {
     pub tsm_format: vk::Format,
     pub blur: &'r BlurPipelines,
     pub blur_tiled: &'r BlurPipelines,
-    pub blur_acc: &'r BlurPipelines,
-    pub accumulate: &'r Pipeline,
+    /// With the sum accumulated during the chain.
+    pub accumulate: Option<&'r AccumulatePipelines>,
     pub gutter_tiles: &'r Pipeline,
     pub dilate: &'r Pipeline,
     pub final_: &'r Pipeline,
@@ -147,26 +149,24 @@ pub(crate) struct FramePipelines<'r> {
 }
 
 impl Pipelines {
-    /// The pipelines for `seams`, a TSM term in `tsm_format` and an RGBA16F target; on
-    /// failure destroys those already built.
+    /// The pipelines for `seams`, a TSM term in `tsm_format`, an RGBA16F target and the
+    /// accumulation of `accumulate`; on failure destroys those already built.
     pub fn new(
         ctx: &Context,
         seams: bool,
         tsm_format: vk::Format,
+        accumulate: AccumulateKey,
     ) -> Result<Pipelines, HarnessError> {
-        let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 9] = [
+        let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 6] = [
             // Each blur program's general and fixed-taps pipelines (BlurPipelines).
             &|| blur_chain::pipeline(ctx, false),
             &|| blur_chain::pipeline(ctx, true),
             &|| blur_chain::tiled_pipeline(ctx, false),
             &|| blur_chain::tiled_pipeline(ctx, true),
-            &|| blur_chain::accumulate_pipeline(ctx, false),
-            &|| blur_chain::accumulate_pipeline(ctx, true),
-            &|| accumulate::pipeline(ctx),
             &|| seams::gutter_tiles_pipeline(ctx),
             &|| seams::pipeline(ctx),
         ];
-        let [blur, blur_fixed, tiled, tiled_fixed, acc, acc_fixed, accumulate, gutter_tiles, dilate] =
+        let [blur, blur_fixed, tiled, tiled_fixed, gutter_tiles, dilate] =
             harness::create_all(ctx, makers, Context::destroy_pipeline)?;
         let mut p = Pipelines {
             shadow: Vec::new(),
@@ -178,11 +178,7 @@ impl Pipelines {
                 general: tiled,
                 fixed: tiled_fixed,
             },
-            blur_acc: BlurPipelines {
-                general: acc,
-                fixed: acc_fixed,
-            },
-            accumulate,
+            accumulate: Vec::new(),
             gutter_tiles,
             dilate,
             uv: Vec::new(),
@@ -192,7 +188,8 @@ impl Pipelines {
         };
         let more = p
             .ensure_uv(ctx, seams, tsm_format)
-            .and_then(|()| p.ensure_final(ctx, RGBA16F, DEFAULT_FINAL));
+            .and_then(|()| p.ensure_final(ctx, RGBA16F, DEFAULT_FINAL))
+            .and_then(|()| p.ensure_accumulate(ctx, accumulate));
         match more {
             Ok(()) => Ok(p),
             Err(e) => {
@@ -208,6 +205,9 @@ impl Pipelines {
         self.ensure_uv(ctx, key.seams, key.tsm_format)?;
         if key.with_display {
             self.ensure_display(ctx, key.target_format)?;
+        }
+        if let Some(a) = key.accumulate {
+            self.ensure_accumulate(ctx, a)?;
         }
         self.ensure_final(ctx, key.final_format(), key.final_variant)
     }
@@ -255,6 +255,19 @@ impl Pipelines {
         Ok(())
     }
 
+    /// Build the accumulation's pipelines for `key` unless they exist.
+    pub fn ensure_accumulate(
+        &mut self,
+        ctx: &Context,
+        key: AccumulateKey,
+    ) -> Result<(), HarnessError> {
+        if !self.accumulate.iter().any(|p| p.key == key) {
+            let pipelines = AccumulatePipelines::new(ctx, key)?;
+            self.accumulate.push(pipelines);
+        }
+        Ok(())
+    }
+
     /// Build the display pass's pipeline for a `format` target unless it exists.
     pub fn ensure_display(
         &mut self,
@@ -284,14 +297,17 @@ impl Pipelines {
         };
         let final_key = (key.final_format(), key.final_variant);
         let final_ = self.final_.iter().find(|(k, _)| *k == final_key)?;
+        let accumulate = match key.accumulate {
+            Some(a) => Some(self.accumulate.iter().find(|p| p.key == a)?),
+            None => None,
+        };
         Some(FramePipelines {
             shadow: &shadow.1,
             irradiance: &uv.irradiance,
             tsm_format: key.tsm_format,
             blur: &self.blur,
             blur_tiled: &self.blur_tiled,
-            blur_acc: &self.blur_acc,
-            accumulate: &self.accumulate,
+            accumulate,
             gutter_tiles: &self.gutter_tiles,
             dilate: &self.dilate,
             final_: &final_.1,
@@ -300,10 +316,13 @@ impl Pipelines {
     }
 
     pub fn destroy(self, ctx: &Context) {
-        for blur in [self.blur, self.blur_tiled, self.blur_acc] {
+        for blur in [self.blur, self.blur_tiled] {
             blur.destroy(ctx);
         }
-        for p in [self.accumulate, self.gutter_tiles, self.dilate] {
+        for acc in self.accumulate {
+            acc.destroy(ctx);
+        }
+        for p in [self.gutter_tiles, self.dilate] {
             ctx.destroy_pipeline(p);
         }
         for uv in self.uv {
