@@ -79,11 +79,25 @@ layout(push_constant) uniform Push {
 #define ACC_IMAGE acc
 #define ACC_WEIGHT push.acc_weight
 #define ACC_GAUSSIAN push.acc_gaussian
-#define ACC_CONSTANT_ID 1   // after FIXED_TAPS
+#define ACC_CONSTANT_ID 1   // after BLUR_KERNELS
 #include "accumulate.glsl"
 #endif
 
 const float SEVEN_TAP[4] = SEVEN_TAP_WEIGHTS;
+
+// Specialization constant (skin_shaders::interface::BlurKernels): which kernels the pipeline's passes
+// may need, so that the others are compiled out. llvmpipe runs both sides of a branch, and a loop as
+// long as its longest lane (issue 12, BENCHMARKS.md):
+// - BLUR_KERNELS_FIXED: no dense kernel (BLUR_DENSE unset), so every texel's kernel is the fine or the
+//   seven-tap one, summed in a loop of seven taps of fixed length with constant indices (fixed_kernel;
+//   main() here and in blur_tiled.glsl). The general loop (choose_kernel's dense paths,
+//   kernel_weight's table lookup and exp per tap) made the chain's passes 1.4x-1.6x slower.
+// - BLUR_KERNELS_DENSE: the general loop, but no texel's dense kernel reaches past
+//   BLUR_MAX_DENSE_TAPS (3.5 sigma <= 24 texels), so the wide one's exact_step (six iterations over
+//   its 24 taps) is compiled out: it cost the head scan's first step about 25 ms a pass of 145.
+// - BLUR_KERNELS_ALL: every kernel.
+layout(constant_id = 0) const uint BLUR_KERNELS = BLUR_KERNELS_ALL;
+#define FIXED_TAPS (BLUR_KERNELS == BLUR_KERNELS_FIXED)
 
 // Taps at k h texels for k = -n..n; weight SEVEN_TAP[|k|], or e^(-a k^2).
 struct Kernel {
@@ -198,24 +212,21 @@ Kernel choose_kernel(float sigma, bool dense, float phase) {
     }
     if (sigma < 1.0) return Kernel(2, 1.0, fine_a(sigma), false);
     float reach = 3.5 * sigma;
-    if (dense && reach <= float(BLUR_MAX_DENSE_TAPS)) {
+    // Without the wide kernel (BLUR_KERNELS_DENSE) the renderer has bounded 3.5 sigma by
+    // BLUR_MAX_DENSE_TAPS at every texel; were that bound wrong, a texel would take more whole-texel
+    // taps, its variance still exact. n is not clamped: with a bound on its trip count the loops
+    // below are unrolled to it and every lane runs all of it (blur1 145 -> 168 ms on lavapipe).
+    bool all = BLUR_KERNELS == BLUR_KERNELS_ALL;
+    if (dense && (reach <= float(BLUR_MAX_DENSE_TAPS) || !all)) {
         int n = int(ceil(reach));
         return Kernel(n, 1.0, dense_a(n, sigma), false);
     }
-    if (!dense) return Kernel(3, seven_tap_step(sigma, 0.0), 0.0, true);
+    if (!dense || !all) return Kernel(3, seven_tap_step(sigma, 0.0), 0.0, true);
     float h0 = reach / float(BLUR_MAX_DENSE_TAPS);
     Kernel K = Kernel(BLUR_MAX_DENSE_TAPS, h0, 0.5 * h0 * h0 / (sigma * sigma), false);
     K.h = exact_step(K, sigma, 0.0);
     return K;
 }
-
-// Specialization constant (skin_shaders::interface::BLUR_FIXED_TAPS): the pass has no dense kernel
-// (BLUR_DENSE unset), so every texel's kernel is the fine or the seven-tap one, summed in a loop of
-// seven taps of fixed length with constant indices (fixed_kernel; main() here and in blur_tiled.glsl).
-// llvmpipe runs both sides of a branch, and a loop as long as its longest lane: the general loop
-// (choose_kernel's dense paths, kernel_weight's table lookup and exp per tap) made the chain's passes
-// 1.4x-1.6x slower on lavapipe (issue 12, BENCHMARKS.md).
-layout(constant_id = 0) const bool FIXED_TAPS = false;
 
 // choose_kernel for a pass without dense kernels, as seven taps k = -3..3 at k h texels with weights
 // w[|k|] (w.x the centre's): the seven-tap kernel's own, or the fine kernel's 1, q, q^4 and 0 at +-3

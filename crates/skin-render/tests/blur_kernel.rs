@@ -22,7 +22,7 @@ const LINE: u32 = 48;
 
 /// Blurs a one-texel-wide vertical line at x = LINE along U with `sigma` texels and `flags`;
 /// returns (weight sum, variance in texel^2) of the response along row 4. `specialization`:
-/// the pipeline's constants (`[]`, or [`si::BLUR_FIXED_TAPS`] for the fixed-length tap loop).
+/// the pipeline's constants (`[]`, or a [`si::BlurKernels`]'s).
 fn line_response(ctx: &Context, sigma: f32, flags: u32, specialization: &[u32]) -> (f64, f64) {
     let pipeline = harness::specialized_compute_pipeline(ctx, &si::BLUR, specialization)
         .expect("blur pipeline");
@@ -101,15 +101,20 @@ fn every_kernel_adds_exactly_sigma_squared() {
     let ctx = test_context("blur_kernel");
     let mut worst = 0.0f64;
     let mut failures = Vec::new();
-    // "fixed": the pipeline the chain runs its passes without dense kernels on (blur_pass.glsl
-    // FIXED_TAPS), the fine and seven-tap kernels in a loop of seven taps.
-    let paths: [(u32, &[u32], &str); 3] = [
-        (0, &[], "7-tap"),
-        (si::BLUR_DENSE, &[], "dense"),
-        (0, &si::BLUR_FIXED_TAPS, "fixed"),
+    // "fixed": the pipeline the chain runs its passes without dense kernels on (BlurKernels::Fixed:
+    // the fine and seven-tap kernels in a loop of seven taps); "narrow": the dense kernels without
+    // the wide one (BlurKernels::Dense), up to 24 / 3.5 = 6.9 texels.
+    let fixed = si::BlurKernels::Fixed.constants();
+    let narrow = si::BlurKernels::Dense.constants();
+    let every: &[f32] = &[0.3, 0.5, 0.7, 1.0, 1.5, 2.5, 4.0, 8.0];
+    let paths: [(u32, &[u32], &str, &[f32]); 4] = [
+        (0, &[], "7-tap", every),
+        (si::BLUR_DENSE, &[], "dense", every),
+        (0, &fixed, "fixed", every),
+        (si::BLUR_DENSE, &narrow, "narrow", &every[..7]),
     ];
-    for (flags, specialization, path) in paths {
-        for sigma in [0.3f32, 0.5, 0.7, 1.0, 1.5, 2.5, 4.0, 8.0] {
+    for (flags, specialization, path, sigmas) in paths {
+        for &sigma in sigmas {
             let (sum, var) = line_response(&ctx, sigma, flags, specialization);
             let want = (sigma * sigma) as f64;
             let rel = var / want - 1.0;

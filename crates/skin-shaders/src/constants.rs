@@ -16,6 +16,28 @@ pub const BLUR_COVERAGE: u32 = 2;
 /// GLSL: `BLUR_DENSE`.
 pub const BLUR_DENSE: u32 = 4;
 
+/// Which kernels a blur pipeline may need: its `constant_id = 0`, `BLUR_KERNELS`
+/// (`blur_pass.glsl`, which says what each compiles out). GLSL: `BLUR_KERNELS_ALL`, `_DENSE`,
+/// `_FIXED`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BlurKernels {
+    /// Every kernel, the wide dense one included (a first step whose sigma may pass
+    /// `BLUR_MAX_DENSE_TAPS` / 3.5 texels).
+    All = 0,
+    /// The dense kernels up to `BLUR_MAX_DENSE_TAPS` taps a side, not the wide one.
+    Dense = 1,
+    /// No dense kernel (`BLUR_DENSE` unset): the fine and seven-tap kernels in a loop of fixed
+    /// length.
+    Fixed = 2,
+}
+
+impl BlurKernels {
+    /// The pipeline's specialization constants (`constant_id = 0`).
+    pub fn constants(self) -> [u32; 1] {
+        [self as u32]
+    }
+}
+
 /// Most taps on either side of the centre in the dense kernel. GLSL: `BLUR_MAX_DENSE_TAPS`.
 pub const BLUR_MAX_DENSE_TAPS: u32 = 24;
 
@@ -180,6 +202,15 @@ pub fn glsl_defines() -> Vec<(&'static str, String)> {
         ("BLUR_COVERAGE", format!("{BLUR_COVERAGE}u")),
         ("BLUR_DENSE", format!("{BLUR_DENSE}u")),
         ("BLUR_MAX_DENSE_TAPS", format!("{BLUR_MAX_DENSE_TAPS}")),
+        ("BLUR_KERNELS_ALL", format!("{}u", BlurKernels::All as u32)),
+        (
+            "BLUR_KERNELS_DENSE",
+            format!("{}u", BlurKernels::Dense as u32),
+        ),
+        (
+            "BLUR_KERNELS_FIXED",
+            format!("{}u", BlurKernels::Fixed as u32),
+        ),
         ("BLUR_TILE", format!("{BLUR_TILE}")),
         ("BLUR_TILE_TEXELS", format!("{BLUR_TILE_TEXELS}")),
         ("GUTTER_TILE", format!("{GUTTER_TILE}")),

@@ -102,11 +102,9 @@ pub const BLUR_CHAIN: Program = Program {
     bindings: &CHAIN,
     push_constant_bytes: std::mem::size_of::<BlurPush>() as u32,
 };
-/// The blur programs' (`BLUR`, `BLUR_CHAIN`, `BLUR_CHAIN_TILED`, `BLUR_CHAIN_ACC`) specialization constant
-/// `constant_id = 0`, `FIXED_TAPS` (`blur_pass.glsl`): 1 for a pipeline that only runs passes
-/// without [`BLUR_DENSE`], whose kernels (the fine and the seven-tap ones) it sums in a loop of
-/// fixed length; 0 (the default) for any pass.
-pub const BLUR_FIXED_TAPS: [u32; 1] = [1];
+/// The blur programs' (`BLUR`, `BLUR_CHAIN`, `BLUR_CHAIN_TILED`, `BLUR_CHAIN_ACC`) specialization
+/// constant `constant_id = 0`: which kernels the pipeline's passes may need.
+pub use crate::constants::BlurKernels;
 /// The same pass with its taps read from a workgroup-shared tile (`blur_chain_tiled.comp`): one
 /// workgroup per [`BLUR_TILE`] output texels along the pass's direction.
 pub const BLUR_CHAIN_TILED: Program = Program {
@@ -331,11 +329,11 @@ impl AccumulateVariant {
         [self.init, self.full, self.tsm].map(u32::from)
     }
 
-    /// `blur_chain_acc.comp`'s: the blur's `FIXED_TAPS` ([`BLUR_FIXED_TAPS`]; `constant_id` 0),
-    /// then these (1 to 3).
-    pub fn with_blur_taps(self, fixed: bool) -> [u32; 4] {
+    /// `blur_chain_acc.comp`'s: the blur's [`BlurKernels`] (`constant_id` 0), then these (1
+    /// to 3).
+    pub fn with_blur_kernels(self, kernels: BlurKernels) -> [u32; 4] {
         let [init, full, tsm] = self.constants();
-        [u32::from(fixed), init, full, tsm]
+        [kernels as u32, init, full, tsm]
     }
 }
 

@@ -35,7 +35,7 @@ use skin_graph::{
 use skin_shaders::interface::{self as si, AccumulatePush, AccumulateVariant, Pod};
 use skin_vk::{Context, Pipeline};
 
-use super::blur_chain::{self, BlurPipelines};
+use super::blur_chain::{self, BlurPipelines, BLUR_KERNELS};
 use super::{FrameInputs, RGBA32F};
 use crate::harness::{self, Descriptor, HarnessError};
 
@@ -54,7 +54,7 @@ pub(crate) struct AccumulateKey {
 
 /// The accumulation's pipelines for one [`AccumulateKey`]: `accumulate.comp` for every share
 /// (first or not, chain texture at full resolution or not) and, when folded,
-/// `blur_chain_acc.comp` for the first share and the others (each with the blur's two
+/// `blur_chain_acc.comp` for the first share and the others (each with the blur's three
 /// [`BlurPipelines`]; a folded share's chain texture is always at full resolution).
 pub(crate) struct AccumulatePipelines {
     pub key: AccumulateKey,
@@ -79,9 +79,9 @@ impl AccumulatePipelines {
             }
             if key.folded {
                 for init in [false, true] {
-                    for fixed in [false, true] {
+                    for kernels in BLUR_KERNELS {
                         let v = variant(init, true);
-                        made.push(blur_chain::accumulate_pipeline(ctx, v, fixed)?);
+                        made.push(blur_chain::accumulate_pipeline(ctx, v, kernels)?);
                     }
                 }
             }
@@ -96,12 +96,9 @@ impl AccumulatePipelines {
         let mut made = made.into_iter();
         let mut next = || made.next().expect("built above");
         let passes = [next(), next(), next(), next()];
-        let folded = key.folded.then(|| {
-            [false, true].map(|_| BlurPipelines {
-                general: next(),
-                fixed: next(),
-            })
-        });
+        let folded = key
+            .folded
+            .then(|| [false, true].map(|_| BlurPipelines::from_built(&mut next)));
         Ok(AccumulatePipelines {
             key,
             passes,

@@ -32,67 +32,77 @@
 //! not folded.
 
 use skin_graph::{Handle, Image as GraphImage, ImageInfo, ImageRead, ImageWrite, RenderGraph};
-use skin_shaders::interface::{self as si, AccumulateVariant, BlurAccumulatePush, BlurPush, Pod};
+use skin_shaders::interface::{
+    self as si, AccumulateVariant, BlurAccumulatePush, BlurKernels, BlurPush, Pod,
+};
 use skin_vk::{Context, Pipeline};
 
 use super::accumulate::{Accumulator, Share};
 use super::{FrameInputs, RGBA16F};
 use crate::harness::{self, Descriptor, HarnessError};
 
-/// `blur_chain.comp`'s pipeline: with `fixed`, for passes without dense kernels
-/// ([`si::BLUR_FIXED_TAPS`]).
-pub(crate) fn pipeline(ctx: &Context, fixed: bool) -> Result<Pipeline, HarnessError> {
-    harness::specialized_compute_pipeline(ctx, &si::BLUR_CHAIN, taps(fixed))
+/// `blur_chain.comp`'s pipeline for passes that need at most `kernels`.
+pub(crate) fn pipeline(ctx: &Context, kernels: BlurKernels) -> Result<Pipeline, HarnessError> {
+    harness::specialized_compute_pipeline(ctx, &si::BLUR_CHAIN, &kernels.constants())
 }
 
-/// `blur_chain_acc.comp`'s pipeline for one share `variant`: with `fixed`, for passes without
-/// dense kernels.
+/// `blur_chain_tiled.comp`'s pipeline for passes that need at most `kernels`.
+pub(crate) fn tiled_pipeline(
+    ctx: &Context,
+    kernels: BlurKernels,
+) -> Result<Pipeline, HarnessError> {
+    harness::specialized_compute_pipeline(ctx, &si::BLUR_CHAIN_TILED, &kernels.constants())
+}
+
+/// `blur_chain_acc.comp`'s pipeline for one share `variant` and passes that need at most
+/// `kernels`.
 pub(crate) fn accumulate_pipeline(
     ctx: &Context,
     variant: AccumulateVariant,
-    fixed: bool,
+    kernels: BlurKernels,
 ) -> Result<Pipeline, HarnessError> {
-    let constants = variant.with_blur_taps(fixed);
+    let constants = variant.with_blur_kernels(kernels);
     harness::specialized_compute_pipeline(ctx, &si::BLUR_CHAIN_ACC, &constants)
 }
 
-fn taps(fixed: bool) -> &'static [u32] {
-    if fixed {
-        &si::BLUR_FIXED_TAPS
-    } else {
-        &[]
-    }
-}
+/// The kernels of [`BlurPipelines`], in the order its pipelines are built.
+pub(crate) const BLUR_KERNELS: [BlurKernels; 3] =
+    [BlurKernels::All, BlurKernels::Dense, BlurKernels::Fixed];
 
-/// A blur program's two pipelines: `fixed` ([`si::BLUR_FIXED_TAPS`]: the fine and seven-tap
-/// kernels in a loop of fixed length) for the passes without [`si::BLUR_DENSE`], which are all
-/// but the chain's first step unless its texels may reach a sigma of one texel
-/// ([`first_step_dense`]), and `general` for any pass. On lavapipe a pass on `general` takes
-/// 1.4x-1.6x as long as on `fixed` (BENCHMARKS.md, issue 12).
+/// A blur program's pipelines, one per [`BlurKernels`] (`blur_pass.glsl` compiles out the
+/// kernels a pipeline's passes cannot need): `fixed` (the fine and seven-tap kernels in a loop
+/// of fixed length) for the passes without [`si::BLUR_DENSE`], which are all but the chain's
+/// first step unless its texels may reach a sigma of one texel, `dense` for a first step whose
+/// dense kernels all fit in `BLUR_MAX_DENSE_TAPS` taps a side, `all` for any pass
+/// ([`first_step_kernels`]). On lavapipe a pass on `all` takes 1.4x-1.6x as long as on `fixed`
+/// (BENCHMARKS.md, issue 12).
 pub(crate) struct BlurPipelines {
-    pub general: Pipeline,
+    pub all: Pipeline,
+    pub dense: Pipeline,
     pub fixed: Pipeline,
 }
 
 impl BlurPipelines {
-    /// The pipeline for a pass with these [`BlurPush::flags`].
-    pub fn for_flags(&self, flags: u32) -> &Pipeline {
-        if flags & si::BLUR_DENSE != 0 {
-            &self.general
-        } else {
-            &self.fixed
+    /// From pipelines built in [`BLUR_KERNELS`] order.
+    pub fn from_built(mut next: impl FnMut() -> Pipeline) -> BlurPipelines {
+        let (all, dense, fixed) = (next(), next(), next());
+        BlurPipelines { all, dense, fixed }
+    }
+
+    /// The pipeline for passes that need at most `kernels`.
+    pub fn get(&self, kernels: BlurKernels) -> &Pipeline {
+        match kernels {
+            BlurKernels::All => &self.all,
+            BlurKernels::Dense => &self.dense,
+            BlurKernels::Fixed => &self.fixed,
         }
     }
 
     pub fn destroy(self, ctx: &Context) {
-        ctx.destroy_pipeline(self.general);
-        ctx.destroy_pipeline(self.fixed);
+        for p in [self.all, self.dense, self.fixed] {
+            ctx.destroy_pipeline(p);
+        }
     }
-}
-
-/// `blur_chain_tiled.comp`'s pipeline: with `fixed`, for passes without dense kernels.
-pub(crate) fn tiled_pipeline(ctx: &Context, fixed: bool) -> Result<Pipeline, HarnessError> {
-    harness::specialized_compute_pipeline(ctx, &si::BLUR_CHAIN_TILED, taps(fixed))
 }
 
 /// How the chain runs this frame.
@@ -141,22 +151,29 @@ pub(crate) fn texture_sizes(s: &Settings<'_>) -> Vec<u32> {
     sizes
 }
 
-/// Whether the first step (the unblurred irradiance's, `n` texels) may take a dense kernel at
-/// some texel, which `choose_kernel` (`blur_pass.glsl`) does only where its sigma is at least a
-/// texel and the step does not halve. No texel's stretch exceeds the mesh's largest density (the
-/// chain only averages the rendered stretch; 0.1 % covers its RGBA16F rounding), so below that the
-/// step's kernels are the fine ones and it runs on the fixed-taps pipeline too
-/// ([`BlurPipelines`]).
-fn first_step_dense(s: &Settings<'_>, sizes: &[u32]) -> bool {
+/// The kernels the first step (the unblurred irradiance's, `n` texels) may need at some texel.
+/// `choose_kernel` (`blur_pass.glsl`) takes a dense kernel only where the step's sigma is at
+/// least a texel and the step does not halve, and the wide one only where 3.5 sigma passes
+/// `BLUR_MAX_DENSE_TAPS`. No texel's stretch exceeds the mesh's largest density (the chain only
+/// averages the rendered stretch; 0.1 % covers its RGBA16F rounding), so that density bounds
+/// sigma at every texel: below one texel the step runs on the fixed-taps pipeline and without
+/// its dense flag, below 24 / 3.5 texels on the one without the wide kernel ([`BlurPipelines`]).
+fn first_step_kernels(s: &Settings<'_>, sizes: &[u32]) -> BlurKernels {
     let (Some(a), Some(b)) = (s.gaussians.first(), s.gaussians.get(1)) else {
-        return false;
+        return BlurKernels::Fixed;
     };
     let densest = match s.stretch {
         true => s.max_texels_per_mm.max(s.mean_texels_per_mm),
         false => s.mean_texels_per_mm,
     };
     let sigma_texels = (b.0 - a.0).max(0.0).sqrt() * densest * 1.001;
-    sizes[1] == sizes[0] && sigma_texels >= 1.0
+    if sizes[1] != sizes[0] || sigma_texels < 1.0 {
+        BlurKernels::Fixed
+    } else if 3.5 * sigma_texels <= skin_shaders::constants::BLUR_MAX_DENSE_TAPS as f32 {
+        BlurKernels::Dense
+    } else {
+        BlurKernels::All
+    }
 }
 
 /// What the chain produced.
@@ -207,7 +224,7 @@ fn blur_pass<'r>(
     name: String,
     src: Pair,
     dst: &mut Pair,
-    push: BlurPush,
+    (push, kernels): (BlurPush, BlurKernels),
     fold: Option<(&mut Accumulator<'_, 'r>, usize)>,
 ) {
     // A folded share: its sum image is created (first share) before the pass is declared, and
@@ -257,7 +274,7 @@ fn blur_pass<'r>(
                 weight: share.push.weight,
             };
             let bytes = Some(push.as_bytes());
-            let pipeline = pipelines.for_flags(push.blur.flags);
+            let pipeline = pipelines.get(kernels);
             harness::record_compute(pc, pipeline, &descriptors, bytes, (w, h), 8);
             return;
         }
@@ -270,10 +287,10 @@ fn blur_pass<'r>(
                 (w, h)
             };
             let groups = (along.div_ceil(si::BLUR_TILE), lines);
-            let pipeline = f.pipelines.blur_tiled.for_flags(push.flags);
+            let pipeline = f.pipelines.blur_tiled.get(kernels);
             harness::record_compute_groups(pc, pipeline, &descriptors, bytes, groups);
         } else {
-            let pipeline = f.pipelines.blur.for_flags(push.flags);
+            let pipeline = f.pipelines.blur.get(kernels);
             harness::record_compute(pc, pipeline, &descriptors, bytes, (w, h), 8);
         }
     });
@@ -305,7 +322,7 @@ pub(crate) fn declare<'r>(
     mut acc: Option<&mut Accumulator<'_, 'r>>,
 ) -> BlurChain {
     let sizes = texture_sizes(s);
-    let first_dense = first_step_dense(s, &sizes);
+    let first_kernels = first_step_kernels(s, &sizes);
     let steps = s.gaussians.len().saturating_sub(1);
     // Texture i's share goes into step i + 1's U pass (output sizes[i + 1] x sizes[i]).
     let can_fold = acc.as_ref().is_some_and(|a| a.pipelines.folded.is_some());
@@ -340,20 +357,26 @@ pub(crate) fn declare<'r>(
     made(rg, &mut acc, 0, irradiance, stretch);
     for i in 0..steps {
         // The first step reads the unblurred irradiance, sharp at the texel level (BLUR_DENSE).
-        let dense = if i == 0 && first_dense {
-            si::BLUR_DENSE
-        } else {
-            0
+        let kernels = match i {
+            0 => first_kernels,
+            _ => BlurKernels::Fixed,
+        };
+        let dense = match kernels {
+            BlurKernels::Fixed => 0,
+            _ => si::BLUR_DENSE,
         };
         let k = i + 1;
         let (n_in, n_out) = (sizes[i], sizes[k]);
         // The mean density in the input's texels along the pass's direction: n_in for both (the
         // U pass reads n_in x n_in, the V pass its n_out x n_in output).
-        let push = |d| BlurPush {
-            direction: axis(d),
-            sigma_mm: sigma(i),
-            texels_per_mm: s.mean_texels_per_mm * n_in as f32 / s.n as f32,
-            flags: use_stretch | coverage | dense,
+        let push = |d| {
+            let push = BlurPush {
+                direction: axis(d),
+                sigma_mm: sigma(i),
+                texels_per_mm: s.mean_texels_per_mm * n_in as f32 / s.n as f32,
+                flags: use_stretch | coverage | dense,
+            };
+            (push, kernels)
         };
         let (tmp_size, out_size) = ((n_out, n_in), (n_out, n_out));
         let mut tmp = new_pair(
@@ -434,24 +457,26 @@ mod tests {
 
     /// d'Eon's first step, sqrt(0.0484 - 0.0064) = 0.205 mm, at most 2 x 4 texels/mm: 1.64 texels,
     /// dense kernels possible; at most 2 x 2: 0.82 texels, only fine ones; where the step halves
-    /// (16 texels/mm with reduced_blur), the seven taps whatever its width.
+    /// (16 texels/mm with reduced_blur), the seven taps whatever its width; the wide dense kernel
+    /// only past 24 / 3.5 = 6.86 texels.
     #[test]
-    fn the_first_step_is_dense_only_where_a_texel_may_reach_sigma_one() {
-        let dense = |tpm, reduced| {
+    fn the_first_steps_kernels_follow_the_largest_texel_density() {
+        let kernels = |tpm, reduced| {
             let s = settings(1024, tpm, reduced);
-            first_step_dense(&s, &texture_sizes(&s))
+            first_step_kernels(&s, &texture_sizes(&s))
         };
-        assert!(dense(4.0, false));
-        assert!(!dense(2.0, false));
-        assert!(!dense(16.0, true));
+        assert_eq!(kernels(4.0, false), BlurKernels::Dense);
+        assert_eq!(kernels(2.0, false), BlurKernels::Fixed);
+        assert_eq!(kernels(16.0, true), BlurKernels::Fixed);
+        // At most 2 x 17: 0.205 mm x 34 = 6.97 texels, 3.5 sigma = 24.4 > 24 taps: the wide one.
+        assert_eq!(kernels(17.0, false), BlurKernels::All);
+        assert_eq!(kernels(16.0, false), BlurKernels::Dense);
         let off = Settings {
             stretch: false,
             ..settings(1024, 4.0, false)
         };
-        assert!(
-            !first_step_dense(&off, &texture_sizes(&off)),
-            "the mean: 0.82 texels"
-        );
+        let kernels = first_step_kernels(&off, &texture_sizes(&off));
+        assert_eq!(kernels, BlurKernels::Fixed, "the mean: 0.82 texels");
     }
 
     /// An odd side cannot halve exactly (each output texel would not sit between two input

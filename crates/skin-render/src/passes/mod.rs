@@ -33,7 +33,7 @@ pub mod seams;
 pub(crate) mod shadow;
 
 use accumulate::{AccumulateKey, AccumulatePipelines};
-use blur_chain::BlurPipelines;
+use blur_chain::{BlurPipelines, BLUR_KERNELS};
 use skin_shaders::interface::FinalVariant;
 use skin_vk::{vk, Buffer, Context, Pipeline};
 
@@ -157,27 +157,24 @@ impl Pipelines {
         tsm_format: vk::Format,
         accumulate: AccumulateKey,
     ) -> Result<Pipelines, HarnessError> {
-        let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 6] = [
-            // Each blur program's general and fixed-taps pipelines (BlurPipelines).
-            &|| blur_chain::pipeline(ctx, false),
-            &|| blur_chain::pipeline(ctx, true),
-            &|| blur_chain::tiled_pipeline(ctx, false),
-            &|| blur_chain::tiled_pipeline(ctx, true),
+        let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 8] = [
+            // Each blur program's pipelines in blur_chain::BLUR_KERNELS order (BlurPipelines).
+            &|| blur_chain::pipeline(ctx, BLUR_KERNELS[0]),
+            &|| blur_chain::pipeline(ctx, BLUR_KERNELS[1]),
+            &|| blur_chain::pipeline(ctx, BLUR_KERNELS[2]),
+            &|| blur_chain::tiled_pipeline(ctx, BLUR_KERNELS[0]),
+            &|| blur_chain::tiled_pipeline(ctx, BLUR_KERNELS[1]),
+            &|| blur_chain::tiled_pipeline(ctx, BLUR_KERNELS[2]),
             &|| seams::gutter_tiles_pipeline(ctx),
             &|| seams::pipeline(ctx),
         ];
-        let [blur, blur_fixed, tiled, tiled_fixed, gutter_tiles, dilate] =
+        let [b0, b1, b2, t0, t1, t2, gutter_tiles, dilate] =
             harness::create_all(ctx, makers, Context::destroy_pipeline)?;
+        let (mut blur, mut tiled) = ([b0, b1, b2].into_iter(), [t0, t1, t2].into_iter());
         let mut p = Pipelines {
             shadow: Vec::new(),
-            blur: BlurPipelines {
-                general: blur,
-                fixed: blur_fixed,
-            },
-            blur_tiled: BlurPipelines {
-                general: tiled,
-                fixed: tiled_fixed,
-            },
+            blur: BlurPipelines::from_built(|| blur.next().expect("three built")),
+            blur_tiled: BlurPipelines::from_built(|| tiled.next().expect("three built")),
             accumulate: Vec::new(),
             gutter_tiles,
             dilate,
