@@ -24,6 +24,8 @@ layout(set = 0, binding = 12) uniform sampler2D shadow_visibility; // component 
 layout(constant_id = 0) const bool ACCUMULATED = true;
 // true: the specular's shadows from `shadow_visibility` (binding 8 unused); false: PCF here.
 layout(constant_id = 1) const bool TEXTURE_SHADOWS = true;
+// The frame's light count (frame.counts.x), so that the specular's loops have a fixed length.
+layout(constant_id = 2) const int LIGHTS = MAX_LIGHTS;
 
 layout(location = 0) in vec3 world_pos;
 layout(location = 1) in vec3 world_normal;
@@ -90,7 +92,7 @@ void main() {
         // shadow-map code at all.
         if (TEXTURE_SHADOWS) {
             vec4 visibility = texture(shadow_visibility, tex);
-            for (int i = 0; i < int(frame.counts.x); ++i) {
+            for (int i = 0; i < LIGHTS; ++i) {
                 Light l = frame.lights[i];
                 vec3 to_light;
                 vec3 e = light_irradiance(l, world_pos, to_light);
@@ -98,7 +100,7 @@ void main() {
                 radiance += e * (rho_s * s * visibility[i]);
             }
         } else {
-            for (int i = 0; i < int(frame.counts.x); ++i) {
+            for (int i = 0; i < LIGHTS; ++i) {
                 Light l = frame.lights[i];
                 vec3 to_light;
                 vec3 e = light_irradiance(l, world_pos, to_light);

@@ -18,6 +18,10 @@ layout(set = 0, binding = 3) uniform sampler2D normal_map;
 layout(set = 0, binding = 4) uniform sampler2D specular_map;
 layout(set = 0, binding = 5) uniform sampler2D rho_dt_table;
 
+// The frame's light count (frame.counts.x) as a specialization constant, so that the loop over the
+// lights has a fixed length (skin-render passes/irradiance.rs; issue 12).
+layout(constant_id = 0) const int LIGHTS = MAX_LIGHTS;
+
 layout(location = 0) in vec3 world_pos;
 layout(location = 1) in vec3 world_normal;
 layout(location = 2) in vec4 world_tangent;
@@ -45,7 +49,7 @@ void main() {
     float facing = 0.0;
     // RGBA8 UNORM (MAX_LIGHTS = 4): a 9-tap PCF value k / 9 is stored to within 1/510.
     vec4 visibility = vec4(1.0);
-    for (int i = 0; i < int(frame.counts.x); ++i) {
+    for (int i = 0; i < LIGHTS; ++i) {
         Light l = frame.lights[i];
         vec3 to_light;
         vec3 e = light_irradiance(l, world_pos, to_light);

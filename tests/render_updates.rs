@@ -258,7 +258,8 @@ fn structural_changes_render_like_a_fresh_renderer_and_rebuild_only_what_changed
     expected.material = green;
     check(&mut r, &expected, "a new albedo");
 
-    // Back to the first state: the first image, and only the seams-off and TSM-off pipelines are extra.
+    // Back to the first state: the first image, and only the one-light, seams-off and TSM-off pipelines
+    // are extra.
     r.set_lights(&s.lights).expect("lights");
     r.set_toggles(RenderToggles {
         tsm: true,
@@ -277,17 +278,18 @@ fn structural_changes_render_like_a_fresh_renderer_and_rebuild_only_what_changed
         "live objects: {objects} after the first frames, {} now",
         ctx.live_object_count()
     );
-    // The seams-off irradiance pipeline (which also writes the stretch map), with its layout and
-    // set layout; the TSM-off accumulation's four pipelines (one per share variant, each with its
-    // layout and set layout: skin-render passes/accumulate.rs, AccumulatePipelines); and in each
-    // of the 2 slots' transient pools the seams-off frame's shadow visibility, image and view:
-    // without the dilation, which fills it in place as a storage image, its usage differs from
-    // the seams-on frames' (skin-render passes/seams.rs), so it is an image of its own until the
-    // pool evicts it.
+    // Each pipeline with its layout and set layout (3 objects): the one-light irradiance and
+    // final pipelines (the light count is a specialization constant of both: skin-render
+    // passes/irradiance.rs, FinalVariant::lights), the seams-off irradiance pipeline (which also
+    // writes the stretch map; one light), the TSM-off accumulation's four (one per share variant:
+    // passes/accumulate.rs, AccumulatePipelines); and in each of the 2 slots' transient pools the
+    // seams-off frame's shadow visibility, image and view: without the dilation, which fills it
+    // in place as a storage image, its usage differs from the seams-on frames' (passes/seams.rs),
+    // so it is an image of its own until the pool evicts it.
     assert_eq!(
         extra,
-        3 + 4 * 3 + 2 * 2,
-        "objects beyond the seams-off and TSM-off pipeline variants"
+        3 * 3 + 4 * 3 + 2 * 2,
+        "objects beyond the one-light, seams-off and TSM-off pipeline variants"
     );
     r.destroy(&ctx);
     ctx.finish().expect("validation messages or leaks");

@@ -352,7 +352,14 @@ impl Renderer {
             tsm: scene.render.tsm,
             folded: false,
         };
-        let pipelines = Pipelines::new(ctx, scene.render.seams, device_tsm.0, accumulate)?;
+        let final_variant = crate::passes::default_final(scene.lights.len());
+        let pipelines = Pipelines::new(
+            ctx,
+            scene.render.seams,
+            device_tsm.0,
+            final_variant,
+            accumulate,
+        )?;
         let sampler = |name: &str, filter| SamplerDesc {
             name: name.into(),
             filter,
@@ -1047,6 +1054,7 @@ impl Renderer {
         FinalVariant {
             accumulated: self.accumulate,
             texture_shadows: self.texture_shadows,
+            lights: self.state.scene.lights.len() as u32,
         }
     }
 

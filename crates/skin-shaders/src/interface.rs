@@ -365,12 +365,20 @@ pub struct FinalVariant {
     /// pass's shadow visibility in texture space (binding 12); false: the 3x3 PCF of each light's
     /// shadow map (binding 8) per pixel.
     pub texture_shadows: bool,
+    /// `constant_id = 2`, `LIGHTS`: the frame's light count (at most [`MAX_LIGHTS`]), so that the
+    /// specular's loop over the lights has a fixed length: with the count from the uniform block
+    /// the pass took 1.5x as long on lavapipe (issue 12).
+    pub lights: u32,
 }
 
 impl FinalVariant {
     /// The constants in `constant_id` order.
-    pub fn constants(self) -> [u32; 2] {
-        [u32::from(self.accumulated), u32::from(self.texture_shadows)]
+    pub fn constants(self) -> [u32; 3] {
+        [
+            u32::from(self.accumulated),
+            u32::from(self.texture_shadows),
+            self.lights,
+        ]
     }
 }
 

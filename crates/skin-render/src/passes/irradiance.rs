@@ -24,15 +24,20 @@ use super::{uv_targets, FrameInputs, RGBA16F, VISIBILITY};
 use crate::harness::{self, Descriptor, HarnessError};
 
 /// The pass's pipeline, its TSM term rendered in `tsm_format`.
+/// The pass's pipeline for `seams` (conservative raster), a TSM term in `tsm_format` and
+/// `lights` lights (`irradiance.frag`'s `LIGHTS`: a loop of fixed length over them; with the count
+/// from the uniform block the pass took 1.46x as long on lavapipe, issue 12).
 pub(crate) fn pipeline(
     ctx: &Context,
     seams: bool,
     tsm_format: vk::Format,
+    lights: u32,
 ) -> Result<Pipeline, HarnessError> {
+    let targets = uv_targets(&[RGBA16F, RGBA16F, tsm_format, VISIBILITY], seams);
     harness::graphics_pipeline(
         ctx,
         &si::IRRADIANCE,
-        &uv_targets(&[RGBA16F, RGBA16F, tsm_format, VISIBILITY], seams),
+        &targets.with_specialization(&[lights]),
     )
 }
 

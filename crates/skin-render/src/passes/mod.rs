@@ -67,21 +67,25 @@ pub(crate) fn camera_targets(formats: &[vk::Format]) -> GraphicsTargets {
     GraphicsTargets::color(formats).with_depth(DEPTH)
 }
 
-/// The texture-space raster pipelines (the irradiance pass) for one conservative-raster setting
-/// and TSM term format.
+/// The texture-space raster pipelines (the irradiance pass) for one conservative-raster setting,
+/// TSM term format and light count.
 pub(crate) struct UvPipelines {
     pub seams: bool,
     pub tsm_format: vk::Format,
+    pub lights: u32,
     pub irradiance: Pipeline,
 }
 
-/// The final pass's variant a new renderer draws with: the sum accumulated during the chain and
-/// the specular's shadows from texture space (`Renderer::set_accumulated_final`,
-/// `Renderer::set_texture_space_shadows`).
-const DEFAULT_FINAL: FinalVariant = FinalVariant {
-    accumulated: true,
-    texture_shadows: true,
-};
+/// The final pass's variant a new renderer draws with for `lights` lights: the sum accumulated
+/// during the chain and the specular's shadows from texture space
+/// (`Renderer::set_accumulated_final`, `Renderer::set_texture_space_shadows`).
+pub(crate) fn default_final(lights: usize) -> FinalVariant {
+    FinalVariant {
+        accumulated: true,
+        texture_shadows: true,
+        lights: lights as u32,
+    }
+}
 
 /// What selects a frame's pipelines: the seams setting (conservative raster), the TSM term's
 /// format, the target's colour format, whether a display pass draws into the target (the final
@@ -149,12 +153,14 @@ pub(crate) struct FramePipelines<'r> {
 }
 
 impl Pipelines {
-    /// The pipelines for `seams`, a TSM term in `tsm_format`, an RGBA16F target and the
-    /// accumulation of `accumulate`; on failure destroys those already built.
+    /// The pipelines for `seams`, a TSM term in `tsm_format`, an RGBA16F target drawn by the
+    /// final pass's `final_variant` and the accumulation of `accumulate`; on failure destroys
+    /// those already built.
     pub fn new(
         ctx: &Context,
         seams: bool,
         tsm_format: vk::Format,
+        final_variant: FinalVariant,
         accumulate: AccumulateKey,
     ) -> Result<Pipelines, HarnessError> {
         let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 8] = [
@@ -184,8 +190,8 @@ impl Pipelines {
             screen: Default::default(),
         };
         let more = p
-            .ensure_uv(ctx, seams, tsm_format)
-            .and_then(|()| p.ensure_final(ctx, RGBA16F, DEFAULT_FINAL))
+            .ensure_uv(ctx, seams, tsm_format, final_variant.lights)
+            .and_then(|()| p.ensure_final(ctx, RGBA16F, final_variant))
             .and_then(|()| p.ensure_accumulate(ctx, accumulate));
         match more {
             Ok(()) => Ok(p),
@@ -199,7 +205,7 @@ impl Pipelines {
     /// Build what a frame of `key` needs unless it exists: the shadow map and irradiance
     /// pipelines, the display pass's with a display, the final pass's.
     pub fn ensure_for(&mut self, ctx: &Context, key: &PipelineKey) -> Result<(), HarnessError> {
-        self.ensure_uv(ctx, key.seams, key.tsm_format)?;
+        self.ensure_uv(ctx, key.seams, key.tsm_format, key.final_variant.lights)?;
         if key.with_display {
             self.ensure_display(ctx, key.target_format)?;
         }
@@ -209,33 +215,35 @@ impl Pipelines {
         self.ensure_final(ctx, key.final_format(), key.final_variant)
     }
 
-    /// Build the shadow map pipeline for `tsm_format` and the irradiance pipeline for `seams`
-    /// and `tsm_format` unless they exist.
+    /// Build the shadow map pipeline for `tsm_format` and the irradiance pipeline for `seams`,
+    /// `tsm_format` and `lights` lights unless they exist.
     pub fn ensure_uv(
         &mut self,
         ctx: &Context,
         seams: bool,
         tsm_format: vk::Format,
+        lights: u32,
     ) -> Result<(), HarnessError> {
         if !self.shadow.iter().any(|(f, _)| *f == tsm_format) {
             let shadow = shadow::pipeline(ctx, tsm_format)?;
             self.shadow.push((tsm_format, shadow));
         }
-        if self.uv_for(seams, tsm_format).is_none() {
-            let irradiance = irradiance::pipeline(ctx, seams, tsm_format)?;
+        if self.uv_for(seams, tsm_format, lights).is_none() {
+            let irradiance = irradiance::pipeline(ctx, seams, tsm_format, lights)?;
             self.uv.push(UvPipelines {
                 seams,
                 tsm_format,
+                lights,
                 irradiance,
             });
         }
         Ok(())
     }
 
-    fn uv_for(&self, seams: bool, tsm_format: vk::Format) -> Option<&UvPipelines> {
+    fn uv_for(&self, seams: bool, tsm_format: vk::Format, lights: u32) -> Option<&UvPipelines> {
         self.uv
             .iter()
-            .find(|p| p.seams == seams && p.tsm_format == tsm_format)
+            .find(|p| p.seams == seams && p.tsm_format == tsm_format && p.lights == lights)
     }
 
     /// Build the final pass's pipeline for a `format` target and `variant` unless it exists.
@@ -280,7 +288,7 @@ impl Pipelines {
 
     /// The pipelines of a frame of `key`, `None` unless [`Pipelines::ensure_for`] made them.
     pub fn for_frame(&self, key: &PipelineKey) -> Option<FramePipelines<'_>> {
-        let uv = self.uv_for(key.seams, key.tsm_format)?;
+        let uv = self.uv_for(key.seams, key.tsm_format, key.final_variant.lights)?;
         let shadow = self.shadow.iter().find(|(f, _)| *f == key.tsm_format)?;
         let display = match key.with_display {
             true => Some(
