@@ -1351,7 +1351,6 @@ fn declare_frame<'r>(
         pipelines,
         n,
         gaussians: &state.material.gaussians,
-        tsm: r.tsm,
         stretch0: lit.stretch,
         tsm_term: lit.tsm_term,
         accumulated: None,

@@ -123,14 +123,13 @@ impl AccumulatePipelines {
 
 /// The accumulation of one frame: what every `accumulate{i}` pass reads besides its chain texture.
 pub(crate) struct Accumulator<'a, 'r> {
-    /// The frame's pipelines for it.
+    /// The frame's pipelines for it; their key says whether TSM is on (the light through thin
+    /// regions added).
     pub pipelines: &'r AccumulatePipelines,
     /// Texels per side of the accumulation image (the irradiance's).
     pub n: u32,
     /// `(variance mm², weights)` of each Gaussian, as the final pass would weigh them.
     pub gaussians: &'a [(f32, [f32; 3])],
-    /// Translucent shadow maps on: add the light through thin regions.
-    pub tsm: bool,
     /// The rendered stretch map (texels per mm), read by the first pass for the distance.
     pub stretch0: Handle<GraphImage>,
     /// The irradiance pass's TSM term.
@@ -152,6 +151,11 @@ pub(crate) struct Share {
 }
 
 impl<'r> Accumulator<'_, 'r> {
+    /// Translucent shadow maps on: each share adds the light through thin regions.
+    fn tsm(&self) -> bool {
+        self.pipelines.key.tsm
+    }
+
     /// Gaussian i's share: the sum's image (created at the first share) and its push constants.
     pub fn begin(&mut self, rg: &mut RenderGraph<'_>, i: usize) -> Share {
         let init = self.accumulated.is_none();
@@ -164,7 +168,7 @@ impl<'r> Accumulator<'_, 'r> {
         Share {
             acc,
             init,
-            term: self.tsm.then_some(self.tsm_term),
+            term: self.tsm().then_some(self.tsm_term),
             push: AccumulatePush {
                 weight: [w[0], w[1], w[2], variance],
                 gaussian: i as u32,
@@ -191,7 +195,7 @@ impl<'r> Accumulator<'_, 'r> {
     /// Whether a U pass reading chain texture i's `stretch` may carry the first share
     /// (`blur_chain_acc.comp` reads the rendered stretch as that pass's own stretch binding).
     pub fn foldable_first(&self, stretch: Handle<GraphImage>) -> bool {
-        self.accumulated.is_some() || !self.tsm || stretch == self.stretch0
+        self.accumulated.is_some() || !self.tsm() || stretch == self.stretch0
     }
 
     /// The pass `accumulate{i}`: Gaussian i's share from chain texture `blurred` (`full`: at
@@ -210,7 +214,7 @@ impl<'r> Accumulator<'_, 'r> {
         let mut share = self.begin(rg, i);
         // What the shader does not read is bound to an image the pass reads anyway (every binding
         // must hold a valid descriptor), so that the pass keeps nothing else alive.
-        let stretch0 = (share.init && self.tsm).then_some(self.stretch0);
+        let stretch0 = (share.init && self.tsm()).then_some(self.stretch0);
 
         let mut pass = rg.add_pass(format!("accumulate{i}"));
         pass.read(&blurred, ImageRead::SampledCompute)

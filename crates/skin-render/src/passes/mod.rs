@@ -89,7 +89,8 @@ pub(crate) fn default_final(lights: usize) -> FinalVariant {
 
 /// What selects a frame's pipelines: the seams setting (conservative raster), the TSM term's
 /// format, the target's colour format, whether a display pass draws into the target (the final
-/// pass then renders RGBA16F), and the final pass's variant.
+/// pass then renders RGBA16F), the final pass's variant (whose light count also selects the
+/// irradiance pipeline) and the accumulation's key.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct PipelineKey {
     pub seams: bool,
