@@ -27,6 +27,13 @@ skipped=$(grep -cE '^SKIPPED: ' "$log" || true)
 if [ $# -eq 0 ]; then
   if "$here/check-build-cache.sh"; then passed=$((passed + 1)); else failed=$((failed + 1)); status=1; fi
 fi
+# The failing tests' own output again, last: CI keeps only the log's tail, and cargo prints it
+# in the middle, among the passing binaries' output.
+if [ "$failed" -gt 0 ]; then
+  echo
+  echo "the failing tests' output (cargo's failures: sections, again):"
+  awk '/^failures:$/ { keep = 1 } /^test result:/ { keep = 0 } keep' "$log"
+fi
 echo
 echo "tests: $passed passed, $failed failed, $skipped skipped"
 exit "$status"

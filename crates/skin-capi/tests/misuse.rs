@@ -1463,7 +1463,7 @@ fn submit_honours_timeline_wait_and_signal_values() {
     };
     submit(0, 1, 2);
     // The frame is blocked on value 1, so value 2 does not come within 200 ms (ample for a
-    // 32 x 32 frame on lavapipe, which signals 2 well inside it once value 1 is set below).
+    // 32 x 32 frame on lavapipe, which signals 2 in about 0.1 s once value 1 is set below).
     assert_eq!(wait_host(2, 200_000_000), Err(vk::Result::TIMEOUT));
     assert_eq!(
         counter(),
@@ -1479,9 +1479,25 @@ fn submit_honours_timeline_wait_and_signal_values() {
         )
     }
     .unwrap();
-    wait_host(2, 10_000_000_000).expect("frame 0 signals value 2 once value 1 is signalled");
-    assert_eq!(counter(), 2);
+    // The waits below are bounded (a lost wake-up fails the test rather than hanging CI) but far
+    // above the 0.1 s they take: a loaded CI machine once failed this test without its message
+    // reaching the log, so each failure now names the step, the time it waited and the counter.
+    let awaited = |value: u64, step: &str| {
+        let start = std::time::Instant::now();
+        let result = wait_host(value, 120_000_000_000);
+        let waited = start.elapsed();
+        assert_eq!(
+            result,
+            Ok(()),
+            "{step}: value {value} did not come within {waited:?} (counter {})",
+            counter()
+        );
+        println!("{step}: value {value} came {waited:?} after the host started waiting");
+    };
+    awaited(2, "frame 0, once the host signalled value 1");
+    assert_eq!(counter(), 2, "frame 0 signals exactly the value asked for");
     submit(1, 2, 5);
+    awaited(5, "frame 1, whose wait value 2 was already reached");
     // SAFETY: live handles.
     unsafe {
         expect_ok(skin_renderer_wait_submitted(r));
