@@ -1462,9 +1462,12 @@ fn submit_honours_timeline_wait_and_signal_values() {
         expect_ok(unsafe { skin_renderer_submit(r, &t, frame, &info, &mut out) });
     };
     submit(0, 1, 2);
-    // The frame is blocked on value 1, so value 2 does not come within 200 ms (ample for a
-    // 32 x 32 frame on lavapipe, which signals 2 in about 0.1 s once value 1 is set below).
-    assert_eq!(wait_host(2, 200_000_000), Err(vk::Result::TIMEOUT));
+    // The frame is blocked on value 1, so 200 ms later (ample for a 32 x 32 frame on lavapipe,
+    // which signals 2 in about 0.1 s once value 1 is set below) the counter still reads 0. A sleep,
+    // not a host wait that times out: the validation layer (1.3.239) records a host wait before
+    // the driver returns and keeps a timed-out one in its timeline, and its host-side timeline
+    // tracking had races of its own until 2024 (Vulkan-ValidationLayers #4968, #8519).
+    std::thread::sleep(std::time::Duration::from_millis(200));
     assert_eq!(
         counter(),
         0,
