@@ -15,6 +15,10 @@ layout(set = 0, binding = 5) uniform sampler2D beckmann_table;
 layout(set = 0, binding = 6) uniform sampler2D rho_dt_table;
 layout(set = 0, binding = 7) uniform sampler2D tsm[MAX_LIGHTS];
 
+// The frame's light count (frame.counts.x) as a specialization constant, so that the loop over the
+// lights has a fixed length (skin-render passes/screen.rs; as irradiance.frag, issue 12).
+layout(constant_id = 0) const int LIGHTS = MAX_LIGHTS;
+
 layout(location = 0) in vec3 world_pos;
 layout(location = 1) in vec3 world_normal;
 layout(location = 2) in vec4 world_tangent;
@@ -36,7 +40,7 @@ void main() {
         // argument): the profile's Rd already counts only the light that left.
         float exit_mean = max(1.0 - rho_s * frame.environment.w, 1e-3);
         radiance *= rho_dt(rho_dt_table, dot(n, v), m, rho_s) / exit_mean;
-        for (int i = 0; i < int(frame.counts.x); ++i) {
+        for (int i = 0; i < LIGHTS; ++i) {
             Light l = frame.lights[i];
             vec3 to_light;
             vec3 e = light_irradiance(l, world_pos, to_light);

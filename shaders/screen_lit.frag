@@ -24,6 +24,10 @@ layout(location = 1) out float out_depth;    // view depth, mm (0 where no skin 
 
 layout(set = 0, binding = 7) uniform sampler2D transmission; // row i: Gaussian i's weight over t = d / (d + d0)
 
+// The frame's light count (frame.counts.x) as a specialization constant, so that the loop over the
+// lights has a fixed length (skin-render passes/screen.rs; as irradiance.frag, issue 12).
+layout(constant_id = 0) const int LIGHTS = MAX_LIGHTS;
+
 // Fraction of the light entering one side of a region of thickness d that leaves the other, per channel,
 // with the texture-space path's thin-region model (skin_render::transmission, read as final.frag reads
 // it): T(d) = sum_i w_i(d), the slab law of the material's T(r; d) for a physical material, the
@@ -49,7 +53,7 @@ void main() {
 
     vec3 irradiance = vec3(0.0);
     vec3 through = vec3(0.0);   // sum over lights of E_in T(d)
-    for (int i = 0; i < int(frame.counts.x); ++i) {
+    for (int i = 0; i < LIGHTS; ++i) {
         Light l = frame.lights[i];
         vec3 to_light;
         vec3 e = light_irradiance(l, world_pos, to_light);

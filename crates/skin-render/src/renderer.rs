@@ -1127,8 +1127,9 @@ impl Renderer {
             target.check_device_support(ctx)?;
             pipelines.ensure_for(ctx, &key)?;
         }
+        let lights = self.state.scene.lights.len() as u32;
         if screen {
-            pipelines.screen.ensure(ctx, target.format)?;
+            pipelines.screen.ensure(ctx, target.format, lights)?;
         }
         if self.raster_floor
             && !self
@@ -1193,7 +1194,7 @@ impl Renderer {
             .raster_floor_pipelines
             .iter()
             .find(|(f, _)| self.raster_floor && *f == target.format);
-        match res.pipelines.screen.for_frame(target.format) {
+        match res.pipelines.screen.for_frame(target.format, lights) {
             _ if raster_floor.is_some() => {
                 let (_, pipeline) = raster_floor.expect("checked");
                 crate::bench::declare_raster_floor(

@@ -25,12 +25,15 @@ use skin_vk::Image;
 /// Format of the view-depth image (mm, 0 where no skin was drawn).
 pub(crate) const SCREEN_DEPTH: vk::Format = vk::Format::R32_SFLOAT;
 
-/// The screen method's pipelines, built when a frame first uses the method (lit and blur once,
-/// the final pass once per target format) and kept.
+/// The screen method's pipelines, built when a frame first uses the method and kept: the blur once,
+/// the lit pass per light count, the final pass per target format and light count. The light count
+/// is both shaders' `LIGHTS` specialization constant, so that their loops over the lights have a
+/// fixed length (as the irradiance and final passes of texture space, issue 12).
 #[derive(Default)]
 pub(crate) struct ScreenPipelines {
-    lit_blur: Option<[Pipeline; 2]>,
-    final_: Vec<(vk::Format, Pipeline)>,
+    blur: Option<Pipeline>,
+    lit: Vec<(u32, Pipeline)>,
+    final_: Vec<((vk::Format, u32), Pipeline)>,
 }
 
 /// The pipelines of one screen frame.
@@ -41,41 +44,53 @@ pub(crate) struct ScreenFramePipelines<'r> {
     pub final_: &'r Pipeline,
 }
 
+/// The pipeline kept under `key`, if any.
+fn find<K: PartialEq>(list: &[(K, Pipeline)], key: K) -> Option<&Pipeline> {
+    list.iter().find(|(k, _)| *k == key).map(|(_, p)| p)
+}
+
 impl ScreenPipelines {
-    /// Build what a frame into a `format` target needs, unless it exists.
-    pub fn ensure(&mut self, ctx: &Context, format: vk::Format) -> Result<(), HarnessError> {
-        if self.lit_blur.is_none() {
-            let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 2] = [
-                &|| {
-                    harness::graphics_pipeline(
-                        ctx,
-                        &si::SCREEN_LIT,
-                        &camera_targets(&[super::RGBA16F, SCREEN_DEPTH]),
-                    )
-                },
-                &|| harness::compute_pipeline(ctx, &si::SCREEN_BLUR),
-            ];
-            self.lit_blur = Some(harness::create_all(ctx, makers, Context::destroy_pipeline)?);
+    /// Build what a frame with `lights` lights into a `format` target needs, unless it exists.
+    pub fn ensure(
+        &mut self,
+        ctx: &Context,
+        format: vk::Format,
+        lights: u32,
+    ) -> Result<(), HarnessError> {
+        if self.blur.is_none() {
+            self.blur = Some(harness::compute_pipeline(ctx, &si::SCREEN_BLUR)?);
         }
-        if !self.final_.iter().any(|(f, _)| *f == format) {
-            let p = harness::graphics_pipeline(ctx, &si::SCREEN_FINAL, &camera_targets(&[format]))?;
-            self.final_.push((format, p));
+        if find(&self.lit, lights).is_none() {
+            let targets = camera_targets(&[super::RGBA16F, SCREEN_DEPTH]);
+            let p = harness::graphics_pipeline(
+                ctx,
+                &si::SCREEN_LIT,
+                &targets.with_specialization(&[lights]),
+            )?;
+            self.lit.push((lights, p));
+        }
+        if find(&self.final_, (format, lights)).is_none() {
+            let targets = camera_targets(&[format]).with_specialization(&[lights]);
+            let p = harness::graphics_pipeline(ctx, &si::SCREEN_FINAL, &targets)?;
+            self.final_.push(((format, lights), p));
         }
         Ok(())
     }
 
-    /// The pipelines for a `format` target, `None` unless [`ScreenPipelines::ensure`] made them.
-    pub fn for_frame(&self, format: vk::Format) -> Option<ScreenFramePipelines<'_>> {
-        let [lit, blur] = self.lit_blur.as_ref()?;
-        let final_ = &self.final_.iter().find(|(f, _)| *f == format)?.1;
-        Some(ScreenFramePipelines { lit, blur, final_ })
+    /// The pipelines for `lights` lights and a `format` target, `None` unless
+    /// [`ScreenPipelines::ensure`] made them.
+    pub fn for_frame(&self, format: vk::Format, lights: u32) -> Option<ScreenFramePipelines<'_>> {
+        Some(ScreenFramePipelines {
+            lit: find(&self.lit, lights)?,
+            blur: self.blur.as_ref()?,
+            final_: find(&self.final_, (format, lights))?,
+        })
     }
 
     pub fn destroy(self, ctx: &Context) {
-        for p in self.lit_blur.into_iter().flatten() {
-            ctx.destroy_pipeline(p);
-        }
-        for (_, p) in self.final_ {
+        let lit = self.lit.into_iter().map(|(_, p)| p);
+        let final_ = self.final_.into_iter().map(|(_, p)| p);
+        for p in self.blur.into_iter().chain(lit).chain(final_) {
             ctx.destroy_pipeline(p);
         }
     }
