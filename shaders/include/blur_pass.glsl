@@ -302,6 +302,15 @@ vec4 chain_stretch(vec2 t) {
 #endif
 }
 
+// chain_stretch at the output texel's own uv, already fetched as `centre`.
+vec4 chain_centre(vec4 centre) {
+#ifdef BLUR_CHAIN
+    return centre;
+#else
+    return vec4(0.0);
+#endif
+}
+
 void main() {
     ivec2 size = imageSize(dst);
     ivec2 in_size = textureSize(src, 0);
@@ -312,9 +321,11 @@ void main() {
     vec2 scale = vec2(size) / vec2(in_size);
     float phase = dot(scale, push.direction) < 1.0 ? 0.5 : 0.0;
 
+    // The stretch texel here, which the chain's centre tap (k = 0, at uv itself) also reads.
+    vec4 centre = texture(stretch, uv);
     float tpm = push.texels_per_mm;
     if ((push.flags & BLUR_USE_STRETCH) != 0u) {
-        float s = dot(texture(stretch, uv).xy, push.direction);
+        float s = dot(centre.xy, push.direction);
         if (s > 0.0) tpm = s;   // empty stretch texel: fall back to the mean
     }
     bool coverage = (push.flags & BLUR_COVERAGE) != 0u;
@@ -323,9 +334,11 @@ void main() {
         float h;
         vec4 w = fixed_kernel(push.sigma_mm * tpm, phase, h);
         vec2 step_uv = push.direction * h / vec2(in_size);
+        // Unrolled (a fixed trip count), so k == 0 is known per tap: the centre tap reuses the
+        // texel fetched above, 14 fetches a texel instead of 15 (same sums, same order).
         for (int k = -3; k <= 3; ++k) {
             vec2 t = uv + float(k) * step_uv;
-            add_tap(a, w[abs(k)], coverage, texture(src, t), chain_stretch(t));
+            add_tap(a, w[abs(k)], coverage, texture(src, t), k == 0 ? chain_centre(centre) : chain_stretch(t));
         }
     } else {
         Kernel K = choose_kernel(push.sigma_mm * tpm, (push.flags & BLUR_DENSE) != 0u, phase);
