@@ -362,9 +362,15 @@ fn to_image(w: u32, h: u32, data: &[f32]) -> RgbaImage {
     }
 }
 
-/// A fresh, empty folder under the system temp dir for files a test writes.
+/// A fresh, empty folder under the system temp dir for files a test writes, its own per call:
+/// tests of one binary run in parallel, and several call the same helper (render_screen.rs's three
+/// edge tests share `edge_dir`), so a folder named by the tag and process alone was emptied by one
+/// test while another read its files ("edge.png does not exist", once in CI).
 pub fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("skin-tests-{tag}-{}", std::process::id()));
+    static CALLS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let name = format!("skin-tests-{tag}-{}-{call}", std::process::id());
+    let dir = std::env::temp_dir().join(name);
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("create temp dir");
     dir
