@@ -383,6 +383,28 @@ pub fn write_png(path: &Path, w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 3]) {
         .unwrap_or_else(|e| panic!("write {}: {e}", path.display()));
 }
 
+/// A failed image comparison's pictures, in a new folder named by `tag`: `reference.png`,
+/// `test.png` (both gamma 2.2) and `difference_x50.png` (the absolute RGB difference times 50).
+pub fn write_comparison_pngs(tag: &str, test: &RgbaImage, reference: &RgbaImage) {
+    let dir = temp_dir(tag);
+    let (w, h) = (reference.width as u32, reference.height as u32);
+    let byte = |v: f32| (v.clamp(0.0, 1.0).powf(1.0 / 2.2) * 255.0) as u8;
+    let px = |img: &RgbaImage, x: u32, y: u32| img.get(x as usize, y as usize);
+    let rgb = |c: [f32; 4]| [byte(c[0]), byte(c[1]), byte(c[2])];
+    write_png(&dir.join("reference.png"), w, h, |x, y| {
+        rgb(px(reference, x, y))
+    });
+    write_png(&dir.join("test.png"), w, h, |x, y| rgb(px(test, x, y)));
+    write_png(&dir.join("difference_x50.png"), w, h, |x, y| {
+        let (a, b) = (px(test, x, y), px(reference, x, y));
+        [0, 1, 2].map(|c| byte(50.0 * (a[c] - b[c]).abs()))
+    });
+    eprintln!(
+        "{tag}: reference, test and difference written to {}",
+        dir.display()
+    );
+}
+
 /// The point where the camera ray through the centre of pixel (px, py) meets the plane z = 0.
 /// Vulkan NDC: y = -1 is the top row; [`Camera::proj`] flips y so that the top row shows +up.
 pub fn pixel_on_plane_z0(cam: &Camera, px: usize, py: usize) -> Option<Vec3> {

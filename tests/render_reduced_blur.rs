@@ -21,9 +21,8 @@
 //! 0.0154 %; before the accumulation 0.0364 % and 0.0123 %.
 //! On failure the reference, the test and their difference (x50) are written as PNGs.
 
-use skin_render::cpu_reference::RgbaImage;
 use skin_render::Scene;
-use skin_tests::{final_image, relative_rms, render, temp_dir, write_png, Rendered};
+use skin_tests::{final_image, relative_rms, render, write_comparison_pngs, Rendered};
 
 const N: u32 = 1024;
 
@@ -49,26 +48,6 @@ fn chain_sizes(r: &Rendered) -> Vec<u32> {
         .collect();
     sizes.sort();
     sizes.into_iter().map(|(_, w)| w).collect()
-}
-
-fn write_failure_images(tag: &str, test: &RgbaImage, reference: &RgbaImage) {
-    let dir = temp_dir(tag);
-    let (w, h) = (reference.width as u32, reference.height as u32);
-    let byte = |v: f32| (v.clamp(0.0, 1.0).powf(1.0 / 2.2) * 255.0) as u8;
-    let px = |img: &RgbaImage, x: u32, y: u32| img.get(x as usize, y as usize);
-    let rgb = |c: [f32; 4]| [byte(c[0]), byte(c[1]), byte(c[2])];
-    write_png(&dir.join("reference.png"), w, h, |x, y| {
-        rgb(px(reference, x, y))
-    });
-    write_png(&dir.join("test.png"), w, h, |x, y| rgb(px(test, x, y)));
-    write_png(&dir.join("difference_x50.png"), w, h, |x, y| {
-        let (a, b) = (px(test, x, y), px(reference, x, y));
-        [0, 1, 2].map(|c| byte(50.0 * (a[c] - b[c]).abs()))
-    });
-    eprintln!(
-        "{tag}: reference, test and difference written to {}",
-        dir.display()
-    );
 }
 
 fn check(specular: bool, bound: f64) {
@@ -106,7 +85,7 @@ fn check(specular: bool, bound: f64) {
     );
     assert!(pixels > 20_000, "only {pixels} pixels of the head in view");
     if rel > bound {
-        write_failure_images(&format!("reduced_blur_{tag}"), &test, &reference);
+        write_comparison_pngs(&format!("reduced_blur_{tag}"), &test, &reference);
     }
     assert!(
         rel <= bound,

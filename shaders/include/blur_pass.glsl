@@ -34,6 +34,13 @@
 // artifacts"), so each Gaussian's light through the object uses the thickness averaged over that
 // Gaussian's own footprint.
 //
+// With BLUR_CHAIN_SPARSE as well (blur_chain_lean.comp: `[render] lean_chain` with TSM on, issue 12), a
+// pass on the fixed seven-tap loop reads the stretch-and-thickness texture at three of its seven taps,
+// k = 0 and k = +-m (m = 2, or 3 in a halving pass), weighted 1 - 2 w, w, w so that that kernel's
+// variance, the bilinear spread of each tap included, is exactly sigma^2 too (sparse_weight): the
+// stretch's and the thickness's variances still add along the chain, and a texel fetches 10 texels
+// instead of 14.
+//
 // With BLUR_ACCUMULATE (blur_chain_acc.comp, a U pass on the accumulation image's grid) the pass also adds
 // its input's share of the final pass's sum at its own texel (accumulate.glsl), bindings 4 to 6.
 //
@@ -253,29 +260,61 @@ struct Taps {
 #ifdef BLUR_CHAIN
     vec2 stretch_sum;
     float stretch_w, thickness_sum, thickness_w;
+    float chain_sum;      // the stretch-and-thickness kernel's weights (plain_sum's unless sparse)
 #endif
 };
 
 Taps no_taps() {
 #ifdef BLUR_CHAIN
-    return Taps(vec3(0.0), 0.0, 0.0, 0.0, vec2(0.0), 0.0, 0.0, 0.0);
+    return Taps(vec3(0.0), 0.0, 0.0, 0.0, vec2(0.0), 0.0, 0.0, 0.0, 0.0);
 #else
     return Taps(vec3(0.0), 0.0, 0.0, 0.0);
 #endif
 }
 
-void add_tap(inout Taps a, float g, bool coverage, vec4 s, vec4 st) {
+// The input image's share of tap k: weight g, the image's value s there.
+void add_image_tap(inout Taps a, float g, bool coverage, vec4 s) {
     float w = g * (coverage ? s.a : 1.0);
     a.sum += w * s.rgb;
     a.wsum += w;
     a.coverage_sum += g * s.a;
     a.plain_sum += g;
+}
+
+// The stretch-and-thickness texture's share of a tap: weight g, the image's value s and the
+// texture's st there (the stretch averaged over the islands, the thickness over its weight).
+void add_chain_tap(inout Taps a, float g, vec4 s, vec4 st) {
 #ifdef BLUR_CHAIN
     a.stretch_sum += (g * s.a) * st.xy;
     a.stretch_w += g * s.a;
     a.thickness_sum += (g * st.w) * st.z;
     a.thickness_w += g * st.w;
+    a.chain_sum += g;
 #endif
+}
+
+void add_tap(inout Taps a, float g, bool coverage, vec4 s, vec4 st) {
+    add_image_tap(a, g, coverage, s);
+    add_chain_tap(a, g, s, st);
+}
+
+// BLUR_CHAIN_SPARSE's outer taps, k = +-m: 2, or 3 in a halving pass (phase 0.5), where the seven taps'
+// variance can pass the quarter texel^2 that every tap between the two texels around the centre has
+// (h < 1/4) only through the taps at +-3 h.
+int sparse_outer(float phase) {
+    return phase > 0.0 ? 3 : 2;
+}
+
+// BLUR_CHAIN_SPARSE's weight w of the taps at k = +-m (h texels apart, centred `phase` past a texel
+// centre): (1 - 2 w) f0 + 2 w ((m h)^2 + fm) = sigma^2 with f0, fm the bilinear spreads f (1 - f) at
+// the centre and at phase + m h, so w = (sigma^2 - f0) / (2 ((m h)^2 + fm - f0)); 0 where sigma^2 is
+// below the centre's own spread (a halving pass's quarter texel^2, as the seven taps at h = 0).
+// The seven taps lie within +-m h but for the ones at +-3 h of a pass that does not halve, whose
+// weight is small enough that w stays below 1/2 (skin_shaders::constants::sparse_weight, tested).
+float sparse_weight(float sigma, float h, float phase) {
+    float x = float(sparse_outer(phase)) * h;
+    float f0 = bilinear_spread(phase), fm = bilinear_spread(phase + x);
+    return clamp((sigma * sigma - f0) / max(2.0 * (x * x + fm - f0), 1e-12), 0.0, 0.5);
 }
 
 // Alpha out = the blurred coverage (not the centre's): the next pass then weights by it, so U then V
@@ -288,7 +327,7 @@ void store_taps(ivec2 p, Taps a, vec2 scale) {
 #ifdef BLUR_CHAIN
     imageStore(stretch_dst, p, vec4(a.stretch_w > 0.0 ? scale * a.stretch_sum / a.stretch_w : vec2(0.0),
                                     a.thickness_w > 0.0 ? a.thickness_sum / a.thickness_w : 0.0,
-                                    a.thickness_w / a.plain_sum));
+                                    a.thickness_w / a.chain_sum));
 #endif
 }
 
@@ -332,8 +371,28 @@ void main() {
     Taps a = no_taps();
     if (FIXED_TAPS) {
         float h;
-        vec4 w = fixed_kernel(push.sigma_mm * tpm, phase, h);
+        float sigma = push.sigma_mm * tpm;
+        vec4 w = fixed_kernel(sigma, phase, h);
         vec2 step_uv = push.direction * h / vec2(in_size);
+#ifdef BLUR_CHAIN_SPARSE
+        // Straight-line, so that which taps also fetch the second texture is fixed when compiled.
+        float ws = sparse_weight(sigma, h, phase);
+        bool outer3 = sparse_outer(phase) == 3;
+        vec4 s_m3, s_m2, s_0, s_p2, s_p3;
+        add_image_tap(a, w.w, coverage, s_m3 = texture(src, uv - 3.0 * step_uv));
+        add_image_tap(a, w.z, coverage, s_m2 = texture(src, uv - 2.0 * step_uv));
+        add_image_tap(a, w.y, coverage, texture(src, uv - step_uv));
+        add_image_tap(a, w.x, coverage, s_0 = texture(src, uv));
+        add_image_tap(a, w.y, coverage, texture(src, uv + step_uv));
+        add_image_tap(a, w.z, coverage, s_p2 = texture(src, uv + 2.0 * step_uv));
+        add_image_tap(a, w.w, coverage, s_p3 = texture(src, uv + 3.0 * step_uv));
+        vec2 outer_uv = float(sparse_outer(phase)) * step_uv;
+        add_chain_tap(a, ws, outer3 ? s_m3 : s_m2, texture(stretch, uv - outer_uv));
+        add_chain_tap(a, 1.0 - 2.0 * ws, s_0, centre);
+        add_chain_tap(a, ws, outer3 ? s_p3 : s_p2, texture(stretch, uv + outer_uv));
+        store_taps(p, a, scale);
+        return;
+#endif
         // Unrolled (a fixed trip count), so k == 0 is known per tap: the centre tap reuses the
         // texel fetched above, 14 fetches a texel instead of 15 (same sums, same order).
         for (int k = -3; k <= 3; ++k) {

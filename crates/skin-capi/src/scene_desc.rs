@@ -699,5 +699,6 @@ pub(crate) fn settings(
         seams: boolean(func, field(arg, "seams"), s.seams)?,
         specular: boolean(func, field(arg, "specular"), s.specular)?,
         reduced_blur: base.reduced_blur,
+        lean_chain: base.lean_chain,
     })
 }

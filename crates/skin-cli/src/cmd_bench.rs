@@ -84,7 +84,7 @@ pub struct Args {
     /// Instead of the table: two variants of the scene's render settings, rendered interleaved
     /// (A, B, B, A, ...) at the first row with the fullest configuration, and their ratio B / A per
     /// pair with its spread. Each is `key=value[,key=value...]` (keys tsm, stretch, seams,
-    /// specular, reduced_blur: on/off; irradiance_size, shadow_size: texels; aliasing: on/off, the
+    /// specular, reduced_blur, lean_chain: on/off; irradiance_size, shadow_size: texels; aliasing: on/off, the
     /// renderer's aliasing of the frame graph's transients; accumulate: on/off, the final pass's
     /// sum accumulated during the blur chain; tiled_blur: on/off, the blur chain's passes from
     /// workgroup-shared tiles, off by default; texture_shadows: on/off, the final pass's specular

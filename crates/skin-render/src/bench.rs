@@ -178,7 +178,7 @@ pub fn configure(
 
 /// One side of `skin bench --compare A B`: render settings changed on top of the benched scene,
 /// written `key=value[,key=value...]` (or `scene` for the scene as it is). Keys: the `[render]`
-/// switches `tsm`, `stretch`, `seams`, `specular`, `reduced_blur` (`on`/`off`/`true`/`false`),
+/// switches `tsm`, `stretch`, `seams`, `specular`, `reduced_blur`, `lean_chain` (`on`/`off`/`true`/`false`),
 /// sizes `irradiance_size`, `shadow_size` (texels), the renderer's `aliasing` of the frame
 /// graph's transients (`Renderer::set_transient_aliasing`; not a scene setting), its
 /// `accumulate` of the final pass's sum during the chain (`Renderer::set_accumulated_final`),
@@ -201,6 +201,7 @@ pub enum VariantKey {
     Seams,
     Specular,
     ReducedBlur,
+    LeanChain,
     IrradianceSize,
     ShadowSize,
     Aliasing,
@@ -211,12 +212,13 @@ pub enum VariantKey {
 }
 
 impl VariantKey {
-    const ALL: [(&'static str, VariantKey); 12] = [
+    const ALL: [(&'static str, VariantKey); 13] = [
         ("tsm", VariantKey::Tsm),
         ("stretch", VariantKey::Stretch),
         ("seams", VariantKey::Seams),
         ("specular", VariantKey::Specular),
         ("reduced_blur", VariantKey::ReducedBlur),
+        ("lean_chain", VariantKey::LeanChain),
         ("irradiance_size", VariantKey::IrradianceSize),
         ("shadow_size", VariantKey::ShadowSize),
         ("aliasing", VariantKey::Aliasing),
@@ -294,6 +296,7 @@ impl Variant {
                 VariantKey::Seams => r.seams = v != 0,
                 VariantKey::Specular => r.specular = v != 0,
                 VariantKey::ReducedBlur => r.reduced_blur = v != 0,
+                VariantKey::LeanChain => r.lean_chain = v != 0,
                 VariantKey::IrradianceSize => r.irradiance_size = v,
                 VariantKey::ShadowSize => r.shadow_size = v,
                 VariantKey::Aliasing

@@ -851,6 +851,7 @@ impl Renderer {
                 shadow_size: scene.render.shadow_size,
                 irradiance_size: scene.render.irradiance_size,
                 chain_sizes: blur_chain::texture_sizes(&chain_settings(&self.state)),
+                chain_stretch: blur_chain::stretch_sizes(&chain_settings(&self.state)),
                 tsm_format: self.tsm_format(),
                 screen: (scene.render.method == RenderMethod::Screen)
                     .then_some((scene.camera.width, scene.camera.height)),
@@ -1322,6 +1323,8 @@ fn chain_settings(state: &FrameState) -> blur_chain::Settings<'_> {
         mean_texels_per_mm: state.mean_texels_per_mm(),
         max_texels_per_mm: state.max_texels_per_mm(),
         reduced: r.reduced_blur,
+        lean: r.lean_chain,
+        tsm: r.tsm,
     }
 }
 

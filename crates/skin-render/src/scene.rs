@@ -19,7 +19,8 @@
 //!                          # normal_map, specular_map, rho_s, roughness, mix,
 //!                          # profile = "dipole" | "multipole" | "better-dipole" | "pbd" | "mc"
 //! [render]                 # method = "texture" | "screen" | "reference"; irradiance_size, shadow_size
-//!                          # (16..=8192), tsm, stretch, seams, specular, reduced_blur
+//!                          # (16..=8192), tsm, stretch, seams, specular, reduced_blur,
+//!                          # lean_chain
 //! [animation]              # optional: kind = "stretch" | "bend", amplitude, frames
 //! ```
 //!
@@ -295,6 +296,11 @@ pub struct RenderSettings {
     /// The wide Gaussians of the blur chain on reduced-resolution textures (n/2, n/4 where the
     /// Gaussian spans enough texels: `passes/blur_chain.rs`); off: every texture at n.
     pub reduced_blur: bool,
+    /// The lean blur chain (`passes/blur_chain.rs`, issue 12): with TSM off the irradiance
+    /// blurred alone, its taps spaced by the rendered stretch map; with TSM on the stretch and
+    /// the thickness blurred from three of each pass's seven taps; off: the chapter's chain, the
+    /// stretch and the thickness blurred along with the irradiance at every tap.
+    pub lean_chain: bool,
 }
 
 impl Default for RenderSettings {
@@ -308,6 +314,7 @@ impl Default for RenderSettings {
             seams: true,
             specular: true,
             reduced_blur: false,
+            lean_chain: false,
         }
     }
 }

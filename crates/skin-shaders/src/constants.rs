@@ -173,6 +173,32 @@ pub fn seven_tap_step(sigma: f32, phase: f32) -> f32 {
     j + t.max(piece[0])
 }
 
+/// blur_pass.glsl's `sparse_outer`: the index m of BLUR_CHAIN_SPARSE's outer taps, 2, or 3 in a
+/// halving pass (phase 0.5), where the seven taps' variance passes a quarter texel² (h < 1/4) only
+/// through their taps at +-3 h.
+pub fn sparse_outer(phase: f32) -> u32 {
+    if phase > 0.0 {
+        3
+    } else {
+        2
+    }
+}
+
+/// blur_pass.glsl's `sparse_weight` in f32: the weight w of the taps at k = +-m
+/// ([`sparse_outer`]; h texels apart, centred `phase` past a texel centre) at which the three
+/// taps 1 - 2 w, w, w at 0, +-m h have variance sigma^2, the bilinear spread f (1 - f) of each
+/// included (BLUR_CHAIN_SPARSE: the lean chain's stretch and thickness with TSM); 0 where
+/// sigma^2 is below the centre's own spread.
+pub fn sparse_weight(sigma: f32, h: f32, phase: f32) -> f32 {
+    let spread = |x: f32| {
+        let f = x - x.floor();
+        f * (1.0 - f)
+    };
+    let x = sparse_outer(phase) as f32 * h;
+    let (f0, fm) = (spread(phase), spread(phase + x));
+    ((sigma * sigma - f0) / (2.0 * (x * x + fm - f0)).max(1e-12)).clamp(0.0, 0.5)
+}
+
 /// One phase's pieces rounded to f32, as the GLSL gets them.
 fn seven_tap_step_pieces_f32(phase: f64) -> Vec<[f32; 3]> {
     let pieces = seven_tap_step_pieces(phase);

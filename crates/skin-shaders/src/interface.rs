@@ -102,7 +102,15 @@ pub const BLUR_CHAIN: Program = Program {
     bindings: &CHAIN,
     push_constant_bytes: std::mem::size_of::<BlurPush>() as u32,
 };
-/// The blur programs' (`BLUR`, `BLUR_CHAIN`, `BLUR_CHAIN_TILED`, `BLUR_CHAIN_ACC`) specialization
+/// The same pass reading the stretch-and-thickness texture at three of the seven taps on the fixed
+/// loop (`blur_chain_lean.comp`: `[render] lean_chain` with TSM on).
+pub const BLUR_CHAIN_LEAN: Program = Program {
+    name: "blur-chain-lean",
+    modules: &["blur_chain_lean.comp"],
+    bindings: &CHAIN,
+    push_constant_bytes: std::mem::size_of::<BlurPush>() as u32,
+};
+/// The blur programs' (`BLUR`, `BLUR_CHAIN`, `BLUR_CHAIN_LEAN`, `BLUR_CHAIN_TILED`, `BLUR_CHAIN_ACC`) specialization
 /// constant `constant_id = 0`: which kernels the pipeline's passes may need.
 pub use crate::constants::BlurKernels;
 /// The same pass with its taps read from a workgroup-shared tile (`blur_chain_tiled.comp`): one
@@ -246,6 +254,7 @@ pub const PROGRAMS: &[Program] = &[
     IRRADIANCE,
     BLUR,
     BLUR_CHAIN,
+    BLUR_CHAIN_LEAN,
     BLUR_CHAIN_TILED,
     BLUR_CHAIN_ACC,
     ACCUMULATE,

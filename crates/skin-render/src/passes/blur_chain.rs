@@ -27,9 +27,15 @@
 //! twice as long, so they are off by default.
 //!
 //! With the final sum accumulated ([`super::accumulate`]) and `Renderer::set_fold_accumulate`
-//! (the default), a U pass on the sum's grid whose input is chain texture i runs
+//! (off by default), a U pass on the sum's grid whose input is chain texture i runs
 //! `blur_chain_acc.comp` and adds texture i's share as well ([`declare`]); the tiled passes are
 //! not folded.
+//!
+//! With `[render] lean_chain` the passes fetch the stretch-and-thickness texture at fewer taps:
+//! with TSM off at none ([`declare_lean`]: the irradiance alone, its taps spaced by the rendered
+//! stretch map; 0.07 % RMS of the lit head from the chapter's chain, 0.73x its texture-space time
+//! on lavapipe), with TSM on at three of the seven on the fixed loop (`blur_chain_lean.comp`, the
+//! three weighted to the same variance sigma^2).
 
 use skin_graph::{Handle, Image as GraphImage, ImageInfo, ImageRead, ImageWrite, RenderGraph};
 use skin_shaders::interface::{
@@ -44,6 +50,21 @@ use crate::harness::{self, Descriptor, HarnessError};
 /// `blur_chain.comp`'s pipeline for passes that need at most `kernels`.
 pub(crate) fn pipeline(ctx: &Context, kernels: BlurKernels) -> Result<Pipeline, HarnessError> {
     harness::specialized_compute_pipeline(ctx, &si::BLUR_CHAIN, &kernels.constants())
+}
+
+/// `blur.comp`'s pipeline (the lean chain's passes without TSM, [`declare_lean`]) for passes
+/// that need at most `kernels`.
+pub(crate) fn lean_pipeline(ctx: &Context, kernels: BlurKernels) -> Result<Pipeline, HarnessError> {
+    harness::specialized_compute_pipeline(ctx, &si::BLUR, &kernels.constants())
+}
+
+/// `blur_chain_lean.comp`'s pipeline (the lean chain's passes with TSM: the stretch and the
+/// thickness from three of the seven taps) for passes that need at most `kernels`.
+pub(crate) fn sparse_pipeline(
+    ctx: &Context,
+    kernels: BlurKernels,
+) -> Result<Pipeline, HarnessError> {
+    harness::specialized_compute_pipeline(ctx, &si::BLUR_CHAIN_LEAN, &kernels.constants())
 }
 
 /// `blur_chain_tiled.comp`'s pipeline for passes that need at most `kernels`.
@@ -121,6 +142,12 @@ pub(crate) struct Settings<'a> {
     pub max_texels_per_mm: f32,
     /// The wide Gaussians on reduced-resolution textures ([`texture_sizes`]).
     pub reduced: bool,
+    /// The lean chain: with TSM off [`declare_lean`] (the irradiance blurred alone, its taps
+    /// spaced by the rendered stretch map), with TSM on the chapter's steps reading the
+    /// stretch-and-thickness texture at three of the seven taps (`blur_chain_lean.comp`).
+    pub lean: bool,
+    /// Translucent shadow maps on: the chain also blurs the thickness per Gaussian.
+    pub tsm: bool,
 }
 
 /// The most times the chain halves its resolution (n / 4 at the widest).
@@ -151,6 +178,17 @@ pub(crate) fn texture_sizes(s: &Settings<'_>) -> Vec<u32> {
     sizes
 }
 
+/// Whether the chain blurs the irradiance alone ([`declare_lean`]): lean, and TSM off.
+fn runs_lean(s: &Settings<'_>) -> bool {
+    s.lean && !s.tsm
+}
+
+/// The sides of the chain's stretch-and-thickness textures i >= 1 ([`BlurChain::stretch`])
+/// as `--dump-passes` writes them (`stretch{i}`): [`texture_sizes`], none for the lean chain.
+pub(crate) fn stretch_sizes(s: &Settings<'_>) -> Option<Vec<u32>> {
+    (!runs_lean(s)).then(|| texture_sizes(s))
+}
+
 /// The kernels the first step (the unblurred irradiance's, `n` texels) may need at some texel.
 /// `choose_kernel` (`blur_pass.glsl`) takes a dense kernel only where the step's sigma is at
 /// least a texel and the step does not halve, and the wide one only where 3.5 sigma passes
@@ -176,13 +214,26 @@ fn first_step_kernels(s: &Settings<'_>, sizes: &[u32]) -> BlurKernels {
     }
 }
 
+/// Step i's kernels and its `BLUR_DENSE` flag: the first step reads the unblurred irradiance,
+/// sharp at the texel level, on `first` ([`first_step_kernels`]); every later one on the fixed loop.
+fn step_kernels(i: usize, first: BlurKernels) -> (BlurKernels, u32) {
+    let kernels = if i == 0 { first } else { BlurKernels::Fixed };
+    let dense = match kernels {
+        BlurKernels::Fixed => 0,
+        _ => si::BLUR_DENSE,
+    };
+    (kernels, dense)
+}
+
 /// What the chain produced.
 pub(crate) struct BlurChain {
     /// Texture 0 (the irradiance) followed by one texture per Gaussian after the first.
     pub textures: Vec<Handle<GraphImage>>,
     /// The stretch-and-thickness texture of each of `textures`: 0 as rendered, i blurred like
-    /// texture i.
+    /// texture i (the lean chain: the rendered one throughout).
     pub stretch: Vec<Handle<GraphImage>>,
+    /// The stretch is blurred along (`stretch{i}` are the chain's own; not the lean chain).
+    pub stretch_blurred: bool,
 }
 
 impl BlurChain {
@@ -191,6 +242,7 @@ impl BlurChain {
     pub fn named(&self) -> Vec<(String, Handle<GraphImage>)> {
         let blurred = self.textures.iter().enumerate().skip(1);
         let stretch = self.stretch.iter().enumerate().skip(1);
+        let stretch = stretch.filter(|_| self.stretch_blurred);
         blurred
             .map(|(i, h)| (format!("blur{i}"), *h))
             .chain(stretch.map(|(i, h)| (format!("stretch{i}"), *h)))
@@ -226,6 +278,7 @@ fn blur_pass<'r>(
     dst: &mut Pair,
     (push, kernels): (BlurPush, BlurKernels),
     fold: Option<(&mut Accumulator<'_, 'r>, usize)>,
+    program: &'r BlurPipelines,
 ) {
     // A folded share: its sum image is created (first share) before the pass is declared, and
     // its pipelines are those of its variant (declare folds only where they exist).
@@ -246,7 +299,7 @@ fn blur_pass<'r>(
         acc.declare(&mut pass, share);
     }
     let dst = *dst;
-    let tiled = f.tiled_blur;
+    let tiled = f.tiled_blur && std::ptr::eq(program, f.pipelines.blur);
     pass.record(move |pc| {
         let descriptors = [
             Descriptor::Sampled(pc.image(src.image).view, f.linear),
@@ -290,7 +343,7 @@ fn blur_pass<'r>(
             let pipeline = f.pipelines.blur_tiled.get(kernels);
             harness::record_compute_groups(pc, pipeline, &descriptors, bytes, groups);
         } else {
-            let pipeline = f.pipelines.blur.get(kernels);
+            let pipeline = program.get(kernels);
             harness::record_compute(pc, pipeline, &descriptors, bytes, (w, h), 8);
         }
     });
@@ -313,6 +366,10 @@ fn new_pair(rg: &mut RenderGraph<'_>, (w, h): (u32, u32), image: String, stretch
 /// U pass wherever that pass's output grid is the sum's (texture i and step i + 1's output both
 /// n x n: `blur_chain_acc.comp`), else by a pass `accumulate{i}` of its own right after texture i
 /// is declared (always for the last texture, which no U pass reads).
+///
+/// With `s.lean` and TSM off ([`declare_lean`]) the steps blur the irradiance alone; with
+/// `s.lean` and TSM on they run `blur_chain_lean.comp` (the stretch and thickness from three of
+/// the seven taps), neither folded nor tiled.
 pub(crate) fn declare<'r>(
     rg: &mut RenderGraph<'r>,
     f: FrameInputs<'r>,
@@ -321,11 +378,19 @@ pub(crate) fn declare<'r>(
     stretch: Handle<GraphImage>,
     mut acc: Option<&mut Accumulator<'_, 'r>>,
 ) -> BlurChain {
+    if runs_lean(s) {
+        return declare_lean(rg, f, s, irradiance, stretch, acc);
+    }
     let sizes = texture_sizes(s);
     let first_kernels = first_step_kernels(s, &sizes);
     let steps = s.gaussians.len().saturating_sub(1);
     // Texture i's share goes into step i + 1's U pass (output sizes[i + 1] x sizes[i]).
-    let can_fold = acc.as_ref().is_some_and(|a| a.pipelines.folded.is_some());
+    let can_fold = acc.as_ref().is_some_and(|a| a.pipelines.folded.is_some()) && !s.lean;
+    // The chapter's passes, or with `lean` (TSM on here) the sparse ones, neither folded nor tiled.
+    let program = match s.lean {
+        true => f.pipelines.blur_sparse,
+        false => f.pipelines.blur,
+    };
     let folded = |i: usize| {
         f.fold_accumulate
             && can_fold
@@ -353,18 +418,11 @@ pub(crate) fn declare<'r>(
     let mut chain = BlurChain {
         textures: vec![irradiance],
         stretch: vec![stretch],
+        stretch_blurred: true,
     };
     made(rg, &mut acc, 0, irradiance, stretch);
     for i in 0..steps {
-        // The first step reads the unblurred irradiance, sharp at the texel level (BLUR_DENSE).
-        let kernels = match i {
-            0 => first_kernels,
-            _ => BlurKernels::Fixed,
-        };
-        let dense = match kernels {
-            BlurKernels::Fixed => 0,
-            _ => si::BLUR_DENSE,
-        };
+        let (kernels, dense) = step_kernels(i, first_kernels);
         let k = i + 1;
         let (n_in, n_out) = (sizes[i], sizes[k]);
         // The mean density in the input's texels along the pass's direction: n_in for both (the
@@ -391,15 +449,128 @@ pub(crate) fn declare<'r>(
             _ => None,
         };
         let u_name = format!("blur{k}_u");
-        blur_pass(rg, f, tmp_size, u_name, last, &mut tmp, push(0), fold);
+        blur_pass(
+            rg,
+            f,
+            tmp_size,
+            u_name,
+            last,
+            &mut tmp,
+            push(0),
+            fold,
+            program,
+        );
         let v_name = format!("blur{k}_v");
-        blur_pass(rg, f, out_size, v_name, tmp, &mut out, push(1), None);
+        blur_pass(
+            rg,
+            f,
+            out_size,
+            v_name,
+            tmp,
+            &mut out,
+            push(1),
+            None,
+            program,
+        );
         chain.textures.push(out.image);
         chain.stretch.push(out.stretch);
         made(rg, &mut acc, k, out.image, out.stretch);
         last = out;
     }
     chain
+}
+
+/// The lean chain (`[render] lean_chain` with TSM off, issue 12): each step's U and V passes
+/// blur the irradiance alone (`blur.comp`: one sampler fetch a tap instead of two, one image
+/// written instead of two), their taps spaced by the rendered stretch map at the output texel
+/// instead of by the stretch blurred as far as the step's input, which the chapter keeps. The
+/// stretch changes little within a Gaussian's footprint, so the spacing barely moves:
+/// `tests/render_lean_chain.rs` measures the lit head within 0.07 % RMS of the chapter's chain.
+/// Each pass reads the rendered map in texels per mm of the full grid, so its sigma is given in
+/// mm times its input's side over n (the same sigma in input texels). Not folded into the
+/// accumulation nor tiled (`f.fold_accumulate` and `f.tiled_blur` do not apply).
+///
+/// With TSM the chain must blur the thickness per Gaussian (ch. 14.5.1), and [`declare`] runs
+/// the chapter's steps on `blur_chain_lean.comp` instead, which reads the stretch-and-thickness
+/// texture at three of its seven taps. A thickness chain of its own beside this one cost as much
+/// as the irradiance's (1.18x the frame on lavapipe), and kept at n/2 and n/4 for the two widest
+/// Gaussians it moved the head's diffuse 0.9 % RMS through the ear (BENCHMARKS.md, "Issue 12,
+/// 2026-12-25 afternoon").
+fn declare_lean<'r>(
+    rg: &mut RenderGraph<'r>,
+    f: FrameInputs<'r>,
+    s: &Settings<'_>,
+    irradiance: Handle<GraphImage>,
+    stretch: Handle<GraphImage>,
+    mut acc: Option<&mut Accumulator<'_, 'r>>,
+) -> BlurChain {
+    let sizes = texture_sizes(s);
+    let first_kernels = first_step_kernels(s, &sizes);
+    let coverage = if s.seams { si::BLUR_COVERAGE } else { 0 };
+    let use_stretch = if s.stretch { si::BLUR_USE_STRETCH } else { 0 };
+    let sigma = |i: usize| (s.gaussians[i + 1].0 - s.gaussians[i].0).max(0.0).sqrt();
+    let mut add_share = |rg: &mut RenderGraph<'r>, i: usize, b| {
+        if let Some(acc) = acc.as_mut() {
+            acc.add(rg, f, i, b, stretch, sizes[i] == s.n);
+        }
+    };
+
+    let mut chain = BlurChain {
+        textures: vec![irradiance],
+        stretch: vec![stretch],
+        stretch_blurred: false,
+    };
+    add_share(rg, 0, irradiance);
+    for i in 0..s.gaussians.len().saturating_sub(1) {
+        let (k, n_in, n_out) = (i + 1, sizes[i], sizes[i + 1]);
+        let (kernels, dense) = step_kernels(i, first_kernels);
+        let push = |d| BlurPush {
+            direction: axis(d),
+            sigma_mm: sigma(i) * n_in as f32 / s.n as f32,
+            texels_per_mm: s.mean_texels_per_mm,
+            flags: use_stretch | coverage | dense,
+        };
+        // U into `blur{k}_tmp` (n_out x n_in), then V into `blur{k}` (n_out x n_out).
+        let mut out = chain.textures[i];
+        for (d, (suffix, h)) in [("_tmp", n_in), ("", n_out)].into_iter().enumerate() {
+            let info = ImageInfo::new(format!("blur{k}{suffix}"), n_out, h, RGBA16F);
+            let dst = (rg.create_image(info), (n_out, h));
+            let name = format!("blur{k}_{}", ["u", "v"][d]);
+            out = lean_pass(rg, f, name, (out, stretch), dst, push(d), kernels);
+        }
+        chain.textures.push(out);
+        chain.stretch.push(stretch);
+        add_share(rg, k, out);
+    }
+    chain
+}
+
+/// One pass of the lean chain (`blur.comp`): `src` blurred into `dst` along the push's
+/// direction, its taps spaced by the rendered stretch map `spacing`; returns `dst`'s new version.
+fn lean_pass<'r>(
+    rg: &mut RenderGraph<'r>,
+    f: FrameInputs<'r>,
+    name: String,
+    (src, spacing): (Handle<GraphImage>, Handle<GraphImage>),
+    (mut dst, size): (Handle<GraphImage>, (u32, u32)),
+    push: BlurPush,
+    kernels: BlurKernels,
+) -> Handle<GraphImage> {
+    let mut pass = rg.add_pass(name);
+    pass.read(&src, ImageRead::SampledCompute)
+        .read(&spacing, ImageRead::SampledCompute)
+        .write(&mut dst, ImageWrite::StorageCompute);
+    let out = dst;
+    pass.record(move |pc| {
+        let descriptors = [
+            Descriptor::Sampled(pc.image(src).view, f.linear),
+            Descriptor::Sampled(pc.image(spacing).view, f.linear),
+            Descriptor::Storage(pc.image(out).view),
+        ];
+        let pipeline = f.pipelines.blur_lean.get(kernels);
+        harness::record_compute(pc, pipeline, &descriptors, Some(push.as_bytes()), size, 8);
+    });
+    dst
 }
 
 #[cfg(test)]
@@ -425,6 +596,8 @@ mod tests {
             mean_texels_per_mm: texels_per_mm,
             max_texels_per_mm: 2.0 * texels_per_mm,
             reduced,
+            lean: false,
+            tsm: true,
         }
     }
 

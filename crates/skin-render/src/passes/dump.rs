@@ -16,6 +16,9 @@ pub(crate) struct Layout {
     pub irradiance_size: u32,
     /// Texels per side of each texture of the blur chain (texture 0, the irradiance, first).
     pub chain_sizes: Vec<u32>,
+    /// The sides of the chain's stretch textures i >= 1, `None` where the chain blurs no
+    /// stretch ([`super::blur_chain::stretch_sizes`]).
+    pub chain_stretch: Option<Vec<u32>>,
     /// The frame's format of the shadow maps and the TSM term (`Renderer::tsm_format`).
     pub tsm_format: vk::Format,
     /// A screen-method frame at this target size: its images instead of the texture-space ones.
@@ -26,7 +29,8 @@ pub(crate) struct Layout {
 }
 
 /// One copy target per intermediate, in the order the frame declares them: `tsm{i}`,
-/// `stretch`, `irradiance`, `tsm_term`, `shadow_visibility`, `blur{i}`, `stretch{i}`, then
+/// `stretch`, `irradiance`, `tsm_term`, `shadow_visibility`, `blur{i}`, `stretch{i}` (none for the
+/// lean chain), then
 /// `accumulated` (RGBA32F, as [`super::accumulate`] makes it) when the frame accumulates its sum
 /// (a screen frame: `tsm{i}` and [`super::screen::DUMPS`]). On failure destroys those already
 /// made.
@@ -45,11 +49,10 @@ pub(crate) fn create_targets(ctx: &Context, l: &Layout) -> Result<Vec<(String, I
         names.push(("irradiance".into(), (n, n), RGBA16F));
         names.push(("tsm_term".into(), (n, n), l.tsm_format));
         names.push(("shadow_visibility".into(), (n, n), super::VISIBILITY));
-        let chain = l.chain_sizes.iter().enumerate().skip(1);
-        for (i, &m) in chain.clone() {
+        for (i, &m) in l.chain_sizes.iter().enumerate().skip(1) {
             names.push((format!("blur{i}"), (m, m), RGBA16F));
         }
-        for (i, &m) in chain {
+        for (i, &m) in l.chain_stretch.iter().flatten().enumerate().skip(1) {
             names.push((format!("stretch{i}"), (m, m), RGBA16F));
         }
         if l.accumulated {

@@ -6,7 +6,7 @@
 //! | [`shadow`] | `tsm{i}` | shadow / translucent shadow map per light: depth and (u, v) of the light-facing surface |
 //! | [`irradiance`] | `irradiance` | lights, shadows, environment, rho_dt, albedo^mix into UV space; the stretch map with the thickness; the TSM term; each light's shadow visibility for the specular |
 //! | [`seams`] | `dilate` (the first frame at an irradiance size also `gutter_tiles_reset`, `gutter_tiles`) | fill the empty texels around UV islands (irradiance and shadow visibility, in place) so the blurs and the final pass's lookups do not read black, over the 8x8 tiles with a gutter, listed once per mesh and irradiance size |
-//! | [`blur_chain`] | `blur{i}_{u,v}` | the stretch-corrected separable Gaussian chain, blurring the stretch map and thickness along (the wide Gaussians on n/2, n/4 textures with `[render] reduced_blur`; from workgroup-shared tiles with `Renderer::set_tiled_blur`) |
+//! | [`blur_chain`] | `blur{i}_{u,v}` | the stretch-corrected separable Gaussian chain, blurring the stretch map and thickness along (the wide Gaussians on n/2, n/4 textures with `[render] reduced_blur`; from workgroup-shared tiles with `Renderer::set_tiled_blur`; with `[render] lean_chain`, the stretch-and-thickness texture at fewer taps: none with TSM off, the taps spaced by the rendered stretch map, three of seven with TSM on) |
 //! | [`accumulate`] | `accumulate{i}` | after each chain texture: its share of the weighted sum and of the TSM transmission added into one texture-space image (issue 12), so the chain's textures die early; with `Renderer::set_fold_accumulate` (off by default) folded into the next step's U pass where that runs on the sum's grid (`blur_chain_acc.comp`), so at full resolution only the last texture's pass remains |
 //! | [`final_pass`] | `final` | weighted sum (or the accumulated one), TSM transmission, albedo^(1-mix), specular (its shadows from the texture-space visibility, or per pixel) |
 //! | [`dump`] | `dump {name}` | copies of intermediates for `--dump-passes` (tools, not the paper) |
@@ -123,6 +123,10 @@ pub(crate) struct Pipelines {
     blur: BlurPipelines,
     /// The blur chain's passes from workgroup-shared tiles ([`blur_chain`]).
     blur_tiled: BlurPipelines,
+    /// The lean chain's passes (`blur.comp` without TSM, `blur_chain_lean.comp` with it;
+    /// [`blur_chain`]).
+    blur_lean: BlurPipelines,
+    blur_sparse: BlurPipelines,
     /// The accumulation's, per [`AccumulateKey`] ([`accumulate`]).
     accumulate: Vec<AccumulatePipelines>,
     gutter_tiles: Pipeline,
@@ -144,6 +148,8 @@ pub(crate) struct FramePipelines<'r> {
     pub tsm_format: vk::Format,
     pub blur: &'r BlurPipelines,
     pub blur_tiled: &'r BlurPipelines,
+    pub blur_lean: &'r BlurPipelines,
+    pub blur_sparse: &'r BlurPipelines,
     /// With the sum accumulated during the chain.
     pub accumulate: Option<&'r AccumulatePipelines>,
     pub gutter_tiles: &'r Pipeline,
@@ -164,7 +170,7 @@ impl Pipelines {
         final_variant: FinalVariant,
         accumulate: AccumulateKey,
     ) -> Result<Pipelines, HarnessError> {
-        let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 8] = [
+        let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 14] = [
             // Each blur program's pipelines in blur_chain::BLUR_KERNELS order (BlurPipelines).
             &|| blur_chain::pipeline(ctx, BLUR_KERNELS[0]),
             &|| blur_chain::pipeline(ctx, BLUR_KERNELS[1]),
@@ -172,16 +178,25 @@ impl Pipelines {
             &|| blur_chain::tiled_pipeline(ctx, BLUR_KERNELS[0]),
             &|| blur_chain::tiled_pipeline(ctx, BLUR_KERNELS[1]),
             &|| blur_chain::tiled_pipeline(ctx, BLUR_KERNELS[2]),
+            &|| blur_chain::lean_pipeline(ctx, BLUR_KERNELS[0]),
+            &|| blur_chain::lean_pipeline(ctx, BLUR_KERNELS[1]),
+            &|| blur_chain::lean_pipeline(ctx, BLUR_KERNELS[2]),
+            &|| blur_chain::sparse_pipeline(ctx, BLUR_KERNELS[0]),
+            &|| blur_chain::sparse_pipeline(ctx, BLUR_KERNELS[1]),
+            &|| blur_chain::sparse_pipeline(ctx, BLUR_KERNELS[2]),
             &|| seams::gutter_tiles_pipeline(ctx),
             &|| seams::pipeline(ctx),
         ];
-        let [b0, b1, b2, t0, t1, t2, gutter_tiles, dilate] =
+        let [b0, b1, b2, t0, t1, t2, l0, l1, l2, s0, s1, s2, gutter_tiles, dilate] =
             harness::create_all(ctx, makers, Context::destroy_pipeline)?;
         let (mut blur, mut tiled) = ([b0, b1, b2].into_iter(), [t0, t1, t2].into_iter());
+        let (mut lean, mut sparse) = ([l0, l1, l2].into_iter(), [s0, s1, s2].into_iter());
         let mut p = Pipelines {
             shadow: Vec::new(),
             blur: BlurPipelines::from_built(|| blur.next().expect("three built")),
             blur_tiled: BlurPipelines::from_built(|| tiled.next().expect("three built")),
+            blur_lean: BlurPipelines::from_built(|| lean.next().expect("three built")),
+            blur_sparse: BlurPipelines::from_built(|| sparse.next().expect("three built")),
             accumulate: Vec::new(),
             gutter_tiles,
             dilate,
@@ -313,6 +328,8 @@ impl Pipelines {
             tsm_format: key.tsm_format,
             blur: &self.blur,
             blur_tiled: &self.blur_tiled,
+            blur_lean: &self.blur_lean,
+            blur_sparse: &self.blur_sparse,
             accumulate,
             gutter_tiles: &self.gutter_tiles,
             dilate: &self.dilate,
@@ -322,7 +339,7 @@ impl Pipelines {
     }
 
     pub fn destroy(self, ctx: &Context) {
-        for blur in [self.blur, self.blur_tiled] {
+        for blur in [self.blur, self.blur_tiled, self.blur_lean, self.blur_sparse] {
             blur.destroy(ctx);
         }
         for acc in self.accumulate {
