@@ -383,6 +383,29 @@ pub fn write_png(path: &Path, w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 3]) {
         .unwrap_or_else(|e| panic!("write {}: {e}", path.display()));
 }
 
+/// Asserts that `test` is within `bound` relative RMS of `reference` over the head or whatever is
+/// lit ([`relative_rms`], at least `min_pixels` of it), naming `what` is compared with what; on
+/// failure first writes the pictures ([`write_comparison_pngs`]) under `tag`. `rel` and `pixels`
+/// are what [`relative_rms`] measured.
+pub fn assert_relative_rms_within(
+    tag: &str,
+    what: &str,
+    (test, reference): (&RgbaImage, &RgbaImage),
+    (rel, pixels): (f64, usize),
+    (bound, min_pixels): (f64, usize),
+) {
+    assert!(pixels > min_pixels, "{tag}: only {pixels} pixels in view");
+    if rel > bound {
+        write_comparison_pngs(tag, test, reference);
+    }
+    assert!(
+        rel <= bound,
+        "{tag}: {what} is {:.4} % RMS (bound {:.2} %)",
+        100.0 * rel,
+        100.0 * bound
+    );
+}
+
 /// A failed image comparison's pictures, in a new folder named by `tag`: `reference.png`,
 /// `test.png` (both gamma 2.2) and `difference_x50.png` (the absolute RGB difference times 50).
 pub fn write_comparison_pngs(tag: &str, test: &RgbaImage, reference: &RgbaImage) {

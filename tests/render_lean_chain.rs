@@ -20,7 +20,7 @@
 //! On failure the reference, the test and their difference (x50) are written as PNGs.
 
 use skin_render::Scene;
-use skin_tests::{dump, final_image, relative_rms, render, write_comparison_pngs, Rendered};
+use skin_tests::{assert_relative_rms_within, dump, final_image, relative_rms, render, Rendered};
 
 const N: u32 = 1024;
 
@@ -94,15 +94,14 @@ fn check(tsm: bool, specular: bool, reduced: bool, bound: f64) {
         100.0 * rel,
         lean.mean_texels_per_mm
     );
-    assert!(pixels > 20_000, "only {pixels} pixels of the head in view");
-    if rel > bound {
-        write_comparison_pngs(&format!("lean_chain_{tag}"), &test, &reference);
-    }
-    assert!(
-        rel <= bound,
-        "{tag}: the lean chain is {:.4} % RMS from the chapter's chain (bound {:.2} %)",
-        100.0 * rel,
-        100.0 * bound
+    let what = "the lean chain against the chapter's chain";
+    let images = (&test, &reference);
+    assert_relative_rms_within(
+        &format!("lean_chain_{tag}"),
+        what,
+        images,
+        (rel, pixels),
+        (bound, 20_000),
     );
 }
 

@@ -22,7 +22,7 @@
 //! On failure the reference, the test and their difference (x50) are written as PNGs.
 
 use skin_render::Scene;
-use skin_tests::{final_image, relative_rms, render, write_comparison_pngs, Rendered};
+use skin_tests::{assert_relative_rms_within, final_image, relative_rms, render, Rendered};
 
 const N: u32 = 1024;
 
@@ -83,15 +83,14 @@ fn check(specular: bool, bound: f64) {
         reduced.mean_texels_per_mm,
         100.0 * rel
     );
-    assert!(pixels > 20_000, "only {pixels} pixels of the head in view");
-    if rel > bound {
-        write_comparison_pngs(&format!("reduced_blur_{tag}"), &test, &reference);
-    }
-    assert!(
-        rel <= bound,
-        "{tag}: reduced chain is {:.4} % RMS from the full-resolution chain (bound {:.2} %)",
-        100.0 * rel,
-        100.0 * bound
+    let what = "the reduced chain against the full-resolution chain";
+    let images = (&test, &reference);
+    assert_relative_rms_within(
+        &format!("reduced_blur_{tag}"),
+        what,
+        images,
+        (rel, pixels),
+        (bound, 20_000),
     );
 }
 
