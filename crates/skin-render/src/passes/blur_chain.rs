@@ -259,6 +259,15 @@ fn axis(d: usize) -> [f32; 2] {
     }
 }
 
+/// How a pass of the chapter's chain samples its taps: from a workgroup-shared tile
+/// (`blur_chain_tiled.comp`, [`si::BLUR_TILE`] texels a workgroup) or with the sampler, on these
+/// pipelines (`blur_chain.comp`, or the lean chain's `blur_chain_lean.comp`).
+#[derive(Clone, Copy)]
+enum Taps<'r> {
+    Tiled,
+    Sampled(&'r BlurPipelines),
+}
+
 /// An image and its stretch-and-thickness texture, which every pass reads and writes together.
 #[derive(Clone, Copy)]
 struct Pair {
@@ -278,7 +287,7 @@ fn blur_pass<'r>(
     dst: &mut Pair,
     (push, kernels): (BlurPush, BlurKernels),
     fold: Option<(&mut Accumulator<'_, 'r>, usize)>,
-    program: &'r BlurPipelines,
+    taps: Taps<'r>,
 ) {
     // A folded share: its sum image is created (first share) before the pass is declared, and
     // its pipelines are those of its variant (declare folds only where they exist).
@@ -299,7 +308,6 @@ fn blur_pass<'r>(
         acc.declare(&mut pass, share);
     }
     let dst = *dst;
-    let tiled = f.tiled_blur && std::ptr::eq(program, f.pipelines.blur);
     pass.record(move |pc| {
         let descriptors = [
             Descriptor::Sampled(pc.image(src.image).view, f.linear),
@@ -332,19 +340,22 @@ fn blur_pass<'r>(
             return;
         }
         let bytes = Some(push.as_bytes());
-        if tiled {
-            // One workgroup per BLUR_TILE texels along the direction (x), one line each (y).
-            let (along, lines) = if push.direction[1] > 0.0 {
-                (h, w)
-            } else {
-                (w, h)
-            };
-            let groups = (along.div_ceil(si::BLUR_TILE), lines);
-            let pipeline = f.pipelines.blur_tiled.get(kernels);
-            harness::record_compute_groups(pc, pipeline, &descriptors, bytes, groups);
-        } else {
-            let pipeline = program.get(kernels);
-            harness::record_compute(pc, pipeline, &descriptors, bytes, (w, h), 8);
+        match taps {
+            Taps::Tiled => {
+                // One workgroup per BLUR_TILE texels along the direction (x), one line each (y).
+                let (along, lines) = if push.direction[1] > 0.0 {
+                    (h, w)
+                } else {
+                    (w, h)
+                };
+                let groups = (along.div_ceil(si::BLUR_TILE), lines);
+                let pipeline = f.pipelines.blur_tiled.get(kernels);
+                harness::record_compute_groups(pc, pipeline, &descriptors, bytes, groups);
+            }
+            Taps::Sampled(pipelines) => {
+                let pipeline = pipelines.get(kernels);
+                harness::record_compute(pc, pipeline, &descriptors, bytes, (w, h), 8);
+            }
         }
     });
 }
@@ -387,9 +398,10 @@ pub(crate) fn declare<'r>(
     // Texture i's share goes into step i + 1's U pass (output sizes[i + 1] x sizes[i]).
     let can_fold = acc.as_ref().is_some_and(|a| a.pipelines.folded.is_some()) && !s.lean;
     // The chapter's passes, or with `lean` (TSM on here) the sparse ones, neither folded nor tiled.
-    let program = match s.lean {
-        true => f.pipelines.blur_sparse,
-        false => f.pipelines.blur,
+    let taps = match (s.lean, f.tiled_blur) {
+        (true, _) => Taps::Sampled(f.pipelines.blur_sparse),
+        (false, true) => Taps::Tiled,
+        (false, false) => Taps::Sampled(f.pipelines.blur),
     };
     let folded = |i: usize| {
         f.fold_accumulate
@@ -449,29 +461,9 @@ pub(crate) fn declare<'r>(
             _ => None,
         };
         let u_name = format!("blur{k}_u");
-        blur_pass(
-            rg,
-            f,
-            tmp_size,
-            u_name,
-            last,
-            &mut tmp,
-            push(0),
-            fold,
-            program,
-        );
+        blur_pass(rg, f, tmp_size, u_name, last, &mut tmp, push(0), fold, taps);
         let v_name = format!("blur{k}_v");
-        blur_pass(
-            rg,
-            f,
-            out_size,
-            v_name,
-            tmp,
-            &mut out,
-            push(1),
-            None,
-            program,
-        );
+        blur_pass(rg, f, out_size, v_name, tmp, &mut out, push(1), None, taps);
         chain.textures.push(out.image);
         chain.stretch.push(out.stretch);
         made(rg, &mut acc, k, out.image, out.stretch);
