@@ -846,12 +846,13 @@ impl Renderer {
         self.ensure_output_size(ctx)?;
         let dump_targets = if options.dump_passes {
             let scene = &self.state.scene;
+            let chain = chain_settings(&self.state);
             let layout = dump::Layout {
                 lights: scene.lights.len(),
                 shadow_size: scene.render.shadow_size,
                 irradiance_size: scene.render.irradiance_size,
-                chain_sizes: blur_chain::texture_sizes(&chain_settings(&self.state)),
-                chain_stretch: blur_chain::stretch_sizes(&chain_settings(&self.state)),
+                chain_sizes: blur_chain::texture_sizes(&chain),
+                chain_stretch: blur_chain::stretch_sizes(&chain),
                 tsm_format: self.tsm_format(),
                 screen: (scene.render.method == RenderMethod::Screen)
                     .then_some((scene.camera.width, scene.camera.height)),

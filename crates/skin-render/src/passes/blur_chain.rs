@@ -47,32 +47,16 @@ use super::accumulate::{Accumulator, Share};
 use super::{FrameInputs, RGBA16F};
 use crate::harness::{self, Descriptor, HarnessError};
 
-/// `blur_chain.comp`'s pipeline for passes that need at most `kernels`.
-pub(crate) fn pipeline(ctx: &Context, kernels: BlurKernels) -> Result<Pipeline, HarnessError> {
-    harness::specialized_compute_pipeline(ctx, &si::BLUR_CHAIN, &kernels.constants())
-}
-
-/// `blur.comp`'s pipeline (the lean chain's passes without TSM, [`declare_lean`]) for passes
-/// that need at most `kernels`.
-pub(crate) fn lean_pipeline(ctx: &Context, kernels: BlurKernels) -> Result<Pipeline, HarnessError> {
-    harness::specialized_compute_pipeline(ctx, &si::BLUR, &kernels.constants())
-}
-
-/// `blur_chain_lean.comp`'s pipeline (the lean chain's passes with TSM: the stretch and the
-/// thickness from three of the seven taps) for passes that need at most `kernels`.
-pub(crate) fn sparse_pipeline(
+/// A blur program's pipeline for passes that need at most `kernels`: `si::BLUR_CHAIN` (the
+/// chapter's chain), `si::BLUR_CHAIN_TILED` (from workgroup-shared tiles), `si::BLUR` (the lean
+/// chain without TSM, [`declare_lean`]) or `si::BLUR_CHAIN_LEAN` (the lean chain with TSM: the
+/// stretch and the thickness from three of the seven taps).
+pub(crate) fn pipeline(
     ctx: &Context,
+    program: &si::Program,
     kernels: BlurKernels,
 ) -> Result<Pipeline, HarnessError> {
-    harness::specialized_compute_pipeline(ctx, &si::BLUR_CHAIN_LEAN, &kernels.constants())
-}
-
-/// `blur_chain_tiled.comp`'s pipeline for passes that need at most `kernels`.
-pub(crate) fn tiled_pipeline(
-    ctx: &Context,
-    kernels: BlurKernels,
-) -> Result<Pipeline, HarnessError> {
-    harness::specialized_compute_pipeline(ctx, &si::BLUR_CHAIN_TILED, &kernels.constants())
+    harness::specialized_compute_pipeline(ctx, program, &kernels.constants())
 }
 
 /// `blur_chain_acc.comp`'s pipeline for one share `variant` and passes that need at most

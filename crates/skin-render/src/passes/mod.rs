@@ -34,7 +34,7 @@ pub(crate) mod shadow;
 
 use accumulate::{AccumulateKey, AccumulatePipelines};
 use blur_chain::{BlurPipelines, BLUR_KERNELS};
-use skin_shaders::interface::FinalVariant;
+use skin_shaders::interface::{self as si, FinalVariant};
 use skin_vk::{vk, Buffer, Context, Pipeline};
 
 use crate::harness::{self, GraphicsTargets, HarnessError};
@@ -172,18 +172,18 @@ impl Pipelines {
     ) -> Result<Pipelines, HarnessError> {
         let makers: [&dyn Fn() -> Result<Pipeline, HarnessError>; 14] = [
             // Each blur program's pipelines in blur_chain::BLUR_KERNELS order (BlurPipelines).
-            &|| blur_chain::pipeline(ctx, BLUR_KERNELS[0]),
-            &|| blur_chain::pipeline(ctx, BLUR_KERNELS[1]),
-            &|| blur_chain::pipeline(ctx, BLUR_KERNELS[2]),
-            &|| blur_chain::tiled_pipeline(ctx, BLUR_KERNELS[0]),
-            &|| blur_chain::tiled_pipeline(ctx, BLUR_KERNELS[1]),
-            &|| blur_chain::tiled_pipeline(ctx, BLUR_KERNELS[2]),
-            &|| blur_chain::lean_pipeline(ctx, BLUR_KERNELS[0]),
-            &|| blur_chain::lean_pipeline(ctx, BLUR_KERNELS[1]),
-            &|| blur_chain::lean_pipeline(ctx, BLUR_KERNELS[2]),
-            &|| blur_chain::sparse_pipeline(ctx, BLUR_KERNELS[0]),
-            &|| blur_chain::sparse_pipeline(ctx, BLUR_KERNELS[1]),
-            &|| blur_chain::sparse_pipeline(ctx, BLUR_KERNELS[2]),
+            &|| blur_chain::pipeline(ctx, &si::BLUR_CHAIN, BLUR_KERNELS[0]),
+            &|| blur_chain::pipeline(ctx, &si::BLUR_CHAIN, BLUR_KERNELS[1]),
+            &|| blur_chain::pipeline(ctx, &si::BLUR_CHAIN, BLUR_KERNELS[2]),
+            &|| blur_chain::pipeline(ctx, &si::BLUR_CHAIN_TILED, BLUR_KERNELS[0]),
+            &|| blur_chain::pipeline(ctx, &si::BLUR_CHAIN_TILED, BLUR_KERNELS[1]),
+            &|| blur_chain::pipeline(ctx, &si::BLUR_CHAIN_TILED, BLUR_KERNELS[2]),
+            &|| blur_chain::pipeline(ctx, &si::BLUR, BLUR_KERNELS[0]),
+            &|| blur_chain::pipeline(ctx, &si::BLUR, BLUR_KERNELS[1]),
+            &|| blur_chain::pipeline(ctx, &si::BLUR, BLUR_KERNELS[2]),
+            &|| blur_chain::pipeline(ctx, &si::BLUR_CHAIN_LEAN, BLUR_KERNELS[0]),
+            &|| blur_chain::pipeline(ctx, &si::BLUR_CHAIN_LEAN, BLUR_KERNELS[1]),
+            &|| blur_chain::pipeline(ctx, &si::BLUR_CHAIN_LEAN, BLUR_KERNELS[2]),
             &|| seams::gutter_tiles_pipeline(ctx),
             &|| seams::pipeline(ctx),
         ];
